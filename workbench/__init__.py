@@ -1,0 +1,44 @@
+"""workbench: a control-design workbench for robot arms.
+
+Use it from Python::
+
+    import workbench
+    spec = workbench.load_design("designs/feliu-two-mass.toml")
+    res = workbench.design(spec)
+    res.outer.gain          # Λ of (34)
+    res.tip_tf              # g_n(s) as a python-control TransferFunction
+
+Heavy modules (numpy, python-control) are imported on first use, so that
+``workbench --help`` starts fast.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+__version__ = "0.1.0"
+
+__all__ = ["__version__", "load_design", "parse_design", "design", "design_to_dict", "WorkbenchError"]
+
+if TYPE_CHECKING:  # pragma: no cover
+    from workbench.design.pipeline import design
+    from workbench.errors import WorkbenchError
+    from workbench.report.jsonout import design_to_dict
+    from workbench.spec.load import load_design, parse_design
+
+_LAZY = {
+    "load_design": ("workbench.spec.load", "load_design"),
+    "parse_design": ("workbench.spec.load", "parse_design"),
+    "design": ("workbench.design.pipeline", "design"),
+    "design_to_dict": ("workbench.report.jsonout", "design_to_dict"),
+    "WorkbenchError": ("workbench.errors", "WorkbenchError"),
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        mod, attr = _LAZY[name]
+        return getattr(importlib.import_module(mod), attr)
+    raise AttributeError(f"module 'workbench' has no attribute {name!r}")

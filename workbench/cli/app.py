@@ -1,0 +1,127 @@
+"""The ``workbench`` command line: parse, call the library, render. No computation here.
+
+Exit codes: 0 success; 1 a check failed (verify); 2 bad input (design file or
+option); 3 an internal error (``--debug`` shows the traceback); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from workbench import __version__
+
+app = typer.Typer(
+    name="workbench",
+    help=(
+        "Design, verify and report the controllers of robot arms "
+        "(Feliu, Rattan & Brown 1989; Hwang 1985).\n\n"
+        "Example: workbench design designs/feliu-two-mass.toml"
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+_state = {"debug": False}
+
+FileArg = Annotated[Path, typer.Argument(help="A design file (TOML), e.g. designs/feliu-two-mass.toml.", show_default=False)]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout and nothing else there.")]
+OutOpt = Annotated[Path, typer.Option("--out", help="The reports folder: results go to OUT/<design name>/.")]
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"workbench {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    debug: Annotated[bool, typer.Option("--debug", help="Show the traceback of an internal error.")] = False,
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    _state["debug"] = debug
+
+
+def _console(json_mode: bool):
+    from rich.console import Console
+
+    # rich turns colour off when stdout is not a terminal and under NO_COLOR.
+    return Console(stderr=json_mode, no_color=bool(os.environ.get("NO_COLOR")) or None, highlight=False)
+
+
+@app.command()
+def design(
+    file: FileArg,
+    json_out: JsonOpt = False,
+    out: OutOpt = Path("reports"),
+    optimise: Annotated[
+        bool | None,
+        typer.Option("--optimise/--no-optimise", help="Run (or skip) the inner-loop optimisation; default: as the file says."),
+    ] = None,
+) -> None:
+    """Compute models, gains, filters and controllers; print them beside the paper's numbers.
+
+    Writes OUT/<name>/design.json (the same object --json prints).
+
+    Example: workbench design designs/feliu-two-mass.toml --json
+    """
+    from workbench.cli import render
+    from workbench.design.pipeline import design as run_design
+    from workbench.report.files import write_text_atomic
+    from workbench.report.jsonout import design_to_dict, dumps
+    from workbench.spec.load import load_design
+
+    console = _console(json_out)
+    spec = load_design(file)
+    with render.progress(console, enabled=not json_out) as prog:
+        result = run_design(spec, optimise=optimise, progress=prog)
+    d = design_to_dict(result)
+    text = dumps(d)
+    write_text_atomic(Path(out) / spec.meta.name / "design.json", text)
+    if json_out:
+        sys.stdout.write(text)
+    else:
+        render.design_tables(console, d)
+        console.print(f"[dim]wrote {Path(out) / spec.meta.name / 'design.json'}[/dim]")
+
+
+def main() -> None:
+    """Console-script entry point: one error path for every command."""
+    import click
+
+    from workbench.errors import WorkbenchError
+
+    try:
+        rv = app(standalone_mode=False)
+    except WorkbenchError as exc:
+        sys.stderr.write(f"error: {exc.line()}\n")
+        sys.exit(exc.exit_code)
+    except click.exceptions.UsageError as exc:
+        where = f"{exc.ctx.command_path}: " if exc.ctx is not None else ""
+        sys.stderr.write(f"error: {where}{exc.format_message()}\n")
+        sys.exit(2)
+    except (KeyboardInterrupt, click.exceptions.Abort):
+        sys.stderr.write("interrupted: nothing was written\n")
+        sys.exit(130)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except Exception as exc:  # an internal error: short message, traceback on request
+        if _state["debug"]:
+            import traceback
+
+            traceback.print_exc()
+        else:
+            sys.stderr.write(
+                f"internal error: {type(exc).__name__}: {exc} (this is a bug; run with --debug for the traceback)\n"
+            )
+        sys.exit(3)
+    sys.exit(rv if isinstance(rv, int) else 0)

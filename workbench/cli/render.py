@@ -1,0 +1,185 @@
+"""Rich rendering of results (the JSON-form dicts the library returns)."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+__all__ = ["progress", "design_tables", "fmt"]
+
+
+def fmt(x: Any, digits: int = 6) -> str:
+    """A number, a [re, im] pair, or a list of them, compactly."""
+    if x is None:
+        return "—"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, int | float):
+        return f"{x:.{digits}g}"
+    if isinstance(x, list) and x and all(_is_pair(v) for v in x):
+        return cpx_list(x, digits)
+    if isinstance(x, list):
+        return "[" + ", ".join(fmt(v, digits) for v in x) + "]"
+    return str(x)
+
+
+def _is_pair(v: Any) -> bool:
+    return isinstance(v, list) and len(v) == 2 and all(isinstance(a, int | float) for a in v)
+
+
+def cpx(pair: list, digits: int = 6) -> str:
+    re, im = pair
+    if not im:
+        return f"{re:.{digits}g}"
+    return f"{re:.{digits}g}{'+' if im >= 0 else '−'}{abs(im):.{digits}g}j"
+
+
+def cpx_list(pairs: list, digits: int = 6) -> str:
+    return ", ".join(cpx(p, digits) for p in pairs) if pairs else "none"
+
+
+def poly(c: list, digits: int = 6) -> str:
+    """Coefficients (descending) as a polynomial in s."""
+    n = len(c) - 1
+    terms = []
+    for k, a in enumerate(c):
+        if a == 0:
+            continue
+        p = n - k
+        coef = "" if a == 1 and p > 0 else "-" if a == -1 and p > 0 else f"{a:.{digits}g} "
+        s = f"{a:.{digits}g}" if p == 0 else coef + ("s" if p == 1 else f"s^{p}")
+        terms.append(s)
+    return " + ".join(terms).replace("+ -", "− ") if terms else "0"
+
+
+@contextlib.contextmanager
+def progress(console: Console, enabled: bool = True) -> Iterator[Any]:
+    """A rich progress bar for long steps; a no-op when not on a terminal."""
+    if not enabled or not console.is_terminal:
+        yield None
+        return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(), console=console, transient=True) as p:
+        tasks: dict[str, Any] = {}
+
+        def update(stage: str, fraction: float) -> None:
+            if stage not in tasks:
+                tasks[stage] = p.add_task(stage, total=1.0)
+            p.update(tasks[stage], completed=fraction)
+
+        yield update
+
+
+def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:
+    t = Table(title=title, title_justify="left", show_header=True, header_style="bold")
+    t.add_column("quantity")
+    t.add_column("value")
+    t.add_column("eq.", style="dim")
+    for r in rows:
+        t.add_row(*r)
+    return t
+
+
+def design_tables(console: Console, d: dict) -> None:
+    """Print the design result as tables, the paper's values beside the computed ones."""
+    meta = d["design"]
+    console.print(f"[bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]", markup=True)
+    p = d["plant"]
+    rows = [
+        ("natural frequencies (rad/s)", fmt(p["natural_frequencies"]), "(1), (6)"),
+        ("tip zeros", cpx_list(p["tip_zeros"]), "(6)"),
+        ("minimum phase", fmt(p["minimum_phase"]), "Sec. 4"),
+    ]
+    for g in p["transfer_functions"]:
+        rows.append((f"θ{g['mass']}/θm", f"({poly(g['num'])}) / ({poly(g['den'])})", "(6)"))
+    console.print(_kv("Plant: lumped-mass beam (1), (14)", rows))
+
+    o = d["outer"]
+    rows = [
+        ("Λ", fmt(o["gain"], 4), "(13), (34)"),
+        ("closed-loop poles", cpx_list(o["closed_loop_poles"], 5), "(34)"),
+        ("Riccati residual", fmt(o["riccati_residual"], 3), "(13)"),
+    ]
+    if "pd" in o:
+        pd = o["pd"]
+        rows.append(("G_c(z)", f"{pd['gain']:.6g}·(1 − {pd['zero']:.4g} z⁻¹)/(1 − {pd['pole']:.4g} z⁻¹)", "(27)"))
+        rows.append(("  from", pd["description"], "(27)"))
+    console.print(_kv("Outer loop", rows))
+
+    f = d["feedforward"]
+    rows = [
+        ("NMP zeros b_j", fmt(f["nmp_zeros"]) if f["nmp_zeros"] else "none (minimum phase)", "(11)"),
+        ("α0, α1, α2", fmt(f["alpha"]), "(11), NOTES"),
+        ("g_n·ĝ_n", f"({poly(f['filter']['num'])}) / ({poly(f['filter']['den'])})", "(12)"),
+        ("1 − g_n·ĝ_n, s⁰..s² coeff. (rel.)", fmt(f["low_order_residual"], 2), "triple zero"),
+        ("cost J at the optimum (P_p = 2/s³)", fmt(f["cost"], 4), "(10)"),
+    ]
+    console.print(_kv("Feedforward (11)/(12)", rows))
+
+    if "inner" in d:
+        _inner_tables(console, d["inner"])
+
+    if d["paper"]:
+        t = Table(title="Paper vs computed", title_justify="left", header_style="bold")
+        for c in ("quantity", "eq.", "paper", "computed", "rel. diff"):
+            t.add_column(c, overflow="fold")
+        notes = []
+        for r in d["paper"]:
+            rel = r.get("rel_diff")
+            rel_s = "—" if rel is None else f"{rel:.1e}"
+            note = r.get("note") or r.get("error", "")
+            if note:
+                notes.append(note)
+                rel_s += f" [{len(notes)}]"
+            style = "" if rel is not None and rel < 1e-3 else "yellow"
+            t.add_row(r["key"], r["where"], fmt(r["paper"], 6), fmt(r["computed"], 6), rel_s, style=style)
+        console.print(t)
+        for i, note in enumerate(notes, 1):
+            console.print(f"  [{i}] {note}", markup=False)
+    for w in d.get("warnings", []):
+        console.print(f"[yellow]warning:[/yellow] {w}")
+
+
+def _inner_tables(console: Console, inner: dict) -> None:
+    t = Table(title=f"Inner motor loop (Fig. 3), step of {inner['step']:g} rad", title_justify="left", header_style="bold")
+    for c in ("controller", "A(z)", "B(z)", "poles |z|max", "settling (s)", "overshoot", "peak i (A)", "limit hit"):
+        t.add_column(c)
+
+    def row(label: str, r: dict) -> None:
+        t.add_row(
+            label,
+            f"{r['A'][0]:.5g} {r['A'][1]:+.5g} z⁻¹",
+            f"{r['B'][0]:.5g} {r['B'][1]:+.5g} z⁻¹",
+            f"{r['max_pole_radius']:.4f}",
+            fmt(r["settling_time"], 4),
+            f"{100 * r['overshoot']:.2f} %",
+            fmt(r["peak_current"], 4),
+            fmt(r["current_limit_hit"]),
+        )
+        if r.get("friction"):
+            fr = r["friction"]
+            t.add_row(
+                "  + Coulomb, uncompensated",
+                "",
+                "",
+                "",
+                fmt(fr["settling_time"], 4),
+                f"{100 * fr['overshoot']:.2f} %",
+                fmt(fr["peak_current"], 4),
+                fmt(fr["current_limit_hit"]),
+            )
+
+    row("paper (Sec. 6.1.1)", inner)
+    if "optimised" in inner:
+        row("optimised", inner["optimised"])
+    console.print(t)
+    if "floor_settling_time" in inner:
+        console.print(
+            f"fastest settling any current sequence within ±{inner['current_limit']:g} A can reach "
+            f"(delay {inner['delay']} sample(s), no overshoot): {inner['floor_settling_time']:.4g} s"
+        )

@@ -1,0 +1,132 @@
+"""The outer-loop LQR (13) on the state model (14) → Λ = (Λ_1 Λ_2).
+
+A continuous-time design with the motor angle as the input (see NOTES.md):
+python-control's ``lqr`` with Q = R1, R = R2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import DesignError
+from workbench.plants.beam import BeamModel
+from workbench.spec.reader import readonly
+
+__all__ = ["LQRResult", "outer_lqr", "riccati_residual", "check_stabilisable"]
+
+
+@dataclass(frozen=True, eq=False)
+class LQRResult:
+    """Result of (13).
+
+    Attributes
+    ----------
+    gain
+        Λ, 2n numbers: θ_mr = −Λ·x (Λ_1 on positions, Λ_2 on velocities).
+    closed_loop_poles
+        Eigenvalues of A − B·Λ, sorted by real then imaginary part.
+    riccati
+        The stabilising solution X of AᵀX + XA − XBR2⁻¹BᵀX + R1 = 0.
+    riccati_residual
+        ‖AᵀX + XA − XBR2⁻¹BᵀX + R1‖_F / ‖X‖_F.
+    R1, R2
+        The weights used.
+    """
+
+    gain: np.ndarray
+    closed_loop_poles: np.ndarray
+    riccati: np.ndarray
+    riccati_residual: float
+    R1: np.ndarray
+    R2: float
+
+    def feedback(self, model: BeamModel):
+        """The closed loop ẋ = (A − BΛ)x + Bv as a python-control ``StateSpace``."""
+        import control as ct
+
+        return ct.ss(model.A - model.B @ self.gain[None, :], model.B, np.eye(len(self.gain)), 0)
+
+
+def _sort_poles(p: np.ndarray) -> np.ndarray:
+    p = np.asarray(p, dtype=complex)
+    return p[np.lexsort((np.round(p.imag, 9), np.round(p.real, 9)))]
+
+
+def riccati_residual(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: float, X: np.ndarray) -> float:
+    """Relative residual of the continuous algebraic Riccati equation."""
+    res = A.T @ X + X @ A - X @ B @ B.T @ X / R + Q
+    return float(np.linalg.norm(res) / max(np.linalg.norm(X), 1e-300))
+
+
+def check_stabilisable(A: np.ndarray, B: np.ndarray, Q: np.ndarray, file: str | None = None) -> None:
+    """PBH tests: (A, B) stabilisable and (Q^½, A) detectable, else :class:`DesignError`."""
+    n = A.shape[0]
+    eig = np.linalg.eigvals(A)
+    scale = max(1.0, float(np.max(np.abs(eig))))
+    w, V = np.linalg.eigh(Q)
+    Qh = (V * np.sqrt(np.clip(w, 0, None))) @ V.T
+    for lam in eig:
+        if lam.real < -1e-9 * scale:
+            continue
+        M = np.hstack([A - lam * np.eye(n), B])
+        if np.linalg.matrix_rank(M, tol=1e-9 * max(1.0, np.linalg.norm(M))) < n:
+            raise DesignError(
+                f"the pair (A, B) of (14) is not stabilisable: the mode at {lam.real:.6g}{lam.imag:+.6g}j cannot be moved by θ_m",
+                file=file,
+                key="arm.input",
+                expected="an input EI·B that reaches every mode",
+            )
+        M = np.vstack([A - lam * np.eye(n), Qh])
+        if np.linalg.matrix_rank(M, tol=1e-9 * max(1.0, np.linalg.norm(M))) < n:
+            raise DesignError(
+                f"R1 does not see the mode at {lam.real:.6g}{lam.imag:+.6g}j, so (13) has no stabilising solution",
+                file=file,
+                key="outer.R1",
+                expected="R1 weighting every mode of (14), e.g. a positive weight on the tip position",
+            )
+
+
+def outer_lqr(model: BeamModel, R1: np.ndarray, R2: float, file: str | None = None) -> LQRResult:
+    """Solve the LQR (13) for the beam (14).
+
+    Parameters
+    ----------
+    model
+        The beam model.
+    R1
+        State weight, 2n×2n, positive semi-definite.
+    R2
+        Weight on the motor-angle input, > 0.
+
+    Returns
+    -------
+    LQRResult
+
+    Notes
+    -----
+    Minimises ∫ (xᵀR1x + R2·θ_mr²) dt subject to (14); the gain is
+    Λ = R2⁻¹BᵀX with X the stabilising solution of the Riccati equation.
+    """
+    import control as ct
+
+    A, B = np.asarray(model.A), np.asarray(model.B)
+    check_stabilisable(A, B, np.asarray(R1), file)
+    try:
+        K, X, E = ct.lqr(A, B, np.asarray(R1), np.array([[R2]]))
+    except Exception as exc:  # slycot/scipy raise various types for ill-posed problems
+        raise DesignError(f"the Riccati equation of (13) has no stabilising solution: {exc}", file=file, key="outer.R1") from None
+    K = np.asarray(K, dtype=float).ravel()
+    X = np.asarray(X, dtype=float)
+    poles = _sort_poles(np.linalg.eigvals(A - B @ K[None, :]))
+    if not np.all(poles.real < 0):
+        raise DesignError("the LQR closed loop is not stable", file=file, key="outer.R1")
+    return LQRResult(
+        gain=readonly(K),
+        closed_loop_poles=poles,
+        riccati=readonly(X),
+        riccati_residual=riccati_residual(A, B, np.asarray(R1), R2, X),
+        R1=R1,
+        R2=R2,
+    )

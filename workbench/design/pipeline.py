@@ -1,0 +1,137 @@
+"""``design(spec)``: the whole design of one arm, as one immutable result."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from workbench.design.feedforward import Feedforward, optimal_feedforward
+from workbench.design.lqr import LQRResult, outer_lqr
+from workbench.plants.beam import BeamModel, beam_model
+from workbench.spec.schema import DesignSpec
+
+__all__ = ["DesignResult", "design", "CONDITION_BOUND", "RIGID_TOLERANCE"]
+
+#: Condition numbers past this are warned about: a relative perturbation of the
+#: data of 1e-16 (double precision) can then move results by more than 1e-8.
+CONDITION_BOUND = 1e8
+#: Rows of [EI·𝒜 | EI·ℬ] should sum to zero (a rigid rotation strains nothing).
+RIGID_TOLERANCE = 1e-4
+
+
+@dataclass(frozen=True, eq=False)
+class DesignResult:
+    """Everything ``workbench design`` computes for a design file.
+
+    Attributes
+    ----------
+    spec
+        The validated design file.
+    plant
+        The beam model (1), (6), (14).
+    outer
+        The LQR (13) → Λ (34).
+    feedforward
+        The optimal filter (11)/(12) and its split (21)/(22).
+    inner
+        The inner motor loop analysis (Sec. 3), when ``[inner]`` is given.
+    pd
+        The minimum-phase scheme (7), (8), (27), when ``[outer.pd]`` is given.
+    warnings
+        Numerical-honesty warnings (ill-conditioning, a non-rigid model).
+    """
+
+    spec: DesignSpec
+    plant: BeamModel
+    outer: LQRResult
+    feedforward: Feedforward
+    inner: object | None = None
+    pd: object | None = None
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    # python-control views, for a notebook
+    @property
+    def plant_ss(self):
+        """The beam (14) as a python-control ``StateSpace`` (outputs Θ)."""
+        return self.plant.ss()
+
+    @property
+    def tip_tf(self):
+        """g_n(s) (6) as a python-control ``TransferFunction``."""
+        return self.plant.tf()
+
+    @property
+    def closed_loop(self):
+        """The LQR closed loop ẋ = (A − BΛ)x + Bv as a python-control ``StateSpace``."""
+        return self.outer.feedback(self.plant)
+
+    @property
+    def filter_tf(self):
+        """g_n·ĝ_n (12) as a python-control ``TransferFunction``."""
+        return self.feedforward.filter.tf()
+
+
+def _warnings(spec: DesignSpec, plant: BeamModel, outer: LQRResult) -> tuple[str, ...]:
+    out = []
+    if plant.stiffness_condition > CONDITION_BOUND:
+        out.append(
+            f"arm.stiffness is ill-conditioned (condition number {plant.stiffness_condition:.3g} > {CONDITION_BOUND:.0e}): "
+            "zeros and gains may carry large round-off"
+        )
+    spread = float(np.max(spec.arm.masses) / np.min(spec.arm.masses))
+    if spread > CONDITION_BOUND:
+        out.append(f"arm.masses span {spread:.3g}:1 (> {CONDITION_BOUND:.0e}): the model is numerically stiff")
+    if plant.rigid_residual > RIGID_TOLERANCE:
+        out.append(
+            f"rows of [EI·A | EI·B] do not sum to zero (relative residual {plant.rigid_residual:.3g}): "
+            f"a rigid rotation would strain the beam; tip DC gain {plant.tip.dc_gain:.6g} instead of 1"
+        )
+    xcond = float(np.linalg.cond(outer.riccati))
+    if xcond > CONDITION_BOUND:
+        out.append(f"the Riccati solution of (13) is ill-conditioned (condition number {xcond:.3g} > {CONDITION_BOUND:.0e})")
+    if outer.riccati_residual > 1e-8:
+        out.append(f"the Riccati residual of (13) is {outer.riccati_residual:.3g} (> 1e-8): Λ is inaccurate")
+    return tuple(out)
+
+
+def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> DesignResult:
+    """Compute the models, gains, filters and controllers of a design.
+
+    Parameters
+    ----------
+    spec
+        A validated design (:func:`workbench.load_design`).
+    optimise
+        Run the inner-loop optimisation (Sec. 6.1.1); default: as the file says
+        (``[inner] optimise``).
+    progress
+        Optional callable ``progress(stage: str, fraction: float)`` for long steps.
+
+    Returns
+    -------
+    DesignResult
+    """
+    plant = beam_model(spec.arm)
+    outer = outer_lqr(plant, spec.outer.R1, spec.outer.R2, file=spec.path)
+    ff = optimal_feedforward(plant, file=spec.path)
+    inner = None
+    pd = None
+    if spec.inner is not None:
+        from workbench.design.inner import inner_loop_design
+
+        do_opt = spec.inner.optimise if optimise is None else optimise
+        inner = inner_loop_design(spec, optimise=do_opt, progress=progress)
+    if spec.outer.pd is not None:
+        from workbench.design.minphase import minimum_phase_design
+
+        pd = minimum_phase_design(spec, plant)
+    return DesignResult(
+        spec=spec,
+        plant=plant,
+        outer=outer,
+        feedforward=ff,
+        inner=inner,
+        pd=pd,
+        warnings=_warnings(spec, plant, outer),
+    )

@@ -1,0 +1,71 @@
+"""Small polynomial helpers (coefficients in descending powers, numpy's convention)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+__all__ = ["in_s_squared", "from_roots", "trim", "taylor_ratio", "polyval", "chop", "polymul"]
+
+
+def in_s_squared(c_lambda: np.ndarray) -> np.ndarray:
+    """Coefficients of p(s²) from those of p(λ): [a, b, c] → a s⁴ + b s² + c."""
+    c = np.asarray(c_lambda)
+    out = np.zeros(2 * len(c) - 1, dtype=c.dtype)
+    out[::2] = c
+    return out
+
+
+def from_roots(roots: Iterable[complex]) -> np.ndarray:
+    """Monic polynomial with the given roots, real when they come in conjugate pairs."""
+    r = list(roots)
+    p = np.poly(r) if r else np.array([1.0])
+    return np.real_if_close(p, tol=1e6).real if np.iscomplexobj(p) else p
+
+
+def trim(p: np.ndarray, rel: float = 1e-13) -> np.ndarray:
+    """Drop leading coefficients negligible against the largest one."""
+    p = np.asarray(p, dtype=float)
+    scale = np.max(np.abs(p)) if p.size else 0.0
+    k = 0
+    while k < len(p) - 1 and abs(p[k]) <= rel * scale:
+        k += 1
+    return p[k:]
+
+
+def taylor_ratio(zeros: Iterable[complex], order: int) -> np.ndarray:
+    """Taylor coefficients r_0..r_order at s = 0 of Π_j (s + b_j)/(s − b_j).
+
+    Each factor is −(1 + s/b)/(1 − s/b) = −(1 + 2s/b + 2s²/b² + …); the product is
+    truncated at ``order``. Real for a conjugate-closed set of b_j.
+    """
+    series = np.zeros(order + 1, dtype=complex)
+    series[0] = 1.0
+    for b in zeros:
+        f = np.zeros(order + 1, dtype=complex)
+        f[0] = -1.0
+        for k in range(1, order + 1):
+            f[k] = -2.0 / b**k
+        series = np.convolve(series, f)[: order + 1]
+    return series.real
+
+
+def polyval(p: np.ndarray, s: complex) -> complex:
+    return complex(np.polyval(p, s))
+
+
+def chop(p: np.ndarray, rel: float = 1e-12) -> np.ndarray:
+    """Set coefficients below ``rel`` times the largest to exactly 0 (cancellation round-off)."""
+    p = np.array(p, dtype=float)
+    scale = np.max(np.abs(p)) if p.size else 0.0
+    p[np.abs(p) <= rel * scale] = 0.0
+    return p
+
+
+def polymul(*ps: np.ndarray) -> np.ndarray:
+    """Product of polynomials, with cancellation round-off chopped."""
+    out = np.array([1.0])
+    for p in ps:
+        out = np.polymul(out, p)
+    return chop(out)

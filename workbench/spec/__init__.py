@@ -1,0 +1,27 @@
+"""Design files → typed, immutable specifications."""
+
+from workbench.spec.load import KINDS, load_design, parse_design
+from workbench.spec.schema import (
+    ArmSpec,
+    DesignSpec,
+    InnerSpec,
+    Meta,
+    MotorSpec,
+    OuterSpec,
+    PaperValue,
+    PDSpec,
+)
+
+__all__ = [
+    "KINDS",
+    "load_design",
+    "parse_design",
+    "ArmSpec",
+    "DesignSpec",
+    "InnerSpec",
+    "Meta",
+    "MotorSpec",
+    "OuterSpec",
+    "PaperValue",
+    "PDSpec",
+]

@@ -1,0 +1,211 @@
+"""Design file (TOML) → validated :class:`DesignSpec`."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from workbench.errors import DesignError, DesignFileError
+from workbench.spec.reader import Table, readonly
+from workbench.spec.schema import (
+    ArmSpec,
+    DesignSpec,
+    InnerSpec,
+    Meta,
+    MotorSpec,
+    OuterSpec,
+    PaperValue,
+    PDSpec,
+)
+
+__all__ = ["load_design", "parse_design", "KINDS"]
+
+KINDS = ("flexible-arm",)
+NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
+TOP_LEVEL = ("design", "arm", "outer", "motor", "inner", "paper")
+
+
+def load_design(path: str | Path) -> DesignSpec:
+    """Read and validate a design file.
+
+    Parameters
+    ----------
+    path
+        A TOML design file (see README, "Design files").
+
+    Returns
+    -------
+    DesignSpec
+        The frozen, validated design.
+
+    Raises
+    ------
+    DesignFileError
+        The file cannot be read, is not TOML, or does not fit the schema.
+    DesignError
+        The arm it describes is physically impossible (e.g. no restoring force).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DesignFileError("no such file", file=str(path)) from None
+    except IsADirectoryError:
+        raise DesignFileError("is a directory", file=str(path), expected="a .toml design file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DesignFileError(f"cannot be read: {exc}", file=str(path)) from None
+    return parse_design(text, str(path))
+
+
+def parse_design(text: str, file: str = "<string>") -> DesignSpec:
+    """Validate the text of a design file (see :func:`load_design`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        # tomllib's message ends with "(at line L, column C)".
+        raise DesignFileError(f"not valid TOML: {exc}", file=file) from None
+    root = Table(data, "", file)
+    meta = _meta(root.table("design"))
+    arm = _arm(root.table("arm"))
+    outer = _outer(root.table("outer"), arm.n)
+    motor_t = root.table("motor", required=False)
+    motor = _motor(motor_t) if motor_t is not None else None
+    inner_t = root.table("inner", required=False)
+    inner = _inner(inner_t) if inner_t is not None else None
+    if inner is not None and motor is None:
+        raise DesignFileError("is missing", file=file, key="motor", expected="a [motor] table when [inner] is given")
+    if inner is not None and not _is_multiple(outer.period, inner.period):
+        raise DesignFileError(
+            f"{outer.period:g} s is not a whole multiple of inner.period = {inner.period:g} s",
+            file=file,
+            key="outer.period",
+            expected="outer.period = k * inner.period for a whole k",
+        )
+    paper = tuple(_paper(t) for t in root.tables("paper"))
+    root.finish()
+    return DesignSpec(path=file, meta=meta, arm=arm, outer=outer, motor=motor, inner=inner, paper=paper)
+
+
+def _is_multiple(big: float, small: float) -> bool:
+    k = round(big / small)
+    return k >= 1 and abs(big - k * small) <= 1e-9 * big
+
+
+def _meta(t: Table) -> Meta:
+    name = t.string("name")
+    if not NAME_RE.match(name):
+        raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and single '-', e.g. 'feliu-two-mass'")
+    meta = Meta(
+        name=name,
+        title=t.string("title"),
+        kind=t.string("kind", choices=KINDS),
+        source=t.string("source", default=""),
+        units=t.string("units", default=""),
+    )
+    t.finish()
+    return meta
+
+
+def _arm(t: Table) -> ArmSpec:
+    masses = t.vector("masses", positive=True)
+    n = len(masses)
+    stiffness = t.matrix("stiffness", shape=(n, n))
+    inp = t.vector("input", length=n)
+    coupling = t.vector("coupling", length=n + 1, required=False)
+    t.finish()
+    _check_restoring(t, masses, stiffness)
+    if not np.any(inp):
+        raise DesignError("is all zeros: the motor does not move the beam", file=t.file, key="arm.input", expected="a non-zero EI·B")
+    return ArmSpec(masses=masses, stiffness=stiffness, input=inp, coupling=coupling)
+
+
+def _check_restoring(t: Table, masses: np.ndarray, stiffness: np.ndarray) -> None:
+    """ℳ⁻¹·EI·𝒜 must have real negative eigenvalues: every mode has a restoring force."""
+    w = np.linalg.eigvals(stiffness / masses[:, None])
+    scale = max(np.max(np.abs(w)), np.finfo(float).tiny)
+    bad = [x for x in w if x.real > -1e-9 * scale or abs(x.imag) > 1e-6 * scale]
+    if bad:
+        x = bad[0]
+        raise DesignError(
+            f"has no restoring force for every mode (eigenvalue {x.real:.6g}{x.imag:+.3g}j of M⁻¹·EI·A)",
+            file=t.file,
+            key="arm.stiffness",
+            expected="M⁻¹·EI·A with real negative eigenvalues (a stiff beam, (1))",
+        )
+
+
+def _outer(t: Table, n: int) -> OuterSpec:
+    period = t.number("period", positive=True)
+    raw = t.raw("R1", required=True)
+    if isinstance(raw, list) and raw and all(isinstance(r, list) for r in raw):
+        R1 = t.matrix("R1", shape=(2 * n, 2 * n))
+        if not np.allclose(R1, R1.T, rtol=1e-12, atol=0):
+            raise t.error("R1", "is not symmetric", "a symmetric positive semi-definite 2n×2n matrix")
+    else:
+        R1 = readonly(np.diag(t.vector("R1", length=2 * n, nonnegative=True)))
+    if np.min(np.linalg.eigvalsh(R1)) < -1e-12 * max(1.0, np.max(np.abs(R1))):
+        raise t.error("R1", "is not positive semi-definite", "R1 ⪰ 0")
+    R2 = t.number("R2", positive=True)
+    pd_t = t.table("pd", required=False)
+    pd = None
+    if pd_t is not None:
+        pd = PDSpec(
+            kp=pd_t.number("kp", positive=True),
+            kd=pd_t.number("kd", positive=True),
+            filter_pole=pd_t.number("filter_pole", positive=True),
+        )
+        pd_t.finish()
+    t.finish()
+    return OuterSpec(period=period, R1=R1, R2=R2, pd=pd)
+
+
+def _motor(t: Table) -> MotorSpec:
+    m = MotorSpec(
+        inertia=t.number("inertia", positive=True),
+        viscous=t.number("viscous", nonnegative=True),
+        torque_constant=t.number("torque_constant", positive=True),
+        coulomb=t.number("coulomb", nonnegative=True),
+        current_limit=t.number("current_limit", positive=True),
+    )
+    t.finish()
+    return m
+
+
+def _coeffs(t: Table, name: str) -> tuple[float, float]:
+    v = t.vector(name, length=2)
+    return (float(v[0]), float(v[1]))
+
+
+def _inner(t: Table) -> InnerSpec:
+    period = t.number("period", positive=True)
+    spec = InnerSpec(
+        period=period,
+        delay=t.integer("delay", default=1, minimum=0, expected="a whole number of samples of inner.period: 0, 1, 2, …"),
+        A=_coeffs(t, "A"),
+        B=_coeffs(t, "B"),
+        step=t.number("step", positive=True),
+        optimise=t.boolean("optimise", default=False),
+        max_overshoot=t.number("max_overshoot", default=0.0, nonnegative=True),
+        settle_band=t.number("settle_band", default=0.01, positive=True),
+    )
+    if spec.settle_band >= 1:
+        raise t.error("settle_band", f"{spec.settle_band:g} is not a fraction", "a fraction below 1, e.g. 0.01 for 1 %")
+    t.finish()
+    return spec
+
+
+def _paper(t: Table) -> PaperValue:
+    key = t.string("key")
+    raw = t.raw("value", required=True)
+    if isinstance(raw, list) and raw and isinstance(raw[0], list):
+        value = t.matrix("value")
+    elif isinstance(raw, list):
+        value = t.vector("value")
+    else:
+        value = readonly(np.array([t.number("value")]))
+    pv = PaperValue(key=key, value=value, where=t.string("where"), note=t.string("note", default=""))
+    t.finish()
+    return pv

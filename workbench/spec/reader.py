@@ -1,0 +1,238 @@
+"""Typed, validated access to one TOML table.
+
+A :class:`Table` wraps a parsed TOML table with its dotted path and hands out
+values of a declared type and shape, raising :class:`DesignFileError` with the
+file, the key, what is wrong and what was expected. ``finish()`` rejects keys
+that were never read and suggests the nearest valid one for a typo.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from workbench.errors import DesignFileError
+
+__all__ = ["Table", "HUGE", "readonly"]
+
+#: Magnitudes past this are rejected as input: no physical parameter of an arm in
+#: any unit system comes near it, and squaring it inside a Riccati solve overflows.
+HUGE = 1e12
+
+
+def readonly(a: np.ndarray) -> np.ndarray:
+    """Return ``a`` as a float array that cannot be written to (specs are immutable)."""
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def _type_name(v: Any) -> str:
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, int | float):
+        return "a number"
+    if isinstance(v, str):
+        return "a string"
+    if isinstance(v, list):
+        return "a list"
+    if isinstance(v, dict):
+        return "a table"
+    return type(v).__name__
+
+
+class Table:
+    """One table of a design file, read key by key.
+
+    Parameters
+    ----------
+    data
+        The parsed TOML table.
+    path
+        Its dotted path in the file (``"arm"``, ``"scenario[2]"``).
+    file
+        The file's path, for messages.
+    """
+
+    def __init__(self, data: dict[str, Any], path: str, file: str) -> None:
+        if not isinstance(data, dict):
+            raise DesignFileError(f"is {_type_name(data)}", file=file, key=path, expected="a table")
+        self.data = data
+        self.path = path
+        self.file = file
+        self._read: set[str] = set()
+
+    # -- plumbing ---------------------------------------------------------------
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def error(self, name: str, message: str, expected: str | None = None) -> DesignFileError:
+        return DesignFileError(message, file=self.file, key=self.key(name), expected=expected)
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def _get(self, name: str, required: bool) -> Any:
+        self._read.add(name)
+        if name not in self.data:
+            if required:
+                raise self.error(name, "is missing")
+            return None
+        return self.data[name]
+
+    def finish(self, also_allowed: Iterable[str] = ()) -> None:
+        """Reject every key that was not read, suggesting the nearest valid key."""
+        valid = sorted(self._read | set(also_allowed))
+        for k in self.data:
+            if k not in self._read and k not in also_allowed:
+                near = difflib.get_close_matches(k, valid, n=1, cutoff=0.6)
+                hint = f"did you mean '{near[0]}'?" if near else f"one of: {', '.join(valid)}"
+                raise self.error(k, "unknown key", hint)
+
+    # -- scalars ----------------------------------------------------------------
+    def _check_number(self, name: str, v: Any, where: str = "") -> float:
+        label = name + where
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.error(label, f"is {_type_name(v)}", "a number")
+        x = float(v)
+        if not math.isfinite(x):
+            raise self.error(label, f"is {v}", "a finite number")
+        if abs(x) > HUGE:
+            raise self.error(label, f"{v:g} is absurdly large", f"a magnitude below {HUGE:g}")
+        return x
+
+    def _check_sign(self, name: str, x: float, positive: bool, nonnegative: bool) -> None:
+        if positive and not x > 0:
+            raise self.error(name, f"{x:g} is not positive", "a value > 0")
+        if nonnegative and x < 0:
+            raise self.error(name, f"{x:g} is negative", "a value >= 0")
+
+    def number(
+        self,
+        name: str,
+        *,
+        default: float | None = None,
+        required: bool = True,
+        positive: bool = False,
+        nonnegative: bool = False,
+    ) -> float | None:
+        v = self._get(name, required and default is None)
+        if v is None:
+            return default
+        x = self._check_number(name, v)
+        self._check_sign(name, x, positive, nonnegative)
+        return x
+
+    def integer(
+        self,
+        name: str,
+        *,
+        default: int | None = None,
+        minimum: int | None = None,
+        expected: str = "a whole number",
+    ) -> int | None:
+        v = self._get(name, default is None)
+        if v is None:
+            return default
+        if isinstance(v, bool) or not isinstance(v, int):
+            if isinstance(v, float) and v.is_integer():
+                v = int(v)
+            else:
+                raise self.error(name, f"{v!r} is not a whole number", expected)
+        if minimum is not None and v < minimum:
+            raise self.error(name, f"{v} is below {minimum}", expected)
+        return int(v)
+
+    def string(
+        self,
+        name: str,
+        *,
+        default: str | None = None,
+        choices: Sequence[str] | None = None,
+        required: bool = True,
+    ) -> str | None:
+        v = self._get(name, required and default is None)
+        if v is None:
+            return default
+        if not isinstance(v, str):
+            raise self.error(name, f"is {_type_name(v)}", "a string")
+        if choices is not None and v not in choices:
+            near = difflib.get_close_matches(v, list(choices), n=1)
+            hint = f"did you mean '{near[0]}'?" if near else "one of " + ", ".join(map(repr, choices))
+            raise self.error(name, f"'{v}' is not a valid choice", hint)
+        return v
+
+    def boolean(self, name: str, *, default: bool) -> bool:
+        v = self._get(name, False)
+        if v is None:
+            return default
+        if not isinstance(v, bool):
+            raise self.error(name, f"is {_type_name(v)}", "true or false")
+        return v
+
+    # -- arrays -----------------------------------------------------------------
+    def vector(
+        self,
+        name: str,
+        *,
+        length: int | None = None,
+        positive: bool = False,
+        nonnegative: bool = False,
+        required: bool = True,
+        min_length: int = 1,
+    ) -> np.ndarray | None:
+        v = self._get(name, required)
+        if v is None:
+            return None
+        if not isinstance(v, list):
+            raise self.error(name, f"is {_type_name(v)}", "a list of numbers")
+        if length is not None and len(v) != length:
+            raise self.error(name, f"has {len(v)} entries", f"{length}")
+        if len(v) < min_length:
+            raise self.error(name, f"has {len(v)} entries", f"at least {min_length}")
+        out = []
+        for i, item in enumerate(v):
+            x = self._check_number(name, item, f"[{i}]")
+            self._check_sign(f"{name}[{i}]", x, positive, nonnegative)
+            out.append(x)
+        return readonly(np.array(out))
+
+    def matrix(self, name: str, *, shape: tuple[int, int] | None = None, required: bool = True) -> np.ndarray | None:
+        v = self._get(name, required)
+        if v is None:
+            return None
+        if not isinstance(v, list) or not v or not all(isinstance(r, list) for r in v):
+            raise self.error(name, f"is {_type_name(v)}", "a matrix: a list of rows, each a list of numbers")
+        cols = len(v[0])
+        for i, row in enumerate(v):
+            if len(row) != cols:
+                raise self.error(f"{name}[{i}]", f"has {len(row)} entries while row 0 has {cols}", "rows of equal length")
+        rows = [[self._check_number(name, x, f"[{i}][{j}]") for j, x in enumerate(r)] for i, r in enumerate(v)]
+        a = np.array(rows, dtype=float)
+        if shape is not None and a.shape != shape:
+            raise self.error(name, f"is {a.shape[0]}x{a.shape[1]}", f"{shape[0]}x{shape[1]}")
+        return readonly(a)
+
+    def raw(self, name: str, *, required: bool = False) -> Any:
+        return self._get(name, required)
+
+    def table(self, name: str, *, required: bool = True) -> Table | None:
+        v = self._get(name, required)
+        if v is None:
+            return None
+        if not isinstance(v, dict):
+            raise self.error(name, f"is {_type_name(v)}", "a table")
+        return Table(v, self.key(name), self.file)
+
+    def tables(self, name: str) -> list[Table]:
+        """An array of tables (``[[scenario]]``); empty when absent."""
+        v = self._get(name, False)
+        if v is None:
+            return []
+        if not isinstance(v, list) or not all(isinstance(t, dict) for t in v):
+            raise self.error(name, f"is {_type_name(v)}", f"an array of tables ([[{name}]])")
+        return [Table(t, f"{self.key(name)}[{i}]", self.file) for i, t in enumerate(v)]

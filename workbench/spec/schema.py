@@ -1,0 +1,140 @@
+"""The typed, immutable objects a design file loads into.
+
+Arrays are read-only numpy arrays; every dataclass is frozen. Units are those
+the design file declares in ``[design] units`` (the workbench never converts):
+the beam submodel (1) only needs masses and ``EI·A``, ``EI·B`` in one mass unit,
+the motor submodel (2) only torques in one torque unit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "Meta",
+    "ArmSpec",
+    "OuterSpec",
+    "PDSpec",
+    "MotorSpec",
+    "InnerSpec",
+    "PaperValue",
+    "DesignSpec",
+]
+
+
+@dataclass(frozen=True)
+class Meta:
+    """``[design]``: what the design is and where it comes from."""
+
+    name: str
+    title: str
+    kind: str
+    source: str
+    units: str
+
+
+@dataclass(frozen=True, eq=False)
+class ArmSpec:
+    """``[arm]``: the lumped-mass beam (1) and its coupling torque (3).
+
+    Attributes
+    ----------
+    masses
+        m_1..m_n, tip last (the diagonal of ℳ in (1)).
+    stiffness
+        EI·𝒜 of (1), n×n.
+    input
+        EI·ℬ of (1), n.
+    coupling
+        h_1..h_{n+1} of (3): C_t = ℋ·Θ + h_{n+1}·θ_m. ``None`` when not given.
+    """
+
+    masses: np.ndarray
+    stiffness: np.ndarray
+    input: np.ndarray
+    coupling: np.ndarray | None
+
+    @property
+    def n(self) -> int:
+        return len(self.masses)
+
+
+@dataclass(frozen=True)
+class PDSpec:
+    """``[outer.pd]``: the continuous P.D. of the minimum-phase scheme (Fig. 4, (27)).
+
+    G_c(s) = kp + kd·s, filtered by a first-order pole at ``filter_pole`` rad/s
+    (the Tustin map of a pure P.D. has its pole at z = -1; (27) has one at 0.74).
+    """
+
+    kp: float
+    kd: float
+    filter_pole: float
+
+
+@dataclass(frozen=True, eq=False)
+class OuterSpec:
+    """``[outer]``: the tip loop. LQR (13) on the state model (14)."""
+
+    period: float
+    R1: np.ndarray
+    R2: float
+    pd: PDSpec | None = None
+
+
+@dataclass(frozen=True)
+class MotorSpec:
+    """``[motor]``: the D.C. motor submodel (2), in the file's torque unit."""
+
+    inertia: float
+    viscous: float
+    torque_constant: float
+    coulomb: float
+    current_limit: float
+
+
+@dataclass(frozen=True)
+class InnerSpec:
+    """``[inner]``: the sampled motor-position loop of Fig. 3.
+
+    i(k) = z^-delay · A(z)·[θ_mr(k) − B(z)·θ_m(k)] + i_c(k), with
+    A(z) = A[0] + A[1]·z⁻¹ and B(z) = B[0] + B[1]·z⁻¹.
+    """
+
+    period: float
+    delay: int
+    A: tuple[float, float]
+    B: tuple[float, float]
+    step: float
+    optimise: bool
+    max_overshoot: float
+    settle_band: float
+
+
+@dataclass(frozen=True, eq=False)
+class PaperValue:
+    """``[[paper]]``: a number the paper prints, to be shown beside the computed one.
+
+    ``key`` is a dotted path into the design result (its JSON form), e.g.
+    ``outer.gain`` or ``plant.transfer_functions.1.gain``.
+    """
+
+    key: str
+    value: np.ndarray
+    where: str
+    note: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSpec:
+    """A whole design file, validated."""
+
+    path: str
+    meta: Meta
+    arm: ArmSpec
+    outer: OuterSpec
+    motor: MotorSpec | None = None
+    inner: InnerSpec | None = None
+    paper: tuple[PaperValue, ...] = field(default_factory=tuple)
