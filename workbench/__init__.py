@@ -21,15 +21,15 @@ __version__ = "0.1.0"
 __all__ = ["__version__", "load_design", "parse_design", "design", "design_to_dict", "WorkbenchError"]
 
 if TYPE_CHECKING:  # pragma: no cover
-    from workbench.design.pipeline import design
     from workbench.errors import WorkbenchError
     from workbench.report.jsonout import design_to_dict
     from workbench.spec.load import load_design, parse_design
+    from workbench.synthesis.pipeline import design
 
 _LAZY = {
     "load_design": ("workbench.spec.load", "load_design"),
     "parse_design": ("workbench.spec.load", "parse_design"),
-    "design": ("workbench.design.pipeline", "design"),
+    "design": ("workbench.synthesis.pipeline", "design"),
     "design_to_dict": ("workbench.report.jsonout", "design_to_dict"),
     "WorkbenchError": ("workbench.errors", "WorkbenchError"),
 }

@@ -55,17 +55,24 @@ def polyval(p: np.ndarray, s: complex) -> complex:
     return complex(np.polyval(p, s))
 
 
-def chop(p: np.ndarray, rel: float = 1e-12) -> np.ndarray:
-    """Set coefficients below ``rel`` times the largest to exactly 0 (cancellation round-off)."""
+def chop(p: np.ndarray, magnitude: np.ndarray, rel: float = 1e-12) -> np.ndarray:
+    """Set to exactly 0 the coefficients that are cancellation round-off.
+
+    ``magnitude`` holds, per coefficient, the sum of the absolute values of the
+    terms that were added to form it; a result below ``rel`` times that is noise.
+    (A threshold relative to the largest coefficient would wipe out genuine small
+    coefficients of polynomials spanning many decades.)
+    """
     p = np.array(p, dtype=float)
-    scale = np.max(np.abs(p)) if p.size else 0.0
-    p[np.abs(p) <= rel * scale] = 0.0
+    p[np.abs(p) <= rel * np.asarray(magnitude)] = 0.0
     return p
 
 
 def polymul(*ps: np.ndarray) -> np.ndarray:
     """Product of polynomials, with cancellation round-off chopped."""
     out = np.array([1.0])
+    mag = np.array([1.0])
     for p in ps:
         out = np.polymul(out, p)
-    return chop(out)
+        mag = np.polymul(mag, np.abs(p))
+    return chop(out, mag)

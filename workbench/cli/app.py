@@ -14,6 +14,7 @@ from typing import Annotated
 import typer
 
 from workbench import __version__
+from workbench.errors import OptionError
 
 app = typer.Typer(
     name="workbench",
@@ -30,7 +31,10 @@ app = typer.Typer(
 
 _state = {"debug": False}
 
-FileArg = Annotated[Path, typer.Argument(help="A design file (TOML), e.g. designs/feliu-two-mass.toml.", show_default=False)]
+FilesArg = Annotated[
+    list[Path] | None,
+    typer.Argument(help="Design files (TOML); none: every designs/*.toml.", show_default=False),
+]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout and nothing else there.")]
 OutOpt = Annotated[Path, typer.Option("--out", help="The reports folder: results go to OUT/<design name>/.")]
 
@@ -60,7 +64,7 @@ def _console(json_mode: bool):
 
 @app.command()
 def design(
-    file: FileArg,
+    files: FilesArg = None,
     json_out: JsonOpt = False,
     out: OutOpt = Path("reports"),
     optimise: Annotated[
@@ -70,33 +74,54 @@ def design(
 ) -> None:
     """Compute models, gains, filters and controllers; print them beside the paper's numbers.
 
-    Writes OUT/<name>/design.json (the same object --json prints).
+    Writes OUT/<name>/design.json (the same object --json prints). Every file is
+    validated before anything is computed or written.
 
     Example: workbench design designs/feliu-two-mass.toml --json
     """
     from workbench.cli import render
-    from workbench.design.pipeline import design as run_design
     from workbench.report.files import write_text_atomic
     from workbench.report.jsonout import design_to_dict, dumps
     from workbench.spec.load import load_design
+    from workbench.synthesis.pipeline import design as run_design
 
+    paths = _design_files(files)
+    if json_out and len(paths) != 1:
+        raise OptionError(f"--json takes exactly one design file (got {len(paths)})", key="--json")
     console = _console(json_out)
-    spec = load_design(file)
-    with render.progress(console, enabled=not json_out) as prog:
-        result = run_design(spec, optimise=optimise, progress=prog)
-    d = design_to_dict(result)
-    text = dumps(d)
-    write_text_atomic(Path(out) / spec.meta.name / "design.json", text)
-    if json_out:
-        sys.stdout.write(text)
-    else:
-        render.design_tables(console, d)
-        console.print(f"[dim]wrote {Path(out) / spec.meta.name / 'design.json'}[/dim]")
+    specs = [load_design(p) for p in paths]
+    for spec in specs:
+        with render.progress(console, enabled=not json_out) as prog:
+            result = run_design(spec, optimise=optimise, progress=prog)
+        d = design_to_dict(result)
+        text = dumps(d)
+        target = Path(out) / spec.meta.name / "design.json"
+        write_text_atomic(target, text)
+        if json_out:
+            sys.stdout.write(text)
+        else:
+            render.design_tables(console, d)
+            console.print(f"[dim]wrote {target}[/dim]")
+
+
+def _design_files(files: list[Path] | None) -> list[Path]:
+    """The files given, or every designs/*.toml below the working folder."""
+    if files:
+        return list(files)
+    found = sorted(Path("designs").glob("*.toml"))
+    if not found:
+        raise OptionError(
+            "no design file given and no designs/*.toml here", expected="a design file, e.g. designs/feliu-two-mass.toml"
+        )
+    return found
 
 
 def main() -> None:
     """Console-script entry point: one error path for every command."""
-    import click
+    try:  # typer ≥ 0.17 vendors click as typer._click; older typer uses click itself
+        from typer._click import exceptions as cexc
+    except ImportError:  # pragma: no cover
+        from click import exceptions as cexc
 
     from workbench.errors import WorkbenchError
 
@@ -105,14 +130,16 @@ def main() -> None:
     except WorkbenchError as exc:
         sys.stderr.write(f"error: {exc.line()}\n")
         sys.exit(exc.exit_code)
-    except click.exceptions.UsageError as exc:
+    except cexc.UsageError as exc:
+        if isinstance(exc, getattr(cexc, "NoArgsIsHelpError", ())):
+            sys.exit(2)  # the help was printed; no error line
         where = f"{exc.ctx.command_path}: " if exc.ctx is not None else ""
         sys.stderr.write(f"error: {where}{exc.format_message()}\n")
         sys.exit(2)
-    except (KeyboardInterrupt, click.exceptions.Abort):
+    except (KeyboardInterrupt, typer.Abort):
         sys.stderr.write("interrupted: nothing was written\n")
         sys.exit(130)
-    except click.exceptions.Exit as exc:
+    except typer.Exit as exc:
         sys.exit(exc.exit_code)
     except Exception as exc:  # an internal error: short message, traceback on request
         if _state["debug"]:
@@ -120,8 +147,6 @@ def main() -> None:
 
             traceback.print_exc()
         else:
-            sys.stderr.write(
-                f"internal error: {type(exc).__name__}: {exc} (this is a bug; run with --debug for the traceback)\n"
-            )
+            sys.stderr.write(f"internal error: {type(exc).__name__}: {exc} (this is a bug; run with --debug for the traceback)\n")
         sys.exit(3)
     sys.exit(rv if isinstance(rv, int) else 0)

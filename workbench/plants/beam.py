@@ -155,7 +155,7 @@ def _split_in_tip_mass(arm: ArmSpec, fn) -> tuple[np.ndarray, np.ndarray]:
     m2[-1] *= 2.0
     b = fn(m2)
     slope = (b - a) / m[-1]
-    return chop(a - m[-1] * slope), chop(slope)
+    return chop(a - m[-1] * slope, np.abs(a) + np.abs(m[-1] * slope)), chop(slope, (np.abs(a) + np.abs(b)) / m[-1])
 
 
 def _char_poly_s(arm: ArmSpec, masses: np.ndarray) -> np.ndarray:

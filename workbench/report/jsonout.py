@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from workbench.design.feedforward import Rational
-from workbench.design.pipeline import DesignResult
 from workbench.spec.schema import DesignSpec, PaperValue
+from workbench.synthesis.feedforward import Rational
+from workbench.synthesis.pipeline import DesignResult
 
 __all__ = ["design_to_dict", "dumps", "lookup", "compare_with_paper", "clean"]
 

@@ -112,13 +112,29 @@ def _meta(t: Table) -> Meta:
 def _arm(t: Table) -> ArmSpec:
     masses = t.vector("masses", positive=True)
     n = len(masses)
+    if t.has("lengths"):
+        for k in ("stiffness", "input", "coupling"):
+            if t.has(k):
+                raise t.error(
+                    k, "is given together with arm.lengths", "either lengths + EI (geometry) or stiffness + input (+ coupling)"
+                )
+        from workbench.plants.geometry import arm_matrices_from_geometry
+
+        lengths = t.vector("lengths", length=n, positive=True)
+        EI = t.number("EI", positive=True)
+        t.finish()
+        stiffness, inp, coupling = (readonly(a) for a in arm_matrices_from_geometry(lengths, EI))
+        _check_restoring(t, masses, stiffness)
+        return ArmSpec(masses=masses, stiffness=stiffness, input=inp, coupling=coupling, lengths=lengths, EI=EI)
     stiffness = t.matrix("stiffness", shape=(n, n))
     inp = t.vector("input", length=n)
     coupling = t.vector("coupling", length=n + 1, required=False)
     t.finish()
     _check_restoring(t, masses, stiffness)
     if not np.any(inp):
-        raise DesignError("is all zeros: the motor does not move the beam", file=t.file, key="arm.input", expected="a non-zero EI·B")
+        raise DesignError(
+            "is all zeros: the motor does not move the beam", file=t.file, key="arm.input", expected="a non-zero EI·B"
+        )
     return ArmSpec(masses=masses, stiffness=stiffness, input=inp, coupling=coupling)
 
 

@@ -49,12 +49,17 @@ class ArmSpec:
         EI·ℬ of (1), n.
     coupling
         h_1..h_{n+1} of (3): C_t = ℋ·Θ + h_{n+1}·θ_m. ``None`` when not given.
+    lengths, EI
+        The geometry the matrices were derived from, when the file gives
+        ``lengths`` and ``EI`` instead (see :mod:`workbench.plants.geometry`).
     """
 
     masses: np.ndarray
     stiffness: np.ndarray
     input: np.ndarray
     coupling: np.ndarray | None
+    lengths: np.ndarray | None = None
+    EI: float | None = None
 
     @property
     def n(self) -> int:

@@ -6,10 +6,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench.design.feedforward import Feedforward, optimal_feedforward
-from workbench.design.lqr import LQRResult, outer_lqr
 from workbench.plants.beam import BeamModel, beam_model
 from workbench.spec.schema import DesignSpec
+from workbench.synthesis.feedforward import Feedforward, optimal_feedforward
+from workbench.synthesis.lqr import LQRResult, outer_lqr
 
 __all__ = ["DesignResult", "design", "CONDITION_BOUND", "RIGID_TOLERANCE"]
 
@@ -118,12 +118,12 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
     inner = None
     pd = None
     if spec.inner is not None:
-        from workbench.design.inner import inner_loop_design
+        from workbench.synthesis.inner import inner_loop_design
 
         do_opt = spec.inner.optimise if optimise is None else optimise
         inner = inner_loop_design(spec, optimise=do_opt, progress=progress)
     if spec.outer.pd is not None:
-        from workbench.design.minphase import minimum_phase_design
+        from workbench.synthesis.minphase import minimum_phase_design
 
         pd = minimum_phase_design(spec, plant)
     return DesignResult(

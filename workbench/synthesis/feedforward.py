@@ -27,7 +27,7 @@ from scipy import linalg
 
 from workbench.errors import DesignError
 from workbench.plants.beam import BeamModel
-from workbench.polynomials import chop, from_roots, polymul, taylor_ratio, trim
+from workbench.polynomials import from_roots, polymul, taylor_ratio, trim
 from workbench.spec.reader import readonly
 
 __all__ = ["Feedforward", "Rational", "optimal_feedforward", "h2_norm_squared"]

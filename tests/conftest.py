@@ -1,0 +1,80 @@
+"""Shared fixtures: the shipped designs, a CLI runner with a fixed width."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DESIGNS = ROOT / "designs"
+SHIPPED = sorted(DESIGNS.glob("*.toml"))
+
+
+@pytest.fixture(scope="session")
+def two_mass():
+    import workbench
+
+    return workbench.design(workbench.load_design(DESIGNS / "feliu-two-mass.toml"))
+
+
+@pytest.fixture(scope="session")
+def single_mass():
+    import workbench
+
+    return workbench.design(workbench.load_design(DESIGNS / "feliu-single-mass.toml"), optimise=False)
+
+
+@pytest.fixture(scope="session")
+def three_mass():
+    import workbench
+
+    return workbench.design(workbench.load_design(DESIGNS / "three-mass-arm.toml"))
+
+
+class Run:
+    def __init__(self, code: int, out: str, err: str) -> None:
+        self.code, self.out, self.err = code, out, err
+
+    def __repr__(self) -> str:
+        return f"Run(code={self.code}, err={self.err!r})"
+
+
+@pytest.fixture()
+def cli(tmp_path, monkeypatch, capsys):
+    """Run ``workbench ARGS`` through the real entry point (its one error path),
+    in-process, inside tmp_path, 100 columns, no colour. Returns a :class:`Run`."""
+    import sys
+
+    from workbench.cli.app import main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("COLUMNS", "100")
+    monkeypatch.setenv("NO_COLOR", "1")
+
+    def run(*args: str) -> Run:
+        capsys.readouterr()
+        monkeypatch.setattr(sys, "argv", ["workbench", *map(str, args)])
+        try:
+            main()
+            code = 0
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        captured = capsys.readouterr()
+        return Run(code, captured.out, captured.err)
+
+    return run
+
+
+def run_main(args, cwd, env=None):
+    """Run the real console entry point in a subprocess: exit code, stdout, stderr."""
+    import subprocess
+    import sys
+
+    e = dict(os.environ, NO_COLOR="1", COLUMNS="100")
+    e.update(env or {})
+    p = subprocess.run(
+        [sys.executable, "-m", "workbench", *map(str, args)], cwd=cwd, env=e, capture_output=True, text=True, timeout=300
+    )
+    return p.returncode, p.stdout, p.stderr

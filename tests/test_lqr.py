@@ -1,0 +1,53 @@
+"""The outer-loop LQR (13): closed-form cases and independent solvers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import linalg
+
+from workbench.errors import DesignError
+from workbench.synthesis.lqr import check_stabilisable, riccati_residual
+
+
+def test_double_integrator_closed_form():
+    # ẍ = u, Q = I, R = 1: K = [1, √3] (the textbook case; Drake's controllers_test).
+    import control as ct
+
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    K, X, _ = ct.lqr(A, B, np.eye(2), 1.0)
+    np.testing.assert_allclose(np.ravel(K), [1.0, np.sqrt(3.0)], rtol=1e-12)
+    assert riccati_residual(A, B, np.eye(2), 1.0, X) < 1e-12
+
+
+@pytest.mark.parametrize("fixture", ["two_mass", "single_mass", "three_mass"])
+def test_lqr_matches_scipy_riccati(fixture, request):
+    # Λ = R2⁻¹ Bᵀ X with X from scipy's solve_continuous_are (an independent solver).
+    res = request.getfixturevalue(fixture)
+    A, B = res.plant.A, res.plant.B
+    X = linalg.solve_continuous_are(A, B, res.outer.R1, np.array([[res.outer.R2]]))
+    np.testing.assert_allclose(res.outer.gain, (B.T @ X).ravel() / res.outer.R2, rtol=1e-7, atol=1e-10)
+    assert res.outer.riccati_residual < 1e-9
+    assert np.all(res.outer.closed_loop_poles.real < 0)
+
+
+def test_three_mass_closed_loop_poles_are_eigenvalues(three_mass):
+    A, B, K = three_mass.plant.A, three_mass.plant.B, three_mass.outer.gain
+    ev = np.sort_complex(np.linalg.eigvals(A - B @ K[None, :]))
+    np.testing.assert_allclose(np.sort_complex(three_mass.outer.closed_loop_poles), ev, rtol=1e-10)
+
+
+def test_unstabilisable_pair_is_rejected():
+    # Two decoupled undamped modes, the input reaching only one: not stabilisable.
+    A = np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-1, 0, 0, 0], [0, -4, 0, 0]], dtype=float)
+    B = np.array([[0], [0], [1], [0]], dtype=float)
+    with pytest.raises(DesignError, match="not stabilisable"):
+        check_stabilisable(A, B, np.eye(4))
+
+
+def test_undetectable_weight_is_rejected():
+    A = np.array([[0, 1], [-1, 0]], dtype=float)
+    B = np.array([[0], [1]], dtype=float)
+    with pytest.raises(DesignError, match="R1 does not see"):
+        check_stabilisable(A, B, np.zeros((2, 2)))
