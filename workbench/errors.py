@@ -73,4 +73,6 @@ class OptionError(WorkbenchError):
 
 
 class SolverError(WorkbenchError):
-    """A numerical solver failed to converge; no result is reported as optimal."""
+    """A numerical solver failed to converge; no result is reported as optimal (exit 4)."""
+
+    exit_code = 4

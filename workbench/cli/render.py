@@ -146,37 +146,34 @@ def design_tables(console: Console, d: dict) -> None:
 
 
 def _inner_tables(console: Console, inner: dict) -> None:
-    t = Table(title=f"Inner motor loop (Fig. 3), step of {inner['step']:g} rad", title_justify="left", header_style="bold")
-    for c in ("controller", "A(z)", "B(z)", "poles |z|max", "settling (s)", "overshoot", "peak i (A)", "limit hit"):
+    title = (
+        f"Inner motor loop (Fig. 3): step {inner['step']:g} rad, T = {inner['period'] * 1e3:g} ms, "
+        f"delay {inner['delay']}, limit {inner['current_limit']:g} A, {100 * inner['settle_band']:g} % band"
+    )
+    t = Table(title=title, title_justify="left", header_style="bold")
+    for c in ("controller / case", "settling (s)", "overshoot", "peak i (A)", "limit hit"):
         t.add_column(c)
 
-    def row(label: str, r: dict) -> None:
-        t.add_row(
-            label,
-            f"{r['A'][0]:.5g} {r['A'][1]:+.5g} z⁻¹",
-            f"{r['B'][0]:.5g} {r['B'][1]:+.5g} z⁻¹",
-            f"{r['max_pole_radius']:.4f}",
-            fmt(r["settling_time"], 4),
-            f"{100 * r['overshoot']:.2f} %",
-            fmt(r["peak_current"], 4),
-            fmt(r["current_limit_hit"]),
-        )
-        if r.get("friction"):
-            fr = r["friction"]
-            t.add_row(
-                "  + Coulomb, uncompensated",
-                "",
-                "",
-                "",
-                fmt(fr["settling_time"], 4),
-                f"{100 * fr['overshoot']:.2f} %",
-                fmt(fr["peak_current"], 4),
-                fmt(fr["current_limit_hit"]),
-            )
+    def figs(label: str, r: dict) -> None:
+        ts = "never" if r["settling_time"] is None else fmt(r["settling_time"], 4)
+        if r["settling_time"] is None and "final_error" in r:
+            ts += f" (stops {r['final_error']:.2g} rad short)"
+        t.add_row(label, ts, f"{100 * r['overshoot']:.2f} %", fmt(r["peak_current"], 4), fmt(r["current_limit_hit"]))
 
-    row("paper (Sec. 6.1.1)", inner)
+    def block(label: str, r: dict) -> None:
+        t.add_row(
+            f"[bold]{label}[/bold]: A(z) = {r['A'][0]:.5g} {r['A'][1]:+.5g} z⁻¹, B(z) = {r['B'][0]:.5g} {r['B'][1]:+.5g} z⁻¹, "
+            f"|z|max = {r['max_pole_radius']:.4f}",
+            end_section=False,
+        )
+        figs("  linear (friction compensated exactly)", r)
+        if "friction" in r:
+            figs("  Coulomb friction, compensated by (4)", r["friction_compensated"])
+            figs("  Coulomb friction, not compensated", r["friction"])
+
+    block("paper (Sec. 6.1.1)", inner)
     if "optimised" in inner:
-        row("optimised", inner["optimised"])
+        block("optimised", inner["optimised"])
     console.print(t)
     if "floor_settling_time" in inner:
         console.print(

@@ -174,8 +174,9 @@ def _outer(t: Table, n: int) -> OuterSpec:
             filter_pole=pd_t.number("filter_pole", positive=True),
         )
         pd_t.finish()
+    delay = t.integer("delay", default=0, minimum=0, expected="a whole number of outer periods: 0, 1, 2, …")
     t.finish()
-    return OuterSpec(period=period, R1=R1, R2=R2, pd=pd)
+    return OuterSpec(period=period, R1=R1, R2=R2, pd=pd, delay=delay)
 
 
 def _motor(t: Table) -> MotorSpec:

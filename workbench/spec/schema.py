@@ -81,12 +81,16 @@ class PDSpec:
 
 @dataclass(frozen=True, eq=False)
 class OuterSpec:
-    """``[outer]``: the tip loop. LQR (13) on the state model (14)."""
+    """``[outer]``: the tip loop. LQR (13) on the state model (14).
+
+    ``delay`` is the outer loop's computation delay, in outer periods.
+    """
 
     period: float
     R1: np.ndarray
     R2: float
     pd: PDSpec | None = None
+    delay: int = 0
 
 
 @dataclass(frozen=True)

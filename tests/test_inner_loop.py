@@ -1,0 +1,125 @@
+"""The inner motor loop (Sec. 3, 6.1.1): analysis, optimisation, the floor."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.plants.motor import coulomb_friction_step
+from workbench.spec.schema import InnerSpec, MotorSpec
+from workbench.synthesis.inner import InnerMetrics, analyse_inner, closed_loop_poles, settling_floor
+
+MOTOR = MotorSpec(inertia=0.005529, viscous=0.01216, torque_constant=2.184, coulomb=0.2883, current_limit=2.0)  # Sec. 6.1
+SPEC = InnerSpec(
+    period=0.003, delay=1, A=(17.442, -2.442), B=(6.667, -5.667), step=0.1, optimise=False, max_overshoot=0.0, settle_band=0.01
+)
+
+
+def test_printed_controllers_static_gains_sec_6_1_1():
+    # Sec. 6.1.1: A(1) = 15, B(1) = 1 -- what makes the chosen interconnection sensible.
+    assert sum(SPEC.A) == pytest.approx(15.0, abs=1e-12)
+    assert sum(SPEC.B) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_closed_loop_poles_against_python_control():
+    # Independent: python-control's c2d (ZOH) of (5), the loop z^-1·A(z)·[r − B(z)·y] closed by feedback().
+    import control as ct
+
+    J, V, K = MOTOR.inertia, MOTOR.viscous, MOTOR.torque_constant
+    G = ct.c2d(ct.tf([K / J], [1, V / J, 0]), 0.003, "zoh")
+    z = ct.tf([1, 0], [1], 0.003)
+    A = (17.442 - 2.442 / z) / z  # with the one-sample delay
+    B = 6.667 - 5.667 / z
+    cl = ct.feedback(G * A, B)
+    ref = np.sort_complex(ct.poles(ct.minreal(cl, verbose=False)))
+    ours = np.sort_complex(closed_loop_poles(np.array([SPEC.A]), np.array([SPEC.B]), MOTOR, 0.003, 1)[0])
+    ours = ours[np.abs(ours) > 1e-9]  # minreal drops the exact zero pole
+    np.testing.assert_allclose(ours, ref[np.abs(ref) > 1e-9], atol=1e-8)
+
+
+def test_paper_controllers_overshoot_contrary_to_sec_3():
+    # Sec. 3 claims "without any overshoot"; with the one-sample delay the printed A(z), B(z)
+    # overshoot by 6.7 % (NOTES.md asks us to check the claim). Tolerance 1e-3 absolute.
+    m = analyse_inner(SPEC.A, SPEC.B, SPEC, MOTOR)
+    assert m.overshoot == pytest.approx(0.0671, abs=1e-3)
+    assert m.settling_time == pytest.approx(0.0667, abs=1e-3)
+    assert m.peak_current == pytest.approx(17.442 * 0.1, rel=1e-12)  # the first current is a0·step
+    assert not m.current_limit_hit and m.max_pole_radius < 1
+
+
+def test_friction_compensation_matters_sec_3():
+    # Without (4), Coulomb friction stops the motor short: a dead zone |e| ≤ CF/(K·A(1)).
+    m = analyse_inner(SPEC.A, SPEC.B, SPEC, MOTOR)
+    assert np.isinf(m.friction_uncompensated.settling_time)
+    assert 0 < m.friction_uncompensated.final_error <= MOTOR.coulomb / (MOTOR.torque_constant * 15.0) + 1e-9
+    assert np.isfinite(m.friction_compensated.settling_time)
+
+
+def test_coulomb_step_matches_tight_reference_integration():
+    # Exact piecewise integration of (2) against scipy's LSODA-free RK45 at rtol 1e-11 with the
+    # sign change located by an event: a decelerating motor that sticks.
+    from scipy.integrate import solve_ivp
+
+    J, V, CF = MOTOR.inertia, MOTOR.viscous, MOTOR.coulomb
+    tau = 0.1  # < CF: the motor decelerates, stops and sticks
+    w0 = 5.0
+
+    def f(t, x):
+        return [x[1], (tau - V * x[1] - CF * np.sign(x[1])) / J]
+
+    ev = lambda t, x: x[1]  # noqa: E731
+    ev.terminal = True
+    sol = solve_ivp(f, [0, 1], [0.0, w0], rtol=1e-12, atol=1e-14, events=ev, method="DOP853")
+    th_stop = sol.y[0, -1]
+    th, om = coulomb_friction_step(np.array([0.0]), np.array([w0]), np.array([tau]), 1.0, J, V, CF)
+    assert om[0] == 0.0
+    assert th[0] == pytest.approx(th_stop, rel=1e-9)
+
+
+def test_floor_of_a_double_integrator_against_bang_bang():
+    # V → 0: the minimum time to move r with |i| ≤ U is 2√(r·J/(K·U)) (bang-bang); the floor
+    # (1 % band, sampled at 3 ms with a 0.3 ms grid, one-sample delay) lies within two periods of it.
+    motor = MotorSpec(inertia=0.005529, viscous=1e-12, torque_constant=2.184, coulomb=0.0, current_limit=2.0)
+    t_bb = 2 * np.sqrt(0.1 * motor.inertia / (motor.torque_constant * 2.0))
+    floor = settling_floor(SPEC, motor)
+    assert t_bb * np.sqrt(0.99) - 0.003 <= floor - 0.003 <= t_bb + 2 * 0.003
+
+
+@pytest.fixture(scope="module")
+def optimised():
+    from workbench.synthesis.inner import optimise_inner
+
+    paper = analyse_inner(SPEC.A, SPEC.B, SPEC, MOTOR)
+    opt, facts = optimise_inner(SPEC, MOTOR, paper)
+    return paper, opt, facts
+
+
+def test_optimum_meets_spec_and_beats_the_paper(optimised):
+    paper, opt, facts = optimised
+    assert isinstance(opt, InnerMetrics)
+    assert opt.overshoot <= 1e-9 and not opt.current_limit_hit and opt.max_pole_radius < 1
+    assert sum(opt.B) == pytest.approx(1.0)
+    assert opt.settling_time <= paper.settling_time  # the issue: no slower than the paper's
+    floor = settling_floor(SPEC, MOTOR)
+    assert opt.settling_time >= floor - facts["resolution"]
+    assert facts["converged"]
+
+
+def test_optimum_no_worse_than_exhaustive_search(optimised):
+    # The known optimum of the box: a dense 24³ grid simulated in one batch.
+    from workbench.synthesis.inner import _batch_figures, _feasible
+
+    _, opt, facts = optimised
+    a0 = np.linspace(2.0, 20.0, 24)
+    g = np.array([[x, f * x, b] for x in a0 for f in np.linspace(-0.9, 0.5, 24) for b in np.linspace(1, 14, 24)])
+    ts, os_, pk, rad, _ = _batch_figures(g, SPEC, MOTOR)
+    ok = _feasible(os_, pk, rad, SPEC, MOTOR)
+    assert opt.settling_time <= np.min(ts[ok]) + facts["resolution"]
+
+
+def test_deterministic(optimised):
+    from workbench.synthesis.inner import optimise_inner
+
+    paper, opt, _ = optimised
+    again, _ = optimise_inner(SPEC, MOTOR, paper)
+    assert again.A == opt.A and again.B == opt.B

@@ -1,0 +1,54 @@
+"""Step-response figures, defined once and used everywhere (design, verify, sweep).
+
+Settling time: the time after which |y − y_target| stays within
+``band``·|y_target − y_0|, with y_target the commanded final value (not the
+simulated final value: a loop that stops short of its target has not settled).
+The crossing is interpolated linearly between samples. ``inf`` when the response
+is still outside the band at the end of the record.
+
+Overshoot: max(0, max_t (y − y_target)/(y_target − y_0)), a fraction.
+
+All functions work on a batch: ``y`` is (..., n_t) and the figures are (...).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["settling_time", "overshoot"]
+
+
+def settling_time(t: np.ndarray, y: np.ndarray, target, y0=0.0, band: float = 0.01) -> np.ndarray:
+    """Settling time of ``y(t)`` into ``band`` around ``target`` (see module doc)."""
+    y = np.asarray(y, dtype=float)
+    t = np.asarray(t, dtype=float)
+    target = np.asarray(target, dtype=float)[..., None]
+    scale = np.abs(target - np.asarray(y0, dtype=float)[..., None])
+    dev = np.abs(y - target) - band * scale  # > 0 outside the band
+    dev = np.where(np.isfinite(dev), dev, np.inf)
+    outside = dev > 0
+    n = y.shape[-1]
+    any_out = outside.any(axis=-1)
+    # index of the last sample outside the band
+    last = n - 1 - np.argmax(outside[..., ::-1], axis=-1)
+    res = np.zeros(y.shape[:-1])
+    res = np.where(any_out, np.inf, t[0] if n else 0.0)
+    inside_after = any_out & (last < n - 1)
+    if np.any(inside_after):
+        li = np.where(inside_after, last, 0)
+        d0 = np.take_along_axis(dev, li[..., None], axis=-1)[..., 0]
+        d1 = np.take_along_axis(dev, (li + 1)[..., None], axis=-1)[..., 0]
+        frac = np.where(np.isfinite(d0) & (d0 - d1 > 0), d0 / np.where(d0 - d1 > 0, d0 - d1, 1.0), 1.0)
+        tc = t[li] + np.clip(frac, 0.0, 1.0) * (t[li + 1] - t[li])
+        res = np.where(inside_after, tc, res)
+    return res
+
+
+def overshoot(y: np.ndarray, target, y0=0.0) -> np.ndarray:
+    """Overshoot as a fraction of the step (0 when the response never passes the target)."""
+    y = np.asarray(y, dtype=float)
+    target = np.asarray(target, dtype=float)
+    step = target - np.asarray(y0, dtype=float)
+    rel = (y - target[..., None]) / step[..., None]
+    rel = np.where(np.isfinite(rel), rel, np.inf)
+    return np.maximum(0.0, rel.max(axis=-1))
