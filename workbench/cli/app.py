@@ -104,6 +104,57 @@ def design(
             console.print(f"[dim]wrote {target}[/dim]")
 
 
+@app.command()
+def verify(
+    files: FilesArg = None,
+    json_out: JsonOpt = False,
+    out: OutOpt = Path("reports"),
+    junit: Annotated[Path | None, typer.Option("--junit", help="Also write the checks as JUnit XML to this file.")] = None,
+    no_report: Annotated[bool, typer.Option("--no-report", help="Do not write the HTML report.")] = False,
+) -> None:
+    """Close the loops in simulation, run every scenario and check; exit 1 if a check fails.
+
+    Writes OUT/<name>/verify.json and one CSV of time series per scenario.
+    No FILE: every designs/*.toml. With several files, --json prints
+    {"passed": …, "designs": [one object per design]}.
+
+    Example: workbench verify designs/feliu-two-mass.toml --junit checks.xml
+    """
+    from workbench.cli import render
+    from workbench.report.files import write_text_atomic
+    from workbench.report.jsonout import dumps
+    from workbench.report.junit import junit_xml
+    from workbench.report.traces import trace_csv
+    from workbench.spec.load import load_design
+    from workbench.verify import verify as run_verify
+
+    paths = _design_files(files)
+    console = _console(json_out)
+    specs = [load_design(p) for p in paths]
+    results = []
+    for spec in specs:
+        with render.progress(console, enabled=not json_out) as prog:
+            vr = run_verify(spec, progress=prog)
+        d = vr.result
+        folder = Path(out) / spec.meta.name
+        for run in vr.runs:
+            write_text_atomic(folder / f"scenario-{run.name}.csv", trace_csv(run))
+        write_text_atomic(folder / "verify.json", dumps(d))
+        results.append(d)
+        if not json_out:
+            render.verify_tables(console, d)
+    if junit is not None:
+        write_text_atomic(junit, junit_xml(results))
+    passed = all(r["passed"] for r in results)
+    if json_out:
+        obj = results[0] if len(results) == 1 else {"passed": passed, "designs": results}
+        sys.stdout.write(dumps(obj))
+    elif len(results) > 1:
+        console.print(f"[bold]{sum(r['passed'] for r in results)}/{len(results)} designs pass their checks[/bold]")
+    if not passed:
+        raise typer.Exit(1)
+
+
 def _design_files(files: list[Path] | None) -> list[Path]:
     """The files given, or every designs/*.toml below the working folder."""
     if files:

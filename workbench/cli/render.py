@@ -180,3 +180,46 @@ def _inner_tables(console: Console, inner: dict) -> None:
             f"fastest settling any current sequence within ±{inner['current_limit']:g} A can reach "
             f"(delay {inner['delay']} sample(s), no overshoot): {inner['floor_settling_time']:.4g} s"
         )
+
+
+def verify_tables(console: Console, d: dict) -> None:
+    """Scenario figures and check results of one design."""
+    meta = d["design"]
+    status = "[green]PASS[/green]" if d["passed"] else "[red]FAIL[/red]"
+    console.print(f"{status} [bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]")
+    if d["scenarios"]:
+        t = Table(title="Scenarios", title_justify="left", header_style="bold")
+        for c in (
+            "scenario",
+            "payload",
+            "controller",
+            "estimate",
+            "stable",
+            "max tip err (rad)",
+            "final tip err (rad)",
+            "settling (s)",
+            "peak i (A)",
+        ):
+            t.add_column(c)
+        for s in d["scenarios"]:
+            t.add_row(
+                s["name"],
+                fmt(s["payload"], 5),
+                s["controller"] + (f" ({s['retune']})" if s.get("retune") else ""),
+                fmt(s["estimated_payload"], 5),
+                "yes" if s["stable"] else "[red]no[/red]",
+                fmt(s["max_tip_error"], 4),
+                fmt(s["final_tip_error"], 3),
+                "never" if s["tip_settling_time"] is None else fmt(s["tip_settling_time"], 4),
+                fmt(s["peak_current"], 4),
+            )
+        console.print(t)
+    if d["checks"]:
+        t = Table(title="Checks", title_justify="left", header_style="bold")
+        for c in ("check", "quantity", "value", "limit", "result"):
+            t.add_column(c, overflow="fold")
+        for c in sorted(d["checks"], key=lambda c: c["passed"]):
+            v = c["value"]
+            vs = ", ".join(f"{k} {fmt(x, 4)}" for k, x in v.items()) if isinstance(v, dict) else fmt(v, 5)
+            t.add_row(c["name"], c["quantity"], vs, c["limit"], "[green]pass[/green]" if c["passed"] else "[red]FAIL[/red]")
+        console.print(t)

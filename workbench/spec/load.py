@@ -12,6 +12,7 @@ from workbench.errors import DesignError, DesignFileError
 from workbench.spec.reader import Table, readonly
 from workbench.spec.schema import (
     ArmSpec,
+    CheckSpec,
     DesignSpec,
     InnerSpec,
     Meta,
@@ -19,6 +20,8 @@ from workbench.spec.schema import (
     OuterSpec,
     PaperValue,
     PDSpec,
+    ScenarioSpec,
+    SensorSpec,
 )
 
 __all__ = ["load_design", "parse_design", "KINDS"]
@@ -85,8 +88,163 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec:
             expected="outer.period = k * inner.period for a whole k",
         )
     paper = tuple(_paper(t) for t in root.tables("paper"))
+    sens_t = root.table("sensors", required=False)
+    sensors = _sensors(sens_t) if sens_t is not None else SensorSpec()
+    adapt_t = root.table("adaptation", required=False)
+    payload_range = None
+    if adapt_t is not None:
+        pr = adapt_t.vector("payload_range", length=2, positive=True)
+        if not pr[0] < pr[1]:
+            raise adapt_t.error("payload_range", f"[{pr[0]:g}, {pr[1]:g}] is empty", "[low, high] with low < high")
+        payload_range = (float(pr[0]), float(pr[1]))
+        adapt_t.finish()
+    scenarios = tuple(_scenario(t, arm, motor, sensors) for t in root.tables("scenario"))
+    names = [sc.name for sc in scenarios]
+    for i, nm in enumerate(names):
+        if nm in names[:i]:
+            raise DesignFileError(f"'{nm}' is used twice", file=file, key=f"scenario[{i}].name", expected="unique scenario names")
+    if scenarios and (motor is None or inner is None):
+        raise DesignFileError(
+            "scenarios need the motor and the inner loop", file=file, key="scenario", expected="[motor] and [inner] tables"
+        )
+    checks = tuple(_check(t, set(names)) for t in root.tables("check"))
     root.finish()
-    return DesignSpec(path=file, meta=meta, arm=arm, outer=outer, motor=motor, inner=inner, paper=paper)
+    return DesignSpec(
+        path=file,
+        meta=meta,
+        arm=arm,
+        outer=outer,
+        motor=motor,
+        inner=inner,
+        paper=paper,
+        sensors=sensors,
+        scenarios=scenarios,
+        checks=checks,
+        payload_range=payload_range,
+    )
+
+
+CONTROLLERS = ("nominal", "adaptive")
+EXPERIMENTS = ("move", "four-phase")
+PROFILES = ("parabolic", "quasi-parabolic")
+ESTIMATORS = ("acceleration", "velocity", "double-integral")
+RETUNES = ("rule", "poles", "none")
+#: Figures every scenario produces (the keys a check may name under scenarios.<name>.)
+SCENARIO_FIGURES = (
+    "stable",
+    "max_tip_error",
+    "final_tip_error",
+    "estimated_payload",
+    "payload_error",
+    "tip_settling_time",
+    "tip_overshoot",
+    "peak_current",
+    "blowup_time",
+)
+
+
+def _sensors(t: Table) -> SensorSpec:
+    s = SensorSpec(
+        noise=t.number("noise", default=0.0, nonnegative=True),
+        lowpass=t.number("lowpass", default=0.0, nonnegative=True),
+        fit=t.integer("fit", default=9, minimum=3),
+    )
+    t.finish()
+    return s
+
+
+def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSpec) -> ScenarioSpec:
+    name = t.string("name")
+    if not NAME_RE.match(name):
+        raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and '-'")
+    experiment = t.string("experiment", default="move", choices=EXPERIMENTS)
+    move_time = t.number("move_time", positive=True)
+    sc = ScenarioSpec(
+        name=name,
+        payload=t.number("payload", positive=True),
+        controller=t.string("controller", choices=CONTROLLERS),
+        experiment=experiment,
+        profile=t.string("profile", default="quasi-parabolic", choices=PROFILES),
+        distance=t.number("distance"),
+        move_time=move_time,
+        duration=t.number("duration", positive=True),
+        estimator=t.string("estimator", default="acceleration", choices=ESTIMATORS),
+        estimation_time=t.number("estimation_time", default=0.15, positive=True),
+        retune=t.string("retune", default="rule", choices=RETUNES),
+        return_time=t.number("return_time", default=1.0, positive=True),
+        transition=t.number("transition", default=0.2, positive=True),
+        coulomb=t.number("coulomb", default=motor.coulomb if motor else 0.0, nonnegative=True),
+        stiffness_scale=t.number("stiffness_scale", default=1.0, positive=True),
+        noise=t.number("noise", default=sensors.noise, nonnegative=True),
+        lowpass=t.number("lowpass", default=sensors.lowpass, nonnegative=True),
+        fit=t.integer("fit", default=sensors.fit, minimum=3),
+        seed=t.integer("seed", default=0, minimum=0),
+    )
+    if sc.distance == 0:
+        raise t.error("distance", "is 0", "a non-zero move, rad")
+    if sc.transition >= 0.5:
+        raise t.error("transition", f"{sc.transition:g} is too long", "a fraction below 0.5 of the half-move")
+    t.finish()
+    return sc
+
+
+def _check(t: Table, scenario_names: set[str]) -> CheckSpec:
+    name = t.string("name")
+    quantity = t.string("quantity")
+    parts = quantity.split(".")
+    if parts[0] == "scenarios":
+        if len(parts) != 3:
+            raise t.error(
+                "quantity", f"'{quantity}' is not scenarios.<name>.<figure>", "e.g. scenarios.adaptive-54g.max_tip_error"
+            )
+        if parts[1] not in scenario_names:
+            import difflib
+
+            near = difflib.get_close_matches(parts[1], sorted(scenario_names), n=1)
+            hint = (
+                f"did you mean '{near[0]}'?"
+                if near
+                else f"one of: {', '.join(sorted(scenario_names)) or 'no scenarios declared'}"
+            )
+            raise t.error("quantity", f"names an unknown scenario '{parts[1]}'", hint)
+        if parts[2] not in SCENARIO_FIGURES:
+            import difflib
+
+            near = difflib.get_close_matches(parts[2], SCENARIO_FIGURES, n=1)
+            raise t.error(
+                "quantity",
+                f"'{parts[2]}' is not a scenario figure",
+                f"did you mean '{near[0]}'?" if near else ", ".join(SCENARIO_FIGURES),
+            )
+    raw_values = t.raw("values")
+    values = t.matrix("values", required=False) if raw_values is not None else None
+    ck = CheckSpec(
+        name=name,
+        quantity=quantity,
+        max=t.number("max", required=False),
+        min=t.number("min", required=False),
+        expect=t.raw("expect"),
+        min_decay=t.number("min_decay", required=False),
+        min_damping=t.number("min_damping", required=False, nonnegative=True),
+        max_frequency=t.number("max_frequency", required=False, positive=True),
+        values=values,
+        tolerance=t.number("tolerance", required=False, positive=True),
+        where=t.string("where", default=""),
+    )
+    kinds = [k for k in ("max", "min", "expect", "values") if getattr(ck, k) is not None]
+    region = any(getattr(ck, k) is not None for k in ("min_decay", "min_damping", "max_frequency"))
+    if not kinds and not region:
+        raise t.error(
+            "name",
+            f"check '{name}' has no criterion",
+            "one of max, min, expect, values, or a pole region (min_decay, min_damping, max_frequency)",
+        )
+    if values is not None and (values.ndim != 2 or values.shape[1] != 2):
+        raise t.error("values", "is not a list of [re, im] pairs", "[[re, im], …]")
+    if values is not None and ck.tolerance is None:
+        raise t.error("tolerance", "is missing", "a relative tolerance for the listed poles")
+    t.finish()
+    return ck
 
 
 def _is_multiple(big: float, small: float) -> bool:

@@ -21,6 +21,9 @@ __all__ = [
     "InnerSpec",
     "PaperValue",
     "DesignSpec",
+    "SensorSpec",
+    "ScenarioSpec",
+    "CheckSpec",
 ]
 
 
@@ -122,6 +125,71 @@ class InnerSpec:
     settle_band: float
 
 
+@dataclass(frozen=True)
+class SensorSpec:
+    """``[sensors]``: what the outer loop measures (defaults for every scenario)."""
+
+    noise: float = 0.0  # std of the position measurement noise on Θ, rad
+    lowpass: float = 0.0  # cut-off of a first-order low-pass on Θ, rad/s (0: none; Sec. 6.2.3 uses 100)
+    fit: int = 9  # samples of the parabola fitted for the tip acceleration (Sec. 6.2.3)
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """``[[scenario]]``: one closed-loop experiment.
+
+    ``payload`` is the true tip mass in the file's mass unit; ``coulomb`` and
+    ``stiffness_scale`` the true friction and a scale on EI (the controllers keep
+    the nominal values); ``experiment`` is a plain ``move`` or the
+    ``four-phase`` experiment of Sec. 6.2.3 (Fig. 17).
+    """
+
+    name: str
+    payload: float
+    controller: str
+    experiment: str
+    profile: str
+    distance: float
+    move_time: float
+    duration: float
+    estimator: str
+    estimation_time: float
+    retune: str
+    return_time: float
+    transition: float
+    coulomb: float
+    stiffness_scale: float
+    noise: float
+    lowpass: float
+    fit: int
+    seed: int
+
+
+@dataclass(frozen=True, eq=False)
+class CheckSpec:
+    """``[[check]]``: one pass/fail criterion on a quantity of the verify result.
+
+    ``quantity`` is a dotted key (``outer.closed_loop_poles``,
+    ``scenarios.adaptive-54g.max_tip_error``); then either a bound (``max``,
+    ``min``), an expected value (``expect``), a pole region in the manner of
+    MATLAB's ``TuningGoal.Poles`` (``min_decay`` α: Re s ≤ −α; ``min_damping`` ζ:
+    Re s ≤ −ζ|s|; ``max_frequency`` ω: |s| ≤ ω; discrete poles mapped by
+    s = ln(z)/T), or listed pole ``values`` within a relative ``tolerance``.
+    """
+
+    name: str
+    quantity: str
+    max: float | None = None
+    min: float | None = None
+    expect: object = None
+    min_decay: float | None = None
+    min_damping: float | None = None
+    max_frequency: float | None = None
+    values: np.ndarray | None = None
+    tolerance: float | None = None
+    where: str = ""
+
+
 @dataclass(frozen=True, eq=False)
 class PaperValue:
     """``[[paper]]``: a number the paper prints, to be shown beside the computed one.
@@ -147,3 +215,7 @@ class DesignSpec:
     motor: MotorSpec | None = None
     inner: InnerSpec | None = None
     paper: tuple[PaperValue, ...] = field(default_factory=tuple)
+    sensors: SensorSpec = field(default_factory=SensorSpec)
+    scenarios: tuple[ScenarioSpec, ...] = field(default_factory=tuple)
+    checks: tuple[CheckSpec, ...] = field(default_factory=tuple)
+    payload_range: tuple[float, float] | None = None

@@ -1,0 +1,160 @@
+"""Checks declared in design files (``[[check]]``), evaluated on the verify result.
+
+Pole regions follow MATLAB's ``TuningGoal.Poles``: ``min_decay`` α requires
+Re s ≤ −α, ``min_damping`` ζ requires Re s ≤ −ζ·|s|, ``max_frequency`` ω requires
+|s| ≤ ω. Discrete-time poles (the inner loop's, the sampled P.D. loop's) are
+mapped to s = ln(z)/T first. A NaN or a missing figure fails its check (a
+diverged simulation is a failed check, never a number).
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import DesignFileError
+from workbench.spec.schema import CheckSpec
+
+__all__ = ["CheckResult", "evaluate_checks", "DISCRETE_POLES"]
+
+#: Pole lists that are z-domain, with the key of their sampling period in the result.
+DISCRETE_POLES = {
+    "inner.closed_loop_poles": "inner.period",
+    "inner.optimised.closed_loop_poles": "inner.period",
+    "outer.pd.loop_poles": "outer.pd.period",
+}
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    name: str
+    quantity: str
+    passed: bool
+    value: object
+    limit: str
+    where: str = ""
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "quantity": self.quantity,
+            "passed": self.passed,
+            "value": self.value,
+            "limit": self.limit,
+            "where": self.where,
+        }
+
+
+def _lookup(d, key):
+    cur = d
+    for part in key.split("."):
+        if isinstance(cur, list):
+            cur = cur[int(part)]
+        else:
+            cur = cur[part]
+    return cur
+
+
+def _known_keys(d, prefix=""):
+    out = []
+    if isinstance(d, dict):
+        for k, v in d.items():
+            p = f"{prefix}.{k}" if prefix else k
+            out.append(p)
+            if isinstance(v, dict) and k != "scenarios":
+                out.extend(_known_keys(v, p))
+    return out
+
+
+def _poles_s(value, quantity: str, d: dict) -> np.ndarray:
+    z = np.array([complex(a, b) for a, b in value])
+    if quantity in DISCRETE_POLES:
+        T = _lookup(d, DISCRETE_POLES[quantity])
+        with np.errstate(divide="ignore"):
+            return np.log(z) / T
+    return z
+
+
+def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> None:
+    """Every check's quantity must exist in the result (scenarios are checked at load)."""
+    for i, ck in enumerate(checks):
+        if ck.quantity.startswith("scenarios."):
+            continue
+        try:
+            _lookup(d, ck.quantity)
+        except (KeyError, IndexError, ValueError, TypeError):
+            near = difflib.get_close_matches(ck.quantity, _known_keys(d), n=1)
+            raise DesignFileError(
+                f"names an unknown quantity '{ck.quantity}'",
+                file=file,
+                key=f"check[{i}].quantity",
+                expected=f"did you mean '{near[0]}'?" if near else "a key of the design or scenario results",
+            ) from None
+
+
+def _fmt(x) -> str:
+    return f"{x:.6g}" if isinstance(x, float) else str(x)
+
+
+def evaluate_checks(checks: tuple[CheckSpec, ...], d: dict) -> list[CheckResult]:
+    """Evaluate every check on the verify result ``d`` (its JSON form)."""
+    out = []
+    for ck in checks:
+        if ck.quantity.startswith("scenarios."):
+            _, sname, fig = ck.quantity.split(".")
+            sc = next(s for s in d["scenarios"] if s["name"] == sname)
+            value = sc.get(fig)
+        else:
+            value = _lookup(d, ck.quantity)
+        out.append(_evaluate(ck, value, d))
+    return out
+
+
+def _evaluate(ck: CheckSpec, value, d: dict) -> CheckResult:
+    region = [k for k in ("min_decay", "min_damping", "max_frequency") if getattr(ck, k) is not None]
+    if region or ck.values is not None:
+        if not isinstance(value, list) or not value or not all(isinstance(v, list) and len(v) == 2 for v in value):
+            return CheckResult(ck.name, ck.quantity, False, value, "a list of poles expected", ck.where)
+        s = _poles_s(value, ck.quantity, d)
+        ok = bool(np.all(np.isfinite(s)))
+        limits = []
+        worst = {}
+        if ck.min_decay is not None:
+            ok &= bool(np.all(s.real <= -ck.min_decay))
+            worst["max Re s"] = float(np.max(s.real))
+            limits.append(f"Re s ≤ {-ck.min_decay:g}")
+        if ck.min_damping is not None:
+            ok &= bool(np.all(s.real <= -ck.min_damping * np.abs(s)))
+            worst["min damping"] = float(np.min(-s.real / np.abs(s)))
+            limits.append(f"ζ ≥ {ck.min_damping:g}")
+        if ck.max_frequency is not None:
+            ok &= bool(np.all(np.abs(s) <= ck.max_frequency))
+            worst["max |s|"] = float(np.max(np.abs(s)))
+            limits.append(f"|s| ≤ {ck.max_frequency:g}")
+        if ck.values is not None:
+            ref = np.array([complex(a, b) for a, b in ck.values])
+            if ref.size != s.size:
+                return CheckResult(ck.name, ck.quantity, False, f"{s.size} poles", f"{ref.size} poles", ck.where)
+            rest = list(s)
+            dev = 0.0
+            for r in ref:
+                k = int(np.argmin([abs(x - r) for x in rest]))
+                dev = max(dev, abs(rest.pop(k) - r) / max(abs(r), 1e-300))
+            ok &= dev <= ck.tolerance
+            worst["max relative deviation"] = dev
+            limits.append(f"each listed pole within {ck.tolerance:g} (relative)")
+        return CheckResult(ck.name, ck.quantity, bool(ok), worst, "; ".join(limits), ck.where)
+    if ck.expect is not None:
+        ok = value == ck.expect if not isinstance(value, float) else (np.isfinite(value) and value == ck.expect)
+        return CheckResult(ck.name, ck.quantity, bool(ok), value, f"= {ck.expect!r}", ck.where)
+    limits = []
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)
+    if ck.max is not None:
+        ok = ok and value <= ck.max
+        limits.append(f"≤ {ck.max:g}")
+    if ck.min is not None:
+        ok = ok and value >= ck.min
+        limits.append(f"≥ {ck.min:g}")
+    return CheckResult(ck.name, ck.quantity, bool(ok), value, " and ".join(limits), ck.where)

@@ -1,0 +1,107 @@
+"""Controller tuning for a new payload estimate, Sec. 5.2.
+
+* single-mass (minimum phase, 5.2.1): only the gain block m_n of Fig. 4 changes.
+* general scheme (5.2.2): the feedforward is re-synthesised by (21)/(22)
+  (θ̂_mr = θ̂'_mr + m̂_n·θ̂''_mr, see :mod:`workbench.synthesis.feedforward`) and Λ is
+  retuned, either by the paper's simple law (35)/(36),
+
+      λ'_i = ρ·(1 + λ_i) − 1  (position gains),   λ'_j = ρ·λ_j  (velocity gains),
+      ρ = m̂_n/m_n,
+
+  or by re-placing the closed-loop poles of (14) with the new tip mass at the
+  nominal ones (the last bullet of 5.2.2: "resolving a system of linear
+  equations"; all 2n poles, which also fixes the dominant pair).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import DesignError
+from workbench.spec.schema import ArmSpec
+
+__all__ = ["RETUNE", "retune_gain", "state_matrices", "PoleMap", "pole_map"]
+
+RETUNE = ("rule", "poles", "none")
+
+
+def state_matrices(arm: ArmSpec, tip_mass: float, stiffness_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of (14) with the tip mass replaced."""
+    n = arm.n
+    m = np.array(arm.masses, dtype=float)
+    m[-1] = tip_mass
+    W = stiffness_scale * arm.stiffness / m[:, None]
+    w = stiffness_scale * arm.input / m
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [W, np.zeros((n, n))]])
+    return A, np.concatenate([np.zeros(n), w])[:, None]
+
+
+def retune_gain(gain: np.ndarray, rho: float, method: str, arm: ArmSpec | None = None, poles=None) -> np.ndarray:
+    """Λ' for ρ = m̂_n/m_n by (35)/(36) (``"rule"``), pole placement (``"poles"``) or none."""
+    gain = np.asarray(gain, dtype=float)
+    n = gain.size // 2
+    if method == "none":
+        return gain.copy()
+    if method == "rule":
+        out = gain.copy()
+        out[:n] = rho * (1 + gain[:n]) - 1  # (35)
+        out[n:] = rho * gain[n:]  # (36)
+        return out
+    if method == "poles":
+        import control as ct
+
+        A, B = state_matrices(arm, rho * arm.masses[-1])
+        try:
+            return np.asarray(ct.place(A, B, poles), dtype=float).ravel()
+        except Exception as exc:  # noqa: BLE001 - python-control raises several types
+            raise DesignError(f"cannot re-place the poles for ρ = {rho:.4g}: {exc}", key="scenario.retune") from None
+    raise ValueError(method)
+
+
+@dataclass(frozen=True, eq=False)
+class PoleMap:
+    """Closed-loop poles of (14) over a payload range, per tuning method."""
+
+    payloads: np.ndarray
+    nominal: np.ndarray
+    poles: dict  # method → (len(payloads), 2n) complex
+    max_deviation: dict  # method → max over payloads and poles of |p' − p|/|p|
+
+    def to_dict(self) -> dict:
+        return {
+            "payloads": self.payloads,
+            "nominal_poles": [[float(p.real), float(p.imag)] for p in self.nominal],
+            "max_deviation": self.max_deviation,
+            "poles": {k: [[[float(p.real), float(p.imag)] for p in row] for row in v] for k, v in self.poles.items()},
+        }
+
+
+def _match(ref: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Order p to pair each with the nearest reference pole (greedy)."""
+    p = list(p)
+    out = []
+    for r in ref:
+        k = int(np.argmin([abs(x - r) for x in p]))
+        out.append(p.pop(k))
+    return np.array(out)
+
+
+def pole_map(arm: ArmSpec, gain: np.ndarray, nominal_poles: np.ndarray, payloads: np.ndarray) -> PoleMap:
+    """Poles of A(m) − B·Λ'(m) for each payload m, with Λ' by each method."""
+    poles = {m: [] for m in RETUNE}
+    dev = {}
+    for method in RETUNE:
+        worst = 0.0
+        for m in payloads:
+            rho = m / arm.masses[-1]
+            g = retune_gain(gain, rho, method, arm, nominal_poles)
+            A, B = state_matrices(arm, m)
+            p = _match(nominal_poles, np.linalg.eigvals(A - B @ g[None, :]))
+            poles[method].append(p)
+            worst = max(worst, float(np.max(np.abs(p - nominal_poles) / np.abs(nominal_poles))))
+        dev[method] = worst
+    return PoleMap(
+        payloads=np.asarray(payloads), nominal=nominal_poles, poles={k: np.array(v) for k, v in poles.items()}, max_deviation=dev
+    )
