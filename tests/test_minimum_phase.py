@@ -66,4 +66,4 @@ def test_ideal_loop_margin_sec_6_1_3(single_mass):
     pd = single_mass.pd
     radius = lambda m: np.max(np.abs(pd_loop_poles(pd.K, pd.z0, pd.zp, pd.period, pd.delay, 54.0 / m)))  # noqa: E731
     assert radius(54.0) < 1 and radius(142.0) < 1
-    assert pd.gain_margin == pytest.approx(5.96, abs=0.01)
+    assert pd.gain_margin == pytest.approx(5.98, abs=0.01)

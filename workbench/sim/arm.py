@@ -23,7 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-__all__ = ["ArmBatch", "arm_batch", "ArmState"]
+__all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS"]
+
+#: Friction events handled inside one step; a further one is taken at the next step.
+MAX_EVENTS = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,25 +82,37 @@ class ArmBatch:
         z1 = self._flow(z, mode, i, self.E_move, self.E_stuck)
         if not np.any(CF > 0):
             return ArmState(z=z1, mode=mode)
-        # events inside the step
-        w1 = z1[:, 1]
-        net1 = self.K * i - self.coupling(z1)
-        crossed = (mode != 0) & (mode * w1 < 0)
-        breakaway = (mode == 0) & (np.abs(net1) > CF)
-        ev = np.nonzero(crossed | breakaway)[0]
-        if ev.size:
+        # events inside the step, handled one after the other on the remaining time
+        z0 = z
+        rem = np.full(z.shape[0], self.h)
+        for _ in range(MAX_EVENTS):
+            w1 = z1[:, 1]
+            net1 = self.K * i - self.coupling(z1)
+            crossed = (mode != 0) & (mode * w1 < 0)
+            breakaway = (mode == 0) & (np.abs(net1) > CF)
+            ev = np.nonzero(crossed | breakaway)[0]
+            if not ev.size:
+                break
+            z0 = z0.copy()
             z1 = z1.copy()
-            tau = self._event_time(z[ev], z1[ev], mode[ev], i[ev], ev)
-            ze = self._flow_t(z[ev], mode[ev], i[ev], tau, ev)
-            # new mode at the event
+            tau = self._event_time(z0[ev], z1[ev], mode[ev], i[ev], ev, rem[ev])
+            ze = self._flow_t(z0[ev], mode[ev], i[ev], tau, ev)
             w_stop = mode[ev] != 0
             ze[w_stop, 1] = 0.0
             net_e = self.K * i[ev] - np.einsum("bd,bd->b", self.coupling_row[ev], ze)
             new = np.where(np.abs(net_e) > CF[ev], np.sign(net_e), 0.0)
             new = np.where(w_stop, new, np.sign(net_e))  # breakaway: move in the direction of the net torque
-            z1[ev] = self._flow_t(ze, new, i[ev], self.h - tau, ev)
+            rem[ev] = rem[ev] - tau
+            z0[ev] = ze
+            z1[ev] = self._flow_t(ze, new, i[ev], rem[ev], ev)
             mode[ev] = new
-        # a member whose velocity is exactly zero after a stuck step stays stuck
+        # Coulomb friction never reverses a motion: a velocity left against its mode after the
+        # last event (a chattering point, |net| ≈ CF) is a stop
+        bad = (mode != 0) & (mode * z1[:, 1] < 0)
+        if np.any(bad):
+            z1 = z1.copy()
+            z1[bad, 1] = 0.0
+            mode[bad] = 0.0
         return ArmState(z=z1, mode=mode)
 
     # -- exact flows ---------------------------------------------------------------
@@ -134,9 +149,8 @@ class ArmBatch:
         dg = np.where(mode != 0, zdot[:, 1], np.sign(net) * dnet)
         return g, dg
 
-    def _event_time(self, z0, z1, mode, i, idx):
+    def _event_time(self, z0, z1, mode, i, idx, h):
         """Root of the switching function inside (0, h): Hermite guess, Newton on the flow."""
-        h = self.h
         g0, d0 = self._switch(z0, mode, i, idx)
         g1, d1 = self._switch(z1, mode, i, idx)
         # cubic Hermite on [0, 1] in u = t/h; pick the root in (0, 1) by bisection on the cubic

@@ -1,0 +1,138 @@
+"""The batched engine (Sec. 6 simulations): exactness, friction events, batching."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from workbench.sim.arm import arm_batch
+
+J, V, K = 0.005529, 0.01216, 2.184  # Sec. 6.1
+EA = np.array([[-176.6032, 110.377], [27.59425, -22.0754]])  # (29)
+EB = np.array([66.2262, -5.51885])
+H = np.array([-6.159, 2.053, 4.106])  # (28)
+M2 = np.array([0.12136, 0.12136])
+
+
+def test_uncoupled_motor_matches_closed_form():
+    # No coupling, no friction, constant current: θ_m = (K i/V)(t − (J/V)(1 − e^{−Vt/J})). Tolerance 1e-12 relative.
+    b = arm_batch(M2[None, :], EA, EB, np.zeros(3), J, V, K, np.array([0.0]), np.array([1.0]), 0.003)
+    st = b.initial()
+    i = 0.7
+    for _ in range(100):
+        st = b.step(st, np.array([i]))
+    t = 0.3
+    exact = K * i / V * (t - J / V * (1 - np.exp(-V * t / J)))
+    assert st.z[0, 0] == pytest.approx(exact, rel=1e-12)
+    assert st.z[0, 1] == pytest.approx(K * i / V * (1 - np.exp(-V * t / J)), rel=1e-12)
+
+
+def _reference(z0, current_seq, h, CF):
+    """Tight-tolerance reference: DOP853 (rtol 1e-12) with events at every friction mode change."""
+
+    def rhs(mode, i):
+        def f(t, z):
+            th_m, w = z[0], z[1]
+            Th, Thd = z[2:4], z[4:6]
+            Ct = H[:2] @ Th + H[2] * th_m
+            if mode == 0:
+                dw, dth = 0.0, 0.0
+            else:
+                dw, dth = (K * i - V * w - Ct - mode * CF) / J, w
+            return np.concatenate([[dth, dw], Thd, (EA @ Th + EB * th_m) / M2])
+
+        return f
+
+    z = np.array(z0, dtype=float)
+    mode = 0.0
+    for i in current_seq:
+        t0 = 0.0
+        guard = 0
+        while t0 < h - 1e-15:
+            guard += 1
+            assert guard < 100, "reference integration did not progress"
+            Ct = H[:2] @ z[2:4] + H[2] * z[0]
+            net = K * i - Ct
+            if mode == 0 and abs(net) > CF:
+                mode = np.sign(net)
+            if mode != 0 and z[1] == 0.0:
+                z[1] = mode * 1e-12  # scipy counts an event function starting at exactly 0 as a crossing
+            if mode != 0:
+                ev = lambda t, zz: zz[1]  # noqa: E731
+                ev.direction = -mode  # ω crossing zero against its sign
+            else:
+                ev = lambda t, zz, i=i: abs(K * i - (H[:2] @ zz[2:4] + H[2] * zz[0])) - CF  # noqa: E731
+                ev.direction = 1.0  # the net torque rising past the static friction
+            ev.terminal = True
+            sol = solve_ivp(rhs(mode, i), (t0, h), z, method="DOP853", rtol=1e-12, atol=1e-14, events=ev)
+            z = sol.y[:, -1].copy()
+            if sol.status == 1 and sol.t[-1] - t0 < 1e-12:  # a zero-length event (|net| ≈ CF): step past it stuck
+                nudge = solve_ivp(rhs(0.0, i), (t0, min(t0 + 1e-9, h)), z, method="DOP853", rtol=1e-12, atol=1e-14)
+                z, t0 = nudge.y[:, -1].copy(), nudge.t[-1]
+                z[1] = 0.0
+                mode = 0.0
+                continue
+            if sol.status == 1 and sol.t[-1] < h - 1e-15:
+                t0 = sol.t[-1]
+                if mode != 0:
+                    z[1] = 0.0
+                    net = K * i - (H[:2] @ z[2:4] + H[2] * z[0])
+                    mode = np.sign(net) if abs(net) > CF else 0.0
+                else:  # breakaway: run 1e-10 s more stuck so that |net| > CF, then decide again
+                    nudge = solve_ivp(rhs(0.0, i), (t0, min(t0 + 1e-10, h)), z, method="DOP853", rtol=1e-12, atol=1e-14)
+                    z, t0 = nudge.y[:, -1].copy(), nudge.t[-1]
+            else:
+                t0 = h
+    return z
+
+
+@pytest.mark.parametrize(("steps", "atol"), [(49, 1e-8), (90, 1e-4)])
+def test_friction_events_match_tight_reference(steps, atol):
+    # Coupled two-mass arm, Coulomb friction 0.2883 lb·in, a current that drives, reverses, lets the
+    # motor stop, stick, break away and restart: the engine (exact flow + located events) against
+    # DOP853 at rtol 1e-12 with event location. Through the reversal (49 steps) they agree to 1e-8 rad.
+    # Step 50 holds a chattering point (|K·i − C_t| ≈ CF as the motor stops): both resolve it as a
+    # stick within nanoseconds, in slightly different ways, and agree to 1e-4 rad afterwards.
+    CF = 0.2883
+    seq = ([0.5] * 20 + [-0.4] * 20 + [0.05] * 30 + [0.2] * 20)[:steps]
+    b = arm_batch(M2[None, :], EA, EB, H, J, V, K, np.array([CF]), np.array([1.0]), 0.003)
+    st = b.initial()
+    modes = []
+    for i in seq:
+        st = b.step(st, np.array([i]))
+        modes.append(st.mode[0])
+    if steps > 49:
+        assert 0.0 in modes and 1.0 in modes and -1.0 in modes  # it really sticks and reverses
+    ref = _reference(np.zeros(6), seq, 0.003, CF)
+    np.testing.assert_allclose(st.z[0], ref, rtol=0, atol=atol)
+
+
+def test_batch_equals_batch_of_one(two_mass):
+    # Issue 7: the batched engine gives the same figures as a batch of one, sample by sample (1e-12).
+    import workbench
+    from workbench.sim.scenario import run_scenario
+
+    res = workbench.design(workbench.load_design("designs/feliu-two-mass.toml"), optimise=False)
+    sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
+    sc = dataclasses.replace(sc, duration=1.2)
+    pay = np.array([0.10, 0.119050, 0.25])
+    cf = np.array([0.2883, 0.1, 0.4])
+    batch = run_scenario(res, sc, payload=pay, coulomb=cf, trace=True)
+    for j in range(3):
+        one = run_scenario(res, sc, payload=pay[j : j + 1], coulomb=cf[j : j + 1], trace=True)
+        np.testing.assert_allclose(batch.trace["tip"][j], one.trace["tip"][0], rtol=0, atol=1e-12)
+        for k in ("max_tip_error", "estimated_payload"):
+            np.testing.assert_allclose(batch.figures[k][j], one.figures[k][0], rtol=1e-12)
+
+
+def test_divergence_is_a_failed_figure_not_a_crash():
+    import workbench
+    from workbench.sim.scenario import run_scenario
+
+    res = workbench.design(workbench.load_design("designs/feliu-single-mass.toml"), optimise=False)
+    sc = next(s for s in res.spec.scenarios if s.name == "nominal-15g")
+    run = run_scenario(res, sc, payload=np.array([54.0, 15.73]))
+    assert list(run.figures["stable"]) == [True, False]

@@ -1,0 +1,69 @@
+"""`workbench verify`: exit codes, the JSON contract, JUnit, bad checks."""
+
+from __future__ import annotations
+
+import json
+import math
+from xml.etree import ElementTree as ET
+
+from conftest import DESIGNS
+
+
+def test_two_mass_passes_with_json_contract(cli, tmp_path):
+    r = cli("verify", DESIGNS / "feliu-two-mass.toml", "--json", "--junit", "checks.xml")
+    assert r.code == 0, r.err
+    d = json.loads(r.out)
+    assert d["passed"] is True and d["report"] is None
+    for c in d["checks"]:
+        assert set(c) >= {"name", "passed", "value", "limit"}
+    names = {s["name"] for s in d["scenarios"]}
+    assert {"adaptive-54g", "adaptive-133g", "nominal-133g"} <= names
+    for s in d["scenarios"]:
+        assert set(s) >= {"name", "payload", "controller", "estimated_payload", "stable", "max_tip_error", "final_tip_error"}
+    nominal = next(s for s in d["scenarios"] if s["controller"] == "nominal")
+    assert nominal["estimated_payload"] is None
+    assert "NaN" not in r.out and "Infinity" not in r.out
+    root = ET.parse(tmp_path / "checks.xml").getroot()
+    assert int(root.get("tests")) == len(d["checks"]) and root.get("failures") == "0"
+    assert (tmp_path / "reports" / "feliu-two-mass" / "verify.json").is_file()
+    assert (tmp_path / "reports" / "feliu-two-mass" / "scenario-adaptive-54g.csv").is_file()
+
+
+def _variant(tmp_path, extra: str, base: str = "feliu-two-mass.toml") -> str:
+    p = tmp_path / "variant.toml"
+    p.write_text((DESIGNS / base).read_text() + "\n" + extra)
+    return str(p)
+
+
+def test_failing_check_exits_1(cli, tmp_path):
+    f = _variant(tmp_path, '[[check]]\nname = "impossible"\nquantity = "outer.closed_loop_poles"\nmin_decay = 100.0\n')
+    r = cli("verify", f, "--json")
+    assert r.code == 1
+    d = json.loads(r.out)
+    assert d["passed"] is False
+    bad = [c for c in d["checks"] if not c["passed"]]
+    assert [c["name"] for c in bad] == ["impossible"]
+
+
+def test_unknown_quantity_is_exit_2_and_writes_nothing(cli, tmp_path):
+    f = _variant(tmp_path, '[[check]]\nname = "typo"\nquantity = "outer.closed_loop_pols"\nmax = 1.0\n')
+    r = cli("verify", f)
+    assert r.code == 2
+    assert r.err.count("\n") == 1 and "check[" in r.err and "did you mean 'outer.closed_loop_poles'" in r.err
+    assert not (tmp_path / "reports").exists()
+
+
+def test_unknown_scenario_in_check(cli, tmp_path):
+    f = _variant(tmp_path, '[[check]]\nname = "x"\nquantity = "scenarios.adaptive-55g.stable"\nexpect = true\n')
+    r = cli("verify", f)
+    assert r.code == 2 and "did you mean 'adaptive-54g'" in r.err
+
+
+def test_diverging_scenario_is_reported_not_crashed(cli):
+    r = cli("verify", DESIGNS / "feliu-single-mass.toml", "--json")
+    assert r.code == 0, r.err
+    d = json.loads(r.out)
+    s = next(s for s in d["scenarios"] if s["name"] == "nominal-15g")
+    assert s["stable"] is False
+    for v in s.values():
+        assert not (isinstance(v, float) and not math.isfinite(v))
