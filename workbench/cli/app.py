@@ -200,4 +200,6 @@ def main() -> None:
         else:
             sys.stderr.write(f"internal error: {type(exc).__name__}: {exc} (this is a bug; run with --debug for the traceback)\n")
         sys.exit(3)
+    if rv == 130:  # typer turns Ctrl-C into exit code 130
+        sys.stderr.write("interrupted: nothing was written\n")
     sys.exit(rv if isinstance(rv, int) else 0)

@@ -54,6 +54,8 @@ class EstimatorState:
 
 
 def estimator_init(kind: str, batch: int, T: float, fit: int = 9) -> EstimatorState:
+    if fit < 3 or fit % 2 == 0:
+        raise ValueError("the parabola window must be odd (its centre is a sample) and ≥ 3")
     w2, w1 = parabola_weights(fit, T)
     z = np.zeros(batch)
     return EstimatorState(kind, np.zeros((batch, fit)), np.zeros((batch, fit)), z, z, z, z, z, z, z, 0, w2, w1, T)

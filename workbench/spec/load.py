@@ -28,7 +28,7 @@ __all__ = ["load_design", "parse_design", "KINDS"]
 
 KINDS = ("flexible-arm",)
 NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
-TOP_LEVEL = ("design", "arm", "outer", "motor", "inner", "paper")
+TOP_LEVEL = ("design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "scenario", "check")
 
 
 def load_design(path: str | Path) -> DesignSpec:
@@ -71,6 +71,8 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec:
         # tomllib's message ends with "(at line L, column C)".
         raise DesignFileError(f"not valid TOML: {exc}", file=file) from None
     root = Table(data, "", file)
+    root.finish(also_allowed=TOP_LEVEL)  # unknown tables first: a typo'd [armm] is not "arm is missing"
+    root._read.clear()
     meta = _meta(root.table("design"))
     arm = _arm(root.table("arm"))
     outer = _outer(root.table("outer"), arm.n)
@@ -108,6 +110,14 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec:
             "scenarios need the motor and the inner loop", file=file, key="scenario", expected="[motor] and [inner] tables"
         )
     checks = tuple(_check(t, set(names)) for t in root.tables("check"))
+    for i, sc in enumerate(scenarios):
+        if sc.experiment == "four-phase" and outer.pd is not None:
+            raise DesignFileError(
+                "the four-phase experiment is for the general scheme",
+                file=file,
+                key=f"scenario[{i}].experiment",
+                expected="'move' for a minimum-phase design with [outer.pd]",
+            )
     root.finish()
     return DesignSpec(
         path=file,
@@ -147,8 +157,10 @@ def _sensors(t: Table) -> SensorSpec:
     s = SensorSpec(
         noise=t.number("noise", default=0.0, nonnegative=True),
         lowpass=t.number("lowpass", default=0.0, nonnegative=True),
-        fit=t.integer("fit", default=9, minimum=3),
+        fit=t.integer("fit", default=9, minimum=3, expected="an odd number of samples ≥ 3 (the parabola's centre is a sample)"),
     )
+    if s.fit % 2 == 0:
+        raise t.error("fit", f"{s.fit} is even", "an odd number of samples ≥ 3 (the parabola's centre is a sample)")
     t.finish()
     return s
 
@@ -180,6 +192,8 @@ def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSp
         fit=t.integer("fit", default=sensors.fit, minimum=3),
         seed=t.integer("seed", default=0, minimum=0),
     )
+    if sc.fit % 2 == 0:
+        raise t.error("fit", f"{sc.fit} is even", "an odd number of samples ≥ 3 (the parabola's centre is a sample)")
     if sc.distance == 0:
         raise t.error("distance", "is 0", "a non-zero move, rad")
     if sc.transition >= 0.5:
@@ -300,7 +314,7 @@ def _check_restoring(t: Table, masses: np.ndarray, stiffness: np.ndarray) -> Non
     """ℳ⁻¹·EI·𝒜 must have real negative eigenvalues: every mode has a restoring force."""
     w = np.linalg.eigvals(stiffness / masses[:, None])
     scale = max(np.max(np.abs(w)), np.finfo(float).tiny)
-    bad = [x for x in w if x.real > -1e-9 * scale or abs(x.imag) > 1e-6 * scale]
+    bad = [x for x in w if x.real > -1e-13 * scale or abs(x.imag) > 1e-6 * scale]
     if bad:
         x = bad[0]
         raise DesignError(

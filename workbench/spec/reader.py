@@ -80,7 +80,8 @@ class Table:
         self._read.add(name)
         if name not in self.data:
             if required:
-                raise self.error(name, "is missing")
+                near = difflib.get_close_matches(name, [k for k in self.data if k not in self._read], n=1, cutoff=0.7)
+                raise self.error(name, "is missing", f"found '{near[0]}': a typo for '{name}'?" if near else None)
             return None
         return self.data[name]
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import linalg
 
 from workbench.errors import DesignError
 from workbench.plants.beam import BeamModel
@@ -61,25 +62,32 @@ def riccati_residual(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: float, X: n
 
 
 def check_stabilisable(A: np.ndarray, B: np.ndarray, Q: np.ndarray, file: str | None = None) -> None:
-    """PBH tests: (A, B) stabilisable and (Q^½, A) detectable, else :class:`DesignError`."""
-    n = A.shape[0]
-    eig = np.linalg.eigvals(A)
+    """PBH eigenvector tests: (A, B) stabilisable and (Q^½, A) detectable, else :class:`DesignError`.
+
+    For every eigenvalue with Re ≥ 0: its left eigenvector must see B and its right
+    eigenvector must be seen by Q^½, each relative to the vectors' norms (above 1e-14: an
+    exactly unreachable mode gives ~1e-17, an ill-conditioned but real one ~1e-11; scale-free,
+    so arms whose masses span decades are judged correctly; a rank test with a
+    tolerance relative to ‖A‖ is not).
+    """
+    eig, W, V = linalg.eig(A, left=True, right=True)
     scale = max(1.0, float(np.max(np.abs(eig))))
-    w, V = np.linalg.eigh(Q)
-    Qh = (V * np.sqrt(np.clip(w, 0, None))) @ V.T
-    for lam in eig:
+    w, U = np.linalg.eigh(Q)
+    Qh = (U * np.sqrt(np.clip(w, 0, None))) @ U.T
+    bn = max(np.linalg.norm(B), 1e-300)
+    qn = max(np.linalg.norm(Qh), 1e-300)
+    for k, lam in enumerate(eig):
         if lam.real < -1e-9 * scale:
             continue
-        M = np.hstack([A - lam * np.eye(n), B])
-        if np.linalg.matrix_rank(M, tol=1e-9 * max(1.0, np.linalg.norm(M))) < n:
+        wl, vr = W[:, k], V[:, k]
+        if np.linalg.norm(wl.conj() @ B) / (np.linalg.norm(wl) * bn) < 1e-14:
             raise DesignError(
                 f"the pair (A, B) of (14) is not stabilisable: the mode at {lam.real:.6g}{lam.imag:+.6g}j cannot be moved by θ_m",
                 file=file,
                 key="arm.input",
                 expected="an input EI·B that reaches every mode",
             )
-        M = np.vstack([A - lam * np.eye(n), Qh])
-        if np.linalg.matrix_rank(M, tol=1e-9 * max(1.0, np.linalg.norm(M))) < n:
+        if np.linalg.norm(Qh @ vr) / (np.linalg.norm(vr) * qn) < 1e-14:
             raise DesignError(
                 f"R1 does not see the mode at {lam.real:.6g}{lam.imag:+.6g}j, so (13) has no stabilising solution",
                 file=file,

@@ -1,0 +1,224 @@
+"""Regenerate tests/bad_designs/ (run: python3 tests/make_bad_designs.py).
+
+Each case is a small valid design with one defect; its first line states the
+message the workbench must print (a substring of the one stderr line).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+BASE = """[design]
+name = "bad"
+title = "a design with one defect"
+kind = "flexible-arm"
+
+[arm]
+masses = [0.12136, 0.12136]
+stiffness = [[-176.6032, 110.377], [27.59425, -22.0754]]
+input = [66.2262, -5.51885]
+coupling = [-6.159, 2.053, 4.106]
+
+[motor]
+inertia = 0.005529
+viscous = 0.01216
+torque_constant = 2.184
+coulomb = 0.2883
+current_limit = 2.0
+
+[inner]
+period = 0.003
+delay = 1
+A = [17.442, -2.442]
+B = [6.667, -5.667]
+step = 0.1
+
+[outer]
+period = 0.006
+R1 = [1.0, 2.0, 0.0, 0.0]
+R2 = 1.0
+
+[[scenario]]
+name = "s"
+payload = 0.12
+controller = "adaptive"
+experiment = "four-phase"
+distance = 0.2
+move_time = 0.4
+duration = 2.6
+
+[[check]]
+name = "c"
+quantity = "scenarios.s.stable"
+expect = true
+"""
+
+# name: (expected substring, old, new)  -- old → new applied to BASE once ("" old: prepend new)
+CASES = {
+    "not-toml": ("not valid TOML", 'title = "a design with one defect"', 'title = "unterminated'),
+    "not-toml-table": ("line 7, column 5", "[arm]", "[arm"),  # line 1 is the expect comment
+    "empty-file": ("design: is missing", BASE, ""),
+    "missing-design": (
+        "design: is missing",
+        '[design]\nname = "bad"\ntitle = "a design with one defect"\nkind = "flexible-arm"\n',
+        "",
+    ),
+    "missing-name": ("design.name: is missing", 'name = "bad"\n', ""),
+    "bad-name": ("design.name: 'Bad Name' is not a valid name", 'name = "bad"', 'name = "Bad Name"'),
+    "unknown-kind": ("did you mean 'flexible-arm'?", 'kind = "flexible-arm"', 'kind = "flexible-arms"'),
+    "typo-table": ("armm: unknown key (expected did you mean 'arm'?)", "[arm]", "[armm]"),
+    "typo-key": ("arm.masses: is missing (expected found 'mases': a typo for 'masses'?)", "masses = [", "mases = ["),
+    "unknown-key": ("arm.colour: unknown key", "[arm]\n", '[arm]\ncolour = "blue"\n'),
+    "masses-string": ("arm.masses: is a string (expected a list of numbers)", "masses = [0.12136, 0.12136]", 'masses = "0.12"'),
+    "masses-negative": ("arm.masses[1]: -0.12136 is not positive", "masses = [0.12136, 0.12136]", "masses = [0.12136, -0.12136]"),
+    "masses-zero": ("arm.masses[0]: 0 is not positive", "masses = [0.12136, 0.12136]", "masses = [0.0, 0.12136]"),
+    "masses-nan": ("arm.masses[0]: is nan (expected a finite number)", "masses = [0.12136, 0.12136]", "masses = [nan, 0.12136]"),
+    "masses-inf": ("arm.masses[1]: is inf (expected a finite number)", "masses = [0.12136, 0.12136]", "masses = [0.12136, inf]"),
+    "masses-huge": ("absurdly large", "masses = [0.12136, 0.12136]", "masses = [0.12136, 1e300]"),
+    "masses-bool": ("arm.masses[0]: is a boolean (expected a number)", "masses = [0.12136, 0.12136]", "masses = [true, 0.12136]"),
+    "stiffness-shape": (
+        "arm.stiffness: is 2x3 (expected 2x2)",
+        "[[-176.6032, 110.377], [27.59425, -22.0754]]",
+        "[[-176.6, 110.4, 1.0], [27.6, -22.1, 1.0]]",
+    ),
+    "stiffness-ragged": (
+        "arm.stiffness[1]: has 1 entries while row 0 has 2",
+        "[[-176.6032, 110.377], [27.59425, -22.0754]]",
+        "[[-176.6032, 110.377], [27.59425]]",
+    ),
+    "stiffness-flat": (
+        "arm.stiffness: is a list (expected a matrix",
+        "[[-176.6032, 110.377], [27.59425, -22.0754]]",
+        "[-176.6032, 110.377, 27.59425, -22.0754]",
+    ),
+    "stiffness-no-restoring-force": (
+        "arm.stiffness: has no restoring force",
+        "[[-176.6032, 110.377], [27.59425, -22.0754]]",
+        "[[176.6032, 110.377], [27.59425, -22.0754]]",
+    ),
+    "stiffness-zero": (
+        "arm.stiffness: has no restoring force",
+        "[[-176.6032, 110.377], [27.59425, -22.0754]]",
+        "[[0.0, 0.0], [0.0, 0.0]]",
+    ),
+    "input-length": ("arm.input: has 3 entries (expected 2)", "input = [66.2262, -5.51885]", "input = [66.2262, -5.51885, 1.0]"),
+    "input-zero": ("arm.input: is all zeros", "input = [66.2262, -5.51885]", "input = [0.0, 0.0]"),
+    "coupling-length": (
+        "arm.coupling: has 2 entries (expected 3)",
+        "coupling = [-6.159, 2.053, 4.106]",
+        "coupling = [-6.159, 2.053]",
+    ),
+    "unstabilisable": (
+        "arm.input: the pair (A, B) of (14) is not stabilisable",
+        "stiffness = [[-176.6032, 110.377], [27.59425, -22.0754]]\ninput = [66.2262, -5.51885]",
+        "stiffness = [[-100.0, 0.0], [0.0, -400.0]]\ninput = [100.0, 0.0]",
+    ),
+    "geometry-and-matrices": (
+        "arm.stiffness: is given together with arm.lengths",
+        "[arm]\n",
+        "[arm]\nlengths = [0.2, 0.2]\nEI = 1.0\n",
+    ),
+    "geometry-negative-length": (
+        "arm.lengths[0]: -0.2 is not positive",
+        "stiffness = [[-176.6032, 110.377], [27.59425, -22.0754]]\ninput = [66.2262, -5.51885]\ncoupling = [-6.159, 2.053, 4.106]",
+        "lengths = [-0.2, 0.2]\nEI = 1.0",
+    ),
+    "geometry-zero-EI": (
+        "arm.EI: 0 is not positive",
+        "stiffness = [[-176.6032, 110.377], [27.59425, -22.0754]]\ninput = [66.2262, -5.51885]\ncoupling = [-6.159, 2.053, 4.106]",
+        "lengths = [0.2, 0.2]\nEI = 0.0",
+    ),
+    "outer-period-zero": ("outer.period: 0 is not positive", "period = 0.006", "period = 0.0"),
+    "outer-period-negative": ("outer.period: -0.006 is not positive", "period = 0.006", "period = -0.006"),
+    "outer-period-missing": ("outer.period: is missing", "period = 0.006\n", ""),
+    "outer-period-not-multiple": (
+        "outer.period: 0.005 s is not a whole multiple of inner.period",
+        "period = 0.006",
+        "period = 0.005",
+    ),
+    "R1-length": ("outer.R1: has 3 entries (expected 4)", "R1 = [1.0, 2.0, 0.0, 0.0]", "R1 = [1.0, 2.0, 0.0]"),
+    "R1-negative": ("outer.R1[1]: -2 is negative", "R1 = [1.0, 2.0, 0.0, 0.0]", "R1 = [1.0, -2.0, 0.0, 0.0]"),
+    "R1-not-symmetric": (
+        "outer.R1: is not symmetric",
+        "R1 = [1.0, 2.0, 0.0, 0.0]",
+        "R1 = [[1, 1, 0, 0], [0, 2, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]]",
+    ),
+    "R1-blind": ("outer.R1: R1 does not see the mode", "R1 = [1.0, 2.0, 0.0, 0.0]", "R1 = [0.0, 0.0, 0.0, 0.0]"),
+    "R2-zero": ("outer.R2: 0 is not positive", "R2 = 1.0", "R2 = 0.0"),
+    "motor-negative-inertia": ("motor.inertia: -0.005529 is not positive", "inertia = 0.005529", "inertia = -0.005529"),
+    "motor-zero-current-limit": ("motor.current_limit: 0 is not positive", "current_limit = 2.0", "current_limit = 0.0"),
+    "inner-without-motor": (
+        "motor: is missing",
+        "[motor]\ninertia = 0.005529\nviscous = 0.01216\ntorque_constant = 2.184\ncoulomb = 0.2883\ncurrent_limit = 2.0\n",
+        "",
+    ),
+    "inner-delay-fraction": (
+        "inner.delay: 1.5 is not a whole number (expected a whole number of samples",
+        "delay = 1",
+        "delay = 1.5",
+    ),
+    "inner-delay-negative": ("inner.delay: -1 is below 0", "delay = 1", "delay = -1"),
+    "inner-delay-string": ("inner.delay: '1' is not a whole number", "delay = 1", 'delay = "1"'),
+    "inner-A-length": ("inner.A: has 3 entries (expected 2)", "A = [17.442, -2.442]", "A = [17.442, -2.442, 0.0]"),
+    "inner-settle-band": ("inner.settle_band: 1.5 is not a fraction", "step = 0.1", "step = 0.1\nsettle_band = 1.5"),
+    "scenario-payload-zero": ("scenario[0].payload: 0 is not positive", "payload = 0.12", "payload = 0.0"),
+    "scenario-payload-typo": ("scenario[0].payload: is missing (expected found 'paylaod'", "payload = 0.12", "paylaod = 0.12"),
+    "scenario-controller": ("did you mean 'adaptive'?", 'controller = "adaptive"', 'controller = "adaptve"'),
+    "scenario-duplicate": (
+        "scenario[1].name: 's' is used twice",
+        "[[check]]",
+        '[[scenario]]\nname = "s"\npayload = 0.1\ncontroller = "nominal"\ndistance = 0.2\nmove_time = 0.4\nduration = 1.0\n\n[[check]]',
+    ),
+    "check-unknown-scenario": (
+        "names an unknown scenario 'x'",
+        'quantity = "scenarios.s.stable"',
+        'quantity = "scenarios.x.stable"',
+    ),
+    "check-unknown-figure": (
+        "did you mean 'max_tip_error'?",
+        'quantity = "scenarios.s.stable"\nexpect = true',
+        'quantity = "scenarios.s.max_tip_eror"\nmax = 1.0',
+    ),
+    "check-no-criterion": ("has no criterion", "expect = true\n", ""),
+    "check-unknown-quantity": (
+        "check[0].quantity: names an unknown quantity 'outer.poles'",
+        'quantity = "scenarios.s.stable"',
+        'quantity = "outer.poles"',
+    ),
+    "adaptation-empty-range": (
+        "adaptation.payload_range: [0.3, 0.1] is empty",
+        "[outer]",
+        "[adaptation]\npayload_range = [0.3, 0.1]\n\n[outer]",
+    ),
+    "sensors-fit-even": ("sensors.fit: 8 is even", "[outer]", "[sensors]\nfit = 8\n\n[outer]"),
+    "four-phase-with-pd": (
+        "scenario[0].experiment: the four-phase experiment is for the general scheme",
+        "R2 = 1.0",
+        "R2 = 1.0\n\n[outer.pd]\nkp = 164.0\nkd = 37.5\nfilter_pole = 100.0",
+    ),
+    "pd-on-nmp-arm": (
+        "outer.pd: the minimum-phase scheme (7) needs a minimum-phase arm",
+        ("R2 = 1.0", 'experiment = "four-phase"\n'),
+        ("R2 = 1.0\n\n[outer.pd]\nkp = 164.0\nkd = 37.5\nfilter_pole = 100.0", ""),
+    ),
+}
+
+
+def main() -> None:
+    here = Path(__file__).resolve().parent / "bad_designs"
+    here.mkdir(exist_ok=True)
+    for old in here.glob("*.toml"):
+        old.unlink()
+    for name, (expect, old, new) in CASES.items():
+        if old == BASE:
+            text = new
+        else:
+            text = BASE
+            for o, n in zip(*((old, new) if isinstance(old, tuple) else ((old,), (new,))), strict=True):
+                assert o in text, name
+                text = text.replace(o, n, 1)
+        (here / f"{name}.toml").write_text(f"# expect: {expect}\n{text}")
+
+
+if __name__ == "__main__":
+    main()
