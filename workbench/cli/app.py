@@ -155,6 +155,62 @@ def verify(
         raise typer.Exit(1)
 
 
+@app.command()
+def sweep(
+    file: Annotated[Path, typer.Argument(help="A design file (TOML).", show_default=False)],
+    scenario: Annotated[str, typer.Option("--scenario", help="The scenario to sweep (a [[scenario]] name).", show_default=False)],
+    vary: Annotated[
+        list[str],
+        typer.Option(
+            "--vary", help="KEY=LOW:HIGH; KEY one of payload, coulomb (motor.coulomb), stiffness_scale, noise. Repeatable."
+        ),
+    ],
+    samples: Annotated[
+        int, typer.Option("--samples", help="Number of samples (a grid rounds to a whole number per axis).")
+    ] = 1000,
+    grid: Annotated[bool, typer.Option("--grid/--random", help="A full grid, or uniform random samples.")] = False,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the random samples.")] = 0,
+    json_out: JsonOpt = False,
+    out: OutOpt = Path("reports"),
+) -> None:
+    """Map robustness: run one scenario over many parameter samples on the batched engine.
+
+    Writes OUT/<name>/sweep-<scenario>.csv (one row per sample: parameters,
+    figures, each check, passed) and prints a summary (or, with --json,
+    samples, stable, passed, checks, worst, wall_s).
+
+    Example: workbench sweep designs/feliu-two-mass.toml --scenario adaptive-54g --vary payload=0.07:0.35 --vary coulomb=0.1:0.4 --samples 2000
+    """
+    from workbench.cli import render
+    from workbench.report.files import write_text_atomic
+    from workbench.report.jsonout import dumps
+    from workbench.spec.load import load_design
+    from workbench.sweep import parse_vary
+    from workbench.sweep import sweep as run_sweep
+
+    varies = [parse_vary(v) for v in vary]
+    spec = load_design(file)
+    console = _console(json_out)
+    with render.progress(console, enabled=not json_out) as prog:
+        res = run_sweep(
+            spec,
+            scenario,
+            varies,
+            samples,
+            grid=grid,
+            seed=seed,
+            progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
+        )
+    summary = res.summary()
+    target = Path(out) / spec.meta.name / f"sweep-{scenario}.csv"
+    write_text_atomic(target, res.csv())
+    summary["csv"] = str(target)
+    if json_out:
+        sys.stdout.write(dumps(summary))
+    else:
+        render.sweep_summary(console, summary)
+
+
 def _design_files(files: list[Path] | None) -> list[Path]:
     """The files given, or every designs/*.toml below the working folder."""
     if files:

@@ -223,3 +223,26 @@ def verify_tables(console: Console, d: dict) -> None:
             vs = ", ".join(f"{k} {fmt(x, 4)}" for k, x in v.items()) if isinstance(v, dict) else fmt(v, 5)
             t.add_row(c["name"], c["quantity"], vs, c["limit"], "[green]pass[/green]" if c["passed"] else "[red]FAIL[/red]")
         console.print(t)
+
+
+def sweep_summary(console: Console, s: dict) -> None:
+    """The sweep's counts and its worst sample."""
+    console.print(
+        f"[bold]{s['design']} / {s['scenario']}[/bold]: {s['samples']} samples in {s['wall_s']:.2f} s — "
+        f"{s['stable']} stable, {s['passed']} pass every check"
+    )
+    t = Table(title="Checks over the samples", title_justify="left", header_style="bold")
+    t.add_column("check")
+    t.add_column("samples passing")
+    for k, v in s["checks"].items():
+        t.add_row(k, f"{v} / {s['samples']}")
+    console.print(t)
+    w = s["worst"]
+    params = ", ".join(f"{k} = {v:.5g}" for k, v in w["parameters"].items())
+    figs = ", ".join(
+        f"{k} {fmt(v, 4)}"
+        for k, v in w["figures"].items()
+        if k in ("stable", "max_tip_error", "final_tip_error", "estimated_payload")
+    )
+    console.print(f"worst sample (largest max tip error): #{w['index']}: {params}: {figs}")
+    console.print(f"[dim]wrote {s['csv']}[/dim]")

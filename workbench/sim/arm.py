@@ -27,6 +27,8 @@ __all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS"]
 
 #: Friction events handled inside one step; a further one is taken at the next step.
 MAX_EVENTS = 4
+#: Binary levels of the precomputed flows: expm(M·h/2^k), k = 0..LEVELS.
+LEVELS = 12
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +54,8 @@ class ArmBatch:
     E_stuck: np.ndarray
     h: float
     coupling_row: np.ndarray  # (B, d): C_t = coupling_row · z
+    pow_move: np.ndarray  # (LEVELS+1, B, d+2, d+2): expm(M·h/2^k), k = 0..LEVELS
+    pow_stuck: np.ndarray
 
     @property
     def d(self) -> int:
@@ -131,11 +135,33 @@ class ArmBatch:
         return out
 
     def _flow_t(self, z, mode, i, tau, idx):
-        """Flow over per-member times tau (< h), by the matrix exponential."""
-        M = np.where((mode == 0)[:, None, None], self.M_stuck[idx], self.M_move[idx])
-        E = linalg.expm(M * tau[:, None, None])
+        """Flow over per-member times tau ∈ [0, h]: expm(M·τ) from the binary powers.
+
+        τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
+        b_k = 1, times I + Mδ + (Mδ)²/2 (error ~(‖M‖δ)³/6, below 1e-9 here).
+        """
         zu = np.concatenate([z, self._inputs(mode, i, idx)], axis=1)
-        return np.einsum("bij,bj->bi", E[:, : self.d, :], zu)
+        frac = np.clip(tau / self.h, 0.0, 1.0)
+        out = np.empty_like(zu)
+        for group, pows, gens in ((mode != 0, self.pow_move, self.M_move), (mode == 0, self.pow_stuck, self.M_stuck)):
+            if not np.any(group):
+                continue
+            members = idx[group]
+            v = zu[group]
+            rest = frac[group]
+            for k in range(LEVELS + 1):
+                w = 2.0**-k
+                use = rest >= w
+                if np.any(use):
+                    P = pows[k][members[use]]
+                    v[use] = np.einsum("bij,bj->bi", P, v[use])
+                    rest[use] -= w
+            M = gens[members]
+            dl = (rest * self.h)[:, None]
+            Mv = np.einsum("bij,bj->bi", M, v)
+            out[group] = v + dl * Mv + 0.5 * dl * dl * np.einsum("bij,bj->bi", M, Mv)
+        v = out
+        return v[:, : self.d]
 
     def _switch(self, z, mode, i, idx):
         """Switching function and its time derivative: ω (moving) or |net| − CF (stuck)."""
@@ -165,7 +191,7 @@ class ArmBatch:
             return h00 * g0 + h10 * h * d0 + h01 * g1 + h11 * h * d1
 
         s0 = np.sign(g0)
-        for _ in range(40):
+        for _ in range(30):
             mid = 0.5 * (lo + hi)
             same = np.sign(herm(mid)) == s0
             lo = np.where(same, mid, lo)
@@ -214,6 +240,15 @@ def arm_batch(
     M[:, 2 + n : 2 + 2 * n, 0] = s[:, None] * inp[None, :] / masses
     Ms = M.copy()
     Ms[:, 0:2, :] = 0.0
+
+    def powers(G):
+        small = linalg.expm(G * (h / 2.0**LEVELS))
+        out = [small]
+        for _ in range(LEVELS):
+            out.append(out[-1] @ out[-1])
+        return np.stack(out[::-1])  # index k: h/2^k
+
+    pm, ps = powers(M), powers(Ms)
     row = np.zeros((Bn, d))
     row[:, 0] = s * hm
     row[:, 2 : 2 + n] = s[:, None] * H[None, :]
@@ -229,4 +264,6 @@ def arm_batch(
         E_stuck=linalg.expm(Ms * h),
         h=h,
         coupling_row=row,
+        pow_move=pm,
+        pow_stuck=ps,
     )

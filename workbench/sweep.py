@@ -1,0 +1,201 @@
+"""``sweep``: one scenario over thousands of parameter samples, on the batched engine.
+
+The samples run in chunks (bounded memory, a progress report per chunk, a clean
+stop on Ctrl-C); each chunk is one batch of :func:`workbench.sim.scenario.run_scenario`.
+The scenario's checks (those naming ``scenarios.<scenario>.<figure>``) are
+evaluated per sample.
+"""
+
+from __future__ import annotations
+
+import difflib
+import io
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.checks import _evaluate
+from workbench.errors import OptionError
+from workbench.sim.scenario import run_scenario
+from workbench.spec.schema import DesignSpec
+from workbench.synthesis.pipeline import design
+
+__all__ = ["VARIABLES", "MAX_SAMPLES", "CHUNK", "parse_vary", "SweepResult", "sweep"]
+
+#: What can be varied: the key on the command line → the engine's per-sample input.
+VARIABLES = {
+    "payload": "payload",
+    "coulomb": "coulomb",
+    "motor.coulomb": "coulomb",
+    "stiffness_scale": "stiffness_scale",
+    "arm.stiffness_scale": "stiffness_scale",
+    "noise": "noise",
+    "sensors.noise": "noise",
+}
+#: Samples per sweep at most: each costs ~1 ms of engine time and ~200 bytes of
+#: results (arrays and the CSV row); 1e6 samples is ~20 min and ~200 MB of CSV.
+MAX_SAMPLES = 1_000_000
+#: Samples per batch: bounds the engine's memory (~25 kB of matrices per sample).
+CHUNK = 2500
+
+
+def parse_vary(text: str) -> tuple[str, float, float]:
+    """``KEY=LOW:HIGH`` → (engine variable, low, high), or :class:`OptionError`."""
+    if "=" not in text or ":" not in text.split("=", 1)[1]:
+        raise OptionError(f"'{text}' is not KEY=LOW:HIGH", key="--vary", expected="e.g. --vary payload=0.07:0.35")
+    key, rng = text.split("=", 1)
+    if key not in VARIABLES:
+        near = difflib.get_close_matches(key, list(VARIABLES), n=1)
+        raise OptionError(
+            f"'{key}' cannot be varied",
+            key="--vary",
+            expected=f"did you mean '{near[0]}'?" if near else "one of " + ", ".join(VARIABLES),
+        )
+    try:
+        lo, hi = (float(x) for x in rng.split(":", 1))
+    except ValueError:
+        raise OptionError(f"'{rng}' is not LOW:HIGH with numbers", key="--vary") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)) or not lo < hi:
+        raise OptionError(f"{key}: LOW ({lo:g}) must be below HIGH ({hi:g})", key="--vary", expected="LOW < HIGH, both finite")
+    var = VARIABLES[key]
+    if var in ("payload", "stiffness_scale") and lo <= 0:
+        raise OptionError(f"{key}: {lo:g} is not positive", key="--vary", expected=f"{key} > 0")
+    if var in ("coulomb", "noise") and lo < 0:
+        raise OptionError(f"{key}: {lo:g} is negative", key="--vary", expected=f"{key} >= 0")
+    return var, lo, hi
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    design: str
+    scenario: str
+    names: list[str]
+    params: np.ndarray  # (N, k)
+    figures: dict
+    checks: dict  # check name → bool array
+    passed: np.ndarray
+    wall_s: float
+
+    def summary(self) -> dict:
+        N = len(self.passed)
+        err = np.where(np.isfinite(self.figures["max_tip_error"]), self.figures["max_tip_error"], np.inf)
+        w = int(np.argmax(err))
+        return {
+            "design": self.design,
+            "scenario": self.scenario,
+            "samples": N,
+            "stable": int(np.sum(self.figures["stable"])),
+            "passed": int(np.sum(self.passed)),
+            "checks": {k: int(np.sum(v)) for k, v in self.checks.items()},
+            "worst": {
+                "index": w,
+                "parameters": {n: float(self.params[w, j]) for j, n in enumerate(self.names)},
+                "figures": {k: _py(v[w]) for k, v in self.figures.items()},
+            },
+            "wall_s": self.wall_s,
+        }
+
+    def csv(self) -> str:
+        buf = io.StringIO()
+        figs = list(self.figures)
+        buf.write(",".join([*self.names, *figs, *(f"check:{c}" for c in self.checks), "passed"]) + "\n")
+        for i in range(len(self.passed)):
+            row = [repr(float(x)) for x in self.params[i]]
+            row += [_cell(self.figures[f][i]) for f in figs]
+            row += [str(bool(self.checks[c][i])).lower() for c in self.checks]
+            row.append(str(bool(self.passed[i])).lower())
+            buf.write(",".join(row) + "\n")
+        return buf.getvalue()
+
+
+def _py(v):
+    if isinstance(v, np.bool_ | bool):
+        return bool(v)
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
+def _cell(v) -> str:
+    if isinstance(v, np.bool_ | bool):
+        return str(bool(v)).lower()
+    return repr(float(v)) if np.isfinite(v) else ""
+
+
+def samples(varies: list[tuple[str, float, float]], n: int, grid: bool, seed: int) -> np.ndarray:
+    """(N, k) parameter samples: a full grid (⌈n^(1/k)⌉ per axis, truncated to n) or uniform random."""
+    k = len(varies)
+    if grid:
+        per = max(1, int(round(n ** (1 / k))))
+        axes = [np.linspace(lo, hi, per) for _, lo, hi in varies]
+        mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, k)
+        return mesh
+    rng = np.random.default_rng(seed)
+    lo = np.array([v[1] for v in varies])
+    hi = np.array([v[2] for v in varies])
+    return lo + (hi - lo) * rng.random((n, k))
+
+
+def sweep(
+    spec: DesignSpec,
+    scenario: str,
+    varies: list[tuple[str, float, float]],
+    n: int,
+    *,
+    grid: bool = False,
+    seed: int = 0,
+    progress=None,
+) -> SweepResult:
+    """Run ``scenario`` over the samples (see module doc)."""
+    names = [sc.name for sc in spec.scenarios]
+    if scenario not in names:
+        near = difflib.get_close_matches(scenario, names, n=1)
+        raise OptionError(
+            f"no scenario '{scenario}' in {spec.path}",
+            key="--scenario",
+            expected=f"did you mean '{near[0]}'?" if near else "one of " + ", ".join(names),
+        )
+    if n < 1:
+        raise OptionError(f"{n} samples", key="--samples", expected="at least 1")
+    if n > MAX_SAMPLES:
+        raise OptionError(
+            f"{n} samples is more than {MAX_SAMPLES:,}",
+            key="--samples",
+            expected=f"at most {MAX_SAMPLES:,} (about 1 ms and 200 bytes of results each)",
+        )
+    if len({v[0] for v in varies}) != len(varies):
+        raise OptionError("the same quantity is varied twice", key="--vary")
+    sc = spec.scenarios[names.index(scenario)]
+    t0 = time.perf_counter()
+    res = design(spec, optimise=False)
+    P = samples(varies, n, grid, seed)
+    N = len(P)
+    figures: dict = {}
+    for start in range(0, N, CHUNK):
+        part = P[start : start + CHUNK]
+        kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
+        if not kw:
+            kw = {"payload": np.full(len(part), sc.payload)}
+        run = run_scenario(res, sc, trace=False, **kw)
+        for k, v in run.figures.items():
+            figures.setdefault(k, []).append(v)
+        if progress:
+            progress(min(1.0, (start + len(part)) / N))
+    figures = {k: np.concatenate(v) for k, v in figures.items()}
+    checks = {}
+    for ck in spec.checks:
+        parts = ck.quantity.split(".")
+        if parts[0] == "scenarios" and parts[1] == scenario:
+            vals = figures[parts[2]]
+            checks[ck.name] = np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
+    passed = np.all(np.stack(list(checks.values())), axis=0) if checks else figures["stable"].astype(bool)
+    return SweepResult(
+        design=spec.meta.name,
+        scenario=scenario,
+        names=[v[0] for v in varies],
+        params=P,
+        figures=figures,
+        checks=checks,
+        passed=passed,
+        wall_s=time.perf_counter() - t0,
+    )
