@@ -1,0 +1,126 @@
+"""Benchmark: the batched engine against a python-control loop, in one run.
+
+    python3 benchmarks/bench_engine.py            # about a minute on 2 cores
+
+(a) the workbench engine on the two-mass adaptive scenario (four-phase experiment:
+    friction with stiction events, current saturation, 3 ms inner and 6 ms outer
+    loops, the (18) estimator) at batch sizes 1, 100 and 10,000 (payload and
+    Coulomb friction varied);
+(b) the same per-sample plant work written with python-control: a discrete
+    ``nlsys`` at the inner period whose update runs the inner loop of Fig. 3, the
+    compensation (4), the amplifier's limit and the same exact friction step,
+    driven by ``input_output_response`` with the outer loop's θ_mr replayed
+    from (a) (so (b) does slightly *less* work per sample than (a)).
+
+Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
+against ``python -c "import control"``. Prints per-simulation times and ratios.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+
+def engine(res, sc, B: int) -> float:
+    from workbench.sim.scenario import run_scenario
+
+    rng = np.random.default_rng(0)
+    kw = {"payload": rng.uniform(0.07, 0.35, B), "coulomb": rng.uniform(0.1, 0.4, B)} if B > 1 else {}
+    t0 = time.perf_counter()
+    run_scenario(res, sc, trace=False, **kw)
+    return (time.perf_counter() - t0) / B
+
+
+def python_control_loop(res, sc) -> float:
+    import control as ct
+
+    from workbench.sim.arm import ArmState, arm_batch
+    from workbench.sim.motor_loop import InnerControllerState, inner_controller_step
+    from workbench.sim.scenario import run_scenario
+
+    spec = res.spec
+    arm, motor, inner = spec.arm, spec.motor, spec.inner
+    ref = run_scenario(res, sc, trace=True).trace["motor_ref"][0]  # the outer loop's θ_mr, replayed
+    masses = np.array(arm.masses)[None, :].copy()
+    masses[0, -1] = sc.payload
+    plant = arm_batch(
+        masses,
+        arm.stiffness,
+        arm.input,
+        arm.coupling,
+        motor.inertia,
+        motor.viscous,
+        motor.torque_constant,
+        np.array([sc.coulomb]),
+        np.array([1.0]),
+        inner.period,
+    )
+    A_in, B_in = np.array(inner.A), np.array(inner.B)
+    H, h = np.asarray(arm.coupling[:-1]), float(arm.coupling[-1])
+    d, n, nd = plant.d, arm.n, inner.delay
+
+    def update(t, x, u, params):
+        z, mode = x[:d][None, :], x[d : d + 1]
+        ctl = InnerControllerState(y_prev=x[d + 1 : d + 2], e_prev=x[d + 2 : d + 3], delay_line=x[d + 3 : d + 3 + nd][None, :])
+        th_m = z[:, 0]
+        ctl, v = inner_controller_step(ctl, np.array([u[0]]), th_m, A_in, B_in)
+        w_hat = (th_m - x[-1]) / inner.period
+        ic = (z[:, 2 : 2 + n] @ H + h * th_m + motor.coulomb * np.sign(w_hat)) / motor.torque_constant
+        i = np.clip(v + ic, -motor.current_limit, motor.current_limit)
+        st = plant.step(ArmState(z=z, mode=mode), i)
+        return np.concatenate([st.z[0], st.mode, ctl.y_prev, ctl.e_prev, ctl.delay_line[0], th_m])
+
+    nx = d + 3 + nd + 1
+    loop = ct.nlsys(update, None, inputs=1, outputs=nx, states=nx, dt=inner.period, name="arm_loop")
+    T = np.arange(len(ref)) * inner.period
+    t0 = time.perf_counter()
+    ct.input_output_response(loop, T, ref[None, :], np.zeros(nx))
+    return time.perf_counter() - t0
+
+
+def cli_times() -> dict:
+    def wall(cmd, reps=5):
+        best = np.inf
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, capture_output=True, check=False)
+            best = min(best, time.perf_counter() - t0)
+        return best
+
+    exe = [sys.executable, "-m", "workbench"]
+    return {
+        "workbench --help": wall([*exe, "--help"]),
+        "workbench design --help": wall([*exe, "design", "--help"]),
+        'python -c "import control"': wall([sys.executable, "-c", "import control"]),
+        "workbench design feliu-two-mass": wall([*exe, "design", "designs/feliu-two-mass.toml", "--out", "/tmp/wb-bench"]),
+    }
+
+
+def main() -> None:
+    import workbench
+
+    res = workbench.design(workbench.load_design(ROOT / "designs/feliu-two-mass.toml"), optimise=False)
+    sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
+    print("two-mass adaptive scenario (four-phase, 2.6 s, 867 inner steps)")
+    per = {B: engine(res, sc, B) for B in (1, 100, 10_000)}
+    pc = python_control_loop(res, sc)
+    for B, t in per.items():
+        print(f"  workbench engine, batch {B:>6}: {t * 1e3:9.3f} ms per simulation ({t * B:7.2f} s wall)")
+    print(f"  python-control nlsys + input_output_response: {pc * 1e3:9.3f} ms per simulation")
+    for B, t in per.items():
+        print(f"  ratio python-control / engine at batch {B:>6}: {pc / t:8.1f}x")
+    print("CLI start-up and design (best of 5):")
+    for k, v in cli_times().items():
+        print(f"  {k:40s} {v:6.3f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""`workbench sweep` (issue 7): reproducible, divergence-tolerant, one-line errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from conftest import DESIGNS
+
+TWO = DESIGNS / "feliu-two-mass.toml"
+ARGS = ["sweep", TWO, "--scenario", "adaptive-54g", "--vary", "payload=0.07:0.35", "--vary", "coulomb=0.1:0.4"]
+
+
+def test_sweep_json_reproducible_and_csv(cli, tmp_path):
+    a = cli(*ARGS, "--samples", "12", "--random", "--seed", "3", "--json")
+    assert a.code == 0, a.err
+    b = cli(*ARGS, "--samples", "12", "--random", "--seed", "3", "--json")
+    da, db = json.loads(a.out), json.loads(b.out)
+    for d in (da, db):
+        d.pop("wall_s")
+    assert da == db  # same seed, same results
+    assert set(da) >= {"samples", "passed", "stable", "worst", "checks"}
+    assert da["samples"] == 12
+    csv = (tmp_path / "reports" / "feliu-two-mass" / "sweep-adaptive-54g.csv").read_text().splitlines()
+    assert len(csv) == 13 and csv[0].startswith("payload,coulomb,")
+
+
+def test_diverging_samples_are_unstable_and_the_sweep_goes_on(cli):
+    # The (35)/(36) law diverges at heavy payloads (README); the sweep reports those as unstable.
+    r = cli("sweep", TWO, "--scenario", "adaptive-133g-rule", "--vary", "payload=0.1:0.3", "--samples", "3", "--grid", "--json")
+    assert r.code == 0, r.err
+    d = json.loads(r.out)
+    assert d["samples"] == 3 and 0 < d["stable"] < 3
+
+
+def test_batch_matches_verify_for_the_nominal_sample(cli):
+    # A grid sample at the scenario's own payload and friction gives verify's figures.
+    r = cli("sweep", TWO, "--scenario", "adaptive-54g", "--vary", "payload=0.119050:0.2", "--samples", "2", "--grid", "--json")
+    v = cli("verify", TWO, "--json")
+    s = next(s for s in json.loads(v.out)["scenarios"] if s["name"] == "adaptive-54g")
+    import csv as _csv
+    import io
+    from pathlib import Path
+
+    rows = list(_csv.DictReader(io.StringIO(Path("reports/feliu-two-mass/sweep-adaptive-54g.csv").read_text())))
+    assert r.code == 0
+    np.testing.assert_allclose(float(rows[0]["max_tip_error"]), s["max_tip_error"], rtol=1e-12)
+
+
+def test_bad_options(cli, tmp_path):
+    for args, expect in (
+        (["--vary", "paylod=0.1:0.2"], "did you mean 'payload'?"),
+        (["--vary", "payload=0.3:0.2"], "must be below HIGH"),
+        (["--vary", "payload=0.1"], "is not KEY=LOW:HIGH"),
+        (["--vary", "payload=0.1:0.2", "--samples", "0"], "at least 1"),
+        (["--vary", "payload=0.1:0.2", "--samples", "2000000"], "at most 1,000,000"),
+    ):
+        r = cli("sweep", TWO, "--scenario", "adaptive-54g", *args)
+        assert r.code == 2 and r.err.count("\n") == 1 and expect in r.err, (args, r.err)
+    r = cli("sweep", TWO, "--scenario", "adaptive-55g", "--vary", "payload=0.1:0.2")
+    assert r.code == 2 and "did you mean 'adaptive-54g'" in r.err
+    assert not (tmp_path / "reports").exists()
