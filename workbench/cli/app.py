@@ -114,17 +114,18 @@ def verify(
 ) -> None:
     """Close the loops in simulation, run every scenario and check; exit 1 if a check fails.
 
-    Writes OUT/<name>/verify.json and one CSV of time series per scenario.
-    No FILE: every designs/*.toml. With several files, --json prints
+    Writes OUT/<name>/verify.json, one CSV of time series per scenario, the HTML
+    report OUT/<name>/index.html and OUT/index.html. No FILE: every designs/*.toml. With several files, --json prints
     {"passed": …, "designs": [one object per design]}.
 
     Example: workbench verify designs/feliu-two-mass.toml --junit checks.xml
     """
+    from workbench import __version__ as version
     from workbench.cli import render
     from workbench.report.files import write_text_atomic
     from workbench.report.jsonout import dumps
     from workbench.report.junit import junit_xml
-    from workbench.report.traces import trace_csv
+    from workbench.report.publish import publish_verify
     from workbench.spec.load import load_design
     from workbench.verify import verify as run_verify
 
@@ -135,11 +136,8 @@ def verify(
     for spec in specs:
         with render.progress(console, enabled=not json_out) as prog:
             vr = run_verify(spec, progress=prog)
+        publish_verify(Path(out), vr, version, report=not no_report)
         d = vr.result
-        folder = Path(out) / spec.meta.name
-        for run in vr.runs:
-            write_text_atomic(folder / f"scenario-{run.name}.csv", trace_csv(run))
-        write_text_atomic(folder / "verify.json", dumps(d))
         results.append(d)
         if not json_out:
             render.verify_tables(console, d)

@@ -1,0 +1,127 @@
+"""HTML reports (issue 5): structure, escaping, offline, a real browser."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+
+import pytest
+from conftest import DESIGNS, SHIPPED
+
+
+@pytest.fixture(scope="module")
+def reports(tmp_path_factory):
+    """Run verify once on every shipped design into a temporary reports folder."""
+    import sys
+
+    out = tmp_path_factory.mktemp("reports")
+    p = subprocess.run(
+        [sys.executable, "-m", "workbench", "verify", *SHIPPED, "--out", out], capture_output=True, text=True, cwd=DESIGNS.parent
+    )
+    assert p.returncode == 0, p.stderr
+    return out
+
+
+def test_every_check_and_figure_is_on_the_page(reports):
+    import json
+
+    for path in SHIPPED:
+        name = path.stem
+        page = (reports / name / "index.html").read_text()
+        d = json.loads((reports / name / "verify.json").read_text())
+        assert d["report"].endswith(f"{name}/index.html")
+        for c in d["checks"]:
+            assert (
+                c["name"]
+                .replace("&", "&amp;")
+                .replace("<", "&lt;")
+                .replace(">", "&gt;")
+                .replace('"', "&quot;")
+                .replace("'", "&#x27;")
+                in page
+            )
+        for fid in ("pz", "bode-mag", "bode-phase"):
+            assert f'id="{fid}"' in page
+        if d.get("inner"):
+            assert 'id="inner-step"' in page and 'id="inner-current"' in page
+        for k, _ in enumerate(d["scenarios"]):
+            for part in ("tip", "motor", "est"):
+                assert f'id="s{k}-{part}"' in page
+        assert "Paper vs computed" in page and "workbench 0." in page
+    two = (reports / "feliu-two-mass" / "index.html").read_text()
+    assert 'id="fig15"' in two and 'id="fig16"' in two
+    index = (reports / "index.html").read_text()
+    for path in SHIPPED:
+        assert f'href="{path.stem}/index.html"' in index
+
+
+def test_offline(reports):
+    for page in [reports / "index.html", *reports.glob("*/index.html")]:
+        text = page.read_text()
+        assert not re.search(r'<(script|link|img)\b[^>]*\b(src|href)\s*=\s*["\']?(https?:)?//', text, re.I), page
+    assert (reports / "assets" / "plotly.min.js").stat().st_size > 1_000_000
+
+
+def test_design_text_is_escaped(cli, tmp_path):
+    f = tmp_path / "x.toml"
+    f.write_text(
+        (DESIGNS / "three-mass-arm.toml")
+        .read_text()
+        .replace('title = "Three-mass flexible arm from geometry (SI)"', 'title = "<script>alert(1)</script>"')
+    )
+    r = cli("verify", f)
+    assert r.code == 0, r.err
+    page = (tmp_path / "reports" / "three-mass-arm" / "index.html").read_text()
+    assert "<script>alert(1)</script>" not in page
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page
+    assert "<script>alert(1)" not in (tmp_path / "reports" / "index.html").read_text()
+
+
+def test_no_report(cli, tmp_path):
+    r = cli("verify", DESIGNS / "three-mass-arm.toml", "--no-report", "--json")
+    assert r.code == 0
+    assert not (tmp_path / "reports" / "three-mass-arm" / "index.html").exists()
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here: .ci/run installs Debian's chromium; install it to run this test")
+@pytest.mark.parametrize("name", [p.stem for p in SHIPPED])
+def test_page_renders_in_headless_chromium(reports, tmp_path, name):
+    from PIL import Image
+
+    shot = tmp_path / "shot.png"
+    p = subprocess.run(
+        [
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--window-size=1200,1600",
+            "--virtual-time-budget=15000",
+            f"--screenshot={shot}",
+            (reports / name / "index.html").as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        env=dict(os.environ, HOME=str(tmp_path)),
+    )
+    console_errors = [ln for ln in p.stderr.splitlines() if "CONSOLE" in ln and ("Uncaught" in ln or "Error" in ln)]
+    assert console_errors == [], console_errors
+    img = Image.open(shot).convert("L")
+    lo, hi = img.getextrema()
+    assert hi - lo > 50  # not blank: text and plots
+    colours = len(set(img.resize((120, 160)).getdata()))
+    assert colours > 10

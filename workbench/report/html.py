@@ -1,0 +1,408 @@
+"""Self-contained HTML reports of ``workbench verify`` (one page per design + an index).
+
+Figures are plotly (interactive: zoom, hover values). Its script is written once
+to ``reports/assets/plotly.min.js`` and referenced relatively, so pages need no
+network (no CDN, no remote fonts) and stay small (the data only). Every text that
+comes from a design file is HTML-escaped; figure data goes into the page as JSON
+with ``</`` escaped, so it cannot close the script element.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from datetime import UTC, datetime
+
+import numpy as np
+
+__all__ = ["design_page", "index_page", "plotly_js", "ASSET"]
+
+ASSET = "assets/plotly.min.js"
+
+
+def plotly_js() -> str:
+    from plotly.offline import get_plotlyjs
+
+    return get_plotlyjs()
+
+
+def _e(x) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def _thin(t: np.ndarray, *ys, n: int = 1500):
+    """Keep at most n points (figures stay light)."""
+    step = max(1, len(t) // n)
+    return [np.asarray(a)[::step] for a in (t, *ys)]
+
+
+def _fig(
+    fid: str, title: str, traces: list[dict], xlabel: str, ylabel: str, log_x: bool = False, extra: dict | None = None
+) -> str:
+    layout = {
+        "title": {"text": _e(title)},
+        "xaxis": {"title": {"text": _e(xlabel)}, **({"type": "log"} if log_x else {})},
+        "yaxis": {"title": {"text": _e(ylabel)}},
+        "margin": {"l": 70, "r": 20, "t": 50, "b": 55},
+        "height": 380,
+        "legend": {"orientation": "h", "y": -0.25},
+        **(extra or {}),
+    }
+    payload = json.dumps({"data": traces, "layout": layout}, allow_nan=False, default=_jsonable).replace("</", "<\\/")
+    return (
+        f'<figure class="fig" id="{fid}"><div class="plot" id="{fid}-plot"></div>'
+        f"<script>(function(){{var f={payload};Plotly.newPlot('{fid}-plot',f.data,f.layout,{{responsive:true,displaylogo:false}});}})();</script>"
+        f"<figcaption>{_e(title)}</figcaption></figure>"
+    )
+
+
+def _jsonable(x):
+    if isinstance(x, np.ndarray):
+        return [None if not np.isfinite(v) else float(v) for v in x.ravel()]
+    if isinstance(x, np.floating | np.integer):
+        return float(x)
+    raise TypeError(type(x))
+
+
+def _line(x, y, name, **kw) -> dict:
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    return {"type": "scatter", "mode": "lines", "x": x, "y": np.where(np.isfinite(y), y, np.nan), "name": name, **kw}
+
+
+def _pz_figure(res, d: dict) -> str:
+    p = res.plant
+    ol = np.linalg.eigvals(p.A)
+    cl = res.outer.closed_loop_poles
+    z = p.tip_zeros
+    tr = [
+        {
+            "type": "scatter",
+            "mode": "markers",
+            "x": ol.real,
+            "y": ol.imag,
+            "name": "open-loop poles (14)",
+            "marker": {"symbol": "x", "size": 10},
+        },
+        {
+            "type": "scatter",
+            "mode": "markers",
+            "x": cl.real,
+            "y": cl.imag,
+            "name": "LQR closed-loop poles (34)",
+            "marker": {"symbol": "x", "size": 10},
+        },
+    ]
+    if z.size:
+        tr.append(
+            {
+                "type": "scatter",
+                "mode": "markers",
+                "x": z.real,
+                "y": z.imag,
+                "name": "tip zeros of g_n (NMP: Re > 0)",
+                "marker": {"symbol": "circle-open", "size": 12},
+            }
+        )
+    return _fig("pz", "Pole-zero map: open and closed loop", tr, "Re s (1/s)", "Im s (rad/s)")
+
+
+def _bode_figure(res) -> str:
+    g = res.plant.tip
+    f = res.feedforward.filter
+    wmin = max(1e-1, 0.1 * float(np.min(res.plant.natural_frequencies)))
+    w = np.logspace(np.log10(wmin), np.log10(100 * float(np.max(res.plant.natural_frequencies))), 600)
+    s = 1j * w
+    gn = np.polyval(g.num, s) / np.polyval(g.den, s)
+    # the outer loop broken at θ_m: L(s) = Λ·(sI − A)⁻¹·B
+    A, B, K = res.plant.A, res.plant.B, res.outer.gain
+    L = np.array([K @ np.linalg.solve(si * np.eye(A.shape[0]) - A, B[:, 0]) for si in s])
+    F = np.polyval(f.num, s) / np.polyval(f.den, s)
+    mag = lambda h: 20 * np.log10(np.maximum(np.abs(h), 1e-300))  # noqa: E731
+    tr = [
+        _line(w, mag(gn), "|g_n(jω)| (6)"),
+        _line(w, mag(L), "|Λ(jωI − A)⁻¹B| (loop at θ_m)"),
+        _line(w, mag(F), "|g_n·ĝ_n| (12)"),
+    ]
+    out = _fig(
+        "bode-mag", "Bode magnitude: g_n(s), the LQR loop, the feedforward filter", tr, "ω (rad/s)", "magnitude (dB)", log_x=True
+    )
+    ph = lambda h: np.degrees(np.unwrap(np.angle(h)))  # noqa: E731
+    tr = [_line(w, ph(gn), "∠g_n(jω)"), _line(w, ph(L), "∠loop"), _line(w, ph(F), "∠g_n·ĝ_n")]
+    return out + _fig(
+        "bode-phase", "Bode phase: g_n(s), the LQR loop, the feedforward filter", tr, "ω (rad/s)", "phase (deg)", log_x=True
+    )
+
+
+def _inner_figure(res) -> str:
+    if res.inner is None:
+        return ""
+    from workbench.sim.motor_loop import motor_step_responses
+
+    ins, mot = res.inner.spec, res.inner.motor
+    rows = [("paper A(z), B(z)", ins.A, ins.B)]
+    if res.inner.optimised is not None:
+        rows.append(("optimised", res.inner.optimised.A, res.inner.optimised.B))
+    A = np.array([r[1] for r in rows])
+    B = np.array([r[2] for r in rows])
+    r = motor_step_responses(
+        A,
+        B,
+        step=ins.step,
+        period=ins.period,
+        delay=ins.delay,
+        J=mot.inertia,
+        V=mot.viscous,
+        K=mot.torque_constant,
+        current_limit=mot.current_limit,
+        horizon=0.15,
+    )
+    tr = [_line(r.t, r.theta[k], f"θ_m, {rows[k][0]}") for k in range(len(rows))]
+    tr.append(_line([0, r.t[-1]], [ins.step] * 2, "θ_mr (step)", line={"dash": "dot"}))
+    out = _fig("inner-step", "Inner loop: motor step response (Fig. 3, Sec. 6.1.1)", tr, "t (s)", "θ_m (rad)")
+    tr = [
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "line": {"shape": "hv"},
+            "x": r.t_samples,
+            "y": r.current[k],
+            "name": f"i, {rows[k][0]}",
+        }
+        for k in range(len(rows))
+    ]
+    tr.append(_line([0, r.t[-1]], [mot.current_limit] * 2, "current limit", line={"dash": "dash"}))
+    tr.append(_line([0, r.t[-1]], [-mot.current_limit] * 2, "−limit", line={"dash": "dash"}, showlegend=False))
+    return out + _fig("inner-current", "Inner loop: motor current against the amplifier limit", tr, "t (s)", "i (A)")
+
+
+def _feedforward_figures(res) -> str:
+    if res.pd is not None or not res.spec.scenarios:
+        return ""
+    from workbench.sim.profiles import filter_profile, make_profile
+
+    sc = res.spec.scenarios[0]
+    T = res.spec.inner.period
+    prof = make_profile(sc.profile, sc.distance, sc.move_time, res.spec.outer.period, sc.transition)
+    t = np.arange(int(round((prof.duration + 0.3) / T))) * T
+    ff = res.feedforward
+    pp = prof.derivatives(t)[0]
+    nr = filter_profile(ff.filter.num, ff.filter.den, prof, t)
+    a = filter_profile(ff.g_hat_prime.num, ff.g_hat_prime.den, prof, t)
+    b = filter_profile(ff.g_hat_second.num, ff.g_hat_second.den, prof, t)
+    out = _fig(
+        "fig15",
+        "Reference θ_nr = g_n·ĝ_n·P_p against P_p (the paper's Fig. 15/16; captions swapped in the text)",
+        [_line(t, pp, "P_p"), _line(t, nr, "θ_nr (12)")],
+        "t (s)",
+        "rad",
+    )
+    return out + _fig(
+        "fig16",
+        "The two feedforward components (21), (32), (33)",
+        [_line(t, a, "θ̂'_mr"), _line(t, b, "θ̂''_mr (per unit tip mass)")],
+        "t (s)",
+        "rad (θ̂''_mr: rad per mass unit)",
+    )
+
+
+def _scenario_figures(runs, d: dict) -> str:
+    out = []
+    for k, run in enumerate(runs):
+        tr_ = run.trace
+        t, tip, ref = _thin(tr_["t"], tr_["tip"][0], tr_["tip_ref"])
+        _, mot, mref, cur, est = _thin(tr_["t"], tr_["motor"][0], tr_["motor_ref"][0], tr_["current"][0], tr_["estimate"][0])
+        sd = d["scenarios"][k]
+        shapes = [
+            {
+                "type": "line",
+                "x0": p["start"],
+                "x1": p["start"],
+                "yref": "paper",
+                "y0": 0,
+                "y1": 1,
+                "line": {"dash": "dot", "width": 1},
+            }
+            for p in sd["phases"][1:]
+        ]
+        title = f"Scenario {run.name}: tip against its reference (payload {sd['payload']:g}, {sd['controller']})"
+        out.append(
+            _fig(
+                f"s{k}-tip",
+                title,
+                [_line(t, ref, "tip reference"), _line(t, tip, "θ_n (tip)")],
+                "t (s)",
+                "rad",
+                extra={"shapes": shapes},
+            )
+        )
+        out.append(
+            _fig(
+                f"s{k}-motor",
+                f"Scenario {run.name}: motor reference θ_mr and motor angle θ_m (Fig. 18)",
+                [_line(t, mref, "θ_mr"), _line(t, mot, "θ_m")],
+                "t (s)",
+                "rad",
+            )
+        )
+        out.append(
+            _fig(
+                f"s{k}-est",
+                f"Scenario {run.name}: payload estimate over time (Sec. 5.1)",
+                [_line(t, est, "estimate"), _line([t[0], t[-1]], [sd["payload"]] * 2, "true payload", line={"dash": "dash"})],
+                "t (s)",
+                "tip mass (file's mass unit)",
+                extra={"yaxis": {"title": {"text": "tip mass"}, "range": [0, 2.5 * sd["payload"]]}},
+            )
+        )
+        out.append(_fig(f"s{k}-cur", f"Scenario {run.name}: motor current", [_line(t, cur, "i")], "t (s)", "A"))
+    return "".join(out)
+
+
+def _table(headers, rows) -> str:
+    h = "".join(f"<th>{_e(x)}</th>" for x in headers)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
+    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _num(x) -> str:
+    if x is None:
+        return "—"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, float | int):
+        return f"{x:.6g}"
+    if isinstance(x, list):
+        return "[" + ", ".join(_num(v) for v in x) + "]"
+    if isinstance(x, dict):
+        return ", ".join(f"{_e(k)} {_num(v)}" for k, v in x.items())
+    return _e(x)
+
+
+CSS = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1100px;color:#222;padding:0 1em}
+h1{font-size:1.5em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;margin:1em 0;font-size:.9em}
+td,th{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:top}th{background:#f3f3f3}
+.pass{color:#1a7f37;font-weight:bold}.fail{color:#c62828;font-weight:bold}.fig{margin:1em 0}figcaption{font-size:.85em;color:#555}
+.meta{color:#555;font-size:.9em}.warn{background:#fff4e5;padding:.5em;border-left:4px solid #f0a020}"""
+
+
+def design_page(vr, version: str, when: datetime | None = None, asset_prefix: str = "../") -> str:
+    """The page of one design: header, checks (failures first), tables, figures."""
+    d = vr.result
+    res = vr.design
+    meta = d["design"]
+    when = when or datetime.now(UTC)
+    status = '<span class="pass">PASS</span>' if d["passed"] else '<span class="fail">FAIL</span>'
+    checks = sorted(d["checks"], key=lambda c: c["passed"])
+    crow = [
+        (
+            '<span class="pass">pass</span>' if c["passed"] else '<span class="fail">FAIL</span>',
+            _e(c["name"]),
+            _e(c["quantity"]),
+            _num(c["value"]),
+            _e(c["limit"]),
+            _e(c.get("where", "")),
+        )
+        for c in checks
+    ]
+    prow = [
+        (
+            _e(r["key"]),
+            _e(r["where"]),
+            _num(r["paper"]),
+            _num(r["computed"]),
+            "—" if r.get("rel_diff") is None else f"{r['rel_diff']:.2e}",
+            _e(r.get("note", "")),
+        )
+        for r in d["paper"]
+    ]
+    p = d["plant"]
+    mrow = [
+        ("natural frequencies (rad/s)", _num(p["natural_frequencies"]), "(1), (6)"),
+        ("tip zeros", _num(p["tip_zeros"]), "(6)"),
+        ("minimum phase", _num(p["minimum_phase"]), "Sec. 4"),
+        ("Λ", _num(d["outer"]["gain"]), "(13), (34)"),
+        ("LQR closed-loop poles", _num(d["outer"]["closed_loop_poles"]), "(34)"),
+        ("NMP zeros b_j", _num(d["feedforward"]["nmp_zeros"]), "(11)"),
+        ("α0, α1, α2", _num(d["feedforward"]["alpha"]), "(11), (12)"),
+        ("cost J of the optimum", _num(d["feedforward"]["cost"]), "(10)"),
+    ]
+    if "inner" in d:
+        i = d["inner"]
+        mrow.append(
+            (
+                "inner loop: settling, overshoot, peak i (paper A, B)",
+                f"{_num(i['settling_time'])} s, {100 * i['overshoot']:.2f} %, {_num(i['peak_current'])} A",
+                "Sec. 6.1.1",
+            )
+        )
+        if "optimised" in i:
+            o = i["optimised"]
+            mrow.append(
+                (
+                    "inner loop: optimised A, B",
+                    f"A = {_num(o['A'])}, B = {_num(o['B'])}: {_num(o['settling_time'])} s",
+                    "Sec. 6.1.1",
+                )
+            )
+            mrow.append(("inner loop: floor (any current sequence)", f"{_num(i['floor_settling_time'])} s", "LP"))
+    if "pd" in d["outer"]:
+        pd = d["outer"]["pd"]
+        mrow.append(
+            ("G_c(z)", f"{pd['gain']:.6g}·(1 − {pd['zero']:.5g} z⁻¹)/(1 − {pd['pole']:.5g} z⁻¹); {_e(pd['description'])}", "(27)")
+        )
+    srow = [
+        (
+            _e(s["name"]),
+            _num(s["payload"]),
+            _e(s["controller"]),
+            _num(s["estimated_payload"]),
+            _num(s["stable"]),
+            _num(s["max_tip_error"]),
+            _num(s["final_tip_error"]),
+            _num(s["peak_current"]),
+        )
+        for s in d["scenarios"]
+    ]
+    warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
+    figs = _pz_figure(res, d) + _bode_figure(res) + _inner_figure(res) + _feedforward_figures(res) + _scenario_figures(vr.runs, d)
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{_e(meta["title"])} — workbench report</title><style>{CSS}</style>
+<script src="{asset_prefix}{ASSET}"></script></head><body>
+<h1>{_e(meta["title"])} {status}</h1>
+<p class="meta">design <code>{_e(meta["name"])}</code> from <code>{_e(meta["file"])}</code> · source: {_e(meta["source"])} · units: {_e(meta["units"])}<br>
+run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
+{warn}
+<h2>Checks ({sum(c["passed"] for c in checks)}/{len(checks)} pass)</h2>
+{_table(["result", "check", "quantity", "value", "limit", "where"], crow) if crow else "<p>No checks declared.</p>"}
+<h2>Model and design</h2>
+{_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
+<h2>Paper vs computed</h2>
+{_table(["quantity", "eq.", "paper", "computed", "rel. diff", "note"], prow) if prow else "<p>The paper prints no numbers for this design.</p>"}
+<h2>Scenarios</h2>
+{_table(["scenario", "payload", "controller", "estimate", "stable", "max tip error (rad)", "final tip error (rad)", "peak i commanded (A)"], srow) if srow else "<p>No scenarios declared.</p>"}
+<h2>Figures</h2>
+{figs}
+</body></html>
+"""
+
+
+def index_page(entries: list[dict]) -> str:
+    """``reports/index.html``: every design's latest result."""
+    rows = [
+        (
+            f'<a href="{_e(e["name"])}/index.html">{_e(e["name"])}</a>',
+            _e(e["title"]),
+            '<span class="pass">PASS</span>' if e["passed"] else '<span class="fail">FAIL</span>',
+            f"{e['checks_passed']}/{e['checks']}",
+            _e(e["time"]),
+        )
+        for e in sorted(entries, key=lambda e: e["name"])
+    ]
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>workbench reports</title><style>{CSS}</style></head><body>
+<h1>workbench reports</h1>
+{_table(["design", "title", "result", "checks", "run"], rows)}
+</body></html>
+"""
