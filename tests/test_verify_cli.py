@@ -13,7 +13,7 @@ def test_two_mass_passes_with_json_contract(cli, tmp_path):
     r = cli("verify", DESIGNS / "feliu-two-mass.toml", "--json", "--junit", "checks.xml")
     assert r.code == 0, r.err
     d = json.loads(r.out)
-    assert d["passed"] is True and d["report"] is None
+    assert d["passed"] is True and d["report"].endswith("feliu-two-mass/index.html")
     for c in d["checks"]:
         assert set(c) >= {"name", "passed", "value", "limit"}
     names = {s["name"] for s in d["scenarios"]}

@@ -119,6 +119,26 @@ def design_tables(console: Console, d: dict) -> None:
         ("1 − g_n·ĝ_n, s⁰..s² coeff. (rel.)", fmt(f["low_order_residual"], 2), "triple zero"),
         ("cost J at the optimum (P_p = 2/s³)", fmt(f["cost"], 4), "(10)"),
     ]
+    if "qp" in f:
+        q = f["qp"]
+        rows.append(
+            ("QP feedforward (OSQP): cost Σe²·Δt", f"{q['cost']:.4g} (analytic filter sampled: {q['cost_analytic']:.4g})", "(10)")
+        )
+        rows.append(
+            (
+                "  peak |θ_m|, |θ̇_m|: QP",
+                f"{q['peak_motor']:.4g} rad, {q['peak_rate']:.4g} rad/s (bounds {q['motor_max']:g}, {q['rate_max']:g})",
+                "",
+            )
+        )
+        rows.append(
+            (
+                "  peak |θ_m|, |θ̇_m|: analytic",
+                f"{q['peak_motor_analytic']:.4g} rad, {q['peak_rate_analytic']:.4g} rad/s"
+                + (" — violates the bounds" if q["analytic_violates_bounds"] else ""),
+                "",
+            )
+        )
     console.print(_kv("Feedforward (11)/(12)", rows))
 
     if "inner" in d:

@@ -113,6 +113,15 @@ def design_to_dict(result: DesignResult) -> dict:
             },
         },
     }
+    if result.qp is not None:
+        f_ = result.spec.feedforward
+        d["feedforward"]["qp"] = {
+            "method": f_.method,
+            "motor_max": f_.motor_max,
+            "rate_max": f_.rate_max,
+            "effort_weight": f_.effort_weight,
+            **result.qp.to_dict(),
+        }
     if result.inner is not None:
         d["inner"] = result.inner.to_dict()
     if result.pd is not None:

@@ -150,6 +150,27 @@ def run_scenario(
             f"duration {sc.duration:g} s ends before the evaluated move", file=spec.path, key=f"scenario.{sc.name}.duration"
         )
 
+    qp_nom = None
+    if sc.feedforward == "qp":
+        if minphase or sc.experiment != "four-phase":
+            raise DesignError(
+                "the QP feedforward drives the open-loop phases of the four-phase experiment",
+                file=spec.path,
+                key=f"scenario.{sc.name}.feedforward",
+                expected="experiment = 'four-phase'",
+            )
+        from workbench.synthesis.qp_feedforward import qp_feedforward
+
+        f = spec.feedforward
+        qp_nom = qp_feedforward(
+            result, prof, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight, file=spec.path
+        )
+        qp_tuned = None
+
+    def qp_cmd(q, j):
+        i = j // ko
+        return q.u[i] if i < len(q.u) else D
+
     adaptive = sc.controller == "adaptive"
     gain = np.asarray(result.outer.gain)
     est = estimator_init(sc.estimator if not minphase else sc.estimator, B, Ti, sc.fit)
@@ -233,12 +254,31 @@ def run_scenario(
                 use_m = m_hat if (adaptive and k >= k_est) else np.full(B, m_nom)
                 if sc.experiment == "four-phase":
                     if k < k_est:  # phase 1: open loop, nominal feedforward
-                        cmd = np.full(B, ref_p[kl] + m_nom * ref_s[kl])
+                        cmd = np.full(B, qp_cmd(qp_nom, kl) if qp_nom is not None else ref_p[kl] + m_nom * ref_s[kl])
                     elif k < k2:  # phase 2: (tuned) feedback to the initial state
                         cmd = -np.einsum("bi,bi->b", gain_t, x_hat)
                     elif k < k3:  # phase 3: (tuned) feedforward
                         j = kl - k2
-                        cmd = ref_p[j] + use_m * ref_s[j]
+                        if qp_nom is None:
+                            cmd = ref_p[j] + use_m * ref_s[j]
+                        else:  # the QP re-solved for the estimate, warm-started from the nominal one
+                            if qp_tuned is None:
+                                qp_tuned = [
+                                    qp_feedforward(
+                                        result,
+                                        prof,
+                                        tip_mass=float(m),
+                                        motor_max=f.motor_max,
+                                        rate_max=f.rate_max,
+                                        effort_weight=f.effort_weight,
+                                        warm=qp_nom.u,
+                                        file=spec.path,
+                                    )
+                                    if adaptive
+                                    else qp_nom
+                                    for m in use_m
+                                ]
+                            cmd = np.array([qp_cmd(q, j) for q in qp_tuned])
                     else:  # phase 4: (tuned) feedback at the goal
                         xr = np.concatenate([np.full(n, D), np.zeros(n)])
                         cmd = D + np.einsum("bi,bi->b", gain_t, xr[None, :] - x_hat)

@@ -14,6 +14,7 @@ from workbench.spec.schema import (
     ArmSpec,
     CheckSpec,
     DesignSpec,
+    FeedforwardSpec,
     InnerSpec,
     Meta,
     MotorSpec,
@@ -28,7 +29,7 @@ __all__ = ["load_design", "parse_design", "KINDS"]
 
 KINDS = ("flexible-arm",)
 NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
-TOP_LEVEL = ("design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "scenario", "check")
+TOP_LEVEL = ("design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "feedforward", "scenario", "check")
 
 
 def load_design(path: str | Path) -> DesignSpec:
@@ -100,7 +101,17 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec:
             raise adapt_t.error("payload_range", f"[{pr[0]:g}, {pr[1]:g}] is empty", "[low, high] with low < high")
         payload_range = (float(pr[0]), float(pr[1]))
         adapt_t.finish()
+    ff_t = root.table("feedforward", required=False)
+    feedforward = _feedforward(ff_t) if ff_t is not None else FeedforwardSpec()
     scenarios = tuple(_scenario(t, arm, motor, sensors) for t in root.tables("scenario"))
+    for i, sc in enumerate(scenarios):
+        if sc.feedforward == "qp" and not np.isfinite(feedforward.motor_max) and not np.isfinite(feedforward.rate_max):
+            raise DesignFileError(
+                "asks for the QP feedforward without bounds",
+                file=file,
+                key=f"scenario[{i}].feedforward",
+                expected="[feedforward] motor_max and/or rate_max",
+            )
     names = [sc.name for sc in scenarios]
     for i, nm in enumerate(names):
         if nm in names[:i]:
@@ -131,6 +142,7 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec:
         scenarios=scenarios,
         checks=checks,
         payload_range=payload_range,
+        feedforward=feedforward,
     )
 
 
@@ -151,6 +163,22 @@ SCENARIO_FIGURES = (
     "peak_current",
     "blowup_time",
 )
+
+
+def _feedforward(t: Table) -> FeedforwardSpec:
+    f = FeedforwardSpec(
+        method=t.string("method", default="analytic", choices=("analytic", "qp", "both")),
+        motor_max=t.number("motor_max", default=float("inf"), positive=True),
+        rate_max=t.number("rate_max", default=float("inf"), positive=True),
+        effort_weight=t.number("effort_weight", default=1e-6, nonnegative=True),
+        distance=t.number("distance", default=0.2),
+        move_time=t.number("move_time", default=0.4, positive=True),
+        profile=t.string("profile", default="quasi-parabolic", choices=PROFILES),
+    )
+    if f.method != "analytic" and not (np.isfinite(f.motor_max) or np.isfinite(f.rate_max)):
+        raise t.error("method", f"'{f.method}' needs bounds", "motor_max and/or rate_max for the QP")
+    t.finish()
+    return f
 
 
 def _sensors(t: Table) -> SensorSpec:
@@ -191,6 +219,7 @@ def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSp
         lowpass=t.number("lowpass", default=sensors.lowpass, nonnegative=True),
         fit=t.integer("fit", default=sensors.fit, minimum=3),
         seed=t.integer("seed", default=0, minimum=0),
+        feedforward=t.string("feedforward", default="analytic", choices=("analytic", "qp")),
     )
     if sc.fit % 2 == 0:
         raise t.error("fit", f"{sc.fit} is even", "an odd number of samples ≥ 3 (the parabola's centre is a sample)")

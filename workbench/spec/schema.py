@@ -22,6 +22,7 @@ __all__ = [
     "PaperValue",
     "DesignSpec",
     "SensorSpec",
+    "FeedforwardSpec",
     "ScenarioSpec",
     "CheckSpec",
 ]
@@ -126,6 +127,19 @@ class InnerSpec:
 
 
 @dataclass(frozen=True)
+class FeedforwardSpec:
+    """``[feedforward]``: which feedforward to compute, and the QP's bounds."""
+
+    method: str = "analytic"  # "analytic" | "qp" | "both"
+    motor_max: float = float("inf")  # |θ_m| bound, rad
+    rate_max: float = float("inf")  # |θ̇_m| bound the inner loop can follow, rad/s
+    effort_weight: float = 1e-6
+    distance: float = 0.2  # the move the design-time comparison uses, rad
+    move_time: float = 0.4  # s
+    profile: str = "quasi-parabolic"
+
+
+@dataclass(frozen=True)
 class SensorSpec:
     """``[sensors]``: what the outer loop measures (defaults for every scenario)."""
 
@@ -163,6 +177,7 @@ class ScenarioSpec:
     lowpass: float
     fit: int
     seed: int
+    feedforward: str = "analytic"
 
 
 @dataclass(frozen=True, eq=False)
@@ -219,3 +234,4 @@ class DesignSpec:
     scenarios: tuple[ScenarioSpec, ...] = field(default_factory=tuple)
     checks: tuple[CheckSpec, ...] = field(default_factory=tuple)
     payload_range: tuple[float, float] | None = None
+    feedforward: FeedforwardSpec = field(default_factory=FeedforwardSpec)

@@ -49,6 +49,7 @@ class DesignResult:
     inner: object | None = None
     pd: object | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    qp: object | None = None
 
     # python-control views, for a notebook
     @property
@@ -126,6 +127,17 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
         from workbench.synthesis.minphase import minimum_phase_design
 
         pd = minimum_phase_design(spec, plant)
+    qp = None
+    if spec.feedforward.method in ("qp", "both"):
+        from workbench.sim.profiles import make_profile
+        from workbench.synthesis.qp_feedforward import qp_feedforward
+
+        f = spec.feedforward
+        prof = make_profile(f.profile, f.distance, f.move_time, spec.outer.period)
+        partial = DesignResult(spec=spec, plant=plant, outer=outer, feedforward=ff)
+        qp = qp_feedforward(
+            partial, prof, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight, file=spec.path
+        )
     return DesignResult(
         spec=spec,
         plant=plant,
@@ -134,4 +146,5 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
         inner=inner,
         pd=pd,
         warnings=_warnings(spec, plant, outer),
+        qp=qp,
     )
