@@ -60,3 +60,29 @@ def test_bad_options(cli, tmp_path):
     r = cli("sweep", TWO, "--scenario", "adaptive-55g", "--vary", "payload=0.1:0.2")
     assert r.code == 2 and "did you mean 'adaptive-54g'" in r.err
     assert not (tmp_path / "reports").exists()
+
+
+def test_distributed_sweep_matches_local(tmp_path):
+    # Issue 7: --scheduler sends the chunks to a Dask cluster; same seed, same results.
+    pytest = __import__("pytest")
+    distributed = pytest.importorskip("dask.distributed")
+    import workbench
+    from workbench.sweep import CHUNK, parse_vary, sweep
+
+    spec = workbench.load_design(TWO)
+    varies = [parse_vary("payload=0.07:0.35"), parse_vary("noise=0.0:0.0005")]
+    n = 6
+    import workbench.sweep as sw
+
+    old = sw.CHUNK
+    sw.CHUNK = 2  # three chunks, so the cluster really splits the work
+    try:
+        local = sweep(spec, "adaptive-54g", varies, n, seed=5)
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+            remote = sweep(spec, "adaptive-54g", varies, n, seed=5, scheduler=cluster.scheduler_address)
+    finally:
+        sw.CHUNK = old
+    assert CHUNK == old
+    np.testing.assert_array_equal(local.params, remote.params)
+    for k in local.figures:
+        np.testing.assert_array_equal(local.figures[k], remote.figures[k])

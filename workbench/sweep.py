@@ -136,6 +136,14 @@ def samples(varies: list[tuple[str, float, float]], n: int, grid: bool, seed: in
     return lo + (hi - lo) * rng.random((n, k))
 
 
+def _run_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:
+    """One batch of samples (also what a Dask worker runs)."""
+    kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
+    if not kw:
+        kw = {"payload": np.full(len(part), sc.payload)}
+    return run_scenario(res, sc, trace=False, first_member=start, **kw).figures
+
+
 def sweep(
     spec: DesignSpec,
     scenario: str,
@@ -145,8 +153,15 @@ def sweep(
     grid: bool = False,
     seed: int = 0,
     progress=None,
+    scheduler: str | None = None,
 ) -> SweepResult:
-    """Run ``scenario`` over the samples (see module doc)."""
+    """Run ``scenario`` over the samples (see module doc).
+
+    ``scheduler``: the address of a Dask distributed scheduler; the chunks are
+    then run by its workers (``pip install 'workbench[distributed]'``). The results
+    are identical to a local run: the chunks and every member's noise stream are
+    the same.
+    """
     names = [sc.name for sc in spec.scenarios]
     if scenario not in names:
         near = difflib.get_close_matches(scenario, names, n=1)
@@ -170,18 +185,16 @@ def sweep(
     res = design(spec, optimise=False)
     P = samples(varies, n, grid, seed)
     N = len(P)
-    figures: dict = {}
-    for start in range(0, N, CHUNK):
-        part = P[start : start + CHUNK]
-        kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
-        if not kw:
-            kw = {"payload": np.full(len(part), sc.payload)}
-        run = run_scenario(res, sc, trace=False, **kw)
-        for k, v in run.figures.items():
-            figures.setdefault(k, []).append(v)
-        if progress:
-            progress(min(1.0, (start + len(part)) / N))
-    figures = {k: np.concatenate(v) for k, v in figures.items()}
+    starts = list(range(0, N, CHUNK))
+    parts: list[dict] = []
+    if scheduler is None:
+        for start in starts:
+            parts.append(_run_chunk(res, sc, varies, P[start : start + CHUNK], start))
+            if progress:
+                progress(min(1.0, (start + CHUNK) / N))
+    else:
+        parts = _run_distributed(scheduler, res, sc, varies, P, starts, progress)
+    figures = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     checks = {}
     for ck in spec.checks:
         parts = ck.quantity.split(".")
@@ -199,3 +212,30 @@ def sweep(
         passed=passed,
         wall_s=time.perf_counter() - t0,
     )
+
+
+def _run_distributed(address: str, res, sc, varies, P, starts, progress) -> list[dict]:
+    """The chunks on a Dask cluster, in order."""
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise OptionError("needs Dask", key="--scheduler", expected="pip install 'workbench[distributed]'") from None
+    try:
+        client = Client(address, timeout=10)
+    except (OSError, TimeoutError) as exc:
+        raise OptionError(
+            f"cannot reach the scheduler at {address}: {exc}",
+            key="--scheduler",
+            expected="the address of a running dask scheduler, e.g. tcp://host:8786",
+        ) from None
+    try:
+        res_f = client.scatter(res, broadcast=True)
+        futures = [client.submit(_run_chunk, res_f, sc, varies, P[s : s + CHUNK], s, pure=False) for s in starts]
+        done = 0
+        for _ in as_completed(futures):
+            done += 1
+            if progress:
+                progress(done / len(futures))
+        return [f.result() for f in futures]
+    finally:
+        client.close()

@@ -170,6 +170,12 @@ def sweep(
     seed: Annotated[int, typer.Option("--seed", help="Seed of the random samples.")] = 0,
     json_out: JsonOpt = False,
     out: OutOpt = Path("reports"),
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler", help="A Dask scheduler address: run the chunks on its workers (pip install 'workbench[distributed]')."
+        ),
+    ] = None,
 ) -> None:
     """Map robustness: run one scenario over many parameter samples on the batched engine.
 
@@ -197,6 +203,7 @@ def sweep(
             samples,
             grid=grid,
             seed=seed,
+            scheduler=scheduler,
             progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
         )
     summary = res.summary()

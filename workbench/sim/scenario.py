@@ -59,7 +59,7 @@ def _members(x, B):
 
 
 def run_scenario(
-    result, sc, *, payload=None, coulomb=None, stiffness_scale=None, noise=None, trace=True, progress=None
+    result, sc, *, payload=None, coulomb=None, stiffness_scale=None, noise=None, trace=True, progress=None, first_member: int = 0
 ) -> ScenarioRun:
     """Simulate scenario ``sc`` of a designed arm for a batch of true parameters.
 
@@ -73,6 +73,9 @@ def run_scenario(
         Per-member true values (arrays, or scalars); default: the scenario's.
     trace
         Keep the time series (for reports); figures are always computed.
+    first_member
+        Global index of the first member: member b draws its noise from the stream
+        (seed, first_member + b), so results do not depend on how a sweep is chunked.
     """
     spec = result.spec
     arm, motor, inner = spec.arm, spec.motor, spec.inner
@@ -182,7 +185,7 @@ def run_scenario(
 
     rng_noise = None
     if np.any(noise > 0):
-        rngs = [np.random.default_rng([sc.seed, b]) for b in range(B)]
+        rngs = [np.random.default_rng([sc.seed, first_member + b]) for b in range(B)]
         rng_noise = np.stack([g.standard_normal((N, n)) for g in rngs], axis=0)  # (B, N, n) per member
 
     Th_e = np.zeros((B, n))
