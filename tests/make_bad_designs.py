@@ -191,6 +191,11 @@ CASES = {
         "[adaptation]\npayload_range = [0.3, 0.1]\n\n[outer]",
     ),
     "sensors-fit-even": ("sensors.fit: 8 is even", "[outer]", "[sensors]\nfit = 8\n\n[outer]"),
+    "infeasible-current-limit": (
+        "motor.current_limit: 0.1 A cannot overcome the Coulomb friction (0.132 A)",
+        ("current_limit = 2.0", "step = 0.1"),
+        ("current_limit = 0.1", "step = 0.1\noptimise = true"),
+    ),
     "four-phase-with-pd": (
         "scenario[0].experiment: the four-phase experiment is for the general scheme",
         "R2 = 1.0",

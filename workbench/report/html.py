@@ -137,7 +137,8 @@ def _bode_figure(res) -> str:
 def _inner_figure(res) -> str:
     if res.inner is None:
         return ""
-    from workbench.sim.motor_loop import motor_step_responses
+
+    from workbench.synthesis.inner import step_responses
 
     ins, mot = res.inner.spec, res.inner.motor
     rows = [("paper A(z), B(z)", ins.A, ins.B)]
@@ -145,18 +146,7 @@ def _inner_figure(res) -> str:
         rows.append(("optimised", res.inner.optimised.A, res.inner.optimised.B))
     A = np.array([r[1] for r in rows])
     B = np.array([r[2] for r in rows])
-    r = motor_step_responses(
-        A,
-        B,
-        step=ins.step,
-        period=ins.period,
-        delay=ins.delay,
-        J=mot.inertia,
-        V=mot.viscous,
-        K=mot.torque_constant,
-        current_limit=mot.current_limit,
-        horizon=0.15,
-    )
+    r = step_responses(A, B, ins, mot, horizon=0.15)
     tr = [_line(r.t, r.theta[k], f"θ_m, {rows[k][0]}") for k in range(len(rows))]
     tr.append(_line([0, r.t[-1]], [ins.step] * 2, "θ_mr (step)", line={"dash": "dot"}))
     out = _fig("inner-step", "Inner loop: motor step response (Fig. 3, Sec. 6.1.1)", tr, "t (s)", "θ_m (rad)")

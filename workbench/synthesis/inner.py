@@ -43,7 +43,15 @@ from workbench.plants.motor import motor_matrices, zoh
 from workbench.sim.motor_loop import LIMIT_TOL, motor_step_responses
 from workbench.spec.schema import DesignSpec, InnerSpec, MotorSpec
 
-__all__ = ["InnerMetrics", "InnerDesign", "analyse_inner", "closed_loop_poles", "inner_loop_design", "settling_floor"]
+__all__ = [
+    "InnerMetrics",
+    "InnerDesign",
+    "analyse_inner",
+    "closed_loop_poles",
+    "inner_loop_design",
+    "settling_floor",
+    "step_responses",
+]
 
 SUBSTEPS = 10
 HORIZON = 0.3
@@ -151,7 +159,10 @@ def closed_loop_poles(A, B, motor: MotorSpec, T: float, delay: int) -> np.ndarra
 # -- analysis --------------------------------------------------------------------------
 
 
-def _responses(A, B, spec: InnerSpec, motor: MotorSpec, coulomb: float = 0.0, compensate: bool = True):
+def step_responses(
+    A, B, spec: InnerSpec, motor: MotorSpec, coulomb: float = 0.0, compensate: bool = True, horizon: float | None = None
+):
+    """Step responses of the loop of Fig. 3 for a batch of controllers (see :func:`motor_step_responses`)."""
     return motor_step_responses(
         A,
         B,
@@ -164,13 +175,13 @@ def _responses(A, B, spec: InnerSpec, motor: MotorSpec, coulomb: float = 0.0, co
         current_limit=motor.current_limit,
         coulomb=coulomb,
         compensate=compensate,
-        horizon=HORIZON,
+        horizon=HORIZON if horizon is None else horizon,
         substeps=SUBSTEPS,
     )
 
 
 def _friction_figures(A, B, spec: InnerSpec, motor: MotorSpec, compensate: bool) -> FrictionFigures:
-    r = _responses(A, B, spec, motor, coulomb=motor.coulomb, compensate=compensate)
+    r = step_responses(A, B, spec, motor, coulomb=motor.coulomb, compensate=compensate)
     y = r.theta[0]
     return FrictionFigures(
         settling_time=float(settling_time(r.t, y, spec.step, band=spec.settle_band)),
@@ -187,7 +198,7 @@ def analyse_inner(A, B, spec: InnerSpec, motor: MotorSpec, *, friction: bool = T
     B = tuple(float(x) for x in B)
     poles = closed_loop_poles(np.array([A]), np.array([B]), motor, spec.period, spec.delay)[0]
     poles = poles[np.lexsort((np.round(poles.imag, 12), np.round(poles.real, 12)))]
-    r = _responses(np.array([A]), np.array([B]), spec, motor)
+    r = step_responses(np.array([A]), np.array([B]), spec, motor)
     y = r.theta[0]
     fc = fu = None
     if friction and motor.coulomb > 0:
@@ -220,7 +231,7 @@ def _params_to_AB(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _batch_figures(P, spec: InnerSpec, motor: MotorSpec):
     A, B = _params_to_AB(P)
-    r = _responses(A, B, spec, motor)
+    r = step_responses(A, B, spec, motor)
     ts = settling_time(r.t, r.theta, np.full(len(A), spec.step), band=spec.settle_band)
     os_ = overshoot(r.theta, np.full(len(A), spec.step))
     pk = np.max(np.abs(r.command), axis=1)  # what the loop asks for: within the limit, it stays linear
@@ -245,7 +256,7 @@ OVERSHOOT_TOL = 1e-9
 def _slacks(P, j_star: int, spec: InnerSpec, motor: MotorSpec) -> np.ndarray:
     """Inequality slacks (≥ 0 when met), scaled to the step, for a batch of controllers."""
     A, B = _params_to_AB(P)
-    r = _responses(A, B, spec, motor)
+    r = step_responses(A, B, spec, motor)
     y = r.theta / spec.step
     band = spec.settle_band
     g_hi = (1 + band) - y[:, j_star:] - MARGIN
