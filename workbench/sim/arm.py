@@ -191,13 +191,13 @@ class ArmBatch:
             return h00 * g0 + h10 * h * d0 + h01 * g1 + h11 * h * d1
 
         s0 = np.sign(g0)
-        for _ in range(30):
+        for _ in range(16):  # to h/65536 (46 ns at 3 ms); Newton then converges quadratically
             mid = 0.5 * (lo + hi)
             same = np.sign(herm(mid)) == s0
             lo = np.where(same, mid, lo)
             hi = np.where(same, hi, mid)
         tau = 0.5 * (lo + hi) * h
-        for _ in range(3):  # Newton on the exact flow
+        for _ in range(2):  # Newton on the exact flow
             zt = self._flow_t(z0, mode, i, tau, idx)
             g, dg = self._switch(zt, mode, i, idx)
             step = np.where(np.abs(dg) > 0, g / np.where(np.abs(dg) > 0, dg, 1.0), 0.0)
