@@ -86,3 +86,15 @@ def test_distributed_sweep_matches_local(tmp_path):
     np.testing.assert_array_equal(local.params, remote.params)
     for k in local.figures:
         np.testing.assert_array_equal(local.figures[k], remote.figures[k])
+
+
+def test_sweep_figures_in_the_design_report(cli, tmp_path):
+    r = cli(*ARGS, "--samples", "4", "--grid", "--json")
+    assert r.code == 0, r.err
+    page = (tmp_path / "reports" / "feliu-two-mass" / "sweep-adaptive-54g.html").read_text()
+    for fid in ("sw-err-0", "sw-err-1", "sw-est-0", "sw-region"):
+        assert f'id="{fid}"' in page
+    assert "https://" not in page and 'src="../assets/plotly.min.js"' in page
+    v = cli("verify", TWO)
+    assert v.code == 0
+    assert 'href="sweep-adaptive-54g.html"' in (tmp_path / "reports" / "feliu-two-mass" / "index.html").read_text()

@@ -180,14 +180,16 @@ def sweep(
     """Map robustness: run one scenario over many parameter samples on the batched engine.
 
     Writes OUT/<name>/sweep-<scenario>.csv (one row per sample: parameters,
-    figures, each check, passed) and prints a summary (or, with --json,
+    figures, each check, passed) and its figures OUT/<name>/sweep-<scenario>.html
+    (linked from the design's report), and prints a summary (or, with --json,
     samples, stable, passed, checks, worst, wall_s).
 
     Example: workbench sweep designs/feliu-two-mass.toml --scenario adaptive-54g --vary payload=0.07:0.35 --vary coulomb=0.1:0.4 --samples 2000
     """
+    from workbench import __version__ as version
     from workbench.cli import render
-    from workbench.report.files import write_text_atomic
     from workbench.report.jsonout import dumps
+    from workbench.report.publish import publish_sweep
     from workbench.spec.load import load_design
     from workbench.sweep import parse_vary
     from workbench.sweep import sweep as run_sweep
@@ -207,9 +209,9 @@ def sweep(
             progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
         )
     summary = res.summary()
-    target = Path(out) / spec.meta.name / f"sweep-{scenario}.csv"
-    write_text_atomic(target, res.csv())
-    summary["csv"] = str(target)
+    csv_path, page = publish_sweep(Path(out), res, summary, version)
+    summary["csv"] = str(csv_path)
+    summary["report"] = str(page)
     if json_out:
         sys.stdout.write(dumps(summary))
     else:

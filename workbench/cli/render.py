@@ -265,4 +265,4 @@ def sweep_summary(console: Console, s: dict) -> None:
         if k in ("stable", "max_tip_error", "final_tip_error", "estimated_payload")
     )
     console.print(f"worst sample (largest max tip error): #{w['index']}: {params}: {figs}")
-    console.print(f"[dim]wrote {s['csv']}[/dim]")
+    console.print(f"[dim]wrote {s['csv']} and {s['report']}[/dim]")

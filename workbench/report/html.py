@@ -15,7 +15,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-__all__ = ["design_page", "index_page", "plotly_js", "ASSET"]
+__all__ = ["design_page", "index_page", "sweep_page", "plotly_js", "ASSET"]
 
 ASSET = "assets/plotly.min.js"
 
@@ -276,7 +276,9 @@ td,th{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:top
 .meta{color:#555;font-size:.9em}.warn{background:#fff4e5;padding:.5em;border-left:4px solid #f0a020}"""
 
 
-def design_page(vr, version: str, when: datetime | None = None, asset_prefix: str = "../") -> str:
+def design_page(
+    vr, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files: tuple[str, ...] = ()
+) -> str:
     """The page of one design: header, checks (failures first), tables, figures."""
     d = vr.result
     res = vr.design
@@ -356,6 +358,8 @@ def design_page(vr, version: str, when: datetime | None = None, asset_prefix: st
     ]
     warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
     figs = _pz_figure(res, d) + _bode_figure(res) + _inner_figure(res) + _feedforward_figures(res) + _scenario_figures(vr.runs, d)
+    links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
+    sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{_e(meta["title"])} — workbench report</title><style>{CSS}</style>
@@ -374,6 +378,7 @@ run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
 {_table(["scenario", "payload", "controller", "estimate", "stable", "max tip error (rad)", "final tip error (rad)", "peak i commanded (A)"], srow) if srow else "<p>No scenarios declared.</p>"}
 <h2>Figures</h2>
 {figs}
+{sweeps}
 </body></html>
 """
 
@@ -394,5 +399,71 @@ def index_page(entries: list[dict]) -> str:
 <html lang="en"><head><meta charset="utf-8"><title>workbench reports</title><style>{CSS}</style></head><body>
 <h1>workbench reports</h1>
 {_table(["design", "title", "result", "checks", "run"], rows)}
+</body></html>
+"""
+
+
+def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) -> str:
+    """``reports/<name>/sweep-<scenario>.html``: figures of a sweep.
+
+    Per varied quantity: the max tip error and the payload-estimate error of every
+    sample against it (pass/fail coloured); with two varied quantities, the
+    pass/fail region over them.
+    """
+    when = when or datetime.now(UTC)
+    ok = np.asarray(sw.passed, dtype=bool)
+    figs = []
+
+    def split(x, y, name_ok="passes every check", name_bad="fails a check"):
+        return [
+            {
+                "type": "scattergl",
+                "mode": "markers",
+                "x": np.asarray(x)[ok],
+                "y": np.asarray(y)[ok],
+                "name": name_ok,
+                "marker": {"size": 5, "color": "#1a7f37"},
+            },
+            {
+                "type": "scattergl",
+                "mode": "markers",
+                "x": np.asarray(x)[~ok],
+                "y": np.asarray(y)[~ok],
+                "name": name_bad,
+                "marker": {"size": 5, "color": "#c62828"},
+            },
+        ]
+
+    for j, name in enumerate(sw.names):
+        x = sw.params[:, j]
+        figs.append(
+            _fig(
+                f"sw-err-{j}", f"Max tip error against {name}", split(x, sw.figures["max_tip_error"]), name, "max tip error (rad)"
+            )
+        )
+        pe = sw.figures["payload_error"]
+        if np.any(np.isfinite(pe)):
+            figs.append(_fig(f"sw-est-{j}", f"Payload-estimate error against {name}", split(x, pe), name, "|m̂ − m|/m"))
+    if len(sw.names) >= 2:
+        figs.append(
+            _fig(
+                "sw-region",
+                f"Pass/fail region over {sw.names[0]} and {sw.names[1]}",
+                split(sw.params[:, 0], sw.params[:, 1]),
+                sw.names[0],
+                sw.names[1],
+            )
+        )
+    w = summary["worst"]
+    rows = [(_e(k), f"{v} / {summary['samples']}") for k, v in summary["checks"].items()]
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>sweep {_e(sw.scenario)} — {_e(sw.design)}</title><style>{CSS}</style>
+<script src="../{ASSET}"></script></head><body>
+<h1>Sweep of scenario {_e(sw.scenario)} ({_e(sw.design)})</h1>
+<p class="meta">{summary["samples"]} samples, {summary["stable"]} stable, {summary["passed"]} pass every check · {summary["wall_s"]:.2f} s ·
+run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)} · <a href="index.html">design report</a> · <a href="sweep-{_e(sw.scenario)}.csv">CSV</a></p>
+{_table(["check", "samples passing"], rows) if rows else ""}
+<p>Worst sample (largest max tip error): #{w["index"]}: {_num(w["parameters"])}: {_num(w["figures"])}</p>
+{"".join(figs)}
 </body></html>
 """

@@ -15,7 +15,7 @@ from workbench.report.files import write_text_atomic
 from workbench.report.jsonout import dumps
 from workbench.report.traces import trace_csv
 
-__all__ = ["publish_verify", "rebuild_index"]
+__all__ = ["publish_verify", "publish_sweep", "rebuild_index"]
 
 
 def publish_verify(out: Path, vr, version: str, report: bool = True) -> Path | None:
@@ -39,7 +39,8 @@ def publish_verify(out: Path, vr, version: str, report: bool = True) -> Path | N
         if not asset.is_file() or asset.stat().st_size != len(js.encode()):
             write_text_atomic(asset, js)
         when = datetime.now(UTC)
-        write_text_atomic(page, html.design_page(vr, version, when))
+        sweeps = tuple(sorted(f.name for f in folder.glob("sweep-*.html"))) if folder.is_dir() else ()
+        write_text_atomic(page, html.design_page(vr, version, when, sweep_files=sweeps))
         checks = vr.result["checks"]
         run = {
             "name": name,
@@ -66,3 +67,18 @@ def rebuild_index(out: Path) -> None:
         except (OSError, ValueError):
             continue
     write_text_atomic(Path(out) / "index.html", html.index_page(entries))
+
+
+def publish_sweep(out: Path, sw, summary: dict, version: str) -> tuple[Path, Path]:
+    """Write OUT/<name>/sweep-<scenario>.csv and its figures, sweep-<scenario>.html."""
+    from workbench.report import html
+
+    folder = Path(out) / sw.design
+    csv_path = folder / f"sweep-{sw.scenario}.csv"
+    page = folder / f"sweep-{sw.scenario}.html"
+    write_text_atomic(csv_path, sw.csv())
+    asset = Path(out) / html.ASSET
+    if not asset.is_file():
+        write_text_atomic(asset, html.plotly_js())
+    write_text_atomic(page, html.sweep_page(sw, summary, version))
+    return csv_path, page
