@@ -43,7 +43,9 @@ def test_lqr_on_random_arms(arm):
     from workbench.spec.schema import DesignSpec, Meta, OuterSpec
     from workbench.synthesis.pipeline import _warnings
 
-    spec = DesignSpec(path="p", meta=Meta("p", "p", "flexible-arm", "", ""), arm=arm, outer=OuterSpec(period=0.006, R1=R1, R2=1.0))
+    spec = DesignSpec(
+        path="p", meta=Meta("p", "p", "flexible-arm", "", ""), arm=arm, outer=OuterSpec(period=0.006, R1=R1, R2=1.0)
+    )
     if res.riccati_residual > 1e-8:
         assert any("Riccati" in w for w in _warnings(spec, model, res))
     assert res.riccati_residual < 1e-3

@@ -6,7 +6,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-__all__ = ["in_s_squared", "from_roots", "trim", "taylor_ratio", "polyval", "chop", "polymul"]
+__all__ = ["in_s_squared", "from_roots", "trim", "taylor_ratio", "chop", "polymul"]
 
 
 def in_s_squared(c_lambda: np.ndarray) -> np.ndarray:
@@ -49,10 +49,6 @@ def taylor_ratio(zeros: Iterable[complex], order: int) -> np.ndarray:
             f[k] = -2.0 / b**k
         series = np.convolve(series, f)[: order + 1]
     return series.real
-
-
-def polyval(p: np.ndarray, s: complex) -> complex:
-    return complex(np.polyval(p, s))
 
 
 def chop(p: np.ndarray, magnitude: np.ndarray, rel: float = 1e-12) -> np.ndarray:

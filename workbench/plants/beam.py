@@ -21,13 +21,7 @@ from workbench.polynomials import chop, in_s_squared
 from workbench.spec.reader import readonly
 from workbench.spec.schema import ArmSpec
 
-__all__ = ["BeamModel", "TransferFunction", "beam_model", "ZeroKind"]
-
-
-class ZeroKind:
-    MINIMUM_PHASE = "minimum-phase"
-    NON_MINIMUM_PHASE = "non-minimum-phase"
-    IMAGINARY = "imaginary-axis"
+__all__ = ["BeamModel", "TransferFunction", "beam_model"]
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import linalg
 
-__all__ = ["zoh", "motor_matrices", "coulomb_friction_step", "compensation_current"]
+__all__ = ["zoh", "motor_matrices", "coulomb_friction_step"]
 
 
 def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -34,11 +34,6 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
 def motor_matrices(J: float, V: float, K: float) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of (5) in the state (θ_m, θ̇_m) with the current as input."""
     return np.array([[0.0, 1.0], [0.0, -V / J]]), np.array([[0.0], [K / J]])
-
-
-def compensation_current(coupling_torque, velocity_sign, coulomb: float, K: float):
-    """i_c = (C_t ± CF)/K of (4): the sign of CF follows the motor velocity."""
-    return (np.asarray(coupling_torque) + coulomb * np.asarray(velocity_sign)) / K
 
 
 def _advance(theta, omega, tau_net_over_J, a, t):

@@ -176,7 +176,7 @@ def run_scenario(
 
     adaptive = sc.controller == "adaptive"
     gain = np.asarray(result.outer.gain)
-    est = estimator_init(sc.estimator if not minphase else sc.estimator, B, Ti, sc.fit)
+    est = estimator_init(sc.estimator, B, Ti, sc.fit)
     f_row_A = np.asarray(arm.stiffness[-1])
     f_row_B = float(arm.input[-1])
     H_nom = np.asarray(arm.coupling[:n]) if arm.coupling is not None else np.zeros(n)
