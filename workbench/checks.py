@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import DesignFileError
+from workbench.report.jsonout import lookup as _lookup
 from workbench.spec.schema import CheckSpec
 
 __all__ = ["CheckResult", "evaluate_checks", "DISCRETE_POLES"]
@@ -47,16 +48,6 @@ class CheckResult:
         }
 
 
-def _lookup(d, key):
-    cur = d
-    for part in key.split("."):
-        if isinstance(cur, list):
-            cur = cur[int(part)]
-        else:
-            cur = cur[part]
-    return cur
-
-
 def _known_keys(d, prefix=""):
     out = []
     if isinstance(d, dict):
@@ -84,7 +75,7 @@ def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> No
             continue
         try:
             _lookup(d, ck.quantity)
-        except (KeyError, IndexError, ValueError, TypeError):
+        except KeyError:
             near = difflib.get_close_matches(ck.quantity, _known_keys(d), n=1)
             raise DesignFileError(
                 f"names an unknown quantity '{ck.quantity}'",
