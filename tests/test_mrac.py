@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.synthesis.mrac import circle, moving_frame, reference_model
+from workbench.synthesis.mrac import reference_model
+from workbench.synthesis.trajectory import circle, moving_frame
 
 # (50): A_1 = diag(400), A_2 = diag(40), Γ_1 (printed F_1) = diag(400), Γ_2 (printed F_2) = diag(1)
 RM = reference_model([400.0] * 3, [40.0] * 3, [400.0] * 3, [1.0] * 3)

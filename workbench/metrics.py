@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["settling_time", "overshoot"]
+__all__ = ["settling_time", "overshoot", "tracking_figures"]
 
 
 def settling_time(t: np.ndarray, y: np.ndarray, target, y0=0.0, band: float = 0.01) -> np.ndarray:
@@ -52,3 +52,26 @@ def overshoot(y: np.ndarray, target, y0=0.0) -> np.ndarray:
     rel = (y - target[..., None]) / step[..., None]
     rel = np.where(np.isfinite(rel), rel, np.inf)
     return np.maximum(0.0, rel.max(axis=-1))
+
+
+def tracking_figures(t: np.ndarray, deviation: np.ndarray, torque: np.ndarray, blowup_time: np.ndarray) -> dict:
+    """Figures of a batch tracking C: ``deviation`` (members, n) in m, ``torque`` (members, n, 3).
+
+    max / rms / final deviation in mm (final: the last sample), peak |T_i| over
+    joints and time (N·m), ``stable`` (no divergence). A diverged member's
+    figures are NaN (its run has no meaningful maximum).
+    """
+    dev = np.asarray(deviation, dtype=float)
+    stable = ~np.isfinite(blowup_time)
+    with np.errstate(invalid="ignore"):
+        mx = np.where(stable, np.nanmax(np.where(np.isfinite(dev), dev, -np.inf), axis=1), np.nan)
+        rms = np.where(stable, np.sqrt(np.nanmean(dev**2, axis=1)), np.nan)
+        peak = np.where(stable, np.nanmax(np.abs(torque).reshape(dev.shape[0], -1), axis=1), np.nan)
+    return {
+        "stable": stable,
+        "max_error_mm": 1e3 * mx,
+        "rms_error_mm": 1e3 * rms,
+        "final_error_mm": np.where(stable, 1e3 * dev[:, -1], np.nan),
+        "peak_torque": peak,
+        "blowup_time": np.asarray(blowup_time, dtype=float),
+    }

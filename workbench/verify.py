@@ -62,6 +62,8 @@ def verify(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> 
     optimise = true``), as with ``design``; the loops simulated use the file's
     A(z), B(z).
     """
+    if spec.meta.kind == "manipulator":
+        return _verify_manipulator(spec, progress)
     res = design(spec, optimise=optimise, progress=progress)
     d = design_to_dict(res)
     if spec.payload_range is not None:
@@ -88,3 +90,123 @@ def verify(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> 
     d["passed"] = all(c.passed for c in checks)
     d["report"] = None
     return VerifyResult(design=res, result=d, runs=tuple(runs))
+
+
+@dataclass(frozen=True, eq=False)
+class ManipulatorRun:
+    """One manipulator scenario's time series (SI; ``v`` in the controller's length unit)."""
+
+    name: str
+    t: np.ndarray
+    target: np.ndarray  # r_d (n, 3)
+    hand: np.ndarray  # r (n, 3)
+    deviation: np.ndarray  # |r − r_d| (n,)
+    dr_s: np.ndarray  # (n, 3) in (tangent, normal, binormal)
+    torque: np.ndarray
+    v: np.ndarray
+    k: np.ndarray
+    Kp: np.ndarray
+    Kv: np.ndarray
+
+
+def _verify_manipulator(spec, progress=None) -> VerifyResult:
+    """Hwang 1985: every scenario in one batch along C, then the study, then the checks."""
+    from workbench.metrics import tracking_figures
+    from workbench.sim.manipulator import simulate_manipulator
+
+    res = design(spec, progress=progress)
+    d = design_to_dict(res)
+    validate_quantities(spec.checks, d, spec.path)
+    scs = spec.scenarios
+    runs: list[ManipulatorRun] = []
+    scen: list[dict] = []
+    if scs:
+        b = simulate_manipulator(
+            res,
+            loads=[s.load for s in scs],
+            units=[s.length_unit for s in scs],
+            laws=[s.law for s in scs],
+            load_times=[s.load_time for s in scs],
+            load_known=[float(s.load_in_gravity) for s in scs],
+            initial_offsets=[s.initial_offset for s in scs],
+            progress=(lambda f: progress("scenarios", f)) if progress else None,
+        )
+        figs = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
+        for i, s in enumerate(scs):
+            runs.append(
+                ManipulatorRun(
+                    name=s.name,
+                    t=b.t,
+                    target=res.reference.r,
+                    hand=b.hand[i],
+                    deviation=b.deviation[i],
+                    dr_s=b.dr_s[i],
+                    torque=b.torque[i],
+                    v=b.v[i],
+                    k=b.k[i],
+                    Kp=b.Kp[i],
+                    Kv=b.Kv[i],
+                )
+            )
+            scen.append(
+                {
+                    "name": s.name,
+                    "law": s.law,
+                    "load": s.load,
+                    "load_in_gravity": s.load_in_gravity,
+                    "load_time": s.load_time,
+                    "length_unit": s.length_unit,
+                    "baseline": s.baseline,
+                    **{k: v[i] for k, v in figs.items()},
+                }
+            )
+        by_name = {x["name"]: x for x in scen}
+        for x in scen:
+            base = by_name.get(x["baseline"]) if x["baseline"] else None
+            if base is not None:
+                x["max_error_change_mm"] = x["max_error_mm"] - base["max_error_mm"]
+                x["max_error_ratio"] = x["max_error_mm"] / base["max_error_mm"] if base["max_error_mm"] else np.nan
+            else:
+                x["max_error_change_mm"] = None
+                x["max_error_ratio"] = None
+    d["scenarios"] = [clean(x) for x in scen]
+    if spec.study is not None:
+        d["study"] = clean(_study(res, spec, progress))
+    checks = evaluate_checks(spec.checks, d)
+    d["checks"] = [clean(c.to_dict()) for c in checks]
+    d["passed"] = all(c.passed for c in checks)
+    d["report"] = None
+    return VerifyResult(design=res, result=d, runs=tuple(runs))
+
+
+def _study(res, spec, progress=None) -> dict:
+    """Maximum deviation of the free arm over revolution times × length units (and fixed gains)."""
+    from workbench.metrics import tracking_figures
+    from workbench.sim.manipulator import simulate_manipulator
+
+    st = spec.study
+    rows = []
+    for j, dur in enumerate(st.durations):
+        rd = res.retimed(dur)
+        units = list(st.length_units) + ["m"]
+        laws = [st.law] * len(st.length_units) + ["fixed"]
+
+        def prog(f, j=j):
+            if progress:
+                progress("study: speed and length unit", (j + f) / len(st.durations))
+
+        b = simulate_manipulator(rd, loads=[0.0] * len(units), units=units, laws=laws, progress=prog)
+        figs = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
+        for i, (u, law) in enumerate(zip(units, laws, strict=True)):
+            rows.append(
+                {
+                    "duration": dur,
+                    "cruise_speed": rd.reference.speed,
+                    "law": law,
+                    "length_unit": u if law != "fixed" else None,
+                    "max_error_mm": figs["max_error_mm"][i],
+                    "rms_error_mm": figs["rms_error_mm"][i],
+                    "stable": figs["stable"][i],
+                }
+            )
+    return {"law": st.law, "length_units": list(st.length_units), "durations": list(st.durations), "runs": rows}

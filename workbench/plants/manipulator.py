@@ -1,7 +1,5 @@
 """Rigid 3-DOF manipulator of Hwang 1985 (Table 1): kinematics and dynamics (1)/(48).
 
-Foundation for issue 6 (not yet wired to the design files or the CLI).
-
 Kinematics: standard Denavit–Hartenberg, T_i = Rz(θ_i)·Tz(s_i)·Tx(a_i)·Rx(α_i),
 with Table 1's angle offsets (θ_1 + π, θ_2 + π, θ_3 + π/2). Each link carries its
 mass m_i at the centre (x̄_i, ȳ_i, z̄_i) of its own frame and radii of gyration
@@ -21,7 +19,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ManipulatorParams", "HWANG_TABLE_1", "manipulator_functions", "dynamics_48"]
+__all__ = [
+    "ManipulatorParams",
+    "HWANG_TABLE_1",
+    "ArmExpressions",
+    "manipulator_expressions",
+    "inverse_dynamics",
+    "manipulator_functions",
+    "dynamics_48",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,6 +42,7 @@ class ManipulatorParams:
     com: np.ndarray  # (3 links, 3): x̄, ȳ, z̄ in the link's frame
     gyration: np.ndarray  # (3 links, 3): k_i11, k_i22, k_i33
     gravity: float = 9.81
+    hand: np.ndarray | None = None  # the hand point in frame 3 (Fig. 2 is missing: the design file states it)
 
 
 #: Table 1 of Hwang 1985, cm converted to m.
@@ -61,47 +68,160 @@ def _dh(ca, theta, s, a, alpha):
     )
 
 
-def manipulator_functions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray | None = None):
-    """casadi Functions ``I(q)``, ``c(q, dq)``, ``g(q)``, ``energy(q, dq)`` and, with a
-    ``hand`` point given in frame 3, ``r(q)`` and ``J(q)``."""
+@dataclass(frozen=True)
+class ArmExpressions:
+    """casadi SX expressions of the arm in the symbols ``q``, ``dq`` and ``load`` (kg at the hand)."""
+
+    q: object
+    dq: object
+    load: object
+    I: object  # inertia matrix I(q) of (1)
+    c: object  # Coriolis and centrifugal c(q, q̇) of (1)
+    g: object  # gravity force g(q) of (1), on the right-hand side
+    energy: object
+    r: object | None  # the hand point r = f(q) of (2), when the hand is known
+    origins: object  # 3×3: the origins of frames 1, 2, 3 (columns)
+
+
+def manipulator_expressions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray | None = None) -> ArmExpressions:
+    """Lagrange's equations of Table 1's arm, symbolically (casadi SX).
+
+    T = Σ ½·m_i·|v_ci|² + ½·ω_iᵀ·R_i·I_ci·R_iᵀ·ω_i (+ ½·m_L·|v_h|²), V = Σ m_i·g·z_ci
+    (+ m_L·g·z_h), and I(q)q̈ = −c(q, q̇) + g(q) + T of (1) with I = ∂²T/∂q̇²,
+    c = İq̇ − ∂T/∂q and g = −∂V/∂q. The point load m_L sits at the hand point
+    (``hand``, or ``p.hand``, in frame 3); without a hand point it is ignored.
+    """
     import casadi as ca
 
+    if hand is None:
+        hand = p.hand
     q = ca.SX.sym("q", 3)
     dq = ca.SX.sym("dq", 3)
+    mL = ca.SX.sym("load")
     T = ca.SX.eye(4)
     z_axes = [ca.DM([0, 0, 1])]
     kin = 0
     pot = 0
-    frames = []
+    origins = []
     for i in range(3):
         T = T @ _dh(ca, q[i] + p.offset[i], p.s[i], p.a[i], p.alpha[i])
-        frames.append(T)
+        origins.append(T[:3, 3])
         R = T[:3, :3]
-        c_local = ca.DM(p.com[i])
-        pc = T[:3, 3] + R @ c_local
+        pc = T[:3, 3] + R @ ca.DM(p.com[i])
         vc = ca.jacobian(pc, q) @ dq
         w = sum((z_axes[j] * dq[j] for j in range(i + 1)), ca.SX.zeros(3))
         z_axes.append(R[:, 2])
         m = p.masses[i]
-        k = p.gyration[i]
-        I_origin = np.diag(m * k**2)
         c = p.com[i]
-        I_c = I_origin - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))  # parallel-axis to the centre
+        I_c = np.diag(m * p.gyration[i] ** 2) - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))  # parallel axis to the centre
         kin += 0.5 * m * ca.dot(vc, vc) + 0.5 * ca.dot(w, R @ ca.DM(I_c) @ R.T @ w)
         pot += m * p.gravity * pc[2]
-    Iq = ca.hessian(kin, dq)[0]
-    dTdq = ca.gradient(kin, q)
-    Idot_dq = ca.jacobian(Iq @ dq, q) @ dq
-    out = {
-        "I": ca.Function("I", [q], [Iq]),
-        "c": ca.Function("c", [q, dq], [Idot_dq - dTdq]),
-        "g": ca.Function("g", [q], [-ca.gradient(pot, q)]),
-        "energy": ca.Function("energy", [q, dq], [kin + pot]),
-    }
+    r = None
     if hand is not None:
-        r = frames[-1][:3, 3] + frames[-1][:3, :3] @ ca.DM(hand)
-        out["r"] = ca.Function("r", [q], [r])
-        out["J"] = ca.Function("J", [q], [ca.jacobian(r, q)])
+        r = T[:3, 3] + T[:3, :3] @ ca.DM(np.asarray(hand, dtype=float))
+        vh = ca.jacobian(r, q) @ dq
+        kin += 0.5 * mL * ca.dot(vh, vh)  # a point mass: no inertia about its own centre
+        pot += mL * p.gravity * r[2]
+    Iq = ca.hessian(kin, dq)[0]
+    cq = ca.jacobian(Iq @ dq, q) @ dq - ca.gradient(kin, q)
+    return ArmExpressions(
+        q=q, dq=dq, load=mL, I=Iq, c=cq, g=-ca.gradient(pot, q), energy=kin + pot, r=r, origins=ca.horzcat(*origins)
+    )
+
+
+def inverse_dynamics(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray | None = None):
+    """τ(q, q̇, q̈, m_L) by the recursive Newton–Euler equations (casadi SX), gravity included.
+
+    (1) reads I(q)q̈ + c(q, q̇) − g(q) = τ: this computes the left-hand side link by
+    link (velocities and accelerations outwards, forces and moments about each joint
+    inwards), with the point load m_L at the hand. It is an independent derivation of
+    the same dynamics as :func:`manipulator_expressions` (tests compare them) and much
+    more compact, so the simulation uses it.
+    """
+    import casadi as ca
+
+    if hand is None:
+        hand = p.hand
+    q, dq, ddq = ca.SX.sym("q", 3), ca.SX.sym("dq", 3), ca.SX.sym("ddq", 3)
+    mL = ca.SX.sym("load")
+    T = ca.SX.eye(4)
+    z_prev = ca.DM([0, 0, 1])
+    p_prev = ca.DM.zeros(3)
+    w = ca.SX.zeros(3)
+    al = ca.SX.zeros(3)
+    acc = ca.DM([0, 0, p.gravity])  # the base accelerates upwards at g: gravity on every body
+    links = []
+    for i in range(3):
+        T = T @ _dh(ca, q[i] + p.offset[i], p.s[i], p.a[i], p.alpha[i])
+        R, o = T[:3, :3], T[:3, 3]
+        al = al + z_prev * ddq[i] + ca.cross(w, z_prev * dq[i])
+        w = w + z_prev * dq[i]
+        m = p.masses[i]
+        c = p.com[i]
+        I_c = np.diag(m * p.gyration[i] ** 2) - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+        pc = o + R @ ca.DM(c)
+
+        def point_acc(x, a0=acc, o0=p_prev, w=w, al=al):
+            d = x - o0
+            return a0 + ca.cross(al, d) + ca.cross(w, ca.cross(w, d))
+
+        links.append((z_prev, p_prev, m, pc, point_acc(pc), R @ ca.DM(I_c) @ R.T, w, al))
+        acc = point_acc(o)
+        z_prev, p_prev = R[:, 2], o
+    extra_f = ca.SX.zeros(3)
+    extra_n = ca.SX.zeros(3)  # about the joint-3 axis point
+    if hand is not None:
+        rh = T[:3, 3] + T[:3, :3] @ ca.DM(np.asarray(hand, dtype=float))
+        _, o2, *_ = links[2]
+        w3, al3 = links[2][6], links[2][7]
+        d = rh - o2
+        ah = links[2][4] - ca.cross(al3, links[2][3] - o2) - ca.cross(w3, ca.cross(w3, links[2][3] - o2))
+        ah = ah + ca.cross(al3, d) + ca.cross(w3, ca.cross(w3, d))  # acceleration of the hand point
+        extra_f = mL * ah
+        extra_n = ca.cross(d, extra_f)
+    tau = []
+    f_out, n_out, o_out = extra_f, extra_n, links[2][1]
+    for i in (2, 1, 0):
+        z, o, m, pc, ac, Iw, w, al = links[i]
+        f = m * ac + f_out
+        n = n_out + ca.cross(o_out - o, f_out) + ca.cross(pc - o, m * ac) + Iw @ al + ca.cross(w, Iw @ w)
+        tau.append(ca.dot(z, n))
+        f_out, n_out, o_out = f, n, o
+    return q, dq, ddq, mL, ca.vertcat(*reversed(tau))
+
+
+def manipulator_functions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray | None = None, load: bool = False) -> dict:
+    """casadi Functions of the arm (1), (2), (4).
+
+    Always ``I(q)``, ``c(q, dq)``, ``g(q)``, ``energy(q, dq)``; with a hand point
+    (``hand``, or ``p.hand``, in frame 3) also ``r(q)`` (2), ``J(q)`` and
+    ``Jdot_dq(q, dq)`` = (dJ/dt)·q̇ (4). With ``load``, I, c, g and energy take
+    one more argument last: the mass (kg) of a point load at the hand.
+    """
+    import casadi as ca
+
+    e = manipulator_expressions(p, hand)
+    if load and e.r is None:
+        raise ValueError("a load at the hand needs the hand point")
+    q, dq = e.q, e.dq
+    if not load:  # the free arm: the load symbol set to zero
+        I, c, g, en = (ca.substitute(x, e.load, 0) for x in (e.I, e.c, e.g, e.energy))
+    else:
+        I, c, g, en = e.I, e.c, e.g, e.energy
+    extra = [e.load] if load else []
+    out = {
+        "I": ca.Function("I", [q, *extra], [I]),
+        "c": ca.Function("c", [q, dq, *extra], [c]),
+        "g": ca.Function("g", [q, *extra], [g]),
+        "energy": ca.Function("energy", [q, dq, *extra], [en]),
+        "origins": ca.Function("origins", [q], [e.origins]),
+    }
+    if e.r is not None:
+        J = ca.jacobian(e.r, q)
+        out["r"] = ca.Function("r", [q], [e.r])
+        out["J"] = ca.Function("J", [q], [J])
+        out["Jdot_dq"] = ca.Function("Jdot_dq", [q, dq], [ca.jacobian(J @ dq, q) @ dq])
+        out["rJ"] = ca.Function("rJ", [q], [e.r, J])
     return out
 
 

@@ -17,7 +17,7 @@ from workbench.spec.schema import DesignSpec, PaperValue
 from workbench.synthesis.feedforward import Rational
 from workbench.synthesis.pipeline import DesignResult
 
-__all__ = ["design_to_dict", "dumps", "lookup", "compare_with_paper", "clean"]
+__all__ = ["design_to_dict", "manipulator_to_dict", "dumps", "lookup", "compare_with_paper", "clean"]
 
 
 def clean(x: Any) -> Any:
@@ -56,6 +56,8 @@ def _meta(spec: DesignSpec) -> dict:
 
 def design_to_dict(result: DesignResult) -> dict:
     """The design result as the JSON object of the contract (with paper comparisons)."""
+    if result.spec.meta.kind == "manipulator":
+        return manipulator_to_dict(result)
     p, o, f = result.plant, result.outer, result.feedforward
     d: dict[str, Any] = {
         "design": _meta(result.spec),
@@ -129,6 +131,77 @@ def design_to_dict(result: DesignResult) -> dict:
     d["warnings"] = list(result.warnings)
     d = clean(d)
     d["paper"] = compare_with_paper(d, result.spec.paper)
+    return d
+
+
+def manipulator_to_dict(res) -> dict:
+    """A manipulator design (Hwang 1985) as the JSON object of the contract."""
+    sp = res.spec
+    rm = res.reference_model
+    tr = sp.trajectory
+    ref, path = res.reference, res.path
+    q0 = path.q[0]
+    F = res.functions
+    acc = np.linalg.norm(ref.ddr, axis=1)
+    d: dict[str, Any] = {
+        "design": _meta(sp),
+        "arm": {
+            "dof": 3,
+            "a": sp.arm.a,
+            "s": sp.arm.s,
+            "alpha_deg": np.degrees(sp.arm.alpha),
+            "offset_deg": np.degrees(sp.arm.offset),
+            "masses": sp.arm.masses,
+            "com": sp.arm.com,
+            "gyration": sp.arm.gyration,
+            "hand": sp.arm.hand,
+        },
+        "dynamics": {
+            "check_48": res.check_48,
+            "inertia_at_start": np.asarray(F["I"](q0)),
+            "gravity_at_start": np.asarray(F["g"](q0)).ravel(),
+        },
+        "trajectory": {
+            "radius": tr.radius,
+            "center": tr.center,
+            "alpha_deg": np.degrees(tr.alpha),
+            "beta_deg": np.degrees(tr.beta),
+            "duration": tr.duration,
+            "ramp": tr.ramp,
+            "hold": tr.hold,
+            "cruise_speed": ref.speed,
+            "peak_acceleration": float(np.max(acc)),
+            "frame_at_start": ref.Js[0],
+            "elbow": tr.elbow,
+            "start_joint_angles_deg": np.degrees(q0),
+            "max_condition_number": float(np.max(path.condition)),
+            "peak_joint_rates": np.max(np.abs(path.dq), axis=0),
+        },
+        "mrac": {
+            "A1": rm.lam1,
+            "A2": rm.lam2,
+            "Gamma1": rm.gam1,
+            "Gamma2": rm.gam2,
+            "A_M": rm.A_M,
+            "P": rm.P,
+            "P_lyapunov": rm.P_lyapunov,
+            "lyapunov_residual": rm.residual_42,
+            "time_constants": rm.time_constants,
+            "eigenvalues": cplx(rm.eigenvalues),
+            "gains": {
+                "G_p": sp.adaptation.G_p,
+                "G_i": sp.adaptation.G_i,
+                "gamma_p": sp.adaptation.gamma_p,
+                "gamma_v": sp.adaptation.gamma_v,
+                "gamma_k": sp.adaptation.gamma_k,
+            },
+            "length_unit": sp.adaptation.length_unit,
+            "controller_period": sp.controller.period,
+        },
+        "warnings": list(res.warnings),
+    }
+    d = clean(d)
+    d["paper"] = compare_with_paper(d, sp.paper)
     return d
 
 

@@ -16,6 +16,7 @@ from workbench.spec.schema import (
     DesignSpec,
     FeedforwardSpec,
     InnerSpec,
+    ManipulatorDesignSpec,
     Meta,
     MotorSpec,
     OuterSpec,
@@ -27,12 +28,12 @@ from workbench.spec.schema import (
 
 __all__ = ["load_design", "parse_design", "KINDS"]
 
-KINDS = ("flexible-arm",)
+KINDS = ("flexible-arm", "manipulator")
 NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
 TOP_LEVEL = ("design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "feedforward", "scenario", "check")
 
 
-def load_design(path: str | Path) -> DesignSpec:
+def load_design(path: str | Path) -> DesignSpec | ManipulatorDesignSpec:
     """Read and validate a design file.
 
     Parameters
@@ -64,7 +65,7 @@ def load_design(path: str | Path) -> DesignSpec:
     return parse_design(text, str(path))
 
 
-def parse_design(text: str, file: str = "<string>") -> DesignSpec:
+def parse_design(text: str, file: str = "<string>") -> DesignSpec | ManipulatorDesignSpec:
     """Validate the text of a design file (see :func:`load_design`)."""
     try:
         data = tomllib.loads(text)
@@ -72,6 +73,14 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec:
         # tomllib's message ends with "(at line L, column C)".
         raise DesignFileError(f"not valid TOML: {exc}", file=file) from None
     root = Table(data, "", file)
+    kind = Table(data.get("design", {}), "design", file).string("kind", choices=KINDS) if "design" in data else None
+    if kind == "manipulator":
+        from workbench.spec.manipulator import TOP_LEVEL as M_TOP
+        from workbench.spec.manipulator import parse_manipulator
+
+        root.finish(also_allowed=M_TOP)
+        root._read.clear()
+        return parse_manipulator(root, _meta(root.table("design")), file)
     root.finish(also_allowed=TOP_LEVEL)  # unknown tables first: a typo'd [armm] is not "arm is missing"
     root._read.clear()
     meta = _meta(root.table("design"))
@@ -231,7 +240,7 @@ def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSp
     return sc
 
 
-def _check(t: Table, scenario_names: set[str]) -> CheckSpec:
+def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENARIO_FIGURES) -> CheckSpec:
     name = t.string("name")
     quantity = t.string("quantity")
     parts = quantity.split(".")
@@ -250,14 +259,14 @@ def _check(t: Table, scenario_names: set[str]) -> CheckSpec:
                 else f"one of: {', '.join(sorted(scenario_names)) or 'no scenarios declared'}"
             )
             raise t.error("quantity", f"names an unknown scenario '{parts[1]}'", hint)
-        if parts[2] not in SCENARIO_FIGURES:
+        if parts[2] not in figures:
             import difflib
 
-            near = difflib.get_close_matches(parts[2], SCENARIO_FIGURES, n=1)
+            near = difflib.get_close_matches(parts[2], figures, n=1)
             raise t.error(
                 "quantity",
                 f"'{parts[2]}' is not a scenario figure",
-                f"did you mean '{near[0]}'?" if near else ", ".join(SCENARIO_FIGURES),
+                f"did you mean '{near[0]}'?" if near else ", ".join(figures),
             )
     raw_values = t.raw("values")
     values = t.matrix("values", required=False) if raw_values is not None else None

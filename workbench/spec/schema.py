@@ -25,6 +25,14 @@ __all__ = [
     "FeedforwardSpec",
     "ScenarioSpec",
     "CheckSpec",
+    "ManipulatorArmSpec",
+    "TrajectorySpec",
+    "ReferenceModelSpec",
+    "AdaptationGainsSpec",
+    "ControllerSpec",
+    "ManipulatorScenarioSpec",
+    "StudySpec",
+    "ManipulatorDesignSpec",
 ]
 
 
@@ -235,3 +243,123 @@ class DesignSpec:
     checks: tuple[CheckSpec, ...] = field(default_factory=tuple)
     payload_range: tuple[float, float] | None = None
     feedforward: FeedforwardSpec = field(default_factory=FeedforwardSpec)
+
+
+# -- rigid manipulators (Hwang 1985), ``[design] kind = "manipulator"`` ------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ManipulatorArmSpec:
+    """``[arm]`` of a manipulator: Table 1 (SI). DH: T_i = Rz(θ_i + offset_i)·Tz(s_i)·Tx(a_i)·Rx(α_i).
+
+    ``com`` and ``gyration`` are 3×3: row i is link i's (x̄, ȳ, z̄) in its own frame
+    and its radii of gyration k_i11, k_i22, k_i33 about that frame's axes through
+    its origin. ``hand`` is the hand point in frame 3 (Fig. 2 is missing).
+    """
+
+    a: np.ndarray
+    s: np.ndarray
+    alpha: np.ndarray  # rad
+    offset: np.ndarray  # rad
+    masses: np.ndarray
+    com: np.ndarray
+    gyration: np.ndarray
+    gravity: float
+    hand: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectorySpec:
+    """``[trajectory]``: the circle C of Fig. 3 and the speed along it (Fig. 4, assumed)."""
+
+    radius: float
+    center: np.ndarray
+    alpha: float  # rad (the file gives degrees)
+    beta: float
+    start: float  # φ at t = 0, rad
+    revolutions: float
+    duration: float  # s, the move along C
+    ramp: float  # s, the speed's rise and fall
+    hold: float  # s at rest on C after the move
+    elbow: str
+    max_condition: float
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceModelSpec:
+    """``[reference_model]``: the diagonals of A_1, A_2 (39) and Γ_1, Γ_2 (41), (50)."""
+
+    lam1: np.ndarray
+    lam2: np.ndarray
+    gam1: np.ndarray
+    gam2: np.ndarray
+
+
+@dataclass(frozen=True)
+class AdaptationGainsSpec:
+    """``[adaptation]`` of a manipulator: (51) and the controller's length unit.
+
+    G_jp = G_p·I, G_ji = G_i·I for j = p, v, k; γ_p, γ_v, γ_k multiply them (38), (47).
+    """
+
+    G_p: float
+    G_i: float
+    gamma_p: float
+    gamma_v: float
+    gamma_k: float
+    length_unit: str
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerSpec:
+    """``[controller]``: the sampled implementation of (19): period, plant substeps, torque limits."""
+
+    period: float
+    substeps: int
+    torque_limit: np.ndarray | None
+
+
+@dataclass(frozen=True, eq=False)
+class ManipulatorScenarioSpec:
+    """``[[scenario]]`` of a manipulator: one run along C.
+
+    ``law``: ``full`` (38), ``simplified`` (47) or ``fixed`` (K_p = A_1, K_v = A_2,
+    k = 0); ``load``: kg at the hand from ``load_time``; ``load_in_gravity``: the
+    controller's g(q) includes the load's weight; ``baseline``: another scenario the
+    maximum deviation is compared with.
+    """
+
+    name: str
+    law: str
+    load: float
+    length_unit: str
+    load_in_gravity: bool
+    load_time: float
+    initial_offset: np.ndarray
+    baseline: str | None
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """``[study]``: the maximum deviation over revolution times and length units (the paper states neither)."""
+
+    durations: tuple[float, ...]
+    length_units: tuple[str, ...]
+    law: str
+
+
+@dataclass(frozen=True, eq=False)
+class ManipulatorDesignSpec:
+    """A whole ``kind = "manipulator"`` design file, validated."""
+
+    path: str
+    meta: Meta
+    arm: ManipulatorArmSpec
+    trajectory: TrajectorySpec
+    model: ReferenceModelSpec
+    adaptation: AdaptationGainsSpec
+    controller: ControllerSpec
+    study: StudySpec | None = None
+    paper: tuple[PaperValue, ...] = field(default_factory=tuple)
+    scenarios: tuple[ManipulatorScenarioSpec, ...] = field(default_factory=tuple)
+    checks: tuple[CheckSpec, ...] = field(default_factory=tuple)

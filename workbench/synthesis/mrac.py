@@ -1,7 +1,5 @@
 """Hwang 1985, Sec. 3-4: the reference model (21)/(39), P of (40), (42), (45).
 
-Foundation for issue 6 (not yet wired to the design files or the CLI).
-
 A_M = [[0, I], [−A_1, −A_2]] with A_1 = diag(λ_1i), A_2 = diag(λ_2i) (39), and
 
     P = [[A_2⁻¹Γ_1 + A_2Γ_1A_1⁻¹ + A_2⁻¹Γ_2A_1,  Γ_1A_1⁻¹],
@@ -20,11 +18,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-__all__ = ["ReferenceModel", "reference_model", "moving_frame", "circle"]
+__all__ = ["ReferenceModel", "reference_model"]
 
 
 @dataclass(frozen=True, eq=False)
 class ReferenceModel:
+    """The reference model (21) with A_1 = diag(λ_1i), A_2 = diag(λ_2i) (39) and P of (40)."""
+
+    lam1: np.ndarray
+    lam2: np.ndarray
+    gam1: np.ndarray
+    gam2: np.ndarray
     A_M: np.ndarray
     P: np.ndarray
     P_lyapunov: np.ndarray  # the Lyapunov solver's P for the same right-hand side
@@ -45,6 +49,10 @@ def reference_model(lam1, lam2, gam1, gam2) -> ReferenceModel:
     P_lyap = linalg.solve_continuous_lyapunov(A_M.T, -Q)
     res = np.linalg.norm(A_M.T @ P + P @ A_M + Q) / np.linalg.norm(P)
     return ReferenceModel(
+        lam1=l1,
+        lam2=l2,
+        gam1=g1,
+        gam2=g2,
         A_M=A_M,
         P=P,
         P_lyapunov=P_lyap,
@@ -52,29 +60,3 @@ def reference_model(lam1, lam2, gam1, gam2) -> ReferenceModel:
         time_constants=(g1 + l1 * g2) / (l2 * g1),
         eigenvalues=np.sort_complex(np.linalg.eigvals(A_M)),
     )
-
-
-def _R(alpha: float, beta: float) -> np.ndarray:
-    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
-    Rz = np.array([[ca, -sa, 0], [sa, ca, 0], [0, 0, 1]])
-    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    return Rz @ Ry
-
-
-def circle(phi, center, radius: float, alpha: float, beta: float) -> np.ndarray:
-    """The target C of Fig. 3: r(φ) = c + ρ·Rz(α)·Ry(β)·(sin φ, −cos φ, 0).
-
-    With this parametrisation (tangent, normal, binormal) are exactly the rows of
-    the printed J_s (49) (tests/test_mrac.py).
-    """
-    phi = np.atleast_1d(np.asarray(phi, dtype=float))
-    local = np.stack([np.sin(phi), -np.cos(phi), np.zeros_like(phi)], axis=1)
-    return np.asarray(center, dtype=float) + radius * local @ _R(alpha, beta).T
-
-
-def moving_frame(phi: float, alpha: float, beta: float) -> np.ndarray:
-    """J_s of (49): rows tangent, principal normal (towards the centre), binormal."""
-    R = _R(alpha, beta)
-    t = R @ np.array([np.cos(phi), np.sin(phi), 0.0])
-    n = R @ np.array([-np.sin(phi), np.cos(phi), 0.0])
-    return np.stack([t, n, R[:, 2]])

@@ -99,6 +99,9 @@ def _warnings(spec: DesignSpec, plant: BeamModel, outer: LQRResult) -> tuple[str
 def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> DesignResult:
     """Compute the models, gains, filters and controllers of a design.
 
+    A manipulator design (``kind = "manipulator"``) gives a
+    :class:`workbench.synthesis.manipulator.ManipulatorDesign` instead.
+
     Parameters
     ----------
     spec
@@ -113,6 +116,10 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
     -------
     DesignResult
     """
+    if spec.meta.kind == "manipulator":
+        from workbench.synthesis.manipulator import manipulator_design
+
+        return manipulator_design(spec, progress=progress)
     plant = beam_model(spec.arm)
     outer = outer_lqr(plant, spec.outer.R1, spec.outer.R2, file=spec.path)
     ff = optimal_feedforward(plant, file=spec.path)
