@@ -209,20 +209,123 @@ CASES = {
 }
 
 
+#: A small valid manipulator design (Hwang 1985); its cases carry the prefix "manipulator-".
+M_BASE = """[design]
+name = "bad"
+title = "a manipulator design with one defect"
+kind = "manipulator"
+
+[arm]
+a = [0.0, 0.30, 0.0]
+s = [0.40, 0.0, 0.0]
+alpha_deg = [90.0, 0.0, 90.0]
+offset_deg = [180.0, 180.0, 90.0]
+masses = [16.7, 4.86, 3.12]
+com = [[0.0, -0.20, 0.0], [-0.5187, 0.0, 0.0], [0.0, 0.0, 0.108]]
+gyration = [[0.21, 0.10, 0.21], [0.061, 0.536, 0.536], [0.178, 0.178, 0.036]]
+hand = [0.0, 0.0, 0.30]
+
+[trajectory]
+radius = 0.10
+center = [0.30, 0.30, 0.40]
+alpha_deg = 30.0
+beta_deg = 60.0
+duration = 2.0
+ramp = 0.5
+hold = 0.1
+
+[reference_model]
+A1 = [400.0, 400.0, 400.0]
+A2 = [40.0, 40.0, 40.0]
+Gamma1 = [400.0, 400.0, 400.0]
+Gamma2 = [1.0, 1.0, 1.0]
+
+[adaptation]
+G_p = 2.0
+G_i = 100.0
+gamma_p = 50.0
+gamma_v = 10.0
+gamma_k = 10.0
+length_unit = "cm"
+
+[controller]
+period = 0.002
+
+[[scenario]]
+name = "s"
+law = "simplified"
+
+[[check]]
+name = "c"
+quantity = "scenarios.s.max_error_mm"
+max = 100.0
+"""
+
+M_CASES = {
+    "outside-workspace": (
+        "trajectory: starts outside the reachable workspace: r(φ = 0.0°) = (",
+        "center = [0.30, 0.30, 0.40]",
+        "center = [0.90, 0.90, 0.40]",
+    ),
+    "leaves-workspace": (
+        "trajectory: leaves the reachable workspace at φ = ",
+        ("radius = 0.10", "center = [0.30, 0.30, 0.40]"),
+        ("radius = 0.20", "center = [0.35, 0.35, 0.40]"),
+    ),
+    "singular-pose": (
+        "trajectory: passes a singular arm pose at φ = ",
+        ("center = [0.30, 0.30, 0.40]", "alpha_deg = 30.0\nbeta_deg = 60.0"),
+        ("center = [0.0, 0.10, 0.70]", "alpha_deg = 0.0\nbeta_deg = 0.0\nstart_deg = 270.0"),
+    ),
+    "zero-mass": ("arm.masses[1]: 0 is not positive", "masses = [16.7, 4.86, 3.12]", "masses = [16.7, 0.0, 3.12]"),
+    "negative-mass": ("arm.masses[2]: -3.12 is not positive", "masses = [16.7, 4.86, 3.12]", "masses = [16.7, 4.86, -3.12]"),
+    "zero-gyration": ("arm.gyration: [2][2] = 0 is not positive", "0.178, 0.036]]", "0.178, 0.0]]"),
+    "hand-at-elbow": ("arm.hand: is the origin of frame 3", "hand = [0.0, 0.0, 0.30]", "hand = [0.0, 0.0, 0.0]"),
+    "negative-gain": ("adaptation.gamma_p: -50 is not positive", "gamma_p = 50.0", "gamma_p = -50.0"),
+    "zero-integral-gain": ("adaptation.G_i: 0 is not positive", "G_i = 100.0", "G_i = 0.0"),
+    "zero-model-gain": ("reference_model.A1[1]: 0 is not positive", "A1 = [400.0, 400.0, 400.0]", "A1 = [400.0, 0.0, 400.0]"),
+    "bad-unit": ("adaptation.length_unit: 'inch' is not a valid choice", 'length_unit = "cm"', 'length_unit = "inch"'),
+    "bad-law": ("scenario[0].law: 'adaptive' is not a valid choice", 'law = "simplified"', 'law = "adaptive"'),
+    "unknown-baseline": (
+        "scenario[0].baseline: names 'nope', which is not another scenario",
+        'law = "simplified"',
+        'law = "simplified"\nbaseline = "nope"',
+    ),
+    "long-ramp": ("trajectory.ramp: 1.5 s is more than half of duration = 2 s", "ramp = 0.5", "ramp = 1.5"),
+    "flexible-figure": (
+        "check[0].quantity: 'max_tip_error' is not a scenario figure",
+        'quantity = "scenarios.s.max_error_mm"',
+        'quantity = "scenarios.s.max_tip_error"',
+    ),
+    "tiny-period": ("controller.period: 1e-07 s gives", "period = 0.002", "period = 1e-7"),
+    "typo-table": ("trajectry: unknown key", "[trajectory]", "[trajectry]"),
+    "study-unit": (
+        "study.length_units: 'km' is not a length unit",
+        "[controller]",
+        '[study]\ndurations = [2.0]\nlength_units = ["km"]\n\n[controller]',
+    ),
+}
+
+
+def _apply(base: str, name: str, old, new) -> str:
+    if old == base:
+        return new
+    text = base
+    for o, n in zip(*((old, new) if isinstance(old, tuple) else ((old,), (new,))), strict=True):
+        assert o in text, name
+        text = text.replace(o, n, 1)
+    return text
+
+
 def main() -> None:
     here = Path(__file__).resolve().parent / "bad_designs"
     here.mkdir(exist_ok=True)
     for old in here.glob("*.toml"):
         old.unlink()
     for name, (expect, old, new) in CASES.items():
-        if old == BASE:
-            text = new
-        else:
-            text = BASE
-            for o, n in zip(*((old, new) if isinstance(old, tuple) else ((old,), (new,))), strict=True):
-                assert o in text, name
-                text = text.replace(o, n, 1)
-        (here / f"{name}.toml").write_text(f"# expect: {expect}\n{text}")
+        (here / f"{name}.toml").write_text(f"# expect: {expect}\n{_apply(BASE, name, old, new)}")
+    for name, (expect, old, new) in M_CASES.items():
+        (here / f"manipulator-{name}.toml").write_text(f"# expect: {expect}\n{_apply(M_BASE, name, old, new)}")
 
 
 if __name__ == "__main__":

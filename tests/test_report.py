@@ -42,6 +42,15 @@ def test_every_check_and_figure_is_on_the_page(reports):
                 .replace("'", "&#x27;")
                 in page
             )
+        assert "Paper vs computed" in page and "workbench 0." in page
+        if d["design"]["kind"] == "manipulator":
+            # Figs. 5/9 (deviation), 6 (trajectories), 7 (v, k), 8 (torques), the speed/unit study
+            for fid in ("dev-free", "dev-load", "traj3d", "traj-frame", "study"):
+                assert f'id="{fid}"' in page
+            for k, s in enumerate(d["scenarios"]):
+                assert f'id="m{k}-T"' in page
+                assert (f'id="m{k}-v"' in page) == (s["law"] != "fixed")
+            continue
         for fid in ("pz", "bode-mag", "bode-phase"):
             assert f'id="{fid}"' in page
         if d.get("inner"):
@@ -49,7 +58,6 @@ def test_every_check_and_figure_is_on_the_page(reports):
         for k, _ in enumerate(d["scenarios"]):
             for part in ("tip", "motor", "est"):
                 assert f'id="s{k}-{part}"' in page
-        assert "Paper vs computed" in page and "workbench 0." in page
     two = (reports / "feliu-two-mass" / "index.html").read_text()
     assert 'id="fig15"' in two and 'id="fig16"' in two
     index = (reports / "index.html").read_text()

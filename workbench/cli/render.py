@@ -89,6 +89,10 @@ def design_tables(console: Console, d: dict) -> None:
     """Print the design result as tables, the paper's values beside the computed ones."""
     meta = d["design"]
     console.print(f"[bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]", markup=True)
+    if meta["kind"] == "manipulator":
+        _manipulator_tables(console, d)
+        _paper_table(console, d)
+        return
     p = d["plant"]
     rows = [
         ("natural frequencies (rad/s)", fmt(p["natural_frequencies"]), "(1), (6)"),
@@ -144,6 +148,45 @@ def design_tables(console: Console, d: dict) -> None:
     if "inner" in d:
         _inner_tables(console, d["inner"])
 
+    _paper_table(console, d)
+
+
+def _manipulator_tables(console: Console, d: dict) -> None:
+    a, dy, tr, m = d["arm"], d["dynamics"], d["trajectory"], d["mrac"]
+    rows = [
+        ("masses (kg)", fmt(a["masses"]), "Table 1"),
+        ("hand point in frame 3 (m)", fmt(a["hand"]), "assumed (Fig. 2 missing)"),
+        ("derived dynamics − (48): max |ΔI|, |Δc|, |Δg|", f"{dy['check_48']['I']:.1e}, {dy['check_48']['c']:.1e}, {dy['check_48']['g']:.1e}", "(48)"),
+        ("g(q) at the start (N·m)", fmt(dy["gravity_at_start"], 5), "(1), (48)"),
+    ]
+    console.print(_kv("Arm: Table 1, dynamics (1)/(48)", rows))
+    rows = [
+        ("circle", f"radius {tr['radius']:g} m, centre {fmt(tr['center'])} m, α = {tr['alpha_deg']:.4g}°, β = {tr['beta_deg']:.4g}°", "Fig. 3"),
+        ("speed along C", f"one revolution in {tr['duration']:g} s, {tr['ramp']:g} s ramps, cruise {tr['cruise_speed']:.4g} m/s", "Fig. 4 (assumed)"),
+        ("peak hand acceleration (m/s²)", fmt(tr["peak_acceleration"], 4), ""),
+        ("start joint angles (°), elbow " + tr["elbow"], fmt(tr["start_joint_angles_deg"], 5), "(3)"),
+        ("max κ(J) on C; peak |q̇_i| (rad/s)", f"{tr['max_condition_number']:.4g}; {fmt(tr['peak_joint_rates'], 4)}", "(4)"),
+        ("J_s at the start", fmt(tr["frame_at_start"], 4), "(49)"),
+    ]
+    console.print(_kv("Trajectory C and its moving frame", rows))
+    g = m["gains"]
+    rows = [
+        ("A_1, A_2, Γ_1, Γ_2 (diagonals)", f"{fmt(m['A1'])}, {fmt(m['A2'])}, {fmt(m['Gamma1'])}, {fmt(m['Gamma2'])}", "(50)"),
+        ("reference-model eigenvalues", cpx_list(m["eigenvalues"], 5), "(50)"),
+        ("P", fmt(m["P"], 5), "(40)"),
+        ("‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", fmt(m["lyapunov_residual"], 3), "(42)"),
+        ("decay time constants on v = 0 (s)", fmt(m["time_constants"], 5), "(45)"),
+        (
+            "G_p, G_i, γ_p, γ_v, γ_k",
+            f"{g['G_p']:g}, {g['G_i']:g}, {g['gamma_p']:g}, {g['gamma_v']:g}, {g['gamma_k']:g}",
+            "(51)",
+        ),
+        ("controller length unit; period", f"{m['length_unit']}; {1e3 * m['controller_period']:g} ms", "assumed"),
+    ]
+    console.print(_kv("Model-reference adaptive controller (19), (38), (47)", rows))
+
+
+def _paper_table(console: Console, d: dict) -> None:
     if d["paper"]:
         t = Table(title="Paper vs computed", title_justify="left", header_style="bold")
         for c in ("quantity", "eq.", "paper", "computed", "rel. diff"):
@@ -207,7 +250,9 @@ def verify_tables(console: Console, d: dict) -> None:
     meta = d["design"]
     status = "[green]PASS[/green]" if d["passed"] else "[red]FAIL[/red]"
     console.print(f"{status} [bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]")
-    if d["scenarios"]:
+    if meta["kind"] == "manipulator":
+        _manipulator_scenarios(console, d)
+    elif d["scenarios"]:
         t = Table(title="Scenarios", title_justify="left", header_style="bold")
         for c in (
             "scenario",
@@ -242,6 +287,46 @@ def verify_tables(console: Console, d: dict) -> None:
             v = c["value"]
             vs = ", ".join(f"{k} {fmt(x, 4)}" for k, x in v.items()) if isinstance(v, dict) else fmt(v, 5)
             t.add_row(c["name"], c["quantity"], vs, c["limit"], "[green]pass[/green]" if c["passed"] else "[red]FAIL[/red]")
+        console.print(t)
+
+
+def _manipulator_scenarios(console: Console, d: dict) -> None:
+    if d["scenarios"]:
+        t = Table(title="Scenarios along C", title_justify="left", header_style="bold")
+        for c in ("scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"):
+            t.add_column(c)
+        for s in d["scenarios"]:
+            load = fmt(s["load"], 3) + (" (in g)" if s["load"] and s["load_in_gravity"] else "")
+            vs = "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {s['baseline']}"
+            t.add_row(
+                s["name"],
+                s["law"],
+                load,
+                s["length_unit"],
+                "yes" if s["stable"] else "[red]no[/red]",
+                fmt(s["max_error_mm"], 4),
+                fmt(s["rms_error_mm"], 4),
+                vs,
+                fmt(s["peak_torque"], 4),
+            )
+        console.print(t)
+    if d.get("study"):
+        st = d["study"]
+        t = Table(title=f"Maximum deviation (mm), free arm, law {st['law']}: speed × length unit", title_justify="left", header_style="bold")
+        t.add_column("revolution (s)")
+        t.add_column("cruise (m/s)")
+        for u in st["length_units"]:
+            t.add_column(f"unit {u}")
+        t.add_column("fixed gains")
+        for dur in st["durations"]:
+            rows = [r for r in st["runs"] if r["duration"] == dur]
+            cells = {r["length_unit"] if r["law"] != "fixed" else "fixed": r for r in rows}
+            t.add_row(
+                fmt(dur, 4),
+                fmt(rows[0]["cruise_speed"], 3),
+                *(fmt(cells[u]["max_error_mm"], 4) for u in st["length_units"]),
+                fmt(cells["fixed"]["max_error_mm"], 4),
+            )
         console.print(t)
 
 

@@ -40,7 +40,12 @@ def publish_verify(out: Path, vr, version: str, report: bool = True) -> Path | N
             write_text_atomic(asset, js)
         when = datetime.now(UTC)
         sweeps = tuple(sorted(f.name for f in folder.glob("sweep-*.html"))) if folder.is_dir() else ()
-        write_text_atomic(page, html.design_page(vr, version, when, sweep_files=sweeps))
+        if vr.result["design"]["kind"] == "manipulator":
+            from workbench.report.html_manipulator import manipulator_page
+
+            write_text_atomic(page, manipulator_page(vr, version, when, sweep_files=sweeps))
+        else:
+            write_text_atomic(page, html.design_page(vr, version, when, sweep_files=sweeps))
         checks = vr.result["checks"]
         run = {
             "name": name,

@@ -240,12 +240,20 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
     sv = np.linalg.svd(J, compute_uv=False)
     with np.errstate(divide="ignore"):
         cond = sv[:, 0] / sv[:, -1]
+    # a singular pose between two samples shows as a sign change of det J
+    det = np.linalg.det(J)
+    crossed = np.flatnonzero(np.sign(det[1:]) != np.sign(det[:-1]))
     over = np.flatnonzero(~(cond <= max_condition))
-    if over.size:
-        k = int(over[0])
+    if over.size or crossed.size:
+        k = int(min(over[0] if over.size else n, crossed[0] if crossed.size else n))
+        how = (
+            f"condition number {cond[k]:.3g} > {max_condition:g}"
+            if over.size and k == over[0]
+            else f"det J changes sign between t = {ref.t[k]:.3f} and {ref.t[k + 1]:.3f} s"
+        )
         raise DesignError(
             f"passes a singular arm pose at φ = {np.degrees(ref.phi[k]) % 360:.1f}° (t = {ref.t[k]:.3f} s): "
-            f"the Jacobian loses rank (condition number {cond[k]:.3g} > {max_condition:g})",
+            f"the Jacobian loses rank ({how})",
             file=file,
             key="trajectory",
             expected="a circle clear of the arm's singular poses (hand off the base axis, elbow not stretched)",

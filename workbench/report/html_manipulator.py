@@ -1,0 +1,249 @@
+"""The HTML page of a manipulator design (Hwang 1985): the same layout as a flexible
+arm's page (checks first, model, paper vs computed, scenarios, figures), with the
+paper's figures: target and actual trajectories (Fig. 6), the deviation over time
+(Figs. 5, 9), v and k (Fig. 7), the torques (Fig. 8), and the study of the maximum
+deviation against the speed along C and the controller's length unit.
+"""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+
+import numpy as np
+
+from workbench.report.html import ASSET, CSS, _e, _fig, _line, _num, _table
+from workbench.report.html import _thin as _thin_n
+
+__all__ = ["manipulator_page"]
+
+_AXES = ("tangent", "normal", "binormal")
+
+
+def _thin(t, *ys):
+    """At most 600 points a trace (a run logs every controller period: ≈ 10,000)."""
+    return _thin_n(t, *ys, n=600)
+
+
+def _deviation_figures(runs, d: dict) -> str:
+    sc = {s["name"]: s for s in d["scenarios"]}
+    free = [r for r in runs if not sc[r.name]["load"]]
+    loaded = [r for r in runs if sc[r.name]["load"]]
+    out = []
+
+    def traces(rs):
+        tr = []
+        for r in rs:
+            t, dev = _thin(r.t, r.deviation)
+            s = sc[r.name]
+            tr.append(_line(t, 1e3 * dev, f"{r.name} ({s['law']}, {s['length_unit']})"))
+        return tr
+
+    if free:
+        out.append(_fig("dev-free", "Deviation |r − r_d| along C, free arm: laws (38), (47) and fixed gains (Fig. 5)", traces(free), "t (s)", "mm"))
+    if loaded:
+        base = [r for r in free if r.name in {sc[x.name]["baseline"] for x in loaded}]
+        out.append(
+            _fig("dev-load", "Deviation |r − r_d|, free and with the 3 kg load (Fig. 9)", traces(base + loaded), "t (s)", "mm")
+        )
+    return "".join(out)
+
+
+def _trajectory_figures(runs, d: dict) -> str:
+    if not runs:
+        return ""
+    out = []
+    r0 = runs[0]
+    _, tgt = _thin(r0.t, r0.target)
+    tr3 = [
+        {
+            "type": "scatter3d",
+            "mode": "lines",
+            "x": 100 * tgt[:, 0],
+            "y": 100 * tgt[:, 1],
+            "z": 100 * tgt[:, 2],
+            "name": "target C",
+            "line": {"dash": "dash", "width": 4},
+        }
+    ]
+    for r in runs:
+        _, h = _thin(r.t, r.hand)
+        tr3.append({"type": "scatter3d", "mode": "lines", "x": 100 * h[:, 0], "y": 100 * h[:, 1], "z": 100 * h[:, 2], "name": r.name})
+    scene = {"scene": {"xaxis": {"title": {"text": "x (cm)"}}, "yaxis": {"title": {"text": "y (cm)"}}, "zaxis": {"title": {"text": "z (cm)"}}, "aspectmode": "data"}, "height": 520}
+    out.append(_fig("traj3d", "Target and actual trajectories (Fig. 6)", tr3, "", "", extra=scene))
+    t, dr = _thin(r0.t, r0.dr_s)
+    out.append(
+        _fig(
+            "traj-frame",
+            f"Scenario {r0.name}: deviation in the moving frame δr_s = J_s(r − r_d) (49)",
+            [_line(t, 1e3 * dr[:, i], f"δr_s {_AXES[i]}") for i in range(3)],
+            "t (s)",
+            "mm",
+        )
+    )
+    return "".join(out)
+
+
+def _adaptation_figures(runs, d: dict) -> str:
+    out = []
+    sc = {s["name"]: s for s in d["scenarios"]}
+    for k, r in enumerate(runs):
+        s = sc[r.name]
+        t, v, kk, T, Kp = _thin(r.t, r.v, r.k, r.torque, r.Kp)
+        if s["law"] != "fixed":
+            out.append(
+                _fig(
+                    f"m{k}-v",
+                    f"Scenario {r.name}: v of (25)/(43) ({s['length_unit']}) (Fig. 7)",
+                    [_line(t, v[:, i], f"v {_AXES[i]}") for i in range(3)],
+                    "t (s)",
+                    s["length_unit"],
+                )
+            )
+            out.append(
+                _fig(
+                    f"m{k}-k",
+                    f"Scenario {r.name}: k of (19) (Fig. 7) and diag K_p",
+                    [_line(t, kk[:, i], f"k {_AXES[i]} (N)") for i in range(3)]
+                    + [_line(t, Kp[:, i], f"K_p,{i + 1}{i + 1} (kg/s²)", yaxis="y2", line={"dash": "dot"}) for i in range(3)],
+                    "t (s)",
+                    "N",
+                    extra={"yaxis2": {"title": {"text": "K_p (kg/s²)"}, "overlaying": "y", "side": "right"}},
+                )
+            )
+        out.append(
+            _fig(f"m{k}-T", f"Scenario {r.name}: joint torques (Fig. 8)", [_line(t, T[:, i], f"T_{i + 1}") for i in range(3)], "t (s)", "N·m")
+        )
+    return "".join(out)
+
+
+def _nan(xs) -> list[float]:
+    return [np.nan if x is None else x for x in xs]
+
+
+def _study_figure(d: dict) -> str:
+    st = d.get("study")
+    if not st:
+        return ""
+    tr = []
+    for u in st["length_units"]:
+        rows = [r for r in st["runs"] if r["law"] != "fixed" and r["length_unit"] == u]
+        tr.append(_line([r["duration"] for r in rows], _nan(r["max_error_mm"] for r in rows), f"{st['law']} law, unit {u}", mode="lines+markers"))
+    rows = [r for r in st["runs"] if r["law"] == "fixed"]
+    tr.append(_line([r["duration"] for r in rows], _nan(r["max_error_mm"] for r in rows), "fixed gains", mode="lines+markers", line={"dash": "dash"}))
+    return _fig(
+        "study",
+        "Maximum deviation against the revolution time and the controller's length unit (free arm)",
+        tr,
+        "time for one revolution (s)",
+        "max |r − r_d| (mm)",
+        log_x=True,
+        extra={"yaxis": {"type": "log", "title": {"text": "max |r − r_d| (mm)"}}},
+    )
+
+
+def _assumptions(spec) -> list[str]:
+    tr, ad, c = spec.trajectory, spec.adaptation, spec.controller
+    return [
+        f"Hand point {_num(list(spec.arm.hand))} m in frame 3 (Fig. 2, the arm's drawing, is missing).",
+        f"Speed along C: one revolution in {tr.duration:g} s, cosine ramps of {tr.ramp:g} s (Fig. 4 is missing).",
+        f"(51) read as G_jp = {ad.G_p:g}·I, G_ji = {ad.G_i:g}·I (the paper prints only their ratio).",
+        f"The controller's length unit: {_e(ad.length_unit)} (the paper does not say; the adaptive parts of (47) scale with its square).",
+        f"The controller samples at {1e3 * c.period:g} ms with a zero-order hold; the arm is integrated by RK4, {c.substeps} steps per period.",
+        "(19)'s gravity term is −(J_sJ)^{-T}g (printed (J_sJ)^{-1}); the controller's g(q) and I(q) are the free arm's unless a scenario says the load is in g.",
+    ]
+
+
+def manipulator_page(vr, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files=()) -> str:
+    """The page of one manipulator design."""
+    d = vr.result
+    meta = d["design"]
+    spec = vr.design.spec
+    when = when or datetime.now(UTC)
+    status = '<span class="pass">PASS</span>' if d["passed"] else '<span class="fail">FAIL</span>'
+    checks = sorted(d["checks"], key=lambda c: c["passed"])
+    crow = [
+        (
+            '<span class="pass">pass</span>' if c["passed"] else '<span class="fail">FAIL</span>',
+            _e(c["name"]),
+            _e(c["quantity"]),
+            _num(c["value"]),
+            _e(c["limit"]),
+            _e(c.get("where", "")),
+        )
+        for c in checks
+    ]
+    prow = [
+        (
+            _e(r["key"]),
+            _e(r["where"]),
+            _num(r["paper"]),
+            _num(r["computed"]),
+            "—" if r.get("rel_diff") is None else f"{r['rel_diff']:.2e}",
+            _e(r.get("note", "")),
+        )
+        for r in d["paper"]
+    ]
+    m, tr, dy = d["mrac"], d["trajectory"], d["dynamics"]
+    mrow = [
+        ("derived dynamics − (48): max |ΔI|, |Δc|, |Δg|", _num([dy["check_48"][k] for k in ("I", "c", "g")]), "(48)"),
+        ("reference-model eigenvalues", _num(m["eigenvalues"]), "(50)"),
+        ("P", _num(m["P"]), "(40)"),
+        ("Lyapunov residual ‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", _num(m["lyapunov_residual"]), "(42)"),
+        ("decay time constants on v = 0 (s)", _num(m["time_constants"]), "(45)"),
+        ("cruise speed along C (m/s); peak hand acceleration (m/s²)", f"{_num(tr['cruise_speed'])}; {_num(tr['peak_acceleration'])}", "Fig. 4 (assumed)"),
+        ("max κ(J) on C", _num(tr["max_condition_number"]), "(4)"),
+    ]
+    srow = [
+        (
+            _e(s["name"]),
+            _e(s["law"]),
+            _num(s["load"]) + (" (in g)" if s["load"] and s["load_in_gravity"] else ""),
+            _e(s["length_unit"]),
+            _num(s["stable"]),
+            _num(s["max_error_mm"]),
+            _num(s["rms_error_mm"]),
+            "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {_e(s['baseline'])}",
+            _num(s["peak_torque"]),
+        )
+        for s in d["scenarios"]
+    ]
+    study = ""
+    if d.get("study"):
+        st = d["study"]
+        rows = []
+        for dur in st["durations"]:
+            rs = [r for r in st["runs"] if r["duration"] == dur]
+            cells = {r["length_unit"] if r["law"] != "fixed" else "fixed": r for r in rs}
+            rows.append((_num(dur), _num(rs[0]["cruise_speed"]), *(_num(cells[u]["max_error_mm"]) for u in [*st["length_units"], "fixed"])))
+        study = "<h2>Study: speed along C and length unit</h2>" + _table(
+            ["revolution (s)", "cruise (m/s)", *(f"{st['law']}, unit {u} (mm)" for u in st["length_units"]), "fixed gains (mm)"], rows
+        )
+    warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
+    assumptions = "".join(f"<li>{a}</li>" for a in _assumptions(spec))
+    figs = _deviation_figures(vr.runs, d) + _trajectory_figures(vr.runs, d) + _study_figure(d) + _adaptation_figures(vr.runs, d)
+    links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
+    sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{_e(meta["title"])} — workbench report</title><style>{CSS}</style>
+<script src="{asset_prefix}{ASSET}"></script></head><body>
+<h1>{_e(meta["title"])} {status}</h1>
+<p class="meta">design <code>{_e(meta["name"])}</code> from <code>{_e(meta["file"])}</code> · source: {_e(meta["source"])} · units: {_e(meta["units"])}<br>
+run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
+{warn}
+<h2>Checks ({sum(c["passed"] for c in checks)}/{len(checks)} pass)</h2>
+{_table(["result", "check", "quantity", "value", "limit", "where"], crow) if crow else "<p>No checks declared.</p>"}
+<h2>What the paper leaves open, and what this design assumes</h2>
+<ul>{assumptions}</ul>
+<h2>Model and design</h2>
+{_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
+<h2>Paper vs computed</h2>
+{_table(["quantity", "eq.", "paper", "computed", "rel. diff", "note"], prow) if prow else "<p>The paper prints no numbers for this design.</p>"}
+<h2>Scenarios</h2>
+{_table(["scenario", "law", "load (kg)", "unit", "stable", "max deviation (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"], srow) if srow else "<p>No scenarios declared.</p>"}
+{study}
+<h2>Figures</h2>
+{figs}
+{sweeps}
+</body></html>
+"""
