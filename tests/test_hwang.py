@@ -42,7 +42,9 @@ def test_jacobian_and_its_derivative_against_finite_differences(seed):
     rng = np.random.default_rng(seed)
     q, dq = rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3)
     h = 1e-6
-    Jfd = np.stack([(np.asarray(F["r"](q + h * e)).ravel() - np.asarray(F["r"](q - h * e)).ravel()) / (2 * h) for e in np.eye(3)], axis=1)
+    Jfd = np.stack(
+        [(np.asarray(F["r"](q + h * e)).ravel() - np.asarray(F["r"](q - h * e)).ravel()) / (2 * h) for e in np.eye(3)], axis=1
+    )
     np.testing.assert_allclose(np.asarray(F["J"](q)), Jfd, atol=1e-8)
     Jdot = (np.asarray(F["J"](q + h * dq)) - np.asarray(F["J"](q - h * dq))) / (2 * h)
     np.testing.assert_allclose(np.asarray(F["Jdot_dq"](q, dq)).ravel(), Jdot @ dq, atol=1e-8)
@@ -131,7 +133,12 @@ def test_batch_equals_batch_of_one_member_by_member():
     b = simulate_manipulator(SHORT, loads=loads, units=units, laws=laws, load_known=[0, 0, 0, 1], load_times=[0, 0, 0.5, 0])
     for i in range(4):
         one = simulate_manipulator(
-            SHORT, loads=[loads[i]], units=[units[i]], laws=[laws[i]], load_known=[[0, 0, 0, 1][i]], load_times=[[0, 0, 0.5, 0][i]]
+            SHORT,
+            loads=[loads[i]],
+            units=[units[i]],
+            laws=[laws[i]],
+            load_known=[[0, 0, 0, 1][i]],
+            load_times=[[0, 0, 0.5, 0][i]],
         )
         np.testing.assert_allclose(one.deviation[0], b.deviation[i], atol=1e-12, rtol=0)
         np.testing.assert_allclose(one.torque[0], b.torque[i], atol=1e-10, rtol=0)
@@ -175,7 +182,9 @@ def test_a_diverging_run_is_a_failed_check_not_a_crash(cli, tmp_path):
     # An absurd velocity-adaptation gain in mm makes the sampled loop diverge: stable = false, max_error_mm null, exit 1, report written.
     text = (DESIGNS / "hwang-3dof.toml").read_text()
     text = text.replace("gamma_v = 10.0", "gamma_v = 1e6").replace('length_unit = "cm"', 'length_unit = "mm"')
-    text = text.replace("duration = 8.0", "duration = 2.0").replace("ramp = 2.0", "ramp = 0.5").replace("hold = 1.0", "hold = 0.2")
+    text = (
+        text.replace("duration = 8.0", "duration = 2.0").replace("ramp = 2.0", "ramp = 0.5").replace("hold = 1.0", "hold = 0.2")
+    )
     text = text[: text.index("\n[study]")] + text[text.index("\n# ---") :]
     f = tmp_path / "diverge.toml"
     f.write_text(text)
@@ -209,7 +218,10 @@ def test_scenario_figures(shipped):
     assert s["free-full"]["max_error_mm"] <= s["free-simplified"]["max_error_mm"] < s["free-fixed"]["max_error_mm"]
     assert s["loaded-3kg"]["max_error_change_mm"] < 0.6
     assert s["loaded-3kg-unknown"]["max_error_ratio"] < 0.3
-    got = [s[n]["max_error_mm"] for n in ("free-simplified", "free-full", "free-fixed", "loaded-3kg", "loaded-3kg-unknown", "loaded-3kg-unknown-fixed")]
+    got = [
+        s[n]["max_error_mm"]
+        for n in ("free-simplified", "free-full", "free-fixed", "loaded-3kg", "loaded-3kg-unknown", "loaded-3kg-unknown-fixed")
+    ]
     np.testing.assert_allclose(got, [1.016, 0.121, 2.039, 1.436, 11.52, 91.76], rtol=0.02)
     assert shipped.passed
 
@@ -239,3 +251,12 @@ def test_design_json_has_the_mrac_block(cli):
     assert m["lyapunov_residual"] <= 1e-12
     np.testing.assert_allclose(m["time_constants"], 0.05, rtol=1e-12)
     assert all(p["rel_diff"] < 1e-6 for p in d["paper"])
+
+
+def test_torque_limit_clips_the_commanded_torques():
+    # [controller] torque_limit: |T_i| never exceeds its limit (the gravity torque alone needs ~2.3 N·m at joint 3).
+    lim = np.array([5.0, 5.0, 2.5])
+    d = _short(torque_limit=lim)
+    b = simulate_manipulator(d, loads=[3.0], units=["cm"], laws=["simplified"])
+    peak = np.nanmax(np.abs(b.torque[0]), axis=0)
+    assert np.all(peak <= lim + 1e-12) and np.any(peak >= lim - 1e-9)

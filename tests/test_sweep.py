@@ -98,3 +98,31 @@ def test_sweep_figures_in_the_design_report(cli, tmp_path):
     v = cli("verify", TWO)
     assert v.code == 0
     assert 'href="sweep-adaptive-54g.html"' in (tmp_path / "reports" / "feliu-two-mass" / "index.html").read_text()
+
+
+HWANG = DESIGNS / "hwang-3dof.toml"
+
+
+def test_manipulator_sweep_matches_verify_and_is_the_same_engine(cli, tmp_path):
+    # A manipulator sweep runs verify's engine: the sample at the scenario's own load (3 kg) reproduces
+    # verify's max deviation to 1e-9 mm; the baseline comparison is against the declared baseline scenario.
+    r = cli("sweep", HWANG, "--scenario", "loaded-3kg-unknown", "--vary", "load=0:3", "--samples", "2", "--grid", "--json")
+    assert r.code == 0, r.err
+    d = json.loads(r.out)
+    assert d["samples"] == 2 and d["worst_key"] == "max_error_mm"
+    assert d["worst"]["parameters"]["load"] == 3.0
+    v = cli("verify", HWANG, "--json", "--no-report")
+    s = next(s for s in json.loads(v.out)["scenarios"] if s["name"] == "loaded-3kg-unknown")
+    np.testing.assert_allclose(d["worst"]["figures"]["max_error_mm"], s["max_error_mm"], atol=1e-9)
+    np.testing.assert_allclose(d["worst"]["figures"]["max_error_ratio"], s["max_error_ratio"], rtol=1e-9)
+    assert (tmp_path / "reports" / "hwang-3dof" / "sweep-loaded-3kg-unknown.html").is_file()
+
+
+def test_manipulator_sweep_bad_options(cli):
+    for args, expect in (
+        (["--vary", "payload=0.1:0.2"], "'payload' cannot be varied on a manipulator design"),
+        (["--vary", "load=-1:2"], "load: -1 is negative"),
+        (["--vary", "load=0:2", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler: is for flexible-arm designs"),
+    ):
+        r = cli("sweep", HWANG, "--scenario", "free-simplified", *args)
+        assert r.code == 2 and r.err.count("\n") == 1 and expect in r.err, (args, r.err)

@@ -1,9 +1,10 @@
 """``sweep``: one scenario over thousands of parameter samples, on the batched engine.
 
 The samples run in chunks (bounded memory, a progress report per chunk, a clean
-stop on Ctrl-C); each chunk is one batch of :func:`workbench.sim.scenario.run_scenario`.
-The scenario's checks (those naming ``scenarios.<scenario>.<figure>``) are
-evaluated per sample.
+stop on Ctrl-C); each chunk is one batch of :func:`workbench.sim.scenario.run_scenario`
+(a flexible arm) or :func:`workbench.sim.manipulator.simulate_manipulator` (a
+manipulator: the same engine as ``verify``). The scenario's checks (those naming
+``scenarios.<scenario>.<figure>``) are evaluated per sample.
 """
 
 from __future__ import annotations
@@ -33,6 +34,11 @@ VARIABLES = {
     "noise": "noise",
     "sensors.noise": "noise",
 }
+#: What can be varied on a manipulator design (Hwang 1985): the load at the hand (kg)
+#: and when it is put there (s).
+MANIPULATOR_VARIABLES = {"load": "load", "load_time": "load_time"}
+#: Samples per batch for a manipulator (each logs its deviation at every period: ~80 kB).
+MANIPULATOR_CHUNK = 100
 #: Samples per sweep at most: each costs ~1 ms of engine time and ~200 bytes of
 #: results (arrays and the CSV row); 1e6 samples is ~20 min and ~200 MB of CSV.
 MAX_SAMPLES = 1_000_000
@@ -45,12 +51,13 @@ def parse_vary(text: str) -> tuple[str, float, float]:
     if "=" not in text or ":" not in text.split("=", 1)[1]:
         raise OptionError(f"'{text}' is not KEY=LOW:HIGH", key="--vary", expected="e.g. --vary payload=0.07:0.35")
     key, rng = text.split("=", 1)
-    if key not in VARIABLES:
-        near = difflib.get_close_matches(key, list(VARIABLES), n=1)
+    known = {**VARIABLES, **MANIPULATOR_VARIABLES}
+    if key not in known:
+        near = difflib.get_close_matches(key, list(known), n=1)
         raise OptionError(
             f"'{key}' cannot be varied",
             key="--vary",
-            expected=f"did you mean '{near[0]}'?" if near else "one of " + ", ".join(VARIABLES),
+            expected=f"did you mean '{near[0]}'?" if near else "one of " + ", ".join(known),
         )
     try:
         lo, hi = (float(x) for x in rng.split(":", 1))
@@ -58,10 +65,10 @@ def parse_vary(text: str) -> tuple[str, float, float]:
         raise OptionError(f"'{rng}' is not LOW:HIGH with numbers", key="--vary") from None
     if not (np.isfinite(lo) and np.isfinite(hi)) or not lo < hi:
         raise OptionError(f"{key}: LOW ({lo:g}) must be below HIGH ({hi:g})", key="--vary", expected="LOW < HIGH, both finite")
-    var = VARIABLES[key]
+    var = known[key]
     if var in ("payload", "stiffness_scale") and lo <= 0:
         raise OptionError(f"{key}: {lo:g} is not positive", key="--vary", expected=f"{key} > 0")
-    if var in ("coulomb", "noise") and lo < 0:
+    if var in ("coulomb", "noise", "load", "load_time") and lo < 0:
         raise OptionError(f"{key}: {lo:g} is negative", key="--vary", expected=f"{key} >= 0")
     return var, lo, hi
 
@@ -76,10 +83,11 @@ class SweepResult:
     checks: dict  # check name → bool array
     passed: np.ndarray
     wall_s: float
+    worst_key: str = "max_tip_error"  # the figure whose largest value is "the worst sample"
 
     def summary(self) -> dict:
         N = len(self.passed)
-        err = np.where(np.isfinite(self.figures["max_tip_error"]), self.figures["max_tip_error"], np.inf)
+        err = np.where(np.isfinite(self.figures[self.worst_key]), self.figures[self.worst_key], np.inf)
         w = int(np.argmax(err))
         return {
             "design": self.design,
@@ -93,6 +101,7 @@ class SweepResult:
                 "parameters": {n: float(self.params[w, j]) for j, n in enumerate(self.names)},
                 "figures": {k: _py(v[w]) for k, v in self.figures.items()},
             },
+            "worst_key": self.worst_key,
             "wall_s": self.wall_s,
         }
 
@@ -144,6 +153,31 @@ def _run_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:
     return run_scenario(res, sc, trace=False, first_member=start, **kw).figures
 
 
+def _manipulator_members(sc, n: int, kw: dict) -> dict:
+    return {
+        "loads": kw.get("load", np.full(n, sc.load)),
+        "units": [sc.length_unit] * n,
+        "laws": [sc.law] * n,
+        "load_times": kw.get("load_time", np.full(n, sc.load_time)),
+        "load_known": np.full(n, float(sc.load_in_gravity)),
+        "initial_offsets": np.tile(sc.initial_offset, (n, 1)),
+    }
+
+
+def _run_manipulator_chunk(res, sc, varies, part: np.ndarray, start: int, base_max: float | None = None) -> dict:
+    """One batch of manipulator samples (also what a Dask worker runs)."""
+    from workbench.metrics import tracking_figures
+    from workbench.sim.manipulator import simulate_manipulator
+
+    kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
+    b = simulate_manipulator(res, trace=False, **_manipulator_members(sc, len(part), kw))
+    f = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
+    if base_max is not None:
+        f["max_error_change_mm"] = f["max_error_mm"] - base_max
+        f["max_error_ratio"] = f["max_error_mm"] / base_max
+    return f
+
+
 def sweep(
     spec: DesignSpec,
     scenario: str,
@@ -181,19 +215,44 @@ def sweep(
     if len({v[0] for v in varies}) != len(varies):
         raise OptionError("the same quantity is varied twice", key="--vary")
     sc = spec.scenarios[names.index(scenario)]
+    manip = spec.meta.kind == "manipulator"
+    allowed = set(MANIPULATOR_VARIABLES.values()) if manip else set(VARIABLES.values())
+    for var, _, _ in varies:
+        if var not in allowed:
+            raise OptionError(
+                f"'{var}' cannot be varied on a {spec.meta.kind} design",
+                key="--vary",
+                expected="one of " + ", ".join(MANIPULATOR_VARIABLES if manip else VARIABLES),
+            )
+    if manip and scheduler is not None:
+        raise OptionError(
+            "is for flexible-arm designs: a manipulator's engine is a compiled casadi function that does not travel to workers",
+            key="--scheduler",
+            expected="a local sweep (no --scheduler) for a manipulator design",
+        )
     t0 = time.perf_counter()
-    res = design(spec, optimise=False)
+    res = design(spec) if manip else design(spec, optimise=False)
     P = samples(varies, n, grid, seed)
     N = len(P)
-    starts = list(range(0, N, CHUNK))
+    chunk = MANIPULATOR_CHUNK if manip else CHUNK
+    runner = _run_chunk
+    extra: tuple = ()
+    if manip:
+        runner = _run_manipulator_chunk
+        base = None
+        if sc.baseline is not None:
+            bsc = spec.scenarios[names.index(sc.baseline)]
+            base = float(_run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
+        extra = (base,)
+    starts = list(range(0, N, chunk))
     parts: list[dict] = []
     if scheduler is None:
         for start in starts:
-            parts.append(_run_chunk(res, sc, varies, P[start : start + CHUNK], start))
+            parts.append(runner(res, sc, varies, P[start : start + chunk], start, *extra))
             if progress:
-                progress(min(1.0, (start + CHUNK) / N))
+                progress(min(1.0, (start + chunk) / N))
     else:
-        parts = _run_distributed(scheduler, res, sc, varies, P, starts, progress)
+        parts = _run_distributed(scheduler, runner, res, sc, varies, P, starts, chunk, extra, progress)
     figures = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     checks = {}
     for ck in spec.checks:
@@ -211,10 +270,11 @@ def sweep(
         checks=checks,
         passed=passed,
         wall_s=time.perf_counter() - t0,
+        worst_key="max_error_mm" if manip else "max_tip_error",
     )
 
 
-def _run_distributed(address: str, res, sc, varies, P, starts, progress) -> list[dict]:
+def _run_distributed(address: str, runner, res, sc, varies, P, starts, chunk, extra, progress) -> list[dict]:
     """The chunks on a Dask cluster, in order."""
     try:
         from dask.distributed import Client, as_completed
@@ -230,7 +290,7 @@ def _run_distributed(address: str, res, sc, varies, P, starts, progress) -> list
         ) from None
     try:
         res_f = client.scatter(res, broadcast=True)
-        futures = [client.submit(_run_chunk, res_f, sc, varies, P[s : s + CHUNK], s, pure=False) for s in starts]
+        futures = [client.submit(runner, res_f, sc, varies, P[s : s + chunk], s, *extra, pure=False) for s in starts]
         done = 0
         for _ in as_completed(futures):
             done += 1

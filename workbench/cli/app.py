@@ -160,7 +160,11 @@ def sweep(
     vary: Annotated[
         list[str],
         typer.Option(
-            "--vary", help="KEY=LOW:HIGH; KEY one of payload, coulomb (motor.coulomb), stiffness_scale, noise. Repeatable."
+            "--vary",
+            help=(
+                "KEY=LOW:HIGH; KEY one of payload, coulomb (motor.coulomb), stiffness_scale, noise (a flexible arm) "
+                "or load, load_time (a manipulator). Repeatable."
+            ),
         ),
     ],
     samples: Annotated[

@@ -156,13 +156,25 @@ def _manipulator_tables(console: Console, d: dict) -> None:
     rows = [
         ("masses (kg)", fmt(a["masses"]), "Table 1"),
         ("hand point in frame 3 (m)", fmt(a["hand"]), "assumed (Fig. 2 missing)"),
-        ("derived dynamics − (48): max |ΔI|, |Δc|, |Δg|", f"{dy['check_48']['I']:.1e}, {dy['check_48']['c']:.1e}, {dy['check_48']['g']:.1e}", "(48)"),
+        (
+            "derived dynamics − (48): max |ΔI|, |Δc|, |Δg|",
+            f"{dy['check_48']['I']:.1e}, {dy['check_48']['c']:.1e}, {dy['check_48']['g']:.1e}",
+            "(48)",
+        ),
         ("g(q) at the start (N·m)", fmt(dy["gravity_at_start"], 5), "(1), (48)"),
     ]
     console.print(_kv("Arm: Table 1, dynamics (1)/(48)", rows))
     rows = [
-        ("circle", f"radius {tr['radius']:g} m, centre {fmt(tr['center'])} m, α = {tr['alpha_deg']:.4g}°, β = {tr['beta_deg']:.4g}°", "Fig. 3"),
-        ("speed along C", f"one revolution in {tr['duration']:g} s, {tr['ramp']:g} s ramps, cruise {tr['cruise_speed']:.4g} m/s", "Fig. 4 (assumed)"),
+        (
+            "circle",
+            f"radius {tr['radius']:g} m, centre {fmt(tr['center'])} m, α = {tr['alpha_deg']:.4g}°, β = {tr['beta_deg']:.4g}°",
+            "Fig. 3",
+        ),
+        (
+            "speed along C",
+            f"one revolution in {tr['duration']:g} s, {tr['ramp']:g} s ramps, cruise {tr['cruise_speed']:.4g} m/s",
+            "Fig. 4 (assumed)",
+        ),
         ("peak hand acceleration (m/s²)", fmt(tr["peak_acceleration"], 4), ""),
         ("start joint angles (°), elbow " + tr["elbow"], fmt(tr["start_joint_angles_deg"], 5), "(3)"),
         ("max κ(J) on C; peak |q̇_i| (rad/s)", f"{tr['max_condition_number']:.4g}; {fmt(tr['peak_joint_rates'], 4)}", "(4)"),
@@ -312,7 +324,11 @@ def _manipulator_scenarios(console: Console, d: dict) -> None:
         console.print(t)
     if d.get("study"):
         st = d["study"]
-        t = Table(title=f"Maximum deviation (mm), free arm, law {st['law']}: speed × length unit", title_justify="left", header_style="bold")
+        t = Table(
+            title=f"Maximum deviation (mm), free arm, law {st['law']}: speed × length unit",
+            title_justify="left",
+            header_style="bold",
+        )
         t.add_column("revolution (s)")
         t.add_column("cruise (m/s)")
         for u in st["length_units"]:
@@ -347,7 +363,9 @@ def sweep_summary(console: Console, s: dict) -> None:
     figs = ", ".join(
         f"{k} {fmt(v, 4)}"
         for k, v in w["figures"].items()
-        if k in ("stable", "max_tip_error", "final_tip_error", "estimated_payload")
+        if k
+        in ("stable", "max_tip_error", "final_tip_error", "estimated_payload", "max_error_mm", "rms_error_mm", "max_error_ratio")
     )
-    console.print(f"worst sample (largest max tip error): #{w['index']}: {params}: {figs}")
+    what = "max deviation" if s.get("worst_key") == "max_error_mm" else "max tip error"
+    console.print(f"worst sample (largest {what}): #{w['index']}: {params}: {figs}")
     console.print(f"[dim]wrote {s['csv']} and {s['report']}[/dim]")

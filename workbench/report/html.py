@@ -434,15 +434,16 @@ def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) ->
             },
         ]
 
+    label = {
+        "max_tip_error": ("Max tip error", "max tip error (rad)"),
+        "max_error_mm": ("Max deviation from C", "max |r − r_d| (mm)"),
+    }
+    title, unit = label.get(sw.worst_key, (sw.worst_key, sw.worst_key))
     for j, name in enumerate(sw.names):
         x = sw.params[:, j]
-        figs.append(
-            _fig(
-                f"sw-err-{j}", f"Max tip error against {name}", split(x, sw.figures["max_tip_error"]), name, "max tip error (rad)"
-            )
-        )
-        pe = sw.figures["payload_error"]
-        if np.any(np.isfinite(pe)):
+        figs.append(_fig(f"sw-err-{j}", f"{title} against {name}", split(x, sw.figures[sw.worst_key]), name, unit))
+        pe = sw.figures.get("payload_error")
+        if pe is not None and np.any(np.isfinite(pe)):
             figs.append(_fig(f"sw-est-{j}", f"Payload-estimate error against {name}", split(x, pe), name, "|m̂ − m|/m"))
     if len(sw.names) >= 2:
         figs.append(
@@ -463,7 +464,7 @@ def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) ->
 <p class="meta">{summary["samples"]} samples, {summary["stable"]} stable, {summary["passed"]} pass every check · {summary["wall_s"]:.2f} s ·
 run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)} · <a href="index.html">design report</a> · <a href="sweep-{_e(sw.scenario)}.csv">CSV</a></p>
 {_table(["check", "samples passing"], rows) if rows else ""}
-<p>Worst sample (largest max tip error): #{w["index"]}: {_num(w["parameters"])}: {_num(w["figures"])}</p>
+<p>Worst sample (largest {_e(title.lower())}): #{w["index"]}: {_num(w["parameters"])}: {_num(w["figures"])}</p>
 {"".join(figs)}
 </body></html>
 """

@@ -39,7 +39,15 @@ def _deviation_figures(runs, d: dict) -> str:
         return tr
 
     if free:
-        out.append(_fig("dev-free", "Deviation |r − r_d| along C, free arm: laws (38), (47) and fixed gains (Fig. 5)", traces(free), "t (s)", "mm"))
+        out.append(
+            _fig(
+                "dev-free",
+                "Deviation |r − r_d| along C, free arm: laws (38), (47) and fixed gains (Fig. 5)",
+                traces(free),
+                "t (s)",
+                "mm",
+            )
+        )
     if loaded:
         base = [r for r in free if r.name in {sc[x.name]["baseline"] for x in loaded}]
         out.append(
@@ -67,8 +75,18 @@ def _trajectory_figures(runs, d: dict) -> str:
     ]
     for r in runs:
         _, h = _thin(r.t, r.hand)
-        tr3.append({"type": "scatter3d", "mode": "lines", "x": 100 * h[:, 0], "y": 100 * h[:, 1], "z": 100 * h[:, 2], "name": r.name})
-    scene = {"scene": {"xaxis": {"title": {"text": "x (cm)"}}, "yaxis": {"title": {"text": "y (cm)"}}, "zaxis": {"title": {"text": "z (cm)"}}, "aspectmode": "data"}, "height": 520}
+        tr3.append(
+            {"type": "scatter3d", "mode": "lines", "x": 100 * h[:, 0], "y": 100 * h[:, 1], "z": 100 * h[:, 2], "name": r.name}
+        )
+    scene = {
+        "scene": {
+            "xaxis": {"title": {"text": "x (cm)"}},
+            "yaxis": {"title": {"text": "y (cm)"}},
+            "zaxis": {"title": {"text": "z (cm)"}},
+            "aspectmode": "data",
+        },
+        "height": 520,
+    }
     out.append(_fig("traj3d", "Target and actual trajectories (Fig. 6)", tr3, "", "", extra=scene))
     t, dr = _thin(r0.t, r0.dr_s)
     out.append(
@@ -111,7 +129,13 @@ def _adaptation_figures(runs, d: dict) -> str:
                 )
             )
         out.append(
-            _fig(f"m{k}-T", f"Scenario {r.name}: joint torques (Fig. 8)", [_line(t, T[:, i], f"T_{i + 1}") for i in range(3)], "t (s)", "N·m")
+            _fig(
+                f"m{k}-T",
+                f"Scenario {r.name}: joint torques (Fig. 8)",
+                [_line(t, T[:, i], f"T_{i + 1}") for i in range(3)],
+                "t (s)",
+                "N·m",
+            )
         )
     return "".join(out)
 
@@ -127,9 +151,24 @@ def _study_figure(d: dict) -> str:
     tr = []
     for u in st["length_units"]:
         rows = [r for r in st["runs"] if r["law"] != "fixed" and r["length_unit"] == u]
-        tr.append(_line([r["duration"] for r in rows], _nan(r["max_error_mm"] for r in rows), f"{st['law']} law, unit {u}", mode="lines+markers"))
+        tr.append(
+            _line(
+                [r["duration"] for r in rows],
+                _nan(r["max_error_mm"] for r in rows),
+                f"{st['law']} law, unit {u}",
+                mode="lines+markers",
+            )
+        )
     rows = [r for r in st["runs"] if r["law"] == "fixed"]
-    tr.append(_line([r["duration"] for r in rows], _nan(r["max_error_mm"] for r in rows), "fixed gains", mode="lines+markers", line={"dash": "dash"}))
+    tr.append(
+        _line(
+            [r["duration"] for r in rows],
+            _nan(r["max_error_mm"] for r in rows),
+            "fixed gains",
+            mode="lines+markers",
+            line={"dash": "dash"},
+        )
+    )
     return _fig(
         "study",
         "Maximum deviation against the revolution time and the controller's length unit (free arm)",
@@ -190,7 +229,11 @@ def manipulator_page(vr, version: str, when: datetime | None = None, asset_prefi
         ("P", _num(m["P"]), "(40)"),
         ("Lyapunov residual ‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", _num(m["lyapunov_residual"]), "(42)"),
         ("decay time constants on v = 0 (s)", _num(m["time_constants"]), "(45)"),
-        ("cruise speed along C (m/s); peak hand acceleration (m/s²)", f"{_num(tr['cruise_speed'])}; {_num(tr['peak_acceleration'])}", "Fig. 4 (assumed)"),
+        (
+            "cruise speed along C (m/s); peak hand acceleration (m/s²)",
+            f"{_num(tr['cruise_speed'])}; {_num(tr['peak_acceleration'])}",
+            "Fig. 4 (assumed)",
+        ),
         ("max κ(J) on C", _num(tr["max_condition_number"]), "(4)"),
     ]
     srow = [
@@ -214,9 +257,16 @@ def manipulator_page(vr, version: str, when: datetime | None = None, asset_prefi
         for dur in st["durations"]:
             rs = [r for r in st["runs"] if r["duration"] == dur]
             cells = {r["length_unit"] if r["law"] != "fixed" else "fixed": r for r in rs}
-            rows.append((_num(dur), _num(rs[0]["cruise_speed"]), *(_num(cells[u]["max_error_mm"]) for u in [*st["length_units"], "fixed"])))
+            rows.append(
+                (
+                    _num(dur),
+                    _num(rs[0]["cruise_speed"]),
+                    *(_num(cells[u]["max_error_mm"]) for u in [*st["length_units"], "fixed"]),
+                )
+            )
         study = "<h2>Study: speed along C and length unit</h2>" + _table(
-            ["revolution (s)", "cruise (m/s)", *(f"{st['law']}, unit {u} (mm)" for u in st["length_units"]), "fixed gains (mm)"], rows
+            ["revolution (s)", "cruise (m/s)", *(f"{st['law']}, unit {u} (mm)" for u in st["length_units"]), "fixed gains (mm)"],
+            rows,
         )
     warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
     assumptions = "".join(f"<li>{a}</li>" for a in _assumptions(spec))

@@ -52,7 +52,7 @@ class ManipulatorBatch:
     t: np.ndarray
     dr_s: np.ndarray  # δr_s (m) in (tangent, normal, binormal)
     deviation: np.ndarray  # |r − r_d| (m)
-    torque: np.ndarray  # T (N·m)
+    torque: np.ndarray  # T (N·m); without ``trace``, the peak |T_i| (members, 1, 3)
     v: np.ndarray  # v of (25), in the controller's length unit
     k: np.ndarray  # k of (19), N
     Kp: np.ndarray  # diagonal of K_p (kg/s²)
@@ -207,7 +207,12 @@ def compiled(fn, flags: tuple[str, ...] = ("-O1",)):
             try:
                 base.mkdir(parents=True, exist_ok=True)
                 part = Path(tmp) / "wbstep.so"
-                subprocess.run([cc, *flags, "-shared", "-fPIC", str(src_path), "-o", str(part), "-lm"], check=True, capture_output=True, timeout=300)
+                subprocess.run(
+                    [cc, *flags, "-shared", "-fPIC", str(src_path), "-o", str(part), "-lm"],
+                    check=True,
+                    capture_output=True,
+                    timeout=300,
+                )
                 os.replace(shutil.copy(part, base / f".{key}.{os.getpid()}.so"), lib)  # atomic: concurrent runs are safe
             except (OSError, subprocess.SubprocessError):
                 return fn
@@ -257,6 +262,7 @@ def simulate_manipulator(
     load_times=None,
     load_known=None,
     initial_offsets=None,
+    trace: bool = True,
     progress=None,
 ) -> ManipulatorBatch:
     """Run a batch of members along C.
@@ -274,6 +280,9 @@ def simulate_manipulator(
         Per member, 1 when the controller's g(q) includes the load's weight (default 0).
     initial_offsets
         Per member, the hand's start away from C in (tangent, normal, binormal), m.
+    trace
+        Keep every logged signal (for reports); without, only the deviation and
+        the torques' running peak are kept (sweeps: 8 bytes per member and period).
     progress
         Optional callable ``progress(fraction)``.
     """
@@ -305,7 +314,8 @@ def simulate_manipulator(
     known = np.zeros(nm) if load_known is None else np.asarray(load_known, dtype=float)
     t_on = np.zeros(nm) if load_times is None else np.asarray(load_times, dtype=float)
     par = np.stack([loads, u, adapt, full, known, t_on])
-    logs = np.empty((nm, n, NLOG))
+    logs = np.empty((nm, n, NLOG if trace else 1))
+    peak = np.zeros((nm, 3))
     # CHUNK periods per call: one casadi call advances every member CHUNK steps
     # (mapaccum over time, map over members), so Python is out of the inner loop.
     chunk = step.mapaccum("chunk", CHUNK, [0, 1, 2], [0, 1, 2]).map(nm)
@@ -318,20 +328,40 @@ def simulate_manipulator(
         x_, a_, z_, lg = (np.asarray(v) for v in chunk(x, a, zm, rr.T, pars))
         # the log columns are member-major, CHUNK per member; the state after the chunk is final
         lg = lg.reshape(NLOG, nm, CHUNK).transpose(1, 2, 0)[:, :m]
-        logs[:, i0 : i0 + m] = lg
+        if trace:
+            logs[:, i0 : i0 + m] = lg
+        else:
+            logs[:, i0 : i0 + m, 0] = lg[..., 3]
+            with np.errstate(invalid="ignore"):
+                peak = np.fmax(peak, np.max(np.abs(lg[..., 4:7]), axis=1))
         if m == CHUNK:  # mapaccum returns the state after every step: keep each member's last
             x, a, zm = (v.reshape(v.shape[0], nm, CHUNK)[:, :, -1] for v in (x_, a_, z_))
         if progress:
             progress(min(1.0, (i0 + m) / n))
+    dev = logs[..., 3] if trace else logs[..., 0]
     blow = np.full(nm, np.nan)
-    bad = ~(np.isfinite(logs[..., 3]) & (logs[..., 3] < BLOWUP))
+    bad = ~(np.isfinite(dev) & (dev < BLOWUP))
     for mbr in np.flatnonzero(bad.any(axis=1)):
         blow[mbr] = t[np.argmax(bad[mbr])]
-    L = logs
-    Q = logs[..., 22:25].copy()
     for mbr in np.flatnonzero(np.isfinite(blow)):  # nothing after a member diverged
-        L[mbr, t > blow[mbr]] = np.nan
-        Q[mbr, t > blow[mbr]] = np.nan
+        logs[mbr, t > blow[mbr]] = np.nan
+    if not trace:
+        empty = np.full((nm, 0, 3), np.nan)
+        return ManipulatorBatch(
+            t=t,
+            dr_s=empty,
+            deviation=logs[..., 0],
+            torque=peak[:, None, :],
+            v=empty,
+            k=empty,
+            Kp=empty,
+            Kv=empty,
+            hand=empty,
+            q=empty,
+            blowup_time=blow,
+        )
+    L = logs
+    Q = logs[..., 22:25]
     return ManipulatorBatch(
         t=t,
         dr_s=L[..., 0:3],

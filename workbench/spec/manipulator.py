@@ -207,7 +207,7 @@ def _study(t: Table, tr: TrajectorySpec) -> StudySpec:
 def _units(t: Table, name: str) -> list[str]:
     v = t.raw(name, required=True)
     if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
-        raise t.error(name, "is not a list of unit names", "e.g. [\"m\", \"cm\", \"mm\"]")
+        raise t.error(name, "is not a list of unit names", 'e.g. ["m", "cm", "mm"]')
     for x in v:
         if x not in UNITS:
             raise t.error(name, f"'{x}' is not a length unit", "one of " + ", ".join(map(repr, UNITS)))
