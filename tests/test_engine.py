@@ -136,3 +136,20 @@ def test_divergence_is_a_failed_figure_not_a_crash():
     sc = next(s for s in res.spec.scenarios if s.name == "nominal-15g")
     run = run_scenario(res, sc, payload=np.array([54.0, 15.73]))
     assert list(run.figures["stable"]) == [True, False]
+
+
+def test_batched_expm_matches_scipy():
+    # The engine's batched expm (scaling, Taylor 18, squaring) against scipy's, on the arm's generators
+    # over a range of payloads and stiffness scales: 1e-13 relative.
+    from scipy import linalg
+
+    from workbench.sim.arm import _expm_batch
+
+    m = np.tile(M2, (4, 1))
+    m[:, -1] = [0.02, 0.12, 0.3, 1.0]
+    b = arm_batch(m, EA, EB, H, J, V, K, np.full(4, 0.2), np.array([0.5, 1.0, 1.5, 3.0]), 0.003)
+    for G in (b.M_move, b.M_stuck):
+        got = _expm_batch(G * 0.003)
+        for k in range(4):
+            ref = linalg.expm(G[k] * 0.003)
+            assert np.max(np.abs(got[k] - ref)) <= 1e-13 * np.max(np.abs(ref))

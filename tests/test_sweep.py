@@ -126,3 +126,35 @@ def test_manipulator_sweep_bad_options(cli):
     ):
         r = cli("sweep", HWANG, "--scenario", "free-simplified", *args)
         assert r.code == 2 and r.err.count("\n") == 1 and expect in r.err, (args, r.err)
+
+
+def test_worker_processes_give_the_same_results(cli):
+    # --jobs 2 forks workers for the chunks (2,500 samples each): the same figures as in one process.
+    args = [*ARGS, "--samples", "2600", "--random", "--seed", "5", "--json"]
+    a = json.loads(cli(*args, "--jobs", "1").out)
+    b = json.loads(cli(*args, "--jobs", "2").out)
+    a.pop("wall_s"), b.pop("wall_s")
+    assert a == b and a["samples"] == 2600
+
+
+def test_ctrl_c_stops_a_parallel_sweep_and_writes_nothing(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    p = subprocess.Popen(
+        [sys.executable, "-m", "workbench", "sweep", *map(str, ARGS[1:]), "--samples", "40000", "--jobs", "2", "--out", "out"],
+        cwd=tmp_path,
+        env=dict(os.environ, NO_COLOR="1"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(6.0)  # past the imports and the design: the workers are running
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("interrupted")
+    assert not (tmp_path / "out" / "feliu-two-mass" / "sweep-adaptive-54g.csv").exists()

@@ -188,8 +188,13 @@ def sweep(
     seed: int = 0,
     progress=None,
     scheduler: str | None = None,
+    jobs: int | None = None,
 ) -> SweepResult:
     """Run ``scenario`` over the samples (see module doc).
+
+    ``jobs``: local worker processes for the chunks (default: the machine's cores;
+    1: in this process). Every member's figures are independent of how the samples
+    are chunked and where a chunk runs, so the results do not depend on ``jobs``.
 
     ``scheduler``: the address of a Dask distributed scheduler; the chunks are
     then run by its workers (``pip install 'workbench[distributed]'``). The results
@@ -206,6 +211,8 @@ def sweep(
         )
     if n < 1:
         raise OptionError(f"{n} samples", key="--samples", expected="at least 1")
+    if jobs is not None and jobs < 1:
+        raise OptionError(f"{jobs} jobs", key="--jobs", expected="at least 1 worker process")
     if n > MAX_SAMPLES:
         raise OptionError(
             f"{n} samples is more than {MAX_SAMPLES:,}",
@@ -231,7 +238,14 @@ def sweep(
             expected="a local sweep (no --scheduler) for a manipulator design",
         )
     t0 = time.perf_counter()
-    res = design(spec) if manip else design(spec, optimise=False)
+    if manip:
+        res = design(spec)
+    else:  # the design-time QP comparison is not needed unless the scenario runs the QP
+        from dataclasses import replace
+
+        if sc.feedforward != "qp" and spec.feedforward.method != "analytic":
+            spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
+        res = design(spec, optimise=False)
     P = samples(varies, n, grid, seed)
     N = len(P)
     chunk = MANIPULATOR_CHUNK if manip else CHUNK
@@ -247,10 +261,7 @@ def sweep(
     starts = list(range(0, N, chunk))
     parts: list[dict] = []
     if scheduler is None:
-        for start in starts:
-            parts.append(runner(res, sc, varies, P[start : start + chunk], start, *extra))
-            if progress:
-                progress(min(1.0, (start + chunk) / N))
+        parts = _run_local(runner, (res, sc, varies, P, starts, chunk, extra), jobs, progress)
     else:
         parts = _run_distributed(scheduler, runner, res, sc, varies, P, starts, chunk, extra, progress)
     figures = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
@@ -272,6 +283,58 @@ def sweep(
         wall_s=time.perf_counter() - t0,
         worst_key="max_error_mm" if manip else "max_tip_error",
     )
+
+
+_WORK: tuple | None = None  # what forked workers run (inherited, not pickled)
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+
+
+def _work_chunk(j: int):
+    runner, (res, sc, varies, P, starts, chunk, extra) = _WORK
+    s = starts[j]
+    return j, runner(res, sc, varies, P[s : s + chunk], s, *extra)
+
+
+def _run_local(runner, work: tuple, jobs: int | None, progress) -> list[dict]:
+    """The chunks in this process, or in forked worker processes (one per core by default).
+
+    Workers are forked after the design is built, so they inherit it (and the
+    compiled kernels) instead of receiving it pickled; they ignore SIGINT, and on
+    Ctrl-C the parent terminates them and nothing is written.
+    """
+    import multiprocessing
+    import os
+
+    global _WORK
+    res, sc, varies, P, starts, chunk, extra = work
+    N = len(P)
+    jobs = os.cpu_count() or 1 if jobs is None else jobs
+    jobs = min(jobs, len(starts))
+    if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        parts = []
+        for start in starts:
+            parts.append(runner(res, sc, varies, P[start : start + chunk], start, *extra))
+            if progress:
+                progress(min(1.0, (start + chunk) / N))
+        return parts
+    _WORK = (runner, work)
+    out: list = [None] * len(starts)
+    try:
+        with multiprocessing.get_context("fork").Pool(jobs, initializer=_ignore_sigint) as pool:
+            done = 0
+            for j, part in pool.imap_unordered(_work_chunk, range(len(starts))):
+                out[j] = part
+                done += 1
+                if progress:
+                    progress(done / len(starts))
+    finally:
+        _WORK = None
+    return out
 
 
 def _run_distributed(address: str, runner, res, sc, varies, P, starts, chunk, extra, progress) -> list[dict]:

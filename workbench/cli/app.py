@@ -180,6 +180,12 @@ def sweep(
             "--scheduler", help="A Dask scheduler address: run the chunks on its workers (pip install 'workbench[distributed]')."
         ),
     ] = None,
+    jobs: Annotated[
+        int | None,
+        typer.Option(
+            "--jobs", help="Local worker processes for the chunks (default: one per core; 1: no workers).", show_default=False
+        ),
+    ] = None,
 ) -> None:
     """Map robustness: run one scenario over many parameter samples on the batched engine.
 
@@ -210,6 +216,7 @@ def sweep(
             grid=grid,
             seed=seed,
             scheduler=scheduler,
+            jobs=jobs,
             progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
         )
     summary = res.summary()

@@ -59,7 +59,10 @@ def coulomb_friction_step(theta, omega, torque, h: float, J: float, V: float, CF
     torque
         Applied torque K·i − C_t over the step (same shape), constant.
     h
-        Step length.
+        Step length: a float, or an array broadcasting against ``theta`` (the state
+        at several times of one held-torque interval at once: with the torque held,
+        the motion has at most one stop, so the closed form holds from the start to
+        any time).
     J, V, CF
         Inertia, viscous coefficient, Coulomb (and static) friction torque.
 

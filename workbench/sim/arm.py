@@ -20,8 +20,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
-from scipy import linalg
 
 __all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS"]
 
@@ -33,10 +33,12 @@ LEVELS = 12
 
 @dataclass(frozen=True, eq=False)
 class ArmState:
-    """z (batch, d) and the friction mode σ ∈ {−1, 0 (stuck), +1} (batch,)."""
+    """z (batch, d) and the friction mode σ ∈ {−1, 0 (stuck), +1} (batch,); after a step,
+    ``size`` = max_j |z_j| per member (NaN when z holds a NaN), for the blow-up test."""
 
     z: np.ndarray
     mode: np.ndarray
+    size: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +56,7 @@ class ArmBatch:
     E_stuck: np.ndarray
     h: float
     coupling_row: np.ndarray  # (B, d): C_t = coupling_row · z
-    pow_move: np.ndarray  # (LEVELS+1, B, d+2, d+2): expm(M·h/2^k), k = 0..LEVELS
+    pow_move: np.ndarray  # (B, LEVELS+1, d+2, d+2): expm(M·h/2^k), k = 0..LEVELS (a member's powers contiguous)
     pow_stuck: np.ndarray
 
     @property
@@ -73,136 +75,266 @@ class ArmBatch:
 
     # -- one held-current step -----------------------------------------------------
     def step(self, st: ArmState, current: np.ndarray) -> ArmState:
-        """Advance every member by h with the held current (batch,)."""
-        z, mode = st.z, st.mode.copy()
-        i = np.asarray(current, dtype=float)
-        CF = self.coulomb
-        # mode decision at the start of the step (without friction the motor never sticks)
-        net = self.K * i - self.coupling(z)
-        stuck = mode == 0
-        go = stuck & (np.abs(net) > CF)
-        mode = np.where(go, np.sign(net), mode)
-        mode = np.where(CF > 0, mode, 1.0)
-        z1 = self._flow(z, mode, i, self.E_move, self.E_stuck)
-        if not np.any(CF > 0):
-            return ArmState(z=z1, mode=mode)
-        # events inside the step, handled one after the other on the remaining time
-        z0 = z
-        rem = np.full(z.shape[0], self.h)
-        for _ in range(MAX_EVENTS):
-            w1 = z1[:, 1]
-            net1 = self.K * i - self.coupling(z1)
-            crossed = (mode != 0) & (mode * w1 < 0)
-            breakaway = (mode == 0) & (np.abs(net1) > CF)
-            ev = np.nonzero(crossed | breakaway)[0]
-            if not ev.size:
-                break
-            z0 = z0.copy()
-            z1 = z1.copy()
-            tau = self._event_time(z0[ev], z1[ev], mode[ev], i[ev], ev, rem[ev])
-            ze = self._flow_t(z0[ev], mode[ev], i[ev], tau, ev)
-            w_stop = mode[ev] != 0
-            ze[w_stop, 1] = 0.0
-            net_e = self.K * i[ev] - np.einsum("bd,bd->b", self.coupling_row[ev], ze)
-            new = np.where(np.abs(net_e) > CF[ev], np.sign(net_e), 0.0)
-            new = np.where(w_stop, new, np.sign(net_e))  # breakaway: move in the direction of the net torque
-            rem[ev] = rem[ev] - tau
-            z0[ev] = ze
-            z1[ev] = self._flow_t(ze, new, i[ev], rem[ev], ev)
-            mode[ev] = new
-        # Coulomb friction never reverses a motion: a velocity left against its mode after the
-        # last event (a chattering point, |net| ≈ CF) is a stop
-        bad = (mode != 0) & (mode * z1[:, 1] < 0)
-        if np.any(bad):
-            z1 = z1.copy()
-            z1[bad, 1] = 0.0
-            mode[bad] = 0.0
-        return ArmState(z=z1, mode=mode)
+        """Advance every member by h with the held current (batch,).
 
-    # -- exact flows ---------------------------------------------------------------
-    def _inputs(self, mode, i, idx=None):
-        CF = self.coulomb if idx is None else self.coulomb[idx]
-        return np.stack([i, mode * CF], axis=1)
-
-    def _flow(self, z, mode, i, E_move, E_stuck, idx=None):
-        zu = np.concatenate([z, self._inputs(mode, i, idx)], axis=1)
-        Em = E_move if idx is None else E_move[idx]
-        out = np.einsum("bij,bj->bi", Em[:, : self.d, :], zu)
-        s = mode == 0
-        if np.any(s):
-            Es = E_stuck if idx is None else E_stuck[idx]
-            out[s] = np.einsum("bij,bj->bi", Es[s][:, : self.d, :], zu[s])
-        return out
-
-    def _flow_t(self, z, mode, i, tau, idx):
-        """Flow over per-member times tau ∈ [0, h]: expm(M·τ) from the binary powers.
-
-        τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
-        b_k = 1, times I + Mδ + (Mδ)²/2 (error ~(‖M‖δ)³/6, below 1e-9 here).
+        One compiled loop over the members (:func:`_step_kernel`, numba): the
+        mode decision, the exact flow, up to :data:`MAX_EVENTS` friction events
+        located inside the step, and the chattering guard.
         """
-        zu = np.concatenate([z, self._inputs(mode, i, idx)], axis=1)
-        frac = np.clip(tau / self.h, 0.0, 1.0)
-        out = np.empty_like(zu)
-        for group, pows, gens in ((mode != 0, self.pow_move, self.M_move), (mode == 0, self.pow_stuck, self.M_stuck)):
-            if not np.any(group):
-                continue
-            members = idx[group]
-            v = zu[group]
-            rest = frac[group]
-            for k in range(LEVELS + 1):
-                w = 2.0**-k
-                use = rest >= w
-                if np.any(use):
-                    P = pows[k][members[use]]
-                    v[use] = np.einsum("bij,bj->bi", P, v[use])
-                    rest[use] -= w
-            M = gens[members]
-            dl = (rest * self.h)[:, None]
-            Mv = np.einsum("bij,bj->bi", M, v)
-            out[group] = v + dl * Mv + 0.5 * dl * dl * np.einsum("bij,bj->bi", M, Mv)
-        v = out
-        return v[:, : self.d]
+        i = np.ascontiguousarray(np.broadcast_to(np.asarray(current, dtype=float), self.coulomb.shape))
+        z, mode, size = _step_kernel(
+            np.ascontiguousarray(st.z),
+            np.ascontiguousarray(st.mode, dtype=float),
+            i,
+            self.coulomb,
+            self.K,
+            self.coupling_row,
+            self.E_move,
+            self.E_stuck,
+            self.pow_move,
+            self.pow_stuck,
+            self.M_move,
+            self.M_stuck,
+            self.h,
+            MAX_EVENTS,
+        )
+        return ArmState(z=z, mode=mode, size=size)
 
-    def _switch(self, z, mode, i, idx):
-        """Switching function and its time derivative: ω (moving) or |net| − CF (stuck)."""
-        M = np.where((mode == 0)[:, None, None], self.M_stuck[idx], self.M_move[idx])
-        zu = np.concatenate([z, self._inputs(mode, i, idx)], axis=1)
-        zdot = np.einsum("bij,bj->bi", M[:, : self.d, :], zu)
-        cr = self.coupling_row[idx]
-        net = self.K * i - np.einsum("bd,bd->b", cr, z)
-        dnet = -np.einsum("bd,bd->b", cr, zdot)
-        g = np.where(mode != 0, z[:, 1], np.abs(net) - self.coulomb[idx])
-        dg = np.where(mode != 0, zdot[:, 1], np.sign(net) * dnet)
-        return g, dg
 
-    def _event_time(self, z0, z1, mode, i, idx, h):
-        """Root of the switching function inside (0, h): Hermite guess, Newton on the flow."""
-        g0, d0 = self._switch(z0, mode, i, idx)
-        g1, d1 = self._switch(z1, mode, i, idx)
-        # cubic Hermite on [0, 1] in u = t/h; pick the root in (0, 1) by bisection on the cubic
-        lo = np.zeros_like(g0)
-        hi = np.ones_like(g0)
+@numba.njit(cache=True)
+def _sgn(x):
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
-        def herm(u):
-            h00 = 2 * u**3 - 3 * u**2 + 1
-            h10 = u**3 - 2 * u**2 + u
-            h01 = -2 * u**3 + 3 * u**2
-            h11 = u**3 - u**2
-            return h00 * g0 + h10 * h * d0 + h01 * g1 + h11 * h * d1
 
-        s0 = np.sign(g0)
-        for _ in range(16):  # to h/65536 (46 ns at 3 ms); Newton then converges quadratically
-            mid = 0.5 * (lo + hi)
-            same = np.sign(herm(mid)) == s0
-            lo = np.where(same, mid, lo)
-            hi = np.where(same, hi, mid)
-        tau = 0.5 * (lo + hi) * h
-        for _ in range(2):  # Newton on the exact flow
-            zt = self._flow_t(z0, mode, i, tau, idx)
-            g, dg = self._switch(zt, mode, i, idx)
-            step = np.where(np.abs(dg) > 0, g / np.where(np.abs(dg) > 0, dg, 1.0), 0.0)
-            tau = np.clip(tau - step, 0.0, h)
-        return tau
+@numba.njit(cache=True)
+def _step_kernel(z, mode, cur, CF, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events):
+    """One held-current step of every member (compiled by numba; see :class:`ArmBatch`).
+
+    Per member: the mode at the start (a stuck motor breaks away when |K·i − C_t| > CF;
+    without friction it always moves), the flow over h, then events one after the other
+    on the remaining time — a moving motor whose ω changes sign (it sticks if
+    |K·i − C_t| ≤ CF, else reverses), a stuck one whose |K·i − C_t| passes CF — each
+    located by bisection on the cubic Hermite fit of the switching function and two
+    Newton steps on the exact flow, and finally Coulomb friction never reverses a
+    motion (a velocity left against its mode is a stop).
+    """
+    B, d = z.shape
+    D = d + 2
+    levels = Pm.shape[1] - 1
+    zo = np.empty((B, d))
+    mo = np.empty(B)
+    size = np.empty(B)
+    zu = np.empty(D)
+    z0 = np.empty(d)
+    z1 = np.empty(d)
+    for b in range(B):
+        i = cur[b]
+        cf = CF[b]
+        md = mode[b]
+        net = K * i
+        for j in range(d):
+            net -= row[b, j] * z[b, j]
+        if md == 0.0 and abs(net) > cf:
+            md = _sgn(net)
+        if not cf > 0.0:
+            md = 1.0
+        E = Es[b] if md == 0.0 else Em[b]
+        for j in range(d):
+            zu[j] = z[b, j]
+        zu[d] = i
+        zu[d + 1] = md * cf
+        for r in range(d):
+            acc = 0.0
+            for c in range(D):
+                acc += E[r, c] * zu[c]
+            z1[r] = acc
+        if cf > 0.0:
+            for j in range(d):
+                z0[j] = z[b, j]
+            rem = h
+            for _ in range(max_events):
+                net1 = K * i
+                for j in range(d):
+                    net1 -= row[b, j] * z1[j]
+                crossed = md != 0.0 and md * z1[1] < 0.0
+                breakaway = md == 0.0 and abs(net1) > cf
+                if not (crossed or breakaway):
+                    break
+                tau, ze = _event_time(z0, z1, md, i, cf, K, row[b], Mm[b], Ms[b], Pm, Ps, b, rem, h, levels)
+                if md != 0.0:
+                    ze[1] = 0.0
+                net_e = K * i
+                for j in range(d):
+                    net_e -= row[b, j] * ze[j]
+                if md != 0.0:
+                    new = _sgn(net_e) if abs(net_e) > cf else 0.0
+                else:  # breakaway: move in the direction of the net torque
+                    new = _sgn(net_e)
+                rem = rem - tau
+                for j in range(d):
+                    z0[j] = ze[j]
+                z1n = _flow_t(ze, new, i, cf, rem, Mm[b], Ms[b], Pm, Ps, b, h, levels)
+                for j in range(d):
+                    z1[j] = z1n[j]
+                md = new
+            if md != 0.0 and md * z1[1] < 0.0:  # a chattering point, |net| ≈ CF: a stop
+                z1[1] = 0.0
+                md = 0.0
+        big = 0.0
+        nan = False
+        for j in range(d):
+            zo[b, j] = z1[j]
+            a = abs(z1[j])
+            if a != a:
+                nan = True
+            elif a > big:
+                big = a
+        size[b] = np.nan if nan else big
+        mo[b] = md
+    return zo, mo, size
+
+
+@numba.njit(cache=True)
+def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels):
+    """Flow over τ ∈ [0, h] from the binary powers expm(M·h/2^k).
+
+    τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
+    b_k = 1, times I + Mδ + (Mδ)²/2 (error ~(‖M‖δ)³/6, below 1e-9 here).
+    """
+    d = z.shape[0]
+    D = d + 2
+    v = np.empty(D)
+    w = np.empty(D)
+    for j in range(d):
+        v[j] = z[j]
+    v[d] = i
+    v[d + 1] = md * cf
+    rest = min(max(tau / h, 0.0), 1.0)
+    P = Ps if md == 0.0 else Pm
+    M = Ms if md == 0.0 else Mm
+    wk = 1.0
+    for k in range(levels + 1):
+        if rest >= wk:
+            for r in range(D):
+                acc = 0.0
+                for c in range(D):
+                    acc += P[b, k, r, c] * v[c]
+                w[r] = acc
+            for r in range(D):
+                v[r] = w[r]
+            rest -= wk
+        wk *= 0.5
+    dl = rest * h
+    Mv = np.empty(D)
+    for r in range(D):
+        acc = 0.0
+        for c in range(D):
+            acc += M[r, c] * v[c]
+        Mv[r] = acc
+    out = np.empty(d)
+    for r in range(d):
+        acc = 0.0
+        for c in range(D):
+            acc += M[r, c] * Mv[c]
+        out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * acc
+    return out
+
+
+@numba.njit(cache=True)
+def _switch(z, md, i, cf, K, row, Mm, Ms):
+    """Switching function and its time derivative: ω (moving) or |net| − CF (stuck)."""
+    d = z.shape[0]
+    M = Ms if md == 0.0 else Mm
+    net = K * i
+    dnet = 0.0
+    w1 = 0.0
+    for r in range(d):
+        acc = M[r, d] * i + M[r, d + 1] * md * cf
+        for c in range(d):
+            acc += M[r, c] * z[c]
+        net -= row[r] * z[r]
+        dnet -= row[r] * acc
+        if r == 1:
+            w1 = acc
+    if md != 0.0:
+        return z[1], w1
+    return abs(net) - cf, _sgn(net) * dnet
+
+
+@numba.njit(cache=True)
+def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels):
+    """Root τ of the switching function inside (0, hh) and the state there: a cubic Hermite
+    guess refined by bisection, then Newton on the flow."""
+    g0, d0 = _switch(z0, md, i, cf, K, row, Mm, Ms)
+    g1, d1 = _switch(z1, md, i, cf, K, row, Mm, Ms)
+    lo = 0.0
+    hi = 1.0
+    s0 = _sgn(g0)
+    for _ in range(16):  # to hh/65536 (46 ns at 3 ms); Newton then converges quadratically
+        u = 0.5 * (lo + hi)
+        u2 = u * u
+        u3 = u2 * u
+        hv = (2 * u3 - 3 * u2 + 1) * g0 + (u3 - 2 * u2 + u) * hh * d0 + (-2 * u3 + 3 * u2) * g1 + (u3 - u2) * hh * d1
+        if _sgn(hv) == s0:
+            lo = u
+        else:
+            hi = u
+    tau0 = 0.5 * (lo + hi) * hh
+    # Newton about the Hermite guess on the exact flow's second-order Taylor expansion there:
+    # z(τ0 + δ) = v + δ·Mv + δ²/2·M²v with v = z(τ0) exact; |δ| ≲ hh/65536 leaves an error
+    # ~(‖M‖δ)³/6 far below rounding. Should Newton move farther, the exact flow is taken.
+    d = z0.shape[0]
+    D = d + 2
+    M = Ms if md == 0.0 else Mm
+    zt = _flow_t(z0, md, i, cf, tau0, Mm, Ms, Pm, Ps, b, h, levels)
+    v = np.empty(D)
+    for j in range(d):
+        v[j] = zt[j]
+    v[d] = i
+    v[d + 1] = md * cf
+    Mv = np.zeros(D)
+    MMv = np.zeros(D)
+    for r in range(d):
+        acc = 0.0
+        for c in range(D):
+            acc += M[r, c] * v[c]
+        Mv[r] = acc  # the input rows of the augmented generator are zero
+    for r in range(d):
+        acc = 0.0
+        for c in range(D):
+            acc += M[r, c] * Mv[c]
+        MMv[r] = acc
+    ze = np.empty(d)
+    dl = 0.0
+    for _ in range(2):
+        for j in range(d):
+            ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
+        g, dg = _switch(ze, md, i, cf, K, row, Mm, Ms)
+        step = g / dg if abs(dg) > 0 else 0.0
+        dl = min(max(tau0 + dl - step, 0.0), hh) - tau0
+    tau = tau0 + dl
+    if abs(dl) > hh * 2.0**-10:
+        return tau, _flow_t(z0, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels)
+    for j in range(d):
+        ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
+    return tau, ze
+
+
+def _expm_batch(X: np.ndarray) -> np.ndarray:
+    """expm of a batch of matrices (B, m, m): scaling by 2^-s to norm ≤ 1/4, Taylor to degree 18,
+    squaring back; batched products (scipy's expm loops over a batch in Python). Agrees with
+    scipy's expm to ~1e-15 relative on the engine's matrices (tests/test_engine.py)."""
+    norm = float(np.max(np.abs(X).sum(axis=-1), initial=0.0))
+    s = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
+    Y = X / 2.0**s
+    out = np.broadcast_to(np.eye(X.shape[-1]), X.shape).copy()
+    term = out.copy()
+    for k in range(1, 19):
+        term = term @ Y / k
+        out = out + term
+    for _ in range(s):
+        out = out @ out
+    return out
 
 
 def arm_batch(
@@ -242,11 +374,18 @@ def arm_batch(
     Ms[:, 0:2, :] = 0.0
 
     def powers(G):
-        small = linalg.expm(G * (h / 2.0**LEVELS))
+        # expm(G·h/2^LEVELS) by its Taylor series (‖G‖·h/2^LEVELS ≲ 1e-3 here: 9 terms are
+        # exact to rounding), then squared up to expm(G·h): batched products, no per-member loop
+        X = G * (h / 2.0**LEVELS)
+        small = np.broadcast_to(np.eye(G.shape[1]), G.shape).copy()
+        term = small.copy()
+        for k in range(1, 10):
+            term = term @ X / k
+            small = small + term
         out = [small]
         for _ in range(LEVELS):
             out.append(out[-1] @ out[-1])
-        return np.stack(out[::-1])  # index k: h/2^k
+        return np.stack(out[::-1], axis=1)  # [:, k]: h/2^k
 
     pm, ps = powers(M), powers(Ms)
     row = np.zeros((Bn, d))
@@ -260,8 +399,8 @@ def arm_batch(
         coulomb=np.broadcast_to(np.asarray(coulomb, dtype=float), (Bn,)).copy(),
         M_move=M,
         M_stuck=Ms,
-        E_move=linalg.expm(M * h),
-        E_stuck=linalg.expm(Ms * h),
+        E_move=_expm_batch(M * h),
+        E_stuck=_expm_batch(Ms * h),
         h=h,
         coupling_row=row,
         pow_move=pm,

@@ -38,8 +38,8 @@ def parabola_weights(n: int, T: float) -> tuple[np.ndarray, np.ndarray]:
 @dataclass(frozen=True, eq=False)
 class EstimatorState:
     kind: str
-    tip_hist: np.ndarray  # (B, fit)
-    force_hist: np.ndarray  # (B, fit)
+    tip_hist: np.ndarray  # (B, fit), a ring: sample k at column k % fit
+    force_hist: np.ndarray  # (B, fit), the same ring
     F1: np.ndarray  # ∫ f
     F2: np.ndarray  # ∫∫ f
     f_prev: np.ndarray
@@ -62,34 +62,43 @@ def estimator_init(kind: str, batch: int, T: float, fit: int = 9) -> EstimatorSt
 
 
 def estimator_update(st: EstimatorState, tip: np.ndarray, force: np.ndarray) -> EstimatorState:
-    """Feed one sample (tip angle θ_n, force f) of every member; returns the new state."""
+    """Feed one sample (tip angle θ_n, force f) of every member; returns the new state.
+
+    The last ``fit`` samples live in ring buffers written in place (the state is
+    consumed: the caller keeps only the returned one), so a step copies no window.
+    """
     T = st.T
-    th = np.roll(st.tip_hist, -1, axis=1)
-    th[:, -1] = tip
-    fh = np.roll(st.force_hist, -1, axis=1)
-    fh[:, -1] = force
+    fit = st.tip_hist.shape[1]
+    pos = st.count % fit
+    th, fh = st.tip_hist, st.force_hist
+    th[:, pos] = tip
+    fh[:, pos] = force
     count = st.count + 1
     F1 = st.F1 + 0.5 * T * (st.f_prev + force) if st.count else st.F1
     F2 = st.F2 + 0.5 * T * (st.F1_prev + F1) if st.count else st.F2
     num, den = st.num, st.den
-    fit = th.shape[1]
-    if st.kind == "acceleration" and count >= fit:
-        acc = th @ st.w2
-        fc = fh[:, fit // 2]
-        num, den = num + fc * acc, den + acc * acc
-    elif st.kind == "velocity" and count >= fit:
-        vel = th @ st.w1
-        F1c = F1 - _tail_integral(fh, fit, T)
-        num, den = num + F1c * vel, den + vel * vel
-    elif st.kind == "double-integral":
+    if count >= fit:
+        order = (np.arange(fit) + pos + 1) % fit  # ring columns, oldest first
+        if st.kind == "acceleration":
+            w = np.empty(fit)
+            w[order] = st.w2
+            acc = th @ w
+            fc = fh[:, order[fit // 2]]
+            num, den = num + fc * acc, den + acc * acc
+        elif st.kind == "velocity":
+            w = np.empty(fit)
+            w[order] = st.w1
+            vel = th @ w
+            F1c = F1 - _tail_integral(fh[:, order[fit // 2 :]], T)
+            num, den = num + F1c * vel, den + vel * vel
+    if st.kind == "double-integral":
         num, den = num + F2 * tip, den + tip * tip
     return EstimatorState(st.kind, th, fh, F1, F2, force, F1, tip, num, den, count, st.w2, st.w1, T)
 
 
-def _tail_integral(fh: np.ndarray, fit: int, T: float) -> np.ndarray:
-    """∫ f from the window's centre to its end (trapezoid), to align ∫f with the centre."""
-    c = fit // 2
-    seg = fh[:, c:]
+def _tail_integral(seg: np.ndarray, T: float) -> np.ndarray:
+    """∫ f from the window's centre to its end (trapezoid) over ``seg`` = f from the centre on,
+    to align ∫f with the centre."""
     return T * (seg.sum(axis=1) - 0.5 * (seg[:, 0] + seg[:, -1]))
 
 

@@ -123,6 +123,7 @@ def motor_step_responses(
     thetas[:, 0] = theta
     prev_sample = theta.copy()
     linear = coulomb == 0.0
+    hs = h * np.arange(1, substeps + 1)[None, :]  # the fine grid inside a period
     if linear:
         Ac, Bc = motor_matrices(J, V, K)
         maps = [zoh(Ac, Bc, h * (j + 1)) for j in range(substeps)]
@@ -147,9 +148,11 @@ def motor_step_responses(
                 x = xs[:, -1, :]
                 theta = x[:, 0]
                 continue
-            for j in range(substeps):
-                theta, omega = coulomb_friction_step(theta, omega, K * i, h, J, V, coulomb)
-                thetas[:, k * substeps + j + 1] = theta
+            # the whole period at once: with the torque held, the closed form of
+            # coulomb_friction_step holds from the period's start to any time in it
+            th, om = coulomb_friction_step(theta[:, None], omega[:, None], (K * i)[:, None], hs, J, V, coulomb)
+            thetas[:, k * substeps + 1 : (k + 1) * substeps + 1] = th
+            theta, omega = th[:, -1], om[:, -1]
     t = np.arange(n * substeps + 1) * h
     return MotorStepResponse(
         t=t, theta=thetas, t_samples=np.arange(n) * period, current=currents, command=commands, saturated=sat

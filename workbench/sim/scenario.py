@@ -313,7 +313,7 @@ def run_scenario(
             keep["estimate"][:, k] = estimate(est)
             keep["masses"][:, k, :] = Th_true
         st = plant.step(st, np.where(blown, 0.0, current))
-        bad = ~np.isfinite(st.z).all(axis=1) | (np.abs(st.z).max(axis=1) > BLOWUP)
+        bad = ~(st.size <= BLOWUP)  # NaN or beyond BLOWUP (inf included)
         new = bad & ~blown
         if np.any(new):
             blow_t[new] = t + Ti
