@@ -12,6 +12,9 @@
     driven by ``input_output_response`` with the outer loop's θ_mr replayed
     from (a) (so (b) does slightly *less* work per sample than (a)).
 
+(c) ``workbench sweep``'s wall time for 10,000 samples of that scenario, in one
+    process and with two worker processes.
+
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
 against ``python -c "import control"``. Prints per-simulation times and ratios.
 """
@@ -104,19 +107,49 @@ def cli_times() -> dict:
     }
 
 
+def _sweep_wall() -> dict:
+    """``workbench sweep``'s own wall time (design + samples) for 10,000 samples, 1 and 2 workers."""
+    import workbench
+    import workbench.sweep as S
+
+    spent = {}
+    orig = S._run_local
+
+    def timed(*a, **k):
+        t0 = time.perf_counter()
+        out = orig(*a, **k)
+        spent["samples"] = time.perf_counter() - t0
+        return out
+
+    S._run_local = timed
+    spec = workbench.load_design(ROOT / "designs/feliu-two-mass.toml")
+    v = [S.parse_vary("payload=0.07:0.35"), S.parse_vary("coulomb=0.1:0.4")]
+    out = {}
+    for jobs in (1, 2):
+        r = S.sweep(spec, "adaptive-54g", v, 10_000, jobs=jobs)
+        out[jobs] = (r.wall_s, spent["samples"])
+    S._run_local = orig
+    return out
+
+
 def main() -> None:
     import workbench
 
     res = workbench.design(workbench.load_design(ROOT / "designs/feliu-two-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
     print("two-mass adaptive scenario (four-phase, 2.6 s, 867 inner steps)")
+    first = engine(res, sc, 1)  # loads the compiled arm kernel (numba's on-disk cache; compiles it the first time)
+    print(f"  first simulation of the process (loads the compiled kernel): {first * 1e3:9.1f} ms")
     per = {B: engine(res, sc, B) for B in (1, 100, 10_000)}
     pc = python_control_loop(res, sc)
+    sweep_wall = _sweep_wall()
     for B, t in per.items():
         print(f"  workbench engine, batch {B:>6}: {t * 1e3:9.3f} ms per simulation ({t * B:7.2f} s wall)")
     print(f"  python-control nlsys + input_output_response: {pc * 1e3:9.3f} ms per simulation")
     for B, t in per.items():
         print(f"  ratio python-control / engine at batch {B:>6}: {pc / t:8.1f}x")
+    for jobs, (total, samples) in sweep_wall.items():
+        print(f"  10,000-sample sweep, --jobs {jobs}: {total:6.2f} s (design {total - samples:.2f} s + samples {samples:.2f} s)")
     print("CLI start-up and design (best of 5):")
     for k, v in cli_times().items():
         print(f"  {k:40s} {v:6.3f} s")
