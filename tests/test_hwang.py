@@ -260,3 +260,10 @@ def test_torque_limit_clips_the_commanded_torques():
     b = simulate_manipulator(d, loads=[3.0], units=["cm"], laws=["simplified"])
     peak = np.nanmax(np.abs(b.torque[0]), axis=0)
     assert np.all(peak <= lim + 1e-12) and np.any(peak >= lim - 1e-9)
+
+
+def test_design_json_is_byte_identical(cli):
+    # Nothing time- or machine-dependent in the manipulator's design JSON: two runs, the same bytes.
+    a = cli("design", DESIGNS / "hwang-3dof.toml", "--json")
+    b = cli("design", DESIGNS / "hwang-3dof.toml", "--json")
+    assert a.code == 0 and a.out == b.out
