@@ -276,14 +276,9 @@ td,th{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:top
 .meta{color:#555;font-size:.9em}.warn{background:#fff4e5;padding:.5em;border-left:4px solid #f0a020}"""
 
 
-def design_page(
-    vr, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files: tuple[str, ...] = ()
-) -> str:
-    """The page of one design: header, checks (failures first), tables, figures."""
-    d = vr.result
-    res = vr.design
+def page_head(d: dict, version: str, when: datetime, asset_prefix: str = "../") -> str:
+    """A design page's start: head, title with PASS/FAIL, run data, warnings, the checks (failures first)."""
     meta = d["design"]
-    when = when or datetime.now(UTC)
     status = '<span class="pass">PASS</span>' if d["passed"] else '<span class="fail">FAIL</span>'
     checks = sorted(d["checks"], key=lambda c: c["passed"])
     crow = [
@@ -297,6 +292,21 @@ def design_page(
         )
         for c in checks
     ]
+    warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{_e(meta["title"])} — workbench report</title><style>{CSS}</style>
+<script src="{asset_prefix}{ASSET}"></script></head><body>
+<h1>{_e(meta["title"])} {status}</h1>
+<p class="meta">design <code>{_e(meta["name"])}</code> from <code>{_e(meta["file"])}</code> · source: {_e(meta["source"])} · units: {_e(meta["units"])}<br>
+run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
+{warn}
+<h2>Checks ({sum(c["passed"] for c in checks)}/{len(checks)} pass)</h2>
+{_table(["result", "check", "quantity", "value", "limit", "where"], crow) if crow else "<p>No checks declared.</p>"}"""
+
+
+def paper_section(d: dict) -> str:
+    """The paper's numbers beside the computed ones, with the relative difference and notes."""
     prow = [
         (
             _e(r["key"]),
@@ -308,6 +318,17 @@ def design_page(
         )
         for r in d["paper"]
     ]
+    table = _table(["quantity", "eq.", "paper", "computed", "rel. diff", "note"], prow)
+    return "<h2>Paper vs computed</h2>\n" + (table if prow else "<p>The paper prints no numbers for this design.</p>")
+
+
+def design_page(
+    vr, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files: tuple[str, ...] = ()
+) -> str:
+    """The page of one design: header, checks (failures first), tables, figures."""
+    d = vr.result
+    res = vr.design
+    when = when or datetime.now(UTC)
     p = d["plant"]
     mrow = [
         ("natural frequencies (rad/s)", _num(p["natural_frequencies"]), "(1), (6)"),
@@ -356,24 +377,13 @@ def design_page(
         )
         for s in d["scenarios"]
     ]
-    warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
     figs = _pz_figure(res, d) + _bode_figure(res) + _inner_figure(res) + _feedforward_figures(res) + _scenario_figures(vr.runs, d)
     links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
     sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
-    return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
-<title>{_e(meta["title"])} — workbench report</title><style>{CSS}</style>
-<script src="{asset_prefix}{ASSET}"></script></head><body>
-<h1>{_e(meta["title"])} {status}</h1>
-<p class="meta">design <code>{_e(meta["name"])}</code> from <code>{_e(meta["file"])}</code> · source: {_e(meta["source"])} · units: {_e(meta["units"])}<br>
-run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
-{warn}
-<h2>Checks ({sum(c["passed"] for c in checks)}/{len(checks)} pass)</h2>
-{_table(["result", "check", "quantity", "value", "limit", "where"], crow) if crow else "<p>No checks declared.</p>"}
+    return f"""{page_head(d, version, when, asset_prefix)}
 <h2>Model and design</h2>
 {_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
-<h2>Paper vs computed</h2>
-{_table(["quantity", "eq.", "paper", "computed", "rel. diff", "note"], prow) if prow else "<p>The paper prints no numbers for this design.</p>"}
+{paper_section(d)}
 <h2>Scenarios</h2>
 {_table(["scenario", "payload", "controller", "estimate", "stable", "max tip error (rad)", "final tip error (rad)", "peak i commanded (A)"], srow) if srow else "<p>No scenarios declared.</p>"}
 <h2>Figures</h2>

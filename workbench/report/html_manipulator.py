@@ -11,7 +11,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from workbench.report.html import ASSET, CSS, _e, _fig, _line, _num, _table
+from workbench.report.html import _e, _fig, _line, _num, _table, page_head, paper_section
 from workbench.report.html import _thin as _thin_n
 
 __all__ = ["manipulator_page"]
@@ -195,33 +195,8 @@ def _assumptions(spec) -> list[str]:
 def manipulator_page(vr, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files=()) -> str:
     """The page of one manipulator design."""
     d = vr.result
-    meta = d["design"]
     spec = vr.design.spec
     when = when or datetime.now(UTC)
-    status = '<span class="pass">PASS</span>' if d["passed"] else '<span class="fail">FAIL</span>'
-    checks = sorted(d["checks"], key=lambda c: c["passed"])
-    crow = [
-        (
-            '<span class="pass">pass</span>' if c["passed"] else '<span class="fail">FAIL</span>',
-            _e(c["name"]),
-            _e(c["quantity"]),
-            _num(c["value"]),
-            _e(c["limit"]),
-            _e(c.get("where", "")),
-        )
-        for c in checks
-    ]
-    prow = [
-        (
-            _e(r["key"]),
-            _e(r["where"]),
-            _num(r["paper"]),
-            _num(r["computed"]),
-            "—" if r.get("rel_diff") is None else f"{r['rel_diff']:.2e}",
-            _e(r.get("note", "")),
-        )
-        for r in d["paper"]
-    ]
     m, tr, dy = d["mrac"], d["trajectory"], d["dynamics"]
     mrow = [
         ("derived dynamics − (48): max |ΔI|, |Δc|, |Δg|", _num([dy["check_48"][k] for k in ("I", "c", "g")]), "(48)"),
@@ -268,27 +243,16 @@ def manipulator_page(vr, version: str, when: datetime | None = None, asset_prefi
             ["revolution (s)", "cruise (m/s)", *(f"{st['law']}, unit {u} (mm)" for u in st["length_units"]), "fixed gains (mm)"],
             rows,
         )
-    warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
     assumptions = "".join(f"<li>{a}</li>" for a in _assumptions(spec))
     figs = _deviation_figures(vr.runs, d) + _trajectory_figures(vr.runs, d) + _study_figure(d) + _adaptation_figures(vr.runs, d)
     links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
     sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
-    return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
-<title>{_e(meta["title"])} — workbench report</title><style>{CSS}</style>
-<script src="{asset_prefix}{ASSET}"></script></head><body>
-<h1>{_e(meta["title"])} {status}</h1>
-<p class="meta">design <code>{_e(meta["name"])}</code> from <code>{_e(meta["file"])}</code> · source: {_e(meta["source"])} · units: {_e(meta["units"])}<br>
-run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
-{warn}
-<h2>Checks ({sum(c["passed"] for c in checks)}/{len(checks)} pass)</h2>
-{_table(["result", "check", "quantity", "value", "limit", "where"], crow) if crow else "<p>No checks declared.</p>"}
+    return f"""{page_head(d, version, when, asset_prefix)}
 <h2>What the paper leaves open, and what this design assumes</h2>
 <ul>{assumptions}</ul>
 <h2>Model and design</h2>
 {_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
-<h2>Paper vs computed</h2>
-{_table(["quantity", "eq.", "paper", "computed", "rel. diff", "note"], prow) if prow else "<p>The paper prints no numbers for this design.</p>"}
+{paper_section(d)}
 <h2>Scenarios</h2>
 {_table(["scenario", "law", "load (kg)", "unit", "stable", "max deviation (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"], srow) if srow else "<p>No scenarios declared.</p>"}
 {study}
