@@ -102,6 +102,16 @@ class ArmBatch:
 
 
 @numba.njit(cache=True)
+def _mv(A, v, out, rows):
+    """out[:rows] = A[:rows, :]·v."""
+    for r in range(rows):
+        acc = 0.0
+        for c in range(v.shape[0]):
+            acc += A[r, c] * v[c]
+        out[r] = acc
+
+
+@numba.njit(cache=True)
 def _sgn(x):
     return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
@@ -143,11 +153,7 @@ def _step_kernel(z, mode, cur, CF, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events
             zu[j] = z[b, j]
         zu[d] = i
         zu[d + 1] = md * cf
-        for r in range(d):
-            acc = 0.0
-            for c in range(D):
-                acc += E[r, c] * zu[c]
-            z1[r] = acc
+        _mv(E, zu, z1, d)
         if cf > 0.0:
             for j in range(d):
                 z0[j] = z[b, j]
@@ -215,28 +221,18 @@ def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels):
     wk = 1.0
     for k in range(levels + 1):
         if rest >= wk:
-            for r in range(D):
-                acc = 0.0
-                for c in range(D):
-                    acc += P[b, k, r, c] * v[c]
-                w[r] = acc
+            _mv(P[b, k], v, w, D)
             for r in range(D):
                 v[r] = w[r]
             rest -= wk
         wk *= 0.5
     dl = rest * h
     Mv = np.empty(D)
-    for r in range(D):
-        acc = 0.0
-        for c in range(D):
-            acc += M[r, c] * v[c]
-        Mv[r] = acc
+    _mv(M, v, Mv, D)
+    _mv(M, Mv, w, d)
     out = np.empty(d)
     for r in range(d):
-        acc = 0.0
-        for c in range(D):
-            acc += M[r, c] * Mv[c]
-        out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * acc
+        out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * w[r]
     return out
 
 
@@ -292,18 +288,10 @@ def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels):
         v[j] = zt[j]
     v[d] = i
     v[d + 1] = md * cf
-    Mv = np.zeros(D)
+    Mv = np.zeros(D)  # the input rows of the augmented generator are zero
     MMv = np.zeros(D)
-    for r in range(d):
-        acc = 0.0
-        for c in range(D):
-            acc += M[r, c] * v[c]
-        Mv[r] = acc  # the input rows of the augmented generator are zero
-    for r in range(d):
-        acc = 0.0
-        for c in range(D):
-            acc += M[r, c] * Mv[c]
-        MMv[r] = acc
+    _mv(M, v, Mv, d)
+    _mv(M, Mv, MMv, d)
     ze = np.empty(d)
     dl = 0.0
     for _ in range(2):
