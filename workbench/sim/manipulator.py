@@ -194,7 +194,10 @@ def compiled(fn, flags: tuple[str, ...] = ("-O1",)):
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if os.environ.get("WORKBENCH_NO_COMPILE") or cc is None:
         return fn
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "workbench"
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "workbench"
+    except (RuntimeError, KeyError):  # no home folder: no cache, the virtual machine runs it
+        return fn
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("wbstep.c", {"with_header": False})
         cg.add(fn)
