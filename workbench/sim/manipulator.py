@@ -39,7 +39,7 @@ __all__ = ["LAWS", "UNITS", "ManipulatorBatch", "simulate_manipulator", "ap_alon
 
 LAWS = ("fixed", "simplified", "full")
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
-#: A member whose hand strays this far (m) from C has diverged; it is frozen there.
+#: A member whose hand strays this far (m) from C has diverged: its samples from then on are NaN.
 BLOWUP = 1.0
 NLOG = 25  # δr_s (3), |r − r_d|, T (3), v (3), k (3), diag K_p (3), diag K_v (3), r (3), q (3)
 CHUNK = 250
