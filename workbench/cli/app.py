@@ -116,9 +116,11 @@ def verify(
 
     Writes OUT/<name>/verify.json, one CSV of time series per scenario, the HTML
     report OUT/<name>/index.html and OUT/index.html. No FILE: every designs/*.toml. With several files, --json prints
-    {"passed": …, "designs": [one object per design]}.
+    {"passed": …, "designs": \\[one object per design]}.
 
     Example: workbench verify designs/feliu-two-mass.toml --junit checks.xml
+
+    Example: workbench verify designs/hwang-3dof.toml --json
     """
     from workbench import __version__ as version
     from workbench.cli import render
@@ -156,7 +158,9 @@ def verify(
 @app.command()
 def sweep(
     file: Annotated[Path, typer.Argument(help="A design file (TOML).", show_default=False)],
-    scenario: Annotated[str, typer.Option("--scenario", help="The scenario to sweep (a [[scenario]] name).", show_default=False)],
+    scenario: Annotated[
+        str, typer.Option("--scenario", help="The scenario to sweep (a \\[\\[scenario]] name in the file).", show_default=False)
+    ],
     vary: Annotated[
         list[str],
         typer.Option(
@@ -177,7 +181,8 @@ def sweep(
     scheduler: Annotated[
         str | None,
         typer.Option(
-            "--scheduler", help="A Dask scheduler address: run the chunks on its workers (pip install 'workbench[distributed]')."
+            "--scheduler",
+            help="A Dask scheduler address: run the chunks on its workers (pip install 'workbench\\[distributed]').",
         ),
     ] = None,
     jobs: Annotated[
@@ -195,6 +200,8 @@ def sweep(
     samples, stable, passed, checks, worst, wall_s).
 
     Example: workbench sweep designs/feliu-two-mass.toml --scenario adaptive-54g --vary payload=0.07:0.35 --vary coulomb=0.1:0.4 --samples 2000
+
+    Example: workbench sweep designs/hwang-3dof.toml --scenario loaded-3kg-unknown --vary load=0:6 --samples 100
     """
     from workbench import __version__ as version
     from workbench.cli import render
