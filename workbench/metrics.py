@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["settling_time", "overshoot", "tracking_figures"]
+__all__ = ["settling_time", "overshoot", "tracking_figures", "baseline_comparison"]
 
 
 def settling_time(t: np.ndarray, y: np.ndarray, target, y0=0.0, band: float = 0.01) -> np.ndarray:
@@ -75,3 +75,13 @@ def tracking_figures(t: np.ndarray, deviation: np.ndarray, torque: np.ndarray, b
         "peak_torque": peak,
         "blowup_time": np.asarray(blowup_time, dtype=float),
     }
+
+
+def baseline_comparison(max_error_mm, base_max_error_mm) -> dict:
+    """``max_error_change_mm`` (difference) and ``max_error_ratio`` (NaN for a zero
+    baseline) of a scenario's maximum deviation against its baseline scenario's."""
+    mx = np.asarray(max_error_mm, dtype=float)
+    base = np.asarray(base_max_error_mm, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(base != 0, mx / np.where(base != 0, base, 1.0), np.nan)
+    return {"max_error_change_mm": mx - base, "max_error_ratio": ratio}

@@ -166,15 +166,14 @@ def _manipulator_members(sc, n: int, kw: dict) -> dict:
 
 def _run_manipulator_chunk(res, sc, varies, part: np.ndarray, start: int, base_max: float | None = None) -> dict:
     """One batch of manipulator samples (also what a Dask worker runs)."""
-    from workbench.metrics import tracking_figures
+    from workbench.metrics import baseline_comparison, tracking_figures
     from workbench.sim.manipulator import simulate_manipulator
 
     kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
     b = simulate_manipulator(res, trace=False, **_manipulator_members(sc, len(part), kw))
     f = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
     if base_max is not None:
-        f["max_error_change_mm"] = f["max_error_mm"] - base_max
-        f["max_error_ratio"] = f["max_error_mm"] / base_max
+        f.update(baseline_comparison(f["max_error_mm"], base_max))
     return f
 
 

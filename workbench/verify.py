@@ -111,7 +111,7 @@ class ManipulatorRun:
 
 def _verify_manipulator(spec, progress=None) -> VerifyResult:
     """Hwang 1985: every scenario in one batch along C, then the study, then the checks."""
-    from workbench.metrics import tracking_figures
+    from workbench.metrics import baseline_comparison, tracking_figures
     from workbench.sim.manipulator import simulate_manipulator
 
     res = design(spec, progress=progress)
@@ -164,8 +164,7 @@ def _verify_manipulator(spec, progress=None) -> VerifyResult:
         for x in scen:
             base = by_name.get(x["baseline"]) if x["baseline"] else None
             if base is not None:
-                x["max_error_change_mm"] = x["max_error_mm"] - base["max_error_mm"]
-                x["max_error_ratio"] = x["max_error_mm"] / base["max_error_mm"] if base["max_error_mm"] else np.nan
+                x.update(baseline_comparison(x["max_error_mm"], base["max_error_mm"]))
             else:
                 x["max_error_change_mm"] = None
                 x["max_error_ratio"] = None

@@ -11,9 +11,10 @@ and is advanced by the matrix exponential of the augmented matrix (exact). Mode
 changes are events located inside the step: a moving motor whose ω changes sign
 (then it sticks if |K·i − C_t| ≤ CF, else reverses), a stuck motor whose
 |K·i − C_t| rises past CF (breakaway). The event time comes from a cubic Hermite
-fit of the switching function on the step, refined by Newton steps on the exact
-flow (|error| < 1e-12 s in the tests); the rest of the step runs in the new
-mode. A second event inside the same step is taken at the next step's start.
+fit of the switching function on the step, refined by bisection and Newton steps
+on the exact flow's Taylor expansion there; the rest of the step runs in the new
+mode. Up to MAX_EVENTS events are handled inside one step, one after the other;
+a further one is taken at the next step's start.
 """
 
 from __future__ import annotations

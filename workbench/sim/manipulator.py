@@ -306,10 +306,10 @@ def simulate_manipulator(
     q0 = np.tile(path.q[0], (nm, 1))
     moved = np.flatnonzero(np.any(offs != 0, axis=1))
     if moved.size:
-        from workbench.synthesis.trajectory import _ik
+        from workbench.synthesis.trajectory import inverse_kinematics
 
         targets = ref.r[0] + offs[moved] @ ref.Js[0]
-        q0[moved] = _ik(design.functions, targets, q0[moved])[0]
+        q0[moved] = inverse_kinematics(design.functions, targets, q0[moved])[0]
     x = np.concatenate([q0, np.zeros((nm, 3))], axis=1).T
     a = np.zeros((21, nm))
     z0 = np.asarray(init.map(nm)(x, refs[0])) / u[None, :]

@@ -30,6 +30,7 @@ __all__ = [
     "reference",
     "JointPath",
     "joint_path",
+    "inverse_kinematics",
 ]
 
 
@@ -155,7 +156,7 @@ def _rJ(F, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return r.T, J.reshape(3, m, 3).transpose(1, 0, 2)  # casadi stacks the M Jacobians side by side
 
 
-def _ik(F, targets: np.ndarray, q0: np.ndarray, iters: int = 60) -> tuple[np.ndarray, np.ndarray]:
+def inverse_kinematics(F, targets: np.ndarray, q0: np.ndarray, iters: int = 60) -> tuple[np.ndarray, np.ndarray]:
     """Damped Gauss-Newton for M targets at once: q and the remaining distance |r(q) − target|.
 
     Where a target is out of reach the iteration settles at a nearest reachable point
@@ -183,7 +184,7 @@ def _ik(F, targets: np.ndarray, q0: np.ndarray, iters: int = 60) -> tuple[np.nda
 def _branches(F, r0: np.ndarray):
     """Every distinct inverse-kinematics solution at r0 (from a fixed grid of starts)."""
     starts = np.array(np.meshgrid(*[np.linspace(-np.pi, np.pi, 5, endpoint=False)] * 3)).reshape(3, -1).T + 0.1
-    qs, res = _ik(F, np.broadcast_to(r0, starts.shape).copy(), starts)
+    qs, res = inverse_kinematics(F, np.broadcast_to(r0, starts.shape).copy(), starts)
     sols: list[np.ndarray] = []
     for q in qs[res < 1e-10]:
         q = (q + np.pi) % (2 * np.pi) - np.pi
@@ -224,12 +225,12 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
         qk[i] = q
     qs = np.stack([np.interp(np.arange(n), knots, qk[:, j]) for j in range(3)], axis=1)
     # corrector: Newton on every sample at once
-    qs, res = _ik(F, ref.r, qs, iters=8)
+    qs, res = inverse_kinematics(F, ref.r, qs, iters=8)
     _, J = _rJ(F, qs)
     bad = np.flatnonzero(~(res <= 1e-9))
     if bad.size:
         k = int(bad[0])
-        dist = float(_ik(F, ref.r[k : k + 1], qs[max(k - 1, 0)][None], iters=200)[1][0])
+        dist = float(inverse_kinematics(F, ref.r[k : k + 1], qs[max(k - 1, 0)][None], iters=200)[1][0])
         raise DesignError(
             f"leaves the reachable workspace at φ = {np.degrees(ref.phi[k]) % 360:.1f}° (t = {ref.t[k]:.3f} s): "
             f"r = {_cm(ref.r[k])} cm is {100 * dist:.3g} cm from the nearest point the hand reaches",
