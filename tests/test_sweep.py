@@ -158,3 +158,24 @@ def test_ctrl_c_stops_a_parallel_sweep_and_writes_nothing(tmp_path):
     assert p.returncode == 130, err
     assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("interrupted")
     assert not (tmp_path / "out" / "feliu-two-mass" / "sweep-adaptive-54g.csv").exists()
+
+
+def test_vectorised_checks_agree_with_one_by_one():
+    # A sweep decides each sample's checks on the whole array (checks.passes); it must decide as
+    # checks._evaluate does for one value: NaN (a diverged sample) fails, a bound never holds for a flag.
+    from workbench.checks import _evaluate, passes
+    from workbench.spec.schema import CheckSpec
+    from workbench.sweep import _py
+
+    def spec(**kw):
+        return CheckSpec(name="c", quantity="scenarios.s.x", **kw)
+
+    rng = np.random.default_rng(3)
+    floats = np.where(rng.random(200) < 0.2, np.nan, rng.normal(size=200))
+    flags = rng.random(200) < 0.5
+    cases = [(spec(max=0.3), floats), (spec(min=-0.5), floats), (spec(min=-0.5, max=0.5), floats),
+             (spec(expect=True), flags), (spec(expect=False), flags), (spec(max=0.5), flags), (spec(expect=1.0), np.r_[floats, 1.0])]  # fmt: skip
+    for ck, vals in cases:
+        want = np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
+        np.testing.assert_array_equal(passes(ck, vals), want)
+        assert 0 < want.sum() < want.size or ck.max == 0.5  # both outcomes occur (the flag bound never holds)

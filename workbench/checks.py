@@ -18,7 +18,7 @@ from workbench.errors import DesignFileError
 from workbench.report.jsonout import lookup as _lookup
 from workbench.spec.schema import CheckSpec
 
-__all__ = ["CheckResult", "evaluate_checks", "DISCRETE_POLES"]
+__all__ = ["CheckResult", "evaluate_checks", "passes", "DISCRETE_POLES"]
 
 #: Pole lists that are z-domain, with the key of their sampling period in the result.
 DISCRETE_POLES = {
@@ -149,3 +149,25 @@ def _evaluate(ck: CheckSpec, value, d: dict) -> CheckResult:
         ok = ok and value >= ck.min
         limits.append(f"≥ {ck.min:g}")
     return CheckResult(ck.name, ck.quantity, bool(ok), value, " and ".join(limits), ck.where)
+
+
+def passes(ck: CheckSpec, values: np.ndarray) -> np.ndarray | None:
+    """Whether each of many scalar figures (a sweep's samples) passes ``ck``, as :func:`_evaluate`
+    decides one: NaN fails, a bound never holds for a flag, an expected value must be equal.
+    None when the check is not on a scalar (pole lists, regions): evaluate those one by one."""
+    region = [k for k in ("min_decay", "min_damping", "max_frequency") if getattr(ck, k) is not None]
+    if region or ck.values is not None:
+        return None
+    v = np.asarray(values)
+    if ck.expect is not None:
+        ok = np.asarray(v == ck.expect, dtype=bool)
+        return ok & np.isfinite(v) if v.dtype.kind == "f" else ok
+    if v.dtype == bool or not np.issubdtype(v.dtype, np.number):
+        return np.zeros(v.shape, dtype=bool)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(v)
+        if ck.max is not None:
+            ok &= v <= ck.max
+        if ck.min is not None:
+            ok &= v >= ck.min
+    return ok

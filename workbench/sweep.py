@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.checks import _evaluate
+from workbench.checks import _evaluate, passes
 from workbench.errors import OptionError
 from workbench.sim.scenario import run_scenario
 from workbench.spec.schema import DesignSpec
@@ -237,39 +237,47 @@ def sweep(
             expected="a local sweep (no --scheduler) for a manipulator design",
         )
     t0 = time.perf_counter()
-    if manip:
-        res = design(spec)
-    else:  # the design-time QP comparison is not needed unless the scenario runs the QP
-        from dataclasses import replace
-
-        if sc.feedforward != "qp" and spec.feedforward.method != "analytic":
-            spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
-        res = design(spec, optimise=False)
     P = samples(varies, n, grid, seed)
     N = len(P)
     chunk = MANIPULATOR_CHUNK if manip else CHUNK
-    runner = _run_chunk
-    extra: tuple = ()
-    if manip:
-        runner = _run_manipulator_chunk
-        base = None
-        if sc.baseline is not None:
-            bsc = spec.scenarios[names.index(sc.baseline)]
-            base = float(_run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
-        extra = (base,)
     starts = list(range(0, N, chunk))
-    parts: list[dict] = []
-    if scheduler is None:
-        parts = _run_local(runner, (res, sc, varies, P, starts, chunk, extra), jobs, progress)
-    else:
-        parts = _run_distributed(scheduler, runner, res, sc, varies, P, starts, chunk, extra, progress)
+    workers = None
+    if scheduler is None and not manip:  # start the workers now: they load the compiled engine while this process designs
+        workers = _start_workers(jobs, len(starts))
+    try:
+        if manip:
+            res = design(spec)
+        else:  # the design-time QP comparison is not needed unless the scenario runs the QP
+            from dataclasses import replace
+
+            if sc.feedforward != "qp" and spec.feedforward.method != "analytic":
+                spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
+            res = design(spec, optimise=False)
+        runner = _run_chunk
+        extra: tuple = ()
+        if manip:
+            runner = _run_manipulator_chunk
+            base = None
+            if sc.baseline is not None:
+                bsc = spec.scenarios[names.index(sc.baseline)]
+                base = float(_run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
+            extra = (base,)
+        parts: list[dict] = []
+        if scheduler is None:
+            parts = _run_local(runner, (res, sc, varies, P, starts, chunk, extra), jobs, progress, workers)
+        else:
+            parts = _run_distributed(scheduler, runner, res, sc, varies, P, starts, chunk, extra, progress)
+    finally:
+        if workers is not None:
+            workers.terminate()
     figures = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     checks = {}
     for ck in spec.checks:
         parts = ck.quantity.split(".")
         if parts[0] == "scenarios" and parts[1] == scenario:
             vals = figures[parts[2]]
-            checks[ck.name] = np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
+            ok = passes(ck, vals)
+            checks[ck.name] = ok if ok is not None else np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
     passed = np.all(np.stack(list(checks.values())), axis=0) if checks else figures["stable"].astype(bool)
     return SweepResult(
         design=spec.meta.name,
@@ -284,7 +292,7 @@ def sweep(
     )
 
 
-_WORK: tuple | None = None  # what forked workers run (inherited, not pickled)
+_WORK: tuple | None = None  # what workers forked after the design run (inherited, not pickled)
 
 
 def _ignore_sigint() -> None:
@@ -293,28 +301,68 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
 
 
+def _warm_worker() -> None:
+    """A worker started before the design: ignore Ctrl-C, and load the compiled engine (numba's
+    first call in a process, ~0.5 s) while the parent designs, at a lower priority than it."""
+    import os
+
+    _ignore_sigint()
+    os.nice(5)  # the parent's design goes first; the workers run alone afterwards
+    from workbench.sim.closed_loop import warm
+
+    warm()
+
+
 def _work_chunk(j: int):
     runner, (res, sc, varies, P, starts, chunk, extra) = _WORK
     s = starts[j]
     return j, runner(res, sc, varies, P[s : s + chunk], s, *extra)
 
 
-def _run_local(runner, work: tuple, jobs: int | None, progress) -> list[dict]:
-    """The chunks in this process, or in forked worker processes (one per core by default).
+def _work_sent(task: tuple):
+    j, runner, args = task
+    return j, runner(*args)
 
-    Workers are forked after the design is built, so they inherit it (and the
-    compiled kernels) instead of receiving it pickled; they ignore SIGINT, and on
+
+def _jobs(jobs: int | None, chunks: int) -> int:
+    import multiprocessing
+    import os
+
+    jobs = os.cpu_count() or 1 if jobs is None else jobs
+    return min(jobs, chunks) if "fork" in multiprocessing.get_all_start_methods() else 1
+
+
+def _start_workers(jobs: int | None, chunks: int):
+    """A pool of forked workers that load the compiled engine at once, or None for one process."""
+    import multiprocessing
+
+    jobs = _jobs(jobs, chunks)
+    return multiprocessing.get_context("fork").Pool(jobs, initializer=_warm_worker) if jobs > 1 else None
+
+
+def _run_local(runner, work: tuple, jobs: int | None, progress, workers=None) -> list[dict]:
+    """The chunks in this process, or in worker processes (one per core by default).
+
+    ``workers``: a pool started before the design (flexible arms: each chunk is sent to it,
+    a few kB pickled). Otherwise workers are forked now, after the design, and inherit it
+    (a manipulator's compiled casadi step cannot be pickled). Workers ignore SIGINT; on
     Ctrl-C the parent terminates them and nothing is written.
     """
     import multiprocessing
-    import os
 
     global _WORK
     res, sc, varies, P, starts, chunk, extra = work
     N = len(P)
-    jobs = os.cpu_count() or 1 if jobs is None else jobs
-    jobs = min(jobs, len(starts))
-    if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+    out: list = [None] * len(starts)
+    if workers is not None:
+        tasks = [(j, runner, (res, sc, varies, P[s : s + chunk], s, *extra)) for j, s in enumerate(starts)]
+        for done, (j, part) in enumerate(workers.imap_unordered(_work_sent, tasks), 1):
+            out[j] = part
+            if progress:
+                progress(done / len(starts))
+        return out
+    jobs = _jobs(jobs, len(starts))
+    if jobs <= 1:
         parts = []
         for start in starts:
             parts.append(runner(res, sc, varies, P[start : start + chunk], start, *extra))
@@ -322,13 +370,10 @@ def _run_local(runner, work: tuple, jobs: int | None, progress) -> list[dict]:
                 progress(min(1.0, (start + chunk) / N))
         return parts
     _WORK = (runner, work)
-    out: list = [None] * len(starts)
     try:
         with multiprocessing.get_context("fork").Pool(jobs, initializer=_ignore_sigint) as pool:
-            done = 0
-            for j, part in pool.imap_unordered(_work_chunk, range(len(starts))):
+            for done, (j, part) in enumerate(pool.imap_unordered(_work_chunk, range(len(starts))), 1):
                 out[j] = part
-                done += 1
                 if progress:
                     progress(done / len(starts))
     finally:

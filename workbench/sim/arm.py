@@ -21,8 +21,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from workbench.sim.kernels import step_kernel
 
 __all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS"]
 
@@ -83,7 +84,7 @@ class ArmBatch:
         located inside the step, and the chattering guard.
         """
         i = np.ascontiguousarray(np.broadcast_to(np.asarray(current, dtype=float), self.coulomb.shape))
-        z, mode, size = _step_kernel(
+        z, mode, size = step_kernel(
             np.ascontiguousarray(st.z),
             np.ascontiguousarray(st.mode, dtype=float),
             i,
@@ -100,213 +101,6 @@ class ArmBatch:
             MAX_EVENTS,
         )
         return ArmState(z=z, mode=mode, size=size)
-
-
-@numba.njit(cache=True)
-def _mv(A, v, out, rows):
-    """out[:rows] = A[:rows, :]·v."""
-    for r in range(rows):
-        acc = 0.0
-        for c in range(v.shape[0]):
-            acc += A[r, c] * v[c]
-        out[r] = acc
-
-
-@numba.njit(cache=True)
-def _sgn(x):
-    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
-
-
-@numba.njit(cache=True)
-def _step_kernel(z, mode, cur, CF, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events):
-    """One held-current step of every member (compiled by numba; see :class:`ArmBatch`).
-
-    Per member: the mode at the start (a stuck motor breaks away when |K·i − C_t| > CF;
-    without friction it always moves), the flow over h, then events one after the other
-    on the remaining time — a moving motor whose ω changes sign (it sticks if
-    |K·i − C_t| ≤ CF, else reverses), a stuck one whose |K·i − C_t| passes CF — each
-    located by bisection on the cubic Hermite fit of the switching function and two
-    Newton steps on the exact flow, and finally Coulomb friction never reverses a
-    motion (a velocity left against its mode is a stop).
-    """
-    B, d = z.shape
-    D = d + 2
-    levels = Pm.shape[1] - 1
-    zo = np.empty((B, d))
-    mo = np.empty(B)
-    size = np.empty(B)
-    zu = np.empty(D)
-    z0 = np.empty(d)
-    z1 = np.empty(d)
-    for b in range(B):
-        i = cur[b]
-        cf = CF[b]
-        md = mode[b]
-        net = K * i
-        for j in range(d):
-            net -= row[b, j] * z[b, j]
-        if md == 0.0 and abs(net) > cf:
-            md = _sgn(net)
-        if not cf > 0.0:
-            md = 1.0
-        E = Es[b] if md == 0.0 else Em[b]
-        for j in range(d):
-            zu[j] = z[b, j]
-        zu[d] = i
-        zu[d + 1] = md * cf
-        _mv(E, zu, z1, d)
-        if cf > 0.0:
-            for j in range(d):
-                z0[j] = z[b, j]
-            rem = h
-            for _ in range(max_events):
-                net1 = K * i
-                for j in range(d):
-                    net1 -= row[b, j] * z1[j]
-                crossed = md != 0.0 and md * z1[1] < 0.0
-                breakaway = md == 0.0 and abs(net1) > cf
-                if not (crossed or breakaway):
-                    break
-                tau, ze = _event_time(z0, z1, md, i, cf, K, row[b], Mm[b], Ms[b], Pm, Ps, b, rem, h, levels)
-                if md != 0.0:
-                    ze[1] = 0.0
-                net_e = K * i
-                for j in range(d):
-                    net_e -= row[b, j] * ze[j]
-                if md != 0.0:
-                    new = _sgn(net_e) if abs(net_e) > cf else 0.0
-                else:  # breakaway: move in the direction of the net torque
-                    new = _sgn(net_e)
-                rem = rem - tau
-                for j in range(d):
-                    z0[j] = ze[j]
-                z1n = _flow_t(ze, new, i, cf, rem, Mm[b], Ms[b], Pm, Ps, b, h, levels)
-                for j in range(d):
-                    z1[j] = z1n[j]
-                md = new
-            if md != 0.0 and md * z1[1] < 0.0:  # a chattering point, |net| ≈ CF: a stop
-                z1[1] = 0.0
-                md = 0.0
-        big = 0.0
-        nan = False
-        for j in range(d):
-            zo[b, j] = z1[j]
-            a = abs(z1[j])
-            if a != a:
-                nan = True
-            elif a > big:
-                big = a
-        size[b] = np.nan if nan else big
-        mo[b] = md
-    return zo, mo, size
-
-
-@numba.njit(cache=True)
-def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels):
-    """Flow over τ ∈ [0, h] from the binary powers expm(M·h/2^k).
-
-    τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
-    b_k = 1, times I + Mδ + (Mδ)²/2 (error ~(‖M‖δ)³/6, below 1e-9 here).
-    """
-    d = z.shape[0]
-    D = d + 2
-    v = np.empty(D)
-    w = np.empty(D)
-    for j in range(d):
-        v[j] = z[j]
-    v[d] = i
-    v[d + 1] = md * cf
-    rest = min(max(tau / h, 0.0), 1.0)
-    P = Ps if md == 0.0 else Pm
-    M = Ms if md == 0.0 else Mm
-    wk = 1.0
-    for k in range(levels + 1):
-        if rest >= wk:
-            _mv(P[b, k], v, w, D)
-            for r in range(D):
-                v[r] = w[r]
-            rest -= wk
-        wk *= 0.5
-    dl = rest * h
-    Mv = np.empty(D)
-    _mv(M, v, Mv, D)
-    _mv(M, Mv, w, d)
-    out = np.empty(d)
-    for r in range(d):
-        out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * w[r]
-    return out
-
-
-@numba.njit(cache=True)
-def _switch(z, md, i, cf, K, row, Mm, Ms):
-    """Switching function and its time derivative: ω (moving) or |net| − CF (stuck)."""
-    d = z.shape[0]
-    M = Ms if md == 0.0 else Mm
-    net = K * i
-    dnet = 0.0
-    w1 = 0.0
-    for r in range(d):
-        acc = M[r, d] * i + M[r, d + 1] * md * cf
-        for c in range(d):
-            acc += M[r, c] * z[c]
-        net -= row[r] * z[r]
-        dnet -= row[r] * acc
-        if r == 1:
-            w1 = acc
-    if md != 0.0:
-        return z[1], w1
-    return abs(net) - cf, _sgn(net) * dnet
-
-
-@numba.njit(cache=True)
-def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels):
-    """Root τ of the switching function inside (0, hh) and the state there: a cubic Hermite
-    guess refined by bisection, then Newton on the flow."""
-    g0, d0 = _switch(z0, md, i, cf, K, row, Mm, Ms)
-    g1, d1 = _switch(z1, md, i, cf, K, row, Mm, Ms)
-    lo = 0.0
-    hi = 1.0
-    s0 = _sgn(g0)
-    for _ in range(16):  # to hh/65536 (46 ns at 3 ms); Newton then converges quadratically
-        u = 0.5 * (lo + hi)
-        u2 = u * u
-        u3 = u2 * u
-        hv = (2 * u3 - 3 * u2 + 1) * g0 + (u3 - 2 * u2 + u) * hh * d0 + (-2 * u3 + 3 * u2) * g1 + (u3 - u2) * hh * d1
-        if _sgn(hv) == s0:
-            lo = u
-        else:
-            hi = u
-    tau0 = 0.5 * (lo + hi) * hh
-    # Newton about the Hermite guess on the exact flow's second-order Taylor expansion there:
-    # z(τ0 + δ) = v + δ·Mv + δ²/2·M²v with v = z(τ0) exact; |δ| ≲ hh/65536 leaves an error
-    # ~(‖M‖δ)³/6 far below rounding. Should Newton move farther, the exact flow is taken.
-    d = z0.shape[0]
-    D = d + 2
-    M = Ms if md == 0.0 else Mm
-    zt = _flow_t(z0, md, i, cf, tau0, Mm, Ms, Pm, Ps, b, h, levels)
-    v = np.empty(D)
-    for j in range(d):
-        v[j] = zt[j]
-    v[d] = i
-    v[d + 1] = md * cf
-    Mv = np.zeros(D)  # the input rows of the augmented generator are zero
-    MMv = np.zeros(D)
-    _mv(M, v, Mv, d)
-    _mv(M, Mv, MMv, d)
-    ze = np.empty(d)
-    dl = 0.0
-    for _ in range(2):
-        for j in range(d):
-            ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
-        g, dg = _switch(ze, md, i, cf, K, row, Mm, Ms)
-        step = g / dg if abs(dg) > 0 else 0.0
-        dl = min(max(tau0 + dl - step, 0.0), hh) - tau0
-    tau = tau0 + dl
-    if abs(dl) > hh * 2.0**-10:
-        return tau, _flow_t(z0, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels)
-    for j in range(d):
-        ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
-    return tau, ze
 
 
 def _expm_batch(X: np.ndarray) -> np.ndarray:

@@ -22,7 +22,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ESTIMATORS", "EstimatorState", "estimator_init", "estimator_update", "parabola_weights"]
+from workbench.sim.kernels import DEN, NUM, update_batch
+
+__all__ = [
+    "ESTIMATORS",
+    "EstimatorState",
+    "estimator_init",
+    "estimator_update",
+    "estimate",
+    "parabola_weights",
+]
 
 ESTIMATORS = ("acceleration", "velocity", "double-integral")
 
@@ -35,18 +44,19 @@ def parabola_weights(n: int, T: float) -> tuple[np.ndarray, np.ndarray]:
     return 2 * P[2], P[1]
 
 
+#: Estimator kinds by their index in the compiled code.
+KIND = {k: j for j, k in enumerate(ESTIMATORS)}
+
+
 @dataclass(frozen=True, eq=False)
 class EstimatorState:
+    """Per member: the last ``fit`` samples of θ_n and f (a ring, sample k at column k % fit)
+    and the running sums; ``count`` samples seen so far (the same for every member)."""
+
     kind: str
-    tip_hist: np.ndarray  # (B, fit), a ring: sample k at column k % fit
-    force_hist: np.ndarray  # (B, fit), the same ring
-    F1: np.ndarray  # ∫ f
-    F2: np.ndarray  # ∫∫ f
-    f_prev: np.ndarray
-    F1_prev: np.ndarray
-    tip_prev: np.ndarray
-    num: np.ndarray
-    den: np.ndarray
+    tip_hist: np.ndarray  # (B, fit)
+    force_hist: np.ndarray  # (B, fit)
+    sums: np.ndarray  # (B, 5): F1, F2, F_PREV, NUM, DEN
     count: int
     w2: np.ndarray
     w1: np.ndarray
@@ -57,52 +67,36 @@ def estimator_init(kind: str, batch: int, T: float, fit: int = 9) -> EstimatorSt
     if fit < 3 or fit % 2 == 0:
         raise ValueError("the parabola window must be odd (its centre is a sample) and ≥ 3")
     w2, w1 = parabola_weights(fit, T)
-    z = np.zeros(batch)
-    return EstimatorState(kind, np.zeros((batch, fit)), np.zeros((batch, fit)), z, z, z, z, z, z, z, 0, w2, w1, T)
+    return EstimatorState(kind, np.zeros((batch, fit)), np.zeros((batch, fit)), np.zeros((batch, 5)), 0, w2, w1, T)
 
 
 def estimator_update(st: EstimatorState, tip: np.ndarray, force: np.ndarray) -> EstimatorState:
     """Feed one sample (tip angle θ_n, force f) of every member; returns the new state.
 
-    The last ``fit`` samples live in ring buffers written in place (the state is
-    consumed: the caller keeps only the returned one), so a step copies no window.
+    The state is consumed (its buffers are updated in place: the caller keeps only the
+    returned one). Each member runs :func:`estimator_member_update`, the code the
+    closed-loop engine runs.
     """
-    T = st.T
-    fit = st.tip_hist.shape[1]
-    pos = st.count % fit
-    th, fh = st.tip_hist, st.force_hist
-    th[:, pos] = tip
-    fh[:, pos] = force
-    count = st.count + 1
-    F1 = st.F1 + 0.5 * T * (st.f_prev + force) if st.count else st.F1
-    F2 = st.F2 + 0.5 * T * (st.F1_prev + F1) if st.count else st.F2
-    num, den = st.num, st.den
-    if count >= fit:
-        order = (np.arange(fit) + pos + 1) % fit  # ring columns, oldest first
-        if st.kind == "acceleration":
-            w = np.empty(fit)
-            w[order] = st.w2
-            acc = th @ w
-            fc = fh[:, order[fit // 2]]
-            num, den = num + fc * acc, den + acc * acc
-        elif st.kind == "velocity":
-            w = np.empty(fit)
-            w[order] = st.w1
-            vel = th @ w
-            F1c = F1 - _tail_integral(fh[:, order[fit // 2 :]], T)
-            num, den = num + F1c * vel, den + vel * vel
-    if st.kind == "double-integral":
-        num, den = num + F2 * tip, den + tip * tip
-    return EstimatorState(st.kind, th, fh, F1, F2, force, F1, tip, num, den, count, st.w2, st.w1, T)
-
-
-def _tail_integral(seg: np.ndarray, T: float) -> np.ndarray:
-    """∫ f from the window's centre to its end (trapezoid) over ``seg`` = f from the centre on,
-    to align ∫f with the centre."""
-    return T * (seg.sum(axis=1) - 0.5 * (seg[:, 0] + seg[:, -1]))
+    tip = np.ascontiguousarray(np.broadcast_to(np.asarray(tip, dtype=float), st.sums.shape[:1]))
+    force = np.ascontiguousarray(np.broadcast_to(np.asarray(force, dtype=float), st.sums.shape[:1]))
+    update_batch(
+        KIND[st.kind],
+        st.count,
+        st.count % st.tip_hist.shape[1],
+        tip,
+        force,
+        st.T,
+        st.w2,
+        st.w1,
+        st.tip_hist,
+        st.force_hist,
+        st.sums,
+    )
+    return EstimatorState(st.kind, st.tip_hist, st.force_hist, st.sums, st.count + 1, st.w2, st.w1, st.T)
 
 
 def estimate(st: EstimatorState) -> np.ndarray:
     """m̂ so far (NaN while there is no motion to divide by)."""
+    num, den = st.sums[:, NUM], st.sums[:, DEN]
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(st.den > 0, st.num / np.where(st.den > 0, st.den, 1.0), np.nan)
+        return np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)

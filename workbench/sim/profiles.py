@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import factorial
 
+import numba
 import numpy as np
 from scipy import signal
 
@@ -117,10 +118,26 @@ def filter_profile(num: np.ndarray, den: np.ndarray, profile: Profile, t: np.nda
     A, B, C, D = signal.tf2ss(num, den_r)
     dt = float(t[1] - t[0])
     Phi, Gam = zoh(A, B, dt)
-    u = profile.top_at(t)
-    x = np.zeros(A.shape[0])
-    y = np.empty(t.size)
-    for k in range(t.size):
-        y[k] = C[0] @ x + D[0, 0] * u[k]
-        x = Phi @ x + Gam[:, 0] * u[k]
+    return _ss_response(Phi, np.ascontiguousarray(Gam[:, 0]), np.ascontiguousarray(C[0]), float(D[0, 0]), profile.top_at(t))
+
+
+@numba.njit(cache=True)
+def _ss_response(Phi, gam, c, d, u):
+    """y(k) = c·x(k) + d·u(k), x(k+1) = Φ·x(k) + γ·u(k) from x(0) = 0."""
+    m = gam.shape[0]
+    x = np.zeros(m)
+    xn = np.empty(m)
+    y = np.empty(u.shape[0])
+    for k in range(u.shape[0]):
+        acc = d * u[k]
+        for i in range(m):
+            acc += c[i] * x[i]
+        y[k] = acc
+        for i in range(m):
+            a = gam[i] * u[k]
+            for j in range(m):
+                a += Phi[i, j] * x[j]
+            xn[i] = a
+        for i in range(m):
+            x[i] = xn[i]
     return y

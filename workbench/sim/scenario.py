@@ -32,15 +32,27 @@ import numpy as np
 
 from workbench.errors import DesignError
 from workbench.metrics import overshoot, settling_time
-from workbench.sim.arm import arm_batch
-from workbench.sim.estimators import estimate, estimator_init, estimator_update
-from workbench.sim.motor_loop import inner_controller_init, inner_controller_step
+from workbench.sim.arm import MAX_EVENTS, arm_batch
+from workbench.sim.closed_loop import (
+    FOUR_PHASE,
+    MOVE,
+    LoopConfig,
+    LoopMembers,
+    LoopOut,
+    LoopRefs,
+    LoopState,
+    run_members,
+    work_array,
+)
+from workbench.sim.estimators import KIND, parabola_weights
 from workbench.sim.profiles import filter_profile, make_profile
 from workbench.synthesis.adaptation import retune_gain
 
 __all__ = ["ScenarioRun", "run_scenario", "BLOWUP"]
 
 BLOWUP = 1e3  # rad: a state beyond this has diverged
+#: Members per call of the compiled loop (a progress report after each).
+BLOCK = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,6 +68,13 @@ class ScenarioRun:
 
 def _members(x, B):
     return np.broadcast_to(np.asarray(x, dtype=float), (B,)).copy()
+
+
+def _per_outer_step(u: np.ndarray, L: int, ko: int, D: float) -> np.ndarray:
+    """Commands u (B, M) held per outer step on an inner grid of L steps; D after the last."""
+    i = np.arange(L) // ko
+    M = u.shape[1]
+    return np.where(i[None, :] < M, u[:, np.minimum(i, M - 1)], D)
 
 
 def run_scenario(
@@ -95,10 +114,6 @@ def run_scenario(
     plant = arm_batch(
         masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant, coulomb, sscale, Ti
     )
-    st = plant.initial()
-    ctl = inner_controller_init(B, inner.delay)
-    A_in = np.array(inner.A)
-    B_in = np.array(inner.B)
     m_nom = float(arm.masses[-1])
     minphase = result.pd is not None
     D = sc.distance
@@ -168,174 +183,159 @@ def run_scenario(
         qp_nom = qp_feedforward(
             result, prof, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight, file=spec.path
         )
-        qp_tuned = None
-
-    def qp_cmd(q, j):
-        i = j // ko
-        return q.u[i] if i < len(q.u) else D
 
     adaptive = sc.controller == "adaptive"
-    gain = np.asarray(result.outer.gain)
-    est = estimator_init(sc.estimator, B, Ti, sc.fit)
-    f_row_A = np.asarray(arm.stiffness[-1])
-    f_row_B = float(arm.input[-1])
+    gain = np.asarray(result.outer.gain, dtype=float)
+    L = len(tg)
+    zeros_L = np.zeros(L)
+    if minphase:
+        pd = result.pd
+        refs = LoopRefs(zeros_L, zeros_L, np.zeros((L, n)), np.zeros((L, n)), zeros_L, pdr[0], pdr[2])
+    else:
+        if qp_nom is not None:  # the QP's commands per outer step, held at the goal after its horizon
+            cmd1 = _per_outer_step(qp_nom.u[None, :], L, ko, D)[0]
+        else:
+            cmd1 = ref_p + m_nom * ref_s
+        refs = LoopRefs(ref_p, ref_s, ref_Th_p, ref_Th_s, cmd1, zeros_L, zeros_L)
+    # the tip's reference for the error figures
+    ks = np.arange(N)
+    tip_ref = ref_tip[:N]
+    if sc.experiment == "four-phase":
+        tip_ref = np.where(ks < k_est, ref_tip[:N], 0.0)
+        tip_ref = np.where((ks >= k2) & (ks < k3), ref_tip[np.clip(ks - k2, 0, None)], tip_ref)
+        tip_ref = np.where(ks >= k3, D, tip_ref)
     H_nom = np.asarray(arm.coupling[:n]) if arm.coupling is not None else np.zeros(n)
     h_nom = float(arm.coupling[n]) if arm.coupling is not None else 0.0
-    a_lp = np.exp(-sc.lowpass * Ti) if sc.lowpass > 0 else 0.0
+    w2, w1 = parabola_weights(sc.fit, Ti)
+    cfg = LoopConfig(
+        n=n,
+        ko=ko,
+        lead=int(round(lead / Ti)),
+        k_est=k_est,
+        k2=-1 if k2 is None else k2,
+        k3=-1 if k3 is None else k3,
+        experiment=FOUR_PHASE if sc.experiment == "four-phase" else MOVE,
+        minphase=minphase,
+        D=float(D),
+        Ti=Ti,
+        To=To,
+        pd=np.array([pd.K, pd.z0, pd.zp, pd.eta_gain], dtype=float) if minphase else np.zeros(4),
+        theta_gains=np.asarray(pd.theta_gains, dtype=float) if minphase else np.zeros(n),
+        est_kind=KIND[sc.estimator],
+        w2=w2,
+        w1=w1,
+        a_lp=float(np.exp(-sc.lowpass * Ti)) if sc.lowpass > 0 else 0.0,
+        f_row=np.append(np.asarray(arm.stiffness[-1], dtype=float), float(arm.input[-1])),
+        A_in=np.asarray(inner.A, dtype=float),
+        B_in=np.asarray(inner.B, dtype=float),
+        compensation=np.concatenate([H_nom, [h_nom, motor.coulomb, motor.torque_constant]]).astype(float),
+        current_limit=float(motor.current_limit),
+        K=float(plant.K),
+        h=Ti,
+        max_events=MAX_EVENTS,
+        blowup=BLOWUP,
+    )
+    draws = np.zeros((B, 0, n))
+    if np.any(noise > 0):  # member b's stream is (seed, first_member + b), whatever the chunking
+        draws = np.stack([np.random.default_rng([sc.seed, first_member + b]).standard_normal((N, n)) for b in range(B)])
 
-    rng_noise = None
-    if np.any(noise > 0):
-        rngs = [np.random.default_rng([sc.seed, first_member + b]) for b in range(B)]
-        rng_noise = np.stack([g.standard_normal((N, n)) for g in rngs], axis=0)  # (B, N, n) per member
+    def members(use_m, gain_t, qp3):
+        return LoopMembers(
+            use_m, gain_t, qp3, noise, draws, plant.coulomb, plant.coupling_row, plant.E_move, plant.E_stuck,
+            plant.pow_move, plant.pow_stuck, plant.M_move, plant.M_stuck,
+        )  # fmt: skip
 
-    Th_e = np.zeros((B, n))
-    th_e = np.zeros(B)
-    Th_prev_outer = np.zeros((B, n))
-    th_m_prev = np.zeros(B)
-    delay_line = [np.zeros(B) for _ in range(spec.outer.delay)]
-    theta_mr = np.zeros(B)
-    m_hat = np.full(B, m_nom)
-    gain_t = np.tile(gain, (B, 1))
-    pd_y = np.zeros(B)
-    pd_e = np.zeros(B)
-    blown = np.zeros(B, dtype=bool)
-    blow_t = np.full(B, np.nan)
-    est_at = np.full(B, np.nan)
-    tip = np.empty((B, N))
-    refs = np.empty(N)
+    fit = sc.fit
+    state = LoopState(
+        z=np.ascontiguousarray(plant.initial().z),
+        mode=np.zeros(B),
+        Th_e=np.zeros((B, n)),
+        th_e=np.zeros(B),
+        tip_hist=np.zeros((B, fit)),
+        force_hist=np.zeros((B, fit)),
+        sums=np.zeros((B, 5)),
+        Th_prev=np.zeros((B, n)),
+        th_m_prev=np.zeros(B),
+        outer_line=np.zeros((B, spec.outer.delay)),
+        theta_mr=np.zeros(B),
+        ctl=np.zeros((B, 2)),
+        inner_line=np.zeros((B, inner.delay)),
+        pd=np.zeros((B, 2)),
+        blown=np.zeros(B, dtype=bool),
+        blow_t=np.full(B, np.nan),
+        est_at=np.full(B, np.nan),
+        peak_cmd=np.zeros(B),
+    )
+    T = N if trace else 0
+    out = LoopOut(
+        tip=np.full((B, N), np.nan),
+        motor=np.full((B, T), np.nan),
+        motor_ref=np.full((B, T), np.nan),
+        current=np.full((B, T), np.nan),
+        estimate=np.full((B, T), np.nan),
+        masses=np.full((B, T, n), np.nan),
+    )
+    nominal = members(np.full(B, m_nom), np.tile(gain, (B, 1)), np.zeros((B, 0)))
+    # two segments: up to step k_est's estimate, then (after the tuning of Sec. 5.2) the rest
+    segments = [(0, k_est, True, True), (k_est, N, False, False)] if k_est < N else [(0, N, True, False)]
+    done, total = 0, B * N
+    work = work_array(plant.d)
+    for j, (k0, k1, pre_first, pre_end) in enumerate(segments):
+        if j == 1:
+            m_hat = (
+                np.where(np.isfinite(state.est_at) & (state.est_at > 0), state.est_at, m_nom) if adaptive else np.full(B, m_nom)
+            )
+            gain_t = nominal.gain
+            if adaptive and not minphase:
+                gain_t = np.atleast_2d(retune_gain(gain, m_hat / m_nom, sc.retune, arm, result.outer.closed_loop_poles))
+            qp3 = nominal.qp3
+            if qp_nom is not None:  # the QP re-solved for the estimate, warm-started from the nominal one
+                tuned = [
+                    qp_feedforward(
+                        result, prof, tip_mass=float(m), motor_max=f.motor_max, rate_max=f.rate_max,
+                        effort_weight=f.effort_weight, warm=qp_nom.u, file=spec.path,
+                    ).u
+                    if adaptive
+                    else qp_nom.u
+                    for m in m_hat
+                ]  # fmt: skip
+                qp3 = np.ascontiguousarray(np.stack(tuned))
+            seg = members(m_hat, np.ascontiguousarray(gain_t), qp3)
+        else:
+            seg = nominal
+        for b0 in range(0, B, BLOCK):
+            b1 = min(B, b0 + BLOCK)
+            run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, seg, state, out, work)
+            done += (b1 - b0) * (k1 - k0)
+            if progress:
+                progress(done / total)
+    tip = out.tip
+    blown = state.blown
+    blow_t = state.blow_t
+    est_at = state.est_at
+    peak_cmd = state.peak_cmd
     keep = {}
     if trace:
-        keep = {k: np.empty((B, N)) for k in ("motor", "motor_ref", "current", "estimate")}
-        keep["masses"] = np.empty((B, N, n))
-    peak_cmd = np.zeros(B)
-
-    for k in range(N):
-        t = k * Ti
-        z = st.z
-        Th_true = z[:, 2 : 2 + n]
-        Th_f = Th_true + (noise[:, None] * rng_noise[:, k, :] if rng_noise is not None else 0.0)
-        th_m = z[:, 0]
-        # the estimator sees Θ and θ_m through the low-pass of Sec. 6.2.3 (both, so that
-        # m_n·θ̈_n = f holds for the filtered signals too); the control loops see them raw
-        if a_lp:
-            Th_e = a_lp * Th_e + (1 - a_lp) * Th_f if k else Th_f.copy()
-            th_e = a_lp * th_e + (1 - a_lp) * th_m if k else th_m.copy()
-        else:
-            Th_e, th_e = Th_f, th_m
-        force = Th_e @ f_row_A + f_row_B * th_e
-        est = estimator_update(est, Th_e[:, -1], force)
-        if k == k_est:
-            est_at = estimate(est)
-            if adaptive:
-                m_hat = np.where(np.isfinite(est_at) & (est_at > 0), est_at, m_nom)
-                if not minphase:
-                    rho = m_hat / m_nom
-                    gain_t = np.stack([retune_gain(gain, r, sc.retune, arm, result.outer.closed_loop_poles) for r in rho])
-
-        # -- reference of the tip for the error figures
-        if sc.experiment == "four-phase":
-            ref = ref_tip[k] if k < k_est else (0.0 if k < k2 else (ref_tip[k - k2] if k < k3 else D))
-        else:
-            ref = ref_tip[k]
-        refs[k] = ref
-
-        # -- outer loop
-        if k % ko == 0:
-            vel = (Th_f - Th_prev_outer) / To if k else np.zeros((B, n))
-            Th_prev_outer = Th_f.copy()
-            kl = k + int(round(lead / Ti))
-            if minphase:
-                pd = result.pd
-                e = pdr[0][k] - Th_f[:, -1]
-                y = pd.K * e - pd.K * pd.z0 * pd_e + pd.zp * pd_y if k else pd.K * e
-                pd_e, pd_y = e, y
-                m_blk = m_hat if (adaptive and k >= k_est) else np.full(B, m_nom)
-                eta = m_blk * (pdr[2][kl] + y)
-                cmd = pd.eta_gain * eta + Th_f @ pd.theta_gains
-            else:
-                x_hat = np.concatenate([Th_f, vel], axis=1)
-                use_m = m_hat if (adaptive and k >= k_est) else np.full(B, m_nom)
-                if sc.experiment == "four-phase":
-                    if k < k_est:  # phase 1: open loop, nominal feedforward
-                        cmd = np.full(B, qp_cmd(qp_nom, kl) if qp_nom is not None else ref_p[kl] + m_nom * ref_s[kl])
-                    elif k < k2:  # phase 2: (tuned) feedback to the initial state
-                        cmd = -np.einsum("bi,bi->b", gain_t, x_hat)
-                    elif k < k3:  # phase 3: (tuned) feedforward
-                        j = kl - k2
-                        if qp_nom is None:
-                            cmd = ref_p[j] + use_m * ref_s[j]
-                        else:  # the QP re-solved for the estimate, warm-started from the nominal one
-                            if qp_tuned is None:
-                                qp_tuned = [
-                                    qp_feedforward(
-                                        result,
-                                        prof,
-                                        tip_mass=float(m),
-                                        motor_max=f.motor_max,
-                                        rate_max=f.rate_max,
-                                        effort_weight=f.effort_weight,
-                                        warm=qp_nom.u,
-                                        file=spec.path,
-                                    )
-                                    if adaptive
-                                    else qp_nom
-                                    for m in use_m
-                                ]
-                            cmd = np.array([qp_cmd(q, j) for q in qp_tuned])
-                    else:  # phase 4: (tuned) feedback at the goal
-                        xr = np.concatenate([np.full(n, D), np.zeros(n)])
-                        cmd = D + np.einsum("bi,bi->b", gain_t, xr[None, :] - x_hat)
-                else:
-                    Th_r = ref_Th_p[kl][None, :] + use_m[:, None] * ref_Th_s[kl][None, :]
-                    Th_r_prev = ref_Th_p[max(kl - ko, 0)][None, :] + use_m[:, None] * ref_Th_s[max(kl - ko, 0)][None, :]
-                    xr = np.concatenate([Th_r, (Th_r - Th_r_prev) / To], axis=1)
-                    cmd = ref_p[kl] + use_m * ref_s[kl] + np.einsum("bi,bi->b", gain_t, xr - x_hat)
-            if delay_line:
-                delay_line.append(np.asarray(cmd, dtype=float) * np.ones(B))
-                theta_mr = delay_line.pop(0)
-            else:
-                theta_mr = np.asarray(cmd, dtype=float) * np.ones(B)
-
-        # -- inner loop (Fig. 3) with the compensation (4) from the nominal model
-        ctl, v = inner_controller_step(ctl, theta_mr, th_m, A_in, B_in)
-        w_hat = (th_m - th_m_prev) / Ti
-        th_m_prev = th_m.copy()
-        ic = (Th_f @ H_nom + h_nom * th_m + motor.coulomb * np.sign(w_hat)) / motor.torque_constant
-        i_cmd = v + ic
-        peak_cmd = np.maximum(peak_cmd, np.abs(i_cmd))
-        current = np.clip(i_cmd, -motor.current_limit, motor.current_limit)
-
-        tip[:, k] = Th_true[:, -1]
-        if trace:
-            keep["motor"][:, k] = th_m
-            keep["motor_ref"][:, k] = theta_mr
-            keep["current"][:, k] = current
-            keep["estimate"][:, k] = estimate(est)
-            keep["masses"][:, k, :] = Th_true
-        st = plant.step(st, np.where(blown, 0.0, current))
-        bad = ~(st.size <= BLOWUP)  # NaN or beyond BLOWUP (inf included)
-        new = bad & ~blown
-        if np.any(new):
-            blow_t[new] = t + Ti
-            blown |= new
-            zz = st.z.copy()
-            zz[blown] = 0.0
-            st = type(st)(z=zz, mode=np.where(blown, 0.0, st.mode))
-        if progress and k % 50 == 0:
-            progress(k / N)
+        keep = {
+            "motor": out.motor,
+            "motor_ref": out.motor_ref,
+            "current": out.current,
+            "estimate": out.estimate,
+            "masses": out.masses,
+        }
 
     t_axis = np.arange(N) * Ti
     tip[blown] = np.nan
-    err = tip - refs[None, :]
+    err = tip - tip_ref[None, :]
     ev = slice(k_eval, N)
     q = N // 4
     with np.errstate(invalid="ignore"):
-        last = np.nanmax(np.abs(tip[:, N - q :] - refs[None, N - q :]), axis=1)
-        prev = np.nanmax(np.abs(tip[:, N - 2 * q : N - q] - refs[None, N - 2 * q : N - q]), axis=1)
+        last = np.nanmax(np.abs(tip[:, N - q :] - tip_ref[None, N - q :]), axis=1)
+        prev = np.nanmax(np.abs(tip[:, N - 2 * q : N - q] - tip_ref[None, N - 2 * q : N - q]), axis=1)
         growing = (last > 1.05 * prev) & (last > 0.01 * abs(D))
         stable = ~blown & ~growing & (last <= 0.25 * abs(D))
         max_err = np.nanmax(np.abs(err[:, ev]), axis=1)
-        final_err = np.abs(tip[:, -1] - refs[-1])
+        final_err = np.abs(tip[:, -1] - tip_ref[-1])
         t0 = t_axis[k_eval]
         ts = settling_time(t_axis[ev] - t0, tip[:, ev], np.full(B, D), y0=0.0, band=0.01)
         os_ = overshoot(tip[:, ev], np.full(B, D), 0.0)
@@ -353,5 +353,5 @@ def run_scenario(
     }
     tr = None
     if trace:
-        tr = {"t": t_axis, "tip": tip, "tip_ref": refs, **keep}
+        tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
     return ScenarioRun(name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in phases])

@@ -38,25 +38,33 @@ def state_matrices(arm: ArmSpec, tip_mass: float, stiffness_scale: float = 1.0) 
     return A, np.concatenate([np.zeros(n), w])[:, None]
 
 
-def retune_gain(gain: np.ndarray, rho: float, method: str, arm: ArmSpec | None = None, poles=None) -> np.ndarray:
-    """Λ' for ρ = m̂_n/m_n by (35)/(36) (``"rule"``), pole placement (``"poles"``) or none."""
+def retune_gain(gain: np.ndarray, rho, method: str, arm: ArmSpec | None = None, poles=None) -> np.ndarray:
+    """Λ' for ρ = m̂_n/m_n by (35)/(36) (``"rule"``), pole placement (``"poles"``) or none.
+
+    ``rho`` a number (returns Λ', (2n,)) or an array of them (returns one row per ρ).
+    """
     gain = np.asarray(gain, dtype=float)
+    r = np.asarray(rho, dtype=float)
     n = gain.size // 2
     if method == "none":
-        return gain.copy()
+        return np.broadcast_to(gain, r.shape + gain.shape).copy()
     if method == "rule":
-        out = gain.copy()
-        out[:n] = rho * (1 + gain[:n]) - 1  # (35)
-        out[n:] = rho * gain[n:]  # (36)
+        out = np.broadcast_to(gain, r.shape + gain.shape).copy()
+        out[..., :n] = r[..., None] * (1 + gain[:n]) - 1  # (35)
+        out[..., n:] = r[..., None] * gain[n:]  # (36)
         return out
     if method == "poles":
+        if r.ndim:
+            if r.size == 0:
+                return np.empty(r.shape + gain.shape)
+            return np.stack([retune_gain(gain, x, method, arm, poles) for x in r.ravel()]).reshape(r.shape + gain.shape)
         import control as ct
 
-        A, B = state_matrices(arm, rho * arm.masses[-1])
+        A, B = state_matrices(arm, float(r) * arm.masses[-1])
         try:
             return np.asarray(ct.place(A, B, poles), dtype=float).ravel()
         except Exception as exc:  # noqa: BLE001 - python-control raises several types
-            raise DesignError(f"cannot re-place the poles for ρ = {rho:.4g}: {exc}", key="scenario.retune") from None
+            raise DesignError(f"cannot re-place the poles for ρ = {float(r):.4g}: {exc}", key="scenario.retune") from None
     raise ValueError(method)
 
 

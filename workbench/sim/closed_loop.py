@@ -1,0 +1,137 @@
+"""The compiled closed loop of Sec. 6: one inner period after another, member by member.
+
+:func:`run_members` advances members ``b0..b1`` of a batch over inner steps
+``k0..k1`` with numba: each member's whole run stays in the cache (its arm's
+flow tables, its estimator's rings), and no per-step array operation is
+dispatched from Python. Per inner step k, in this order (the order of
+:mod:`workbench.sim.scenario`, which sets everything up):
+
+*pre* — sensors and the payload estimator (Sec. 5.1) on the low-passed signals;
+*post* — every ``ko``-th step the tip controller (general scheme with its phases,
+or the minimum-phase loop), the outer delay, the inner loop of Fig. 3, the
+compensation (4), the amplifier's limit, and the arm (:func:`~workbench.sim.arm.arm_member_step`).
+
+A run stops between *pre* and *post* of step ``k_est`` (``pre_end``) so that the
+tuning of Sec. 5.2 — Python, it may re-place poles or re-solve a QP — acts before
+that step's controller; the next call resumes with ``pre_first=False``.
+
+A member whose state leaves ``blowup`` (or becomes NaN) is frozen at that step:
+its blow-up time is recorded and nothing more is computed for it (its traces stay
+NaN from there).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from workbench.sim.kernels import FOUR_PHASE, MOVE, run_members, warm, work_array
+
+__all__ = [
+    "LoopConfig",
+    "LoopRefs",
+    "LoopMembers",
+    "LoopState",
+    "LoopOut",
+    "run_members",
+    "work_array",
+    "warm",
+    "MOVE",
+    "FOUR_PHASE",
+]
+
+
+class LoopConfig(NamedTuple):
+    """Scalars and nominal-model rows shared by every member."""
+
+    n: int
+    ko: int  # outer period in inner steps
+    lead: int  # the outer computation delay in inner steps (references run ahead by it)
+    k_est: int
+    k2: int  # phase boundaries of the four-phase experiment (inner steps)
+    k3: int
+    experiment: int  # MOVE or FOUR_PHASE
+    minphase: bool
+    D: float  # the move's distance
+    Ti: float
+    To: float
+    pd: np.ndarray  # minimum phase: K, z0, zp, eta_gain of G_c(z) (27) and the gain block
+    theta_gains: np.ndarray  # (n,) of the linearising loop (7)
+    est_kind: int
+    w2: np.ndarray  # parabola weights (18)
+    w1: np.ndarray
+    a_lp: float  # the estimator's low-pass pole (0: none)
+    f_row: np.ndarray  # (n+1,): f = f_row[:n]·Θ + f_row[n]·θ_m, the tip row of (1)
+    A_in: np.ndarray  # A(z), B(z) of Fig. 3
+    B_in: np.ndarray
+    compensation: np.ndarray  # (n+3,): H (n), h, CF, K of the nominal model for (4)
+    current_limit: float
+    K: float  # torque constant of the arm's motor
+    h: float
+    max_events: int
+    blowup: float
+
+
+class LoopRefs(NamedTuple):
+    """References on the inner time grid, shared by the members."""
+
+    ref_p: np.ndarray  # θ̂'_mr, θ̂''_mr of (21)
+    ref_s: np.ndarray
+    Th_p: np.ndarray  # (L, n) Θ'_r, Θ''_r
+    Th_s: np.ndarray
+    cmd1: np.ndarray  # phase-1 open-loop command (nominal feedforward)
+    p0: np.ndarray  # minimum phase: P_p and P̈_p
+    p2: np.ndarray
+
+
+class LoopMembers(NamedTuple):
+    """Per-member data: the controller's tuning, noise, and the true arm."""
+
+    use_m: np.ndarray  # (B,) the tip mass the controller assumes in this segment
+    gain: np.ndarray  # (B, 2n) Λ in this segment
+    qp3: np.ndarray  # (B, L3) the phase-3 QP commands per outer step, or (B, 0): ref_p + m·ref_s
+    noise: np.ndarray  # (B,)
+    draws: np.ndarray  # (B, N, n) standard normal, or (B, 0, n)
+    CF: np.ndarray
+    row: np.ndarray
+    Em: np.ndarray
+    Es: np.ndarray
+    Pm: np.ndarray
+    Ps: np.ndarray
+    Mm: np.ndarray
+    Ms: np.ndarray
+
+
+class LoopState(NamedTuple):
+    """Everything a member carries from one step to the next (updated in place)."""
+
+    z: np.ndarray  # (B, d) arm
+    mode: np.ndarray  # (B,) friction mode
+    Th_e: np.ndarray  # (B, n) estimator's low-passed Θ
+    th_e: np.ndarray  # (B,) and θ_m
+    tip_hist: np.ndarray  # (B, fit) estimator rings and sums
+    force_hist: np.ndarray
+    sums: np.ndarray
+    Th_prev: np.ndarray  # (B, n) Θ at the last outer sample (velocities (17))
+    th_m_prev: np.ndarray  # (B,) θ_m at the last inner sample (ω̂ for (4))
+    outer_line: np.ndarray  # (B, delay) outer computation delay, oldest first
+    theta_mr: np.ndarray  # (B,) the held motor reference
+    ctl: np.ndarray  # (B, 2): y_prev, e_prev of Fig. 3
+    inner_line: np.ndarray  # (B, delay) inner computation delay
+    pd: np.ndarray  # (B, 2): e_prev, y_prev of G_c(z)
+    blown: np.ndarray  # (B,) bool
+    blow_t: np.ndarray
+    est_at: np.ndarray  # m̂ at k_est
+    peak_cmd: np.ndarray
+
+
+class LoopOut(NamedTuple):
+    """Series written per step; ``motor``…``masses`` are (B, 0) / (B, 0, n) when not traced."""
+
+    tip: np.ndarray  # (B, N)
+    motor: np.ndarray
+    motor_ref: np.ndarray
+    current: np.ndarray
+    estimate: np.ndarray
+    masses: np.ndarray  # (B, N, n)

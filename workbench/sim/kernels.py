@@ -1,0 +1,554 @@
+"""The compiled engine: every numba function of the flexible-arm simulation, in one file.
+
+numba's on-disk cache keeps a compiled function until *its own file* changes; a function
+that calls (or inlines) compiled code from another file would keep the old code after
+that file changed. So the arm's step (:mod:`workbench.sim.arm` builds its matrices), the
+payload estimators (:mod:`workbench.sim.estimators`) and the closed loop
+(:mod:`workbench.sim.closed_loop` declares its data) are compiled from here.
+
+Sections: the arm (beam (1) + motor (2) + coupling (3), exact flows and friction events),
+the estimators of Sec. 5.1, the closed loop of Sec. 6.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = [
+    "hot",
+    "hot_inline",
+    "WORK_ROWS",
+    "Z1",
+    "arm_member_step",
+    "step_kernel",
+    "F1",
+    "F2",
+    "F_PREV",
+    "NUM",
+    "DEN",
+    "update_batch",
+    "estimator_member_update",
+    "member_estimate",
+    "MOVE",
+    "FOUR_PHASE",
+    "run_members",
+    "work_array",
+    "warm",
+]
+
+# ---- the arm ---------------------------------------------------------------------------
+
+#: Compiled without numba's reference counting: these run once per member and step, where
+#: counting the references of their array arguments (two atomic operations each) costs more
+#: than their arithmetic (measured: 80 ns against 2.5 ns per call for five arrays). They
+#: allocate nothing: every temporary lives in the caller's ``work`` array (:data:`WORK_ROWS`).
+hot = numba.njit(cache=True, _nrt=False, fastmath={"contract"})
+#: The same, inlined into the caller by numba (the per-step fast paths).
+hot_inline = numba.njit(cache=True, _nrt=False, inline="always", fastmath={"contract"})
+
+#: Rows of the scratch array ``work`` (WORK_ROWS, d+2) of :func:`arm_member_step`.
+Z1, Z0, ZU, ZE, EV_V, EV_MV, EV_MMV, FL_V, FL_W, FL_MV, FL_OUT = range(11)
+WORK_ROWS = 11
+
+
+@hot
+def _mv(A, b, v, out, rows):
+    """out[:rows] = A[b, :rows, :]·v."""
+    for r in range(rows):
+        acc = 0.0
+        for c in range(v.shape[0]):
+            acc += A[b, r, c] * v[c]
+        out[r] = acc
+
+
+@hot
+def _mv4(P, b, k, v, out, rows):
+    """out[:rows] = P[b, k, :rows, :]·v."""
+    for r in range(rows):
+        acc = 0.0
+        for c in range(v.shape[0]):
+            acc += P[b, k, r, c] * v[c]
+        out[r] = acc
+
+
+@hot
+def _sgn(x):
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+
+
+@numba.njit(cache=True)
+def step_kernel(z, mode, cur, CF, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events):
+    """One held-current step of every member (compiled by numba): :func:`arm_member_step` in a loop."""
+    B, d = z.shape
+    zo = np.empty((B, d))
+    mo = np.empty(B)
+    size = np.empty(B)
+    work = np.empty((WORK_ROWS, d + 2))
+    for b in range(B):
+        mo[b], size[b] = arm_member_step(z, b, mode[b], cur[b], CF[b], K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events, work)
+        for j in range(d):
+            zo[b, j] = work[Z1, j]
+    return zo, mo, size
+
+
+@hot_inline
+def arm_member_step(z, b, md, i, cf, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events, work):
+    """One held-current step of member ``b`` from ``z[b]`` into ``work[Z1, :d]`` (see
+    :class:`ArmBatch`); returns (mode after the step, max_j |z_j| after it, or NaN).
+
+    The mode at the start (a stuck motor breaks away when |K·i − C_t| > CF; without
+    friction it always moves), the flow over h, then events one after the other on the
+    remaining time — a moving motor whose ω changes sign (it sticks if |K·i − C_t| ≤ CF,
+    else reverses), a stuck one whose |K·i − C_t| passes CF — each located by bisection
+    on the cubic Hermite fit of the switching function and two Newton steps on the exact
+    flow, and finally Coulomb friction never reverses a motion (a velocity left against
+    its mode is a stop). The batch arrays are passed whole with the member's index.
+    """
+    d = z.shape[1]
+    z1, zu = work[Z1, :d], work[ZU]
+    net = K * i
+    for j in range(d):
+        net -= row[b, j] * z[b, j]
+    if md == 0.0 and abs(net) > cf:
+        md = _sgn(net)
+    if not cf > 0.0:
+        md = 1.0
+    for j in range(d):
+        zu[j] = z[b, j]
+    zu[d] = i
+    zu[d + 1] = md * cf
+    if md == 0.0:
+        _mv(Es, b, zu, z1, d)
+    else:
+        _mv(Em, b, zu, z1, d)
+    if cf > 0.0:
+        net1 = K * i
+        for j in range(d):
+            net1 -= row[b, j] * z1[j]
+        if (md != 0.0 and md * z1[1] < 0.0) or (md == 0.0 and abs(net1) > cf):
+            md = _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work)
+    big = 0.0
+    for j in range(d):
+        a = abs(z1[j])
+        if a != a:
+            return md, np.nan
+        if a > big:
+            big = a
+    return md, big
+
+
+@hot
+def _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work):
+    """The friction events of a step whose flow ``work[Z1]`` crossed a switching surface
+    (see :func:`arm_member_step`); returns the mode at the step's end, ``work[Z1]`` its state."""
+    d = z.shape[1]
+    levels = Pm.shape[1] - 1
+    z1, z0, ze = work[Z1, :d], work[Z0, :d], work[ZE, :d]
+    for j in range(d):
+        z0[j] = z[b, j]
+    rem = h
+    for _ in range(max_events):
+        net1 = K * i
+        for j in range(d):
+            net1 -= row[b, j] * z1[j]
+        crossed = md != 0.0 and md * z1[1] < 0.0
+        breakaway = md == 0.0 and abs(net1) > cf
+        if not (crossed or breakaway):
+            break
+        tau = _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, rem, h, levels, work)
+        if md != 0.0:
+            ze[1] = 0.0
+        net_e = K * i
+        for j in range(d):
+            net_e -= row[b, j] * ze[j]
+        if md != 0.0:
+            new = _sgn(net_e) if abs(net_e) > cf else 0.0
+        else:  # breakaway: move in the direction of the net torque
+            new = _sgn(net_e)
+        rem = rem - tau
+        for j in range(d):
+            z0[j] = ze[j]
+        _flow_t(ze, new, i, cf, rem, Mm, Ms, Pm, Ps, b, h, levels, work, z1)
+        md = new
+    if md != 0.0 and md * z1[1] < 0.0:  # a chattering point, |net| ≈ CF: a stop
+        z1[1] = 0.0
+        md = 0.0
+    return md
+
+
+@hot
+def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, out):
+    """Flow over τ ∈ [0, h] from the binary powers expm(M·h/2^k), into ``out`` (d).
+
+    τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
+    b_k = 1, times I + Mδ + (Mδ)²/2 (error ~(‖M‖δ)³/6, below 1e-9 here).
+    """
+    d = z.shape[0]
+    D = d + 2
+    v, w, Mv = work[FL_V], work[FL_W], work[FL_MV]
+    for j in range(d):
+        v[j] = z[j]
+    v[d] = i
+    v[d + 1] = md * cf
+    rest = min(max(tau / h, 0.0), 1.0)
+    stuck = md == 0.0
+    wk = 1.0
+    for k in range(levels + 1):
+        if rest >= wk:
+            if stuck:
+                _mv4(Ps, b, k, v, w, D)
+            else:
+                _mv4(Pm, b, k, v, w, D)
+            for r in range(D):
+                v[r] = w[r]
+            rest -= wk
+        wk *= 0.5
+    dl = rest * h
+    if stuck:
+        _mv(Ms, b, v, Mv, D)
+        _mv(Ms, b, Mv, w, d)
+    else:
+        _mv(Mm, b, v, Mv, D)
+        _mv(Mm, b, Mv, w, d)
+    for r in range(d):
+        out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * w[r]
+
+
+@hot
+def _switch(z, md, i, cf, K, row, M, b):
+    """Switching function and its time derivative: ω (moving) or |net| − CF (stuck);
+    ``M`` the generator of the mode ``md``."""
+    d = z.shape[0]
+    net = K * i
+    dnet = 0.0
+    w1 = 0.0
+    for r in range(d):
+        acc = M[b, r, d] * i + M[b, r, d + 1] * md * cf
+        for c in range(d):
+            acc += M[b, r, c] * z[c]
+        net -= row[b, r] * z[r]
+        dnet -= row[b, r] * acc
+        if r == 1:
+            w1 = acc
+    if md != 0.0:
+        return z[1], w1
+    return abs(net) - cf, _sgn(net) * dnet
+
+
+@hot
+def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels, work):
+    """Root τ of the switching function inside (0, hh), returned, and the state there, written
+    to ``work[ZE]``: a cubic Hermite guess refined by bisection, then Newton on the flow."""
+    stuck = md == 0.0
+    if stuck:
+        g0, d0 = _switch(z0, md, i, cf, K, row, Ms, b)
+        g1, d1 = _switch(z1, md, i, cf, K, row, Ms, b)
+    else:
+        g0, d0 = _switch(z0, md, i, cf, K, row, Mm, b)
+        g1, d1 = _switch(z1, md, i, cf, K, row, Mm, b)
+    lo = 0.0
+    hi = 1.0
+    s0 = _sgn(g0)
+    for _ in range(16):  # to hh/65536 (46 ns at 3 ms); Newton then converges quadratically
+        u = 0.5 * (lo + hi)
+        u2 = u * u
+        u3 = u2 * u
+        hv = (2 * u3 - 3 * u2 + 1) * g0 + (u3 - 2 * u2 + u) * hh * d0 + (-2 * u3 + 3 * u2) * g1 + (u3 - u2) * hh * d1
+        if _sgn(hv) == s0:
+            lo = u
+        else:
+            hi = u
+    tau0 = 0.5 * (lo + hi) * hh
+    # Newton about the Hermite guess on the exact flow's second-order Taylor expansion there:
+    # z(τ0 + δ) = v + δ·Mv + δ²/2·M²v with v = z(τ0) exact; |δ| ≲ hh/65536 leaves an error
+    # ~(‖M‖δ)³/6 far below rounding. Should Newton move farther, the exact flow is taken.
+    d = z0.shape[0]
+    D = d + 2
+    v, Mv, MMv, ze = work[EV_V], work[EV_MV], work[EV_MMV], work[ZE, :d]
+    _flow_t(z0, md, i, cf, tau0, Mm, Ms, Pm, Ps, b, h, levels, work, v)
+    v[d] = i
+    v[d + 1] = md * cf
+    for j in range(D):  # the input rows of the augmented generator are zero
+        Mv[j] = 0.0
+        MMv[j] = 0.0
+    if stuck:
+        _mv(Ms, b, v, Mv, d)
+        _mv(Ms, b, Mv, MMv, d)
+    else:
+        _mv(Mm, b, v, Mv, d)
+        _mv(Mm, b, Mv, MMv, d)
+    dl = 0.0
+    for _ in range(2):
+        for j in range(d):
+            ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
+        if stuck:
+            g, dg = _switch(ze, md, i, cf, K, row, Ms, b)
+        else:
+            g, dg = _switch(ze, md, i, cf, K, row, Mm, b)
+        step = g / dg if abs(dg) > 0 else 0.0
+        dl = min(max(tau0 + dl - step, 0.0), hh) - tau0
+    tau = tau0 + dl
+    if abs(dl) > hh * 2.0**-10:
+        _flow_t(z0, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, ze)
+        return tau
+    for j in range(d):
+        ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
+    return tau
+
+
+# ---- the payload estimators (Sec. 5.1) ------------------------------------------------
+
+#: Columns of the running sums: ∫f, ∫∫f, the last f, Σ y·x, Σ x².
+F1, F2, F_PREV, NUM, DEN = range(5)
+
+
+@numba.njit(cache=True)
+def update_batch(kind, count, pos, tip, force, T, w2, w1, tip_hist, force_hist, sums):
+    for b in range(tip.shape[0]):
+        estimator_member_update(kind, count, pos, tip[b], force[b], T, w2, w1, tip_hist, force_hist, sums, b)
+
+
+@hot_inline
+def estimator_member_update(kind, count, pos, tip, force, T, w2, w1, th, fh, s, b):
+    """One sample of member ``b``: ``count`` samples seen before this one, ``pos`` = count % fit
+    its ring column; ``th``, ``fh`` the rings (B, fit), ``s`` the running sums (B, 5) (updated
+    in place). Trapezoids for ∫f and ∫∫f."""
+    fit = th.shape[1]
+    th[b, pos] = tip
+    fh[b, pos] = force
+    if count:
+        f1_old = s[b, F1]
+        s[b, F1] = f1_old + 0.5 * T * (s[b, F_PREV] + force)
+        s[b, F2] = s[b, F2] + 0.5 * T * (f1_old + s[b, F1])
+    s[b, F_PREV] = force
+    if count + 1 >= fit:
+        c = fit // 2
+        old = pos + 1 if pos + 1 < fit else 0  # the ring's oldest column
+        mid = old + c if old + c < fit else old + c - fit  # its centre
+        if kind == 0:  # acceleration (18): the parabola's θ̈_n at the window's centre
+            acc = 0.0
+            col = old
+            for j in range(fit):
+                acc += w2[j] * th[b, col]
+                col = col + 1 if col + 1 < fit else 0
+            fc = fh[b, mid]
+            s[b, NUM] += fc * acc
+            s[b, DEN] += acc * acc
+        elif kind == 1:  # velocity: ∫f aligned with the centre over θ̇_n there
+            vel = 0.0
+            col = old
+            for j in range(fit):
+                vel += w1[j] * th[b, col]
+                col = col + 1 if col + 1 < fit else 0
+            tail = 0.0
+            col = mid
+            for _ in range(c, fit):
+                tail += fh[b, col]
+                col = col + 1 if col + 1 < fit else 0
+            tail = T * (tail - 0.5 * (fh[b, mid] + fh[b, pos]))
+            F1c = s[b, F1] - tail
+            s[b, NUM] += F1c * vel
+            s[b, DEN] += vel * vel
+    if kind == 2:  # double integral (19)
+        s[b, NUM] += s[b, F2] * tip
+        s[b, DEN] += tip * tip
+
+
+@hot
+def member_estimate(s, b):
+    """m̂ of member ``b`` so far (NaN while there is no motion to divide by)."""
+    return s[b, NUM] / s[b, DEN] if s[b, DEN] > 0 else np.nan
+
+
+# ---- the closed loop (Sec. 6) -----------------------------------------------------------
+
+MOVE, FOUR_PHASE = 0, 1
+
+
+@hot_inline
+def _measured(z, b, k, n, mem, out):
+    """Θ as measured at step k (the true Θ plus the member's noise)."""
+    noisy = mem.draws.shape[1] > 0
+    for j in range(n):
+        out[j] = z[b, 2 + j] + (mem.noise[b] * mem.draws[b, k, j] if noisy else 0.0)
+
+
+@hot_inline
+def _pre(b, k, pos, cfg, mem, s, Th_f):
+    """Sensors and the estimator at step k. The estimator sees Θ and θ_m through the
+    low-pass of Sec. 6.2.3 (both, so that m_n·θ̈_n = f holds for the filtered signals too)."""
+    n = cfg.n
+    _measured(s.z, b, k, n, mem, Th_f)
+    a = cfg.a_lp
+    th_m = s.z[b, 0]
+    if a > 0.0 and k > 0:
+        for j in range(n):
+            s.Th_e[b, j] = a * s.Th_e[b, j] + (1 - a) * Th_f[j]
+        s.th_e[b] = a * s.th_e[b] + (1 - a) * th_m
+    else:
+        for j in range(n):
+            s.Th_e[b, j] = Th_f[j]
+        s.th_e[b] = th_m
+    force = cfg.f_row[n] * s.th_e[b]
+    for j in range(n):
+        force += cfg.f_row[j] * s.Th_e[b, j]
+    estimator_member_update(
+        cfg.est_kind, k, pos, s.Th_e[b, n - 1], force, cfg.Ti, cfg.w2, cfg.w1, s.tip_hist, s.force_hist, s.sums, b
+    )
+    if k == cfg.k_est:
+        s.est_at[b] = member_estimate(s.sums, b)
+
+
+@hot_inline
+def _outer(b, k, cfg, refs, mem, s, Th_f, vel):
+    """The tip controller at an outer sample k: the command θ_mr before the outer delay."""
+    n = cfg.n
+    kl = k + cfg.lead
+    gain = mem.gain
+    m = mem.use_m[b]
+    for j in range(n):
+        vel[j] = (Th_f[j] - s.Th_prev[b, j]) / cfg.To if k > 0 else 0.0
+    for j in range(n):
+        s.Th_prev[b, j] = Th_f[j]
+    if cfg.minphase:  # Fig. 4/10: G_c(z) (27), the gain block m_n, the linearising loop (7)
+        K, z0, zp, eta_gain = cfg.pd[0], cfg.pd[1], cfg.pd[2], cfg.pd[3]
+        e = refs.p0[k] - Th_f[n - 1]
+        y = K * e - K * z0 * s.pd[b, 0] + zp * s.pd[b, 1] if k > 0 else K * e
+        s.pd[b, 0] = e
+        s.pd[b, 1] = y
+        cmd = eta_gain * (m * (refs.p2[kl] + y))
+        for j in range(n):
+            cmd += Th_f[j] * cfg.theta_gains[j]
+        return cmd
+    if cfg.experiment == FOUR_PHASE:
+        if k < cfg.k_est:  # phase 1: open loop, nominal feedforward
+            return refs.cmd1[kl]
+        if k < cfg.k2:  # phase 2: (tuned) feedback to the initial state
+            cmd = 0.0
+            for j in range(n):
+                cmd -= gain[b, j] * Th_f[j] + gain[b, n + j] * vel[j]
+            return cmd
+        if k < cfg.k3:  # phase 3: (tuned) feedforward
+            i = kl - cfg.k2
+            L3 = mem.qp3.shape[1]
+            if L3 == 0:
+                return refs.ref_p[i] + m * refs.ref_s[i]
+            q = i // cfg.ko
+            return mem.qp3[b, q] if q < L3 else cfg.D
+        cmd = cfg.D  # phase 4: (tuned) feedback at the goal
+        for j in range(n):
+            cmd += gain[b, j] * (cfg.D - Th_f[j]) - gain[b, n + j] * vel[j]
+        return cmd
+    # a move: feedforward (21) and Λ(x_r − x̂), the reference's velocities by (17)
+    kp = max(kl - cfg.ko, 0)
+    cmd = refs.ref_p[kl] + m * refs.ref_s[kl]
+    for j in range(n):
+        r = refs.Th_p[kl, j] + m * refs.Th_s[kl, j]
+        r_prev = refs.Th_p[kp, j] + m * refs.Th_s[kp, j]
+        cmd += gain[b, j] * (r - Th_f[j]) + gain[b, n + j] * ((r - r_prev) / cfg.To - vel[j])
+    return cmd
+
+
+@hot_inline
+def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
+    """Controllers, amplifier and arm at step k; returns False when the member blew up."""
+    n = cfg.n
+    z = s.z
+    _measured(z, b, k, n, mem, Th_f)
+    th_m = z[b, 0]
+    if outer:
+        cmd = _outer(b, k, cfg, refs, mem, s, Th_f, vel)
+        line = s.outer_line
+        nd = line.shape[1]
+        if nd:
+            s.theta_mr[b] = line[b, 0]
+            for j in range(nd - 1):
+                line[b, j] = line[b, j + 1]
+            line[b, nd - 1] = cmd
+        else:
+            s.theta_mr[b] = cmd
+    # the inner loop (Fig. 3): e = θ_mr − B(z)θ_m, v = A(z)e, then its computation delay
+    e = s.theta_mr[b] - (cfg.B_in[0] * th_m + cfg.B_in[1] * s.ctl[b, 0])
+    v = cfg.A_in[0] * e + cfg.A_in[1] * s.ctl[b, 1]
+    s.ctl[b, 0] = th_m
+    s.ctl[b, 1] = e
+    line = s.inner_line
+    nd = line.shape[1]
+    if nd:
+        vd = line[b, 0]
+        for j in range(nd - 1):
+            line[b, j] = line[b, j + 1]
+        line[b, nd - 1] = v
+        v = vd
+    # the compensation (4) from the nominal model, ω̂_m by the difference (17)
+    c = cfg.compensation
+    w_hat = (th_m - s.th_m_prev[b]) / cfg.Ti
+    s.th_m_prev[b] = th_m
+    sg = 1.0 if w_hat > 0 else (-1.0 if w_hat < 0 else 0.0)
+    ic = c[n] * th_m + c[n + 1] * sg
+    for j in range(n):
+        ic += Th_f[j] * c[j]
+    i_cmd = v + ic / c[n + 2]
+    if abs(i_cmd) > s.peak_cmd[b]:
+        s.peak_cmd[b] = abs(i_cmd)
+    current = min(max(i_cmd, -cfg.current_limit), cfg.current_limit)
+    out.tip[b, k] = z[b, 1 + n]
+    if out.motor.shape[1]:
+        out.motor[b, k] = th_m
+        out.motor_ref[b, k] = s.theta_mr[b]
+        out.current[b, k] = current
+        for j in range(n):
+            out.masses[b, k, j] = z[b, 2 + j]
+    md, size = arm_member_step(
+        z, b, s.mode[b], current, mem.CF[b], cfg.K, mem.row, mem.Em, mem.Es,
+        mem.Pm, mem.Ps, mem.Mm, mem.Ms, cfg.h, cfg.max_events, work,
+    )  # fmt: skip
+    if not size <= cfg.blowup:  # NaN or beyond
+        s.blown[b] = True
+        s.blow_t[b] = (k + 1) * cfg.Ti
+        return False
+    s.mode[b] = md
+    for j in range(z.shape[1]):
+        z[b, j] = work[Z1, j]
+    return True
+
+
+def work_array(d: int) -> np.ndarray:
+    """The scratch array :func:`run_members` needs for an arm of state size d."""
+    return np.empty((WORK_ROWS + 2, d + 2))
+
+
+@hot
+def run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out, work):
+    """Advance members b0..b1−1 over steps k0..k1−1 (see the module's docstring).
+
+    ``pre_first``: run step k0's sensors and estimator (False when the previous call
+    stopped after them); ``pre_end``: run step k1's too, and stop there. ``work``:
+    :func:`work_array` (nothing here allocates).
+    """
+    n = cfg.n
+    Th_f = work[WORK_ROWS, :n]
+    vel = work[WORK_ROWS + 1, :n]
+    fit = s.tip_hist.shape[1]
+    for b in range(b0, b1):
+        phase = k0 % cfg.ko  # counters for k % ko and k % fit (an integer division costs more than a step's control)
+        pos = k0 % fit
+        for k in range(k0, k1 + (1 if pre_end else 0)):
+            if s.blown[b]:
+                break
+            if k > k0 or pre_first:
+                _pre(b, k, pos, cfg, mem, s, Th_f)
+                if out.estimate.shape[1]:
+                    out.estimate[b, k] = member_estimate(s.sums, b)
+            if k == k1:
+                break
+            _post(b, k, phase == 0, cfg, refs, mem, s, out, Th_f, vel, work)
+            phase = phase + 1 if phase + 1 < cfg.ko else 0
+            pos = pos + 1 if pos + 1 < fit else 0
+
+
+def warm() -> None:
+    """Load the compiled code into this process (numba's first call in a process starts its
+    compiler and reads the on-disk cache, about half a second)."""
+    member_estimate(np.zeros((1, 5)), 0)
