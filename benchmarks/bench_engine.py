@@ -12,8 +12,10 @@
     driven by ``input_output_response`` with the outer loop's θ_mr replayed
     from (a) (so (b) does slightly *less* work per sample than (a)).
 
-(c) ``workbench sweep``'s wall time for 10,000 samples of that scenario, in one
-    process and with two worker processes.
+(c) ``workbench sweep``'s wall time for 10,000 samples of that scenario: the library
+    call in this (warm) process with one and two worker processes, and the command in a
+    fresh process (its ``wall_s`` from ``--json``, which includes python-control's first
+    import inside the design, and the whole command).
 
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
 against ``python -c "import control"``. Prints per-simulation times and ratios.
@@ -132,6 +134,21 @@ def _sweep_wall() -> dict:
     return out
 
 
+def _sweep_cli() -> tuple[float, float]:
+    """``workbench sweep … --samples 10000 --json`` in a fresh process: (its wall_s, the whole command)."""
+    import json
+
+    cmd = [sys.executable, "-m", "workbench", "sweep", "designs/feliu-two-mass.toml", "--scenario", "adaptive-54g"]
+    cmd += ["--vary", "payload=0.07:0.35", "--vary", "coulomb=0.1:0.4", "--samples", "10000", "--json", "--out", "/tmp/wb-bench"]
+    best = (np.inf, np.inf)
+    for _ in range(3):
+        t0 = time.perf_counter()
+        out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        total = time.perf_counter() - t0
+        best = min(best, (json.loads(out)["wall_s"], total))
+    return best
+
+
 def main() -> None:
     import workbench
 
@@ -149,7 +166,9 @@ def main() -> None:
     for B, t in per.items():
         print(f"  ratio python-control / engine at batch {B:>6}: {pc / t:8.1f}x")
     for jobs, (total, samples) in sweep_wall.items():
-        print(f"  10,000-sample sweep, --jobs {jobs}: {total:6.2f} s (design {total - samples:.2f} s + samples {samples:.2f} s)")
+        print(f"  10,000-sample sweep, --jobs {jobs}: {total:6.2f} s (samples {samples:.2f} s, design and checks {total - samples:.2f} s)")
+    wall, command = _sweep_cli()
+    print(f"  workbench sweep --samples 10000 in a fresh process (best of 3): wall_s {wall:.2f} s, whole command {command:.2f} s")
     print("CLI start-up and design (best of 5):")
     for k, v in cli_times().items():
         print(f"  {k:40s} {v:6.3f} s")

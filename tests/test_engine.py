@@ -153,3 +153,83 @@ def test_batched_expm_matches_scipy():
         for k in range(4):
             ref = linalg.expm(G[k] * 0.003)
             assert np.max(np.abs(got[k] - ref)) <= 1e-13 * np.max(np.abs(ref))
+
+
+def _traced_two_mass(**changes):
+    import workbench
+    from workbench.sim.scenario import run_scenario
+
+    res = workbench.design(workbench.load_design("designs/feliu-two-mass.toml"), optimise=False)
+    sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
+    sc = dataclasses.replace(sc, duration=1.2, **changes)
+    pay, cf = np.array([0.10, 0.25]), np.array([0.2883, 0.4])
+    return res, sc, pay, cf, run_scenario(res, sc, payload=pay, coulomb=cf, trace=True)
+
+
+def test_compiled_loop_drives_the_arm_with_the_current_it_reports():
+    # The closed loop's arm (kernels.run_members) is ArmBatch.step: the traced current, replayed
+    # through ArmBatch.step, gives the traced motor angle and masses (1e-12), friction events included.
+    res, sc, pay, cf, run = _traced_two_mass()
+    spec = res.spec
+    arm, motor = spec.arm, spec.motor
+    m = np.tile(np.asarray(arm.masses, dtype=float), (2, 1))
+    m[:, -1] = pay
+    plant = arm_batch(
+        m,
+        arm.stiffness,
+        arm.input,
+        arm.coupling,
+        motor.inertia,
+        motor.viscous,
+        motor.torque_constant,
+        cf,
+        np.ones(2),
+        spec.inner.period,
+    )
+    st, tr = plant.initial(), run.trace
+    modes = set()
+    for k in range(tr["t"].size):
+        np.testing.assert_allclose(st.z[:, 0], tr["motor"][:, k], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(st.z[:, 2 : 2 + arm.n], tr["masses"][:, k], rtol=0, atol=1e-12)
+        st = plant.step(st, tr["current"][:, k])
+        modes |= set(st.mode)
+    assert modes == {-1.0, 0.0, 1.0}  # it sticks and moves both ways
+
+
+def test_compiled_loop_runs_fig_3_and_4_as_the_inner_loop_design_does():
+    # The compiled loop's inner controller (Fig. 3), compensation (4) and amplifier, against
+    # motor_loop.inner_controller_step (the inner-loop design's) fed with the traced θ_mr and θ_m (1e-12).
+    from workbench.sim.motor_loop import inner_controller_init, inner_controller_step
+
+    res, sc, pay, cf, run = _traced_two_mass()
+    spec, tr = res.spec, run.trace
+    arm, motor, n = spec.arm, spec.motor, spec.arm.n
+    ctl = inner_controller_init(2, spec.inner.delay)
+    prev = np.zeros(2)
+    for k in range(tr["t"].size):
+        th_m = tr["motor"][:, k]
+        ctl, v = inner_controller_step(ctl, tr["motor_ref"][:, k], th_m, np.array(spec.inner.A), np.array(spec.inner.B))
+        w_hat = (th_m - prev) / spec.inner.period
+        prev = th_m
+        ic = (
+            tr["masses"][:, k] @ arm.coupling[:n] + arm.coupling[n] * th_m + motor.coulomb * np.sign(w_hat)
+        ) / motor.torque_constant
+        want = np.clip(v + ic, -motor.current_limit, motor.current_limit)
+        np.testing.assert_allclose(tr["current"][:, k], want, rtol=0, atol=1e-12)
+    assert np.any(np.abs(tr["current"]) >= motor.current_limit)  # the amplifier's limit was reached
+
+
+@pytest.mark.parametrize("kind", ["acceleration", "velocity", "double-integral"])
+def test_compiled_loop_estimates_as_estimator_update_does(kind):
+    # The compiled loop's estimator (Sec. 5.1) against estimators.estimator_update fed with the traced
+    # tip and the force f of (1)'s tip row (no low-pass, no noise: the signals the loop saw), 1e-12.
+    from workbench.sim.estimators import estimate, estimator_init, estimator_update
+
+    res, sc, pay, cf, run = _traced_two_mass(estimator=kind, lowpass=0.0)
+    arm, tr = res.spec.arm, run.trace
+    st = estimator_init(kind, 2, res.spec.inner.period, sc.fit)
+    for k in range(tr["t"].size):
+        force = tr["masses"][:, k] @ np.asarray(arm.stiffness[-1]) + float(arm.input[-1]) * tr["motor"][:, k]
+        st = estimator_update(st, tr["masses"][:, k, -1], force)
+        np.testing.assert_allclose(tr["estimate"][:, k], estimate(st), rtol=1e-12, atol=0)
+    assert np.all(np.isfinite(tr["estimate"][:, -1]))

@@ -7,8 +7,11 @@ Interconnection (README, "The inner loop"):
     i(k) = sat(v(k − d) + i_c(k)),    d = the computation delay in samples
 
 held by a zero-order hold for one period. B(1) = 1 makes θ_m → θ_mr for the
-type-1 motor (5); A(1) = 15 A/rad is the loop gain. The state update
-:func:`inner_controller_step` is the one used by the whole-arm engine as well.
+type-1 motor (5); A(1) = 15 A/rad is the loop gain. :func:`inner_controller_step`
+serves the inner loop's design (the motor alone, a batch of candidate controllers);
+the whole-arm engine runs the same two difference equations compiled
+(:func:`workbench.sim.kernels._post`), and tests/test_engine.py checks that the
+two give the same motor loop.
 """
 
 from __future__ import annotations

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import factorial
 
-import numba
 import numpy as np
 from scipy import signal
 
@@ -101,12 +100,30 @@ def make_profile(kind: str, distance: float, duration: float, grid: float, trans
     raise ValueError(kind)
 
 
+#: Responses already computed in this process (a sweep's chunks share their references).
+_RESPONSES: dict = {}
+
+
 def filter_profile(num: np.ndarray, den: np.ndarray, profile: Profile, t: np.ndarray) -> np.ndarray:
     """G(s)·P_p(s) at grid times t (uniform, starting at 0), exactly.
 
     Realises G(s)/s^r (which must be proper) and drives it with the
-    piecewise-constant r-th derivative of P_p through a zero-order hold.
+    piecewise-constant r-th derivative of P_p through a zero-order hold. The same
+    inputs again (another chunk of a sweep) return a copy of the stored response.
     """
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    key = (num.tobytes(), den.tobytes(), profile.kind, profile.order, profile.distance, profile.duration,
+           np.asarray(profile.breaks, dtype=float).tobytes(), np.asarray(profile.top, dtype=float).tobytes(),
+           np.asarray(t, dtype=float).tobytes())  # fmt: skip
+    if key not in _RESPONSES:
+        if len(_RESPONSES) > 64:
+            _RESPONSES.clear()
+        _RESPONSES[key] = _filter_profile(num, den, profile, t)
+    return _RESPONSES[key].copy()
+
+
+def _filter_profile(num: np.ndarray, den: np.ndarray, profile: Profile, t: np.ndarray) -> np.ndarray:
     r = profile.order
     num = np.trim_zeros(np.asarray(num, dtype=float), "f")
     if num.size == 0:
@@ -118,26 +135,10 @@ def filter_profile(num: np.ndarray, den: np.ndarray, profile: Profile, t: np.nda
     A, B, C, D = signal.tf2ss(num, den_r)
     dt = float(t[1] - t[0])
     Phi, Gam = zoh(A, B, dt)
-    return _ss_response(Phi, np.ascontiguousarray(Gam[:, 0]), np.ascontiguousarray(C[0]), float(D[0, 0]), profile.top_at(t))
-
-
-@numba.njit(cache=True)
-def _ss_response(Phi, gam, c, d, u):
-    """y(k) = c·x(k) + d·u(k), x(k+1) = Φ·x(k) + γ·u(k) from x(0) = 0."""
-    m = gam.shape[0]
-    x = np.zeros(m)
-    xn = np.empty(m)
-    y = np.empty(u.shape[0])
-    for k in range(u.shape[0]):
-        acc = d * u[k]
-        for i in range(m):
-            acc += c[i] * x[i]
-        y[k] = acc
-        for i in range(m):
-            a = gam[i] * u[k]
-            for j in range(m):
-                a += Phi[i, j] * x[j]
-            xn[i] = a
-        for i in range(m):
-            x[i] = xn[i]
+    u = profile.top_at(t)
+    x = np.zeros(A.shape[0])
+    y = np.empty(t.size)
+    for k in range(t.size):
+        y[k] = C[0] @ x + D[0, 0] * u[k]
+        x = Phi @ x + Gam[:, 0] * u[k]
     return y

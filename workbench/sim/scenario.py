@@ -1,7 +1,12 @@
 """Closed-loop experiments of Sec. 6 on the batched engine.
 
 One loop serves ``verify`` (a batch of one per scenario) and ``sweep`` (a batch of
-many parameter samples): there is no scalar copy. Per inner period T_i:
+many parameter samples): the compiled :func:`~workbench.sim.kernels.run_members`,
+which takes one member at a time through all its steps (its arm's tables stay in
+the cache). This module builds its inputs (references, the members' arms, noise,
+tunings), runs it in two segments around the tuning of Sec. 5.2 at the end of the
+estimation (Python: pole placement or a QP may run there) and computes the
+figures. Per inner period T_i:
 
 1. sensors: Θ with optional Gaussian noise, θ_m from the encoder;
 2. the payload estimator (Sec. 5.1) on the measured signals passed through the
@@ -18,8 +23,9 @@ many parameter samples): there is no scalar copy. Per inner period T_i:
 Precomputed references (θ̂'_mr, θ̂''_mr, θ_nr, Θ_r) are advanced by the known
 outer computation delay, as a real implementation would.
 
-A member whose state leaves 1e3 rad (or becomes NaN) has blown up: it is frozen,
-its time recorded, its figures null. ``stable`` is false when it blew up, or when
+A member whose state leaves 1e3 rad (or becomes NaN) has blown up: it is frozen
+(nothing more is computed for it: its peak current is the peak before), its time
+recorded, its figures null. ``stable`` is false when it blew up, or when
 the tip's peak deviation over the last quarter of the run exceeds 1.05× that
 over the quarter before (and 1 % of the move), or exceeds a quarter of the move.
 """
