@@ -13,6 +13,7 @@ the estimators of Sec. 5.1, the closed loop of Sec. 6.
 from __future__ import annotations
 
 import numba
+import numba.core.cpu
 import numpy as np
 
 __all__ = [
@@ -43,9 +44,12 @@ __all__ = [
 #: counting the references of their array arguments (two atomic operations each) costs more
 #: than their arithmetic (measured: 80 ns against 2.5 ns per call for five arrays). They
 #: allocate nothing: every temporary lives in the caller's ``work`` array (:data:`WORK_ROWS`).
-hot = numba.njit(cache=True, _nrt=False, fastmath={"contract"})
-#: The same, inlined into the caller by numba (the per-step fast paths).
-hot_inline = numba.njit(cache=True, _nrt=False, inline="always", fastmath={"contract"})
+#: ``_nrt`` is outside numba's documented options; without it they compile with counting
+#: (the same results, several times slower). Fused multiply-adds allowed, nothing else.
+_NO_REFCOUNT = {"_nrt": False} if hasattr(numba.core.cpu.CPUTargetOptions, "_nrt") else {}
+hot = numba.njit(cache=True, fastmath={"contract"}, **_NO_REFCOUNT)
+#: The same, inlined into the caller by numba (the per-step functions).
+hot_inline = numba.njit(cache=True, inline="always", fastmath={"contract"}, **_NO_REFCOUNT)
 
 #: Rows of the scratch array ``work`` (WORK_ROWS, d+2) of :func:`arm_member_step`.
 Z1, Z0, ZU, ZE, EV_V, EV_MV, EV_MMV, FL_V, FL_W, FL_MV, FL_OUT = range(11)
