@@ -4,7 +4,13 @@ The samples run in chunks (bounded memory, a progress report per chunk, a clean
 stop on Ctrl-C); each chunk is one batch of :func:`workbench.sim.scenario.run_scenario`
 (a flexible arm) or :func:`workbench.sim.manipulator.simulate_manipulator` (a
 manipulator: the same engine as ``verify``). The scenario's checks (those naming
-``scenarios.<scenario>.<figure>``) are evaluated per sample.
+``scenarios.<scenario>.<figure>``) are evaluated per sample, on the whole array
+at once where they are bounds or expected values.
+
+Local workers (``jobs`` > 1, one per core by default) are forked processes. For a
+flexible arm they start before the design, so that they start numba while it runs,
+and each chunk is sent to them (a few kB); a manipulator's workers are forked after
+the design and inherit it (its compiled casadi step cannot be pickled).
 """
 
 from __future__ import annotations
@@ -270,6 +276,7 @@ def sweep(
     finally:
         if workers is not None:
             workers.terminate()
+            workers.join()
     figures = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     checks = {}
     for ck in spec.checks:
