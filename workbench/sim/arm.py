@@ -14,7 +14,10 @@ changes are events located inside the step: a moving motor whose ω changes sign
 fit of the switching function on the step, refined by bisection and Newton steps
 on the exact flow's Taylor expansion there; the rest of the step runs in the new
 mode. Up to MAX_EVENTS events are handled inside one step, one after the other;
-a further one is taken at the next step's start.
+a further one is taken at the next step's start. This module builds the matrices
+and flow tables; the step itself is compiled in :mod:`workbench.sim.kernels`
+(:func:`~workbench.sim.kernels.arm_member_step`), shared by :meth:`ArmBatch.step`
+and the closed loop.
 """
 
 from __future__ import annotations
@@ -79,7 +82,7 @@ class ArmBatch:
     def step(self, st: ArmState, current: np.ndarray) -> ArmState:
         """Advance every member by h with the held current (batch,).
 
-        One compiled loop over the members (:func:`_step_kernel`, numba): the
+        One compiled loop over the members (:func:`~workbench.sim.kernels.step_kernel`): the
         mode decision, the exact flow, up to :data:`MAX_EVENTS` friction events
         located inside the step, and the chattering guard.
         """

@@ -1,7 +1,8 @@
-"""The compiled closed loop of Sec. 6: one inner period after another, member by member.
+"""The closed loop of Sec. 6, compiled: its data, and one inner period after another, member by member.
 
-:func:`run_members` advances members ``b0..b1`` of a batch over inner steps
-``k0..k1`` with numba: each member's whole run stays in the cache (its arm's
+:func:`~workbench.sim.kernels.run_members` (compiled in :mod:`workbench.sim.kernels`
+with the rest of the engine; its inputs are the named tuples here) advances members
+``b0..b1`` of a batch over inner steps ``k0..k1``: each member's whole run stays in the cache (its arm's
 flow tables, its estimator's rings), and no per-step array operation is
 dispatched from Python. Per inner step k, in this order (the order of
 :mod:`workbench.sim.scenario`, which sets everything up):
@@ -9,7 +10,7 @@ dispatched from Python. Per inner step k, in this order (the order of
 *pre* — sensors and the payload estimator (Sec. 5.1) on the low-passed signals;
 *post* — every ``ko``-th step the tip controller (general scheme with its phases,
 or the minimum-phase loop), the outer delay, the inner loop of Fig. 3, the
-compensation (4), the amplifier's limit, and the arm (:func:`~workbench.sim.arm.arm_member_step`).
+compensation (4), the amplifier's limit, and the arm (:func:`~workbench.sim.kernels.arm_member_step`).
 
 A run stops between *pre* and *post* of step ``k_est`` (``pre_end``) so that the
 tuning of Sec. 5.2 — Python, it may re-place poles or re-solve a QP — acts before
