@@ -182,6 +182,26 @@ def _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work):
 
 
 @hot
+def _taylor_terms(Mm, Ms, stuck, b, v, Mv, MMv):
+    """Mv = M·v and MMv = M²·v (the first d rows) for the generator of the mode: the terms of
+    the flow's second-order Taylor expansion at v (the generator's input rows are zero)."""
+    D = v.shape[0]
+    if stuck:
+        _mv(Ms, b, v, Mv, D)
+        _mv(Ms, b, Mv, MMv, D - 2)
+    else:
+        _mv(Mm, b, v, Mv, D)
+        _mv(Mm, b, Mv, MMv, D - 2)
+
+
+@hot
+def _taylor_at(v, Mv, MMv, dl, out):
+    """out = v + δ·Mv + δ²/2·M²v, the state δ after v (first ``out.size`` components)."""
+    for r in range(out.shape[0]):
+        out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * MMv[r]
+
+
+@hot
 def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, out):
     """Flow over τ ∈ [0, h] from the binary powers expm(M·h/2^k), into ``out`` (d).
 
@@ -208,15 +228,8 @@ def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, out):
                 v[r] = w[r]
             rest -= wk
         wk *= 0.5
-    dl = rest * h
-    if stuck:
-        _mv(Ms, b, v, Mv, D)
-        _mv(Ms, b, Mv, w, d)
-    else:
-        _mv(Mm, b, v, Mv, D)
-        _mv(Mm, b, Mv, w, d)
-    for r in range(d):
-        out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * w[r]
+    _taylor_terms(Mm, Ms, stuck, b, v, Mv, w)
+    _taylor_at(v, Mv, w, rest * h, out)
 
 
 @hot
@@ -268,24 +281,14 @@ def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels, wor
     # z(τ0 + δ) = v + δ·Mv + δ²/2·M²v with v = z(τ0) exact; |δ| ≲ hh/65536 leaves an error
     # ~(‖M‖δ)³/6 far below rounding. Should Newton move farther, the exact flow is taken.
     d = z0.shape[0]
-    D = d + 2
     v, Mv, MMv, ze = work[EV_V], work[EV_MV], work[EV_MMV], work[ZE, :d]
     _flow_t(z0, md, i, cf, tau0, Mm, Ms, Pm, Ps, b, h, levels, work, v)
     v[d] = i
     v[d + 1] = md * cf
-    for j in range(D):  # the input rows of the augmented generator are zero
-        Mv[j] = 0.0
-        MMv[j] = 0.0
-    if stuck:
-        _mv(Ms, b, v, Mv, d)
-        _mv(Ms, b, Mv, MMv, d)
-    else:
-        _mv(Mm, b, v, Mv, d)
-        _mv(Mm, b, Mv, MMv, d)
+    _taylor_terms(Mm, Ms, stuck, b, v, Mv, MMv)
     dl = 0.0
     for _ in range(2):
-        for j in range(d):
-            ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
+        _taylor_at(v, Mv, MMv, dl, ze)
         if stuck:
             g, dg = _switch(ze, md, i, cf, K, row, Ms, b)
         else:
@@ -296,8 +299,7 @@ def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels, wor
     if abs(dl) > hh * 2.0**-10:
         _flow_t(z0, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, ze)
         return tau
-    for j in range(d):
-        ze[j] = v[j] + dl * Mv[j] + 0.5 * dl * dl * MMv[j]
+    _taylor_at(v, Mv, MMv, dl, ze)
     return tau
 
 
