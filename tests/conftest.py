@@ -78,3 +78,50 @@ def run_main(args, cwd, env=None):
         [sys.executable, "-m", "workbench", *map(str, args)], cwd=cwd, env=e, capture_output=True, text=True, timeout=300
     )
     return p.returncode, p.stdout, p.stderr
+
+
+class Started:
+    """A ``workbench`` subprocess started by :func:`start_until`, stopped at an observable event."""
+
+    def __init__(self, proc, lines: list[str], stdout) -> None:
+        self.proc, self.lines, self._stdout = proc, lines, stdout
+
+    def finish(self, timeout: float = 120) -> tuple[int, str, str]:
+        """Wait for the end: exit code, stdout, the whole of stderr."""
+        _, err = self.proc.communicate(timeout=timeout)
+        self._stdout.seek(0)
+        return self.proc.returncode, self._stdout.read(), "".join(self.lines) + err
+
+
+def start_until(args, cwd, event: str, env=None, timeout: float = 240) -> Started:
+    """Start ``workbench ARGS`` with its stages as lines on stderr (``WORKBENCH_PROGRESS=lines``)
+    and return once a line of stderr starts with ``event`` (the process runs on).
+
+    It waits for that line, never for a fixed time: with empty caches (numba compiling) and
+    with both cores busy it only waits longer. A process that ends before the line fails the
+    test with its stderr."""
+    import subprocess
+    import sys
+    import tempfile
+    import threading
+
+    e = dict(os.environ, NO_COLOR="1", COLUMNS="100", WORKBENCH_PROGRESS="lines")
+    e.update(env or {})
+    stdout = tempfile.TemporaryFile("w+")  # a file, not a pipe: nothing blocks while stderr is read
+    p = subprocess.Popen(
+        [sys.executable, "-m", "workbench", *map(str, args)], cwd=cwd, env=e, stdout=stdout, stderr=subprocess.PIPE, text=True
+    )
+    guard = threading.Timer(timeout, p.kill)  # a hung process fails the test instead of hanging the suite
+    guard.start()
+    lines: list[str] = []
+    try:
+        while True:
+            line = p.stderr.readline()
+            if not line:
+                p.wait()
+                raise AssertionError(f"ended (exit {p.returncode}) before a line {event!r}: {''.join(lines)}")
+            lines.append(line)
+            if line.startswith(event):
+                return Started(p, lines, stdout)
+    finally:
+        guard.cancel()

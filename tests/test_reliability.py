@@ -7,11 +7,12 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
-from conftest import DESIGNS, run_main
+import pytest
+from conftest import DESIGNS, run_main, start_until
 
 TWO = DESIGNS / "feliu-two-mass.toml"
+HWANG = DESIGNS / "hwang-3dof.toml"
 
 
 def _start(args, cwd):
@@ -26,33 +27,95 @@ def _start(args, cwd):
     )
 
 
+def _files(folder):
+    return sorted(str(f.relative_to(folder)) for f in folder.rglob("*")) if folder.exists() else []
+
+
 def test_killed_run_leaves_previous_results_intact(tmp_path):
     code, _, err = run_main(["verify", TWO, "--out", "out"], tmp_path)
     assert code == 0, err
-    target = tmp_path / "out" / "feliu-two-mass" / "verify.json"
-    before = target.read_bytes()
+    folder = tmp_path / "out" / "feliu-two-mass"
+    before = {f: (folder / f).read_bytes() for f in _files(folder)}
     for sig in (signal.SIGKILL, signal.SIGINT):
-        p = _start(["verify", TWO, "--out", "out"], tmp_path)
-        time.sleep(1.0)  # mid-run: importing, designing or simulating
-        p.send_signal(sig)
-        p.wait(timeout=60)
-        assert target.read_bytes() == before  # untouched or replaced whole, never partial
-        json.loads(target.read_text())
-        leftovers = [f for f in target.parent.iterdir() if f.name.startswith(".")]
-        assert leftovers == [] or sig == signal.SIGKILL  # SIGINT cleans its temporary files
+        run = start_until(["verify", TWO, "--out", "out"], tmp_path, "progress: scenario adaptive-133g ")  # mid-run
+        run.proc.send_signal(sig)
+        code, _, err = run.finish()
+        assert code == (-signal.SIGKILL if sig == signal.SIGKILL else 130), err
+        left = {f: (folder / f).read_bytes() for f in _files(folder) if not f.startswith(".")}
+        assert left == before  # every previous file untouched, no new one beside them
+        temporaries = [f for f in _files(folder) if f.startswith(".")]
+        assert temporaries == [] or sig == signal.SIGKILL  # SIGINT removes its temporary files
     code, _, err = run_main(["verify", TWO, "--out", "out"], tmp_path)
-    assert target.read_bytes() == before  # and a new complete run writes the same bytes
+    assert code == 0, err
+    assert [f for f in _files(folder) if f.startswith(".")] == []  # a killed run's temporaries are removed
+    assert (folder / "verify.json").read_bytes() == before["verify.json"]  # and a new run writes the same bytes
 
 
-def test_interrupt_says_so_and_exits_130(tmp_path):
-    p = _start(["verify", TWO, "--out", "out"], tmp_path)
-    time.sleep(2.0)  # past the imports: the handler of main() is in place
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
-    if p.returncode in (0, -signal.SIGINT):  # finished, or interrupted while shutting down after writing
-        return
-    assert p.returncode == 130, err
-    assert err.strip().splitlines()[-1].startswith("interrupted")
+@pytest.mark.parametrize(
+    "event",
+    [
+        "progress: feedforward QP (OSQP) 0%",  # in or just after the OSQP solve (OSQP catches Ctrl-C itself)
+        "progress: scenario adaptive-54g 0%",  # the engine starting (numba loads or compiles it)
+        "progress: scenario adaptive-54g-qp 0%",  # the last scenario (the QP re-solved), then the report
+    ],
+)
+def test_interrupt_says_so_and_exits_130(tmp_path, event):
+    run = start_until(["verify", TWO, "--out", "out"], tmp_path, event)
+    run.proc.send_signal(signal.SIGINT)
+    code, out, err = run.finish()
+    assert code == 130, err
+    assert err.strip().splitlines()[-1] == "interrupted: nothing was written", err
+    assert "Traceback" not in err and out == ""
+    assert _files(tmp_path / "out") == []
+
+
+def test_interrupt_with_empty_caches_is_130_and_the_next_run_works(tmp_path):
+    # A fresh clone: numba's cache and the compiled manipulator step are not there yet. Ctrl-C lands in
+    # numba's compilation of the engine (the first scenario starts it) and in the manipulator's first
+    # scenarios (its step compiled by cc); each is 130 with nothing written, and the caches stay usable.
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    for design, event in ((TWO, "progress: scenario adaptive-54g 0%"), (HWANG, "progress: scenarios 0%")):
+        run = start_until(["verify", design, "--out", "out", "--no-report"], tmp_path, event, env=env)
+        run.proc.send_signal(signal.SIGINT)
+        code, _, err = run.finish()
+        assert code == 130 and err.strip().splitlines()[-1] == "interrupted: nothing was written", err
+        assert _files(tmp_path / "out") == []
+    code, _, err = run_main(["verify", TWO, "--out", "out", "--no-report"], tmp_path, env=env)
+    assert code == 0, err
+
+
+def test_osqp_interrupted_is_an_interrupt_not_a_failed_solve(two_mass, monkeypatch):
+    # OSQP installs its own Ctrl-C handler while it solves and then reports "interrupted": that is
+    # KeyboardInterrupt (exit 130), never a SolverError (exit 4). The signal is sent once the solve has
+    # begun; whether it lands inside OSQP's loop or just after it, the result is the same.
+    import threading
+
+    import osqp
+
+    from workbench.sim.profiles import make_profile
+    from workbench.synthesis.qp_feedforward import qp_feedforward
+
+    solve = osqp.OSQP.solve
+    statuses = []
+
+    def interrupted_solve(self, *a, **kw):
+        kw["raise_error"] = False
+        self.update_settings(max_iter=10**9, eps_abs=1e-300, eps_rel=1e-300, check_termination=1, time_limit=20.0)
+        t = threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT))
+        t.start()
+        try:
+            sol = solve(self, *a, **kw)  # cannot converge: only the interrupt ends it
+            statuses.append(sol.info.status)
+            return sol
+        finally:
+            t.join()
+
+    monkeypatch.setattr(osqp.OSQP, "solve", interrupted_solve)
+    f = two_mass.spec.feedforward
+    prof = make_profile(f.profile, f.distance, f.move_time, two_mass.spec.outer.period)
+    with pytest.raises(KeyboardInterrupt):
+        qp_feedforward(two_mass, prof, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight)
+    assert statuses == ["interrupted"]  # it was OSQP that caught it
 
 
 def test_two_concurrent_runs_do_not_corrupt(tmp_path):

@@ -138,26 +138,19 @@ def test_worker_processes_give_the_same_results(cli):
 
 
 def test_ctrl_c_stops_a_parallel_sweep_and_writes_nothing(tmp_path):
-    import os
     import signal
-    import subprocess
-    import sys
-    import time
 
-    p = subprocess.Popen(
-        [sys.executable, "-m", "workbench", "sweep", *map(str, ARGS[1:]), "--samples", "40000", "--jobs", "2", "--out", "out"],
-        cwd=tmp_path,
-        env=dict(os.environ, NO_COLOR="1"),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    from conftest import start_until
+
+    # Ctrl-C once the workers have finished a first chunk (of 16): 130, and no CSV, no page.
+    run = start_until(
+        ["sweep", *ARGS[1:], "--samples", "40000", "--jobs", "2", "--out", "out"], tmp_path, "progress: sweep adaptive-54g"
     )
-    time.sleep(6.0)  # past the imports and the design: the workers are running
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
-    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("interrupted")
-    assert not (tmp_path / "out" / "feliu-two-mass" / "sweep-adaptive-54g.csv").exists()
+    run.proc.send_signal(signal.SIGINT)
+    code, _, err = run.finish()
+    assert code == 130, err
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == "interrupted: nothing was written", err
+    assert not (tmp_path / "out").exists() or list((tmp_path / "out").rglob("*")) == []
 
 
 def test_vectorised_checks_agree_with_one_by_one():

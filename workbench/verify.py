@@ -79,6 +79,7 @@ def verify(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> 
             if progress:
                 progress(f"scenario {name}", frac)
 
+        prog(0.0)  # before the engine starts (its first run in a process loads or compiles it)
         run = run_scenario(res, sc, progress=prog)
         if progress:
             progress(f"scenario {sc.name}", 1.0)

@@ -29,7 +29,7 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-_state = {"debug": False}
+_state: dict = {"debug": False, "interrupted": False, "tx": None}
 
 FilesArg = Annotated[
     list[Path] | None,
@@ -53,6 +53,14 @@ def _root(
     ] = False,
 ) -> None:
     _state["debug"] = debug
+
+
+def _outputs():
+    """The run's one output transaction (files renamed into place together at the end)."""
+    from workbench.report.files import Transaction
+
+    _state["tx"] = Transaction()
+    return _state["tx"]
 
 
 def _console(json_mode: bool):
@@ -80,7 +88,6 @@ def design(
     Example: workbench design designs/feliu-two-mass.toml --json
     """
     from workbench.cli import render
-    from workbench.report.files import write_text_atomic
     from workbench.report.jsonout import design_to_dict, dumps
     from workbench.spec.load import load_design
     from workbench.synthesis.pipeline import design as run_design
@@ -90,13 +97,17 @@ def design(
         raise OptionError(f"--json takes exactly one design file (got {len(paths)})", key="--json")
     console = _console(json_out)
     specs = [load_design(p) for p in paths]
-    for spec in specs:
-        with render.progress(console, enabled=not json_out) as prog:
-            result = run_design(spec, optimise=optimise, progress=prog)
-        d = design_to_dict(result)
-        text = dumps(d)
-        target = Path(out) / spec.meta.name / "design.json"
-        write_text_atomic(target, text)
+    done = []
+    with _outputs() as tx:
+        for spec in specs:
+            with render.progress(console, enabled=not json_out) as prog:
+                result = run_design(spec, optimise=optimise, progress=prog)
+            d = design_to_dict(result)
+            text = dumps(d)
+            target = Path(out) / spec.meta.name / "design.json"
+            tx.write_text(target, text)
+            done.append((d, text, target))
+    for d, text, target in done:
         if json_out:
             sys.stdout.write(text)
         else:
@@ -124,7 +135,6 @@ def verify(
     """
     from workbench import __version__ as version
     from workbench.cli import render
-    from workbench.report.files import write_text_atomic
     from workbench.report.jsonout import dumps
     from workbench.report.junit import junit_xml
     from workbench.report.publish import publish_verify
@@ -135,16 +145,17 @@ def verify(
     console = _console(json_out)
     specs = [load_design(p) for p in paths]
     results = []
-    for spec in specs:
-        with render.progress(console, enabled=not json_out) as prog:
-            vr = run_verify(spec, progress=prog)
-        publish_verify(Path(out), vr, version, report=not no_report)
-        d = vr.result
-        results.append(d)
-        if not json_out:
+    with _outputs() as tx:
+        for spec in specs:
+            with render.progress(console, enabled=not json_out) as prog:
+                vr = run_verify(spec, progress=prog)
+            publish_verify(tx, Path(out), vr, version, report=not no_report)
+            results.append(vr.result)
+        if junit is not None:
+            tx.write_text(junit, junit_xml(results))
+    if not json_out:
+        for d in results:
             render.verify_tables(console, d)
-    if junit is not None:
-        write_text_atomic(junit, junit_xml(results))
     passed = all(r["passed"] for r in results)
     if json_out:
         obj = results[0] if len(results) == 1 else {"passed": passed, "designs": results}
@@ -227,7 +238,8 @@ def sweep(
             progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
         )
     summary = res.summary()
-    csv_path, page = publish_sweep(Path(out), res, summary, version)
+    with _outputs() as tx:
+        csv_path, page = publish_sweep(tx, Path(out), res, summary, version)
     summary["csv"] = str(csv_path)
     summary["report"] = str(page)
     if json_out:
@@ -250,6 +262,30 @@ def _design_files(files: list[Path] | None) -> list[Path]:
 
 def main() -> None:
     """Console-script entry point: one error path for every command."""
+    import signal
+
+    _state.update(interrupted=False, tx=None)
+    previous = signal.signal(signal.SIGINT, _on_sigint)
+    try:
+        rv = app(standalone_mode=False)
+    except BaseException as exc:
+        sys.exit(_report(exc))
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if rv == 130:  # typer turns Ctrl-C into exit code 130
+        sys.exit(_report(KeyboardInterrupt()))
+    sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _on_sigint(signum, frame) -> None:
+    """Ctrl-C raises KeyboardInterrupt as usual, and is remembered: a solver or library that
+    catches it and reports a failure of its own still ends the run as an interrupt."""
+    _state["interrupted"] = True
+    raise KeyboardInterrupt
+
+
+def _report(exc: BaseException) -> int:
+    """The one error path: a line on stderr; the exit code of README's table."""
     try:  # typer ≥ 0.17 vendors click as typer._click; older typer uses click itself
         from typer._click import exceptions as cexc
     except ImportError:  # pragma: no cover
@@ -257,30 +293,30 @@ def main() -> None:
 
     from workbench.errors import WorkbenchError
 
-    try:
-        rv = app(standalone_mode=False)
-    except WorkbenchError as exc:
+    if isinstance(exc, SystemExit):
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    if isinstance(exc, typer.Exit):
+        return exc.exit_code
+    if isinstance(exc, KeyboardInterrupt | typer.Abort) or _state["interrupted"]:
+        tx = _state["tx"]
+        done = tx is not None and tx.committed
+        sys.stderr.write("interrupted: " + ("after the results were written in full\n" if done else "nothing was written\n"))
+        return 130
+    if isinstance(exc, WorkbenchError):
         sys.stderr.write(f"error: {exc.line()}\n")
-        sys.exit(exc.exit_code)
-    except cexc.UsageError as exc:
+        return exc.exit_code
+    if isinstance(exc, cexc.UsageError):
         if isinstance(exc, getattr(cexc, "NoArgsIsHelpError", ())):
-            sys.exit(2)  # the help was printed; no error line
+            return 2  # the help was printed; no error line
         where = f"{exc.ctx.command_path}: " if exc.ctx is not None else ""
         sys.stderr.write(f"error: {where}{exc.format_message()}\n")
-        sys.exit(2)
-    except (KeyboardInterrupt, typer.Abort):
-        sys.stderr.write("interrupted: nothing was written\n")
-        sys.exit(130)
-    except typer.Exit as exc:
-        sys.exit(exc.exit_code)
-    except Exception as exc:  # an internal error: short message, traceback on request
-        if _state["debug"]:
-            import traceback
+        return 2
+    if not isinstance(exc, Exception):
+        raise exc
+    if _state["debug"]:  # an internal error: short message, traceback on request
+        import traceback
 
-            traceback.print_exc()
-        else:
-            sys.stderr.write(f"internal error: {type(exc).__name__}: {exc} (this is a bug; run with --debug for the traceback)\n")
-        sys.exit(3)
-    if rv == 130:  # typer turns Ctrl-C into exit code 130
-        sys.stderr.write("interrupted: nothing was written\n")
-    sys.exit(rv if isinstance(rv, int) else 0)
+        traceback.print_exception(exc)
+    else:
+        sys.stderr.write(f"internal error: {type(exc).__name__}: {exc} (this is a bug; run with --debug for the traceback)\n")
+    return 3

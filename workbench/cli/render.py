@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import contextlib
+import os
+import sys
 from collections.abc import Iterator
 from typing import Any
 
@@ -58,7 +60,15 @@ def poly(c: list, digits: int = 6) -> str:
 
 @contextlib.contextmanager
 def progress(console: Console, enabled: bool = True) -> Iterator[Any]:
-    """A rich progress bar for long steps; a no-op when not on a terminal."""
+    """A rich progress bar for long steps; a no-op when not on a terminal.
+
+    With ``WORKBENCH_PROGRESS=lines`` the stages are plain lines on stderr instead
+    (``progress: STAGE 40%``, at each tenth; also with --json and when piped), for CI
+    logs and for tests that wait for a stage.
+    """
+    if os.environ.get("WORKBENCH_PROGRESS") == "lines":
+        yield _progress_lines()
+        return
     if not enabled or not console.is_terminal:
         yield None
         return
@@ -73,6 +83,19 @@ def progress(console: Console, enabled: bool = True) -> Iterator[Any]:
             p.update(tasks[stage], completed=fraction)
 
         yield update
+
+
+def _progress_lines():
+    last: dict[str, int] = {}
+
+    def update(stage: str, fraction: float) -> None:
+        tenth = int(10 * min(max(fraction, 0.0), 1.0))
+        if last.get(stage) != tenth:
+            last[stage] = tenth
+            sys.stderr.write(f"progress: {stage} {10 * tenth}%\n")
+            sys.stderr.flush()
+
+    return update
 
 
 def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:

@@ -1,31 +1,146 @@
 """Writing results so that nothing is ever half-written.
 
-Every file goes to a temporary name in the same folder and is renamed over the
-old one (``os.replace`` is atomic on POSIX). A crash, a kill or a concurrent run
-leaves either the old complete file or the new one, never a mixture.
+A command writes every file of its run through one :class:`Transaction`: each
+file goes at once to a temporary name beside its target (``.NAME.PID.XXXX.tmp``),
+and only when the whole run has succeeded are they all renamed into place
+(``os.replace`` is atomic on POSIX). Ctrl-C is held back while the renames run,
+so an interrupt, an error or a bad second design file leaves the previous
+results untouched; a kill leaves at worst some temporary files, which the next
+run removes (their process is gone). :func:`write_text_atomic` is the
+one-file form.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import signal
 import tempfile
+import threading
 from pathlib import Path
 
-__all__ = ["write_text_atomic"]
+__all__ = ["Transaction", "write_text_atomic"]
+
+_TMP = re.compile(r"^\..+\.(\d+)\.[^.]+\.tmp$")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_temporaries(folder: Path) -> None:
+    """Remove the temporary files that a killed run left in ``folder`` (their process is gone)."""
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return
+    for name in names:
+        m = _TMP.match(name)
+        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+            Path(folder, name).unlink(missing_ok=True)
+
+
+class Transaction:
+    """The files of one run: staged under temporary names, renamed into place together.
+
+    Use as a context manager: the files are committed when the block ends normally and
+    removed when it raises (an error, a bad input, ``KeyboardInterrupt``).
+
+    Attributes
+    ----------
+    committed
+        True once every staged file is in place.
+    """
+
+    def __init__(self) -> None:
+        self._staged: dict[Path, Path] = {}
+        self._texts: dict[Path, str] = {}
+        self._made: list[Path] = []
+        self._cleaned: set[Path] = set()
+        self.committed = False
+
+    def __enter__(self) -> Transaction:
+        return self
+
+    def __exit__(self, kind, exc, tb) -> None:
+        if kind is None:
+            self.commit()
+        else:
+            self.rollback()
+
+    def _mkdir(self, folder: Path) -> None:
+        missing = []
+        f = folder
+        while not f.exists():
+            missing.append(f)
+            f = f.parent
+        folder.mkdir(parents=True, exist_ok=True)
+        self._made.extend(reversed(missing))
+
+    def write_text(self, path: Path, text: str) -> None:
+        """Stage ``text`` for ``path`` (replacing what this transaction staged there before)."""
+        path = Path(path)
+        self._mkdir(path.parent)
+        if path.parent not in self._cleaned:
+            remove_stale_temporaries(path.parent)
+            self._cleaned.add(path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are for everyone to read
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        old = self._staged.pop(path, None)
+        if old is not None:
+            old.unlink(missing_ok=True)
+        self._staged[path] = Path(tmp)
+        self._texts[path] = text
+
+    def staged_text(self, path: Path) -> str | None:
+        """What this transaction will write at ``path``, or None."""
+        return self._texts.get(Path(path))
+
+    def staged(self) -> tuple[Path, ...]:
+        """The target paths staged so far."""
+        return tuple(self._staged)
+
+    def commit(self) -> None:
+        """Rename every staged file into place, with Ctrl-C held back until all are."""
+        blocked = threading.current_thread() is threading.main_thread()
+        if blocked:
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            for path, tmp in self._staged.items():
+                os.replace(tmp, path)
+            self.committed = True
+            self._staged.clear()
+        finally:
+            if blocked:
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+    def rollback(self) -> None:
+        """Remove every staged file and the folders this transaction made."""
+        for tmp in self._staged.values():
+            tmp.unlink(missing_ok=True)
+        self._staged.clear()
+        for folder in reversed(self._made):
+            try:
+                folder.rmdir()
+            except OSError:
+                pass  # not empty: something else wrote there meanwhile
 
 
 def write_text_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` via a temporary file and an atomic rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are for everyone to read
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with Transaction() as tx:
+        tx.write_text(path, text)

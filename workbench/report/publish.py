@@ -1,8 +1,9 @@
-"""Writing the outputs of ``verify``: JSON, time series, the HTML page and the index.
+"""Writing the outputs of ``verify`` and ``sweep``: JSON, time series, the HTML pages and the index.
 
-Every file goes through :func:`write_text_atomic` (a temporary file renamed over
-the old one), so a crash, a kill or a concurrent run never leaves a half-written
-page over a good one.
+Every file is staged in the run's :class:`~workbench.report.files.Transaction`
+(temporary files renamed into place together when the whole run has succeeded),
+so a crash, a kill, Ctrl-C or a concurrent run never leaves a half-written page
+over a good one, nor one design's new files beside another's old ones.
 """
 
 from __future__ import annotations
@@ -11,14 +12,14 @@ import json
 from datetime import UTC, datetime
 from pathlib import Path
 
-from workbench.report.files import write_text_atomic
+from workbench.report.files import Transaction
 from workbench.report.jsonout import dumps
 from workbench.report.traces import trace_csv
 
 __all__ = ["publish_verify", "publish_sweep", "rebuild_index"]
 
 
-def publish_verify(out: Path, vr, version: str, report: bool = True) -> Path | None:
+def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = True) -> Path | None:
     """Write OUT/<name>/verify.json, scenario CSVs and (with ``report``) the HTML page.
 
     Returns the page's path (or None). The JSON's ``report`` key names the page.
@@ -31,21 +32,21 @@ def publish_verify(out: Path, vr, version: str, report: bool = True) -> Path | N
     page = folder / "index.html" if report else None
     vr.result["report"] = str(page) if page else None
     for run in vr.runs:
-        write_text_atomic(folder / f"scenario-{run.name}.csv", trace_csv(run))
-    write_text_atomic(folder / "verify.json", dumps(vr.result))
+        tx.write_text(folder / f"scenario-{run.name}.csv", trace_csv(run))
+    tx.write_text(folder / "verify.json", dumps(vr.result))
     if report:
         asset = out / html.ASSET
         js = html.plotly_js()
-        if not asset.is_file() or asset.stat().st_size != len(js.encode()):
-            write_text_atomic(asset, js)
+        if tx.staged_text(asset) is None and (not asset.is_file() or asset.stat().st_size != len(js.encode())):
+            tx.write_text(asset, js)
         when = datetime.now(UTC)
         sweeps = tuple(sorted(f.name for f in folder.glob("sweep-*.html"))) if folder.is_dir() else ()
         if vr.result["design"]["kind"] == "manipulator":
             from workbench.report.html_manipulator import manipulator_page
 
-            write_text_atomic(page, manipulator_page(vr, version, when, sweep_files=sweeps))
+            tx.write_text(page, manipulator_page(vr, version, when, sweep_files=sweeps))
         else:
-            write_text_atomic(page, html.design_page(vr, version, when, sweep_files=sweeps))
+            tx.write_text(page, html.design_page(vr, version, when, sweep_files=sweeps))
         checks = vr.result["checks"]
         run = {
             "name": name,
@@ -56,34 +57,36 @@ def publish_verify(out: Path, vr, version: str, report: bool = True) -> Path | N
             "time": when.strftime("%Y-%m-%d %H:%M:%S UTC"),
             "version": version,
         }
-        write_text_atomic(folder / "run.json", json.dumps(run, indent=2) + "\n")
-        rebuild_index(out)
+        tx.write_text(folder / "run.json", json.dumps(run, indent=2) + "\n")
+        rebuild_index(tx, out)
     return page
 
 
-def rebuild_index(out: Path) -> None:
-    """reports/index.html from every reports/*/run.json."""
+def rebuild_index(tx: Transaction, out: Path) -> None:
+    """reports/index.html from every reports/*/run.json (those this run stages included)."""
     from workbench.report import html
 
+    found = set(Path(out).glob("*/run.json")) | {p for p in tx.staged() if p.name == "run.json" and p.parent.parent == Path(out)}
     entries = []
-    for f in sorted(Path(out).glob("*/run.json")):
+    for f in sorted(found):
         try:
-            entries.append(json.loads(f.read_text()))
+            text = tx.staged_text(f)
+            entries.append(json.loads(text if text is not None else f.read_text()))
         except (OSError, ValueError):
             continue
-    write_text_atomic(Path(out) / "index.html", html.index_page(entries))
+    tx.write_text(Path(out) / "index.html", html.index_page(entries))
 
 
-def publish_sweep(out: Path, sw, summary: dict, version: str) -> tuple[Path, Path]:
+def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str) -> tuple[Path, Path]:
     """Write OUT/<name>/sweep-<scenario>.csv and its figures, sweep-<scenario>.html."""
     from workbench.report import html
 
     folder = Path(out) / sw.design
     csv_path = folder / f"sweep-{sw.scenario}.csv"
     page = folder / f"sweep-{sw.scenario}.html"
-    write_text_atomic(csv_path, sw.csv())
+    tx.write_text(csv_path, sw.csv())
     asset = Path(out) / html.ASSET
-    if not asset.is_file():
-        write_text_atomic(asset, html.plotly_js())
-    write_text_atomic(page, html.sweep_page(sw, summary, version))
+    if not asset.is_file() and tx.staged_text(asset) is None:
+        tx.write_text(asset, html.plotly_js())
+    tx.write_text(page, html.sweep_page(sw, summary, version))
     return csv_path, page

@@ -142,9 +142,13 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
         f = spec.feedforward
         prof = make_profile(f.profile, f.distance, f.move_time, spec.outer.period)
         partial = DesignResult(spec=spec, plant=plant, outer=outer, feedforward=ff)
+        if progress:
+            progress("feedforward QP (OSQP)", 0.0)
         qp = qp_feedforward(
             partial, prof, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight, file=spec.path
         )
+        if progress:
+            progress("feedforward QP (OSQP)", 1.0)
     return DesignResult(
         spec=spec,
         plant=plant,

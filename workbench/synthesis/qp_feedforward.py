@@ -184,6 +184,8 @@ def qp_feedforward(
     prob.warm_start(x=x0)
     sol = prob.solve(raise_error=False)
     status = sol.info.status
+    if status == "interrupted":  # OSQP catches Ctrl-C itself during the solve: it is an interrupt, not a failure
+        raise KeyboardInterrupt
     if status not in ("solved", "solved inaccurate") or sol.x is None or not np.all(np.isfinite(sol.x)):
         if "infeasible" in status:
             raise DesignError(
