@@ -33,6 +33,21 @@ def three_mass():
     return workbench.design(workbench.load_design(DESIGNS / "three-mass-arm.toml"))
 
 
+@pytest.fixture(scope="session")
+def reports(tmp_path_factory):
+    """``workbench verify`` once on every shipped design into a temporary reports folder
+    (shared by the report tests and the golden comparison)."""
+    import subprocess
+    import sys
+
+    out = tmp_path_factory.mktemp("reports")
+    p = subprocess.run(
+        [sys.executable, "-m", "workbench", "verify", *SHIPPED, "--out", out], capture_output=True, text=True, cwd=DESIGNS.parent
+    )
+    assert p.returncode == 0, p.stderr
+    return out
+
+
 class Run:
     def __init__(self, code: int, out: str, err: str) -> None:
         self.code, self.out, self.err = code, out, err

@@ -11,19 +11,6 @@ import pytest
 from conftest import DESIGNS, SHIPPED
 
 
-@pytest.fixture(scope="module")
-def reports(tmp_path_factory):
-    """Run verify once on every shipped design into a temporary reports folder."""
-    import sys
-
-    out = tmp_path_factory.mktemp("reports")
-    p = subprocess.run(
-        [sys.executable, "-m", "workbench", "verify", *SHIPPED, "--out", out], capture_output=True, text=True, cwd=DESIGNS.parent
-    )
-    assert p.returncode == 0, p.stderr
-    return out
-
-
 def test_every_check_and_figure_is_on_the_page(reports):
     import json
 
@@ -131,5 +118,6 @@ def test_page_renders_in_headless_chromium(reports, tmp_path, name):
     img = Image.open(shot).convert("L")
     lo, hi = img.getextrema()
     assert hi - lo > 50  # not blank: text and plots
-    colours = len(set(img.resize((120, 160)).getdata()))
+    small = img.resize((120, 160))
+    colours = len(set(small.get_flattened_data() if hasattr(small, "get_flattened_data") else small.getdata()))
     assert colours > 10
