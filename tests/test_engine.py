@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import DESIGNS
 from scipy.integrate import solve_ivp
 
 from workbench.sim.arm import arm_batch
@@ -115,7 +116,7 @@ def test_batch_equals_batch_of_one(two_mass):
     import workbench
     from workbench.sim.scenario import run_scenario
 
-    res = workbench.design(workbench.load_design("designs/feliu-two-mass.toml"), optimise=False)
+    res = workbench.design(workbench.load_design(DESIGNS / "feliu-two-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
     sc = dataclasses.replace(sc, duration=1.2)
     pay = np.array([0.10, 0.119050, 0.25])
@@ -132,7 +133,7 @@ def test_divergence_is_a_failed_figure_not_a_crash():
     import workbench
     from workbench.sim.scenario import run_scenario
 
-    res = workbench.design(workbench.load_design("designs/feliu-single-mass.toml"), optimise=False)
+    res = workbench.design(workbench.load_design(DESIGNS / "feliu-single-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "nominal-15g")
     run = run_scenario(res, sc, payload=np.array([54.0, 15.73]))
     assert list(run.figures["stable"]) == [True, False]
@@ -159,7 +160,7 @@ def _traced_two_mass(**changes):
     import workbench
     from workbench.sim.scenario import run_scenario
 
-    res = workbench.design(workbench.load_design("designs/feliu-two-mass.toml"), optimise=False)
+    res = workbench.design(workbench.load_design(DESIGNS / "feliu-two-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
     sc = dataclasses.replace(sc, duration=1.2, **changes)
     pay, cf = np.array([0.10, 0.25]), np.array([0.2883, 0.4])

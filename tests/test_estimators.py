@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import DESIGNS
 
 from workbench.sim.estimators import ESTIMATORS, estimate, estimator_init, estimator_update
 
@@ -26,7 +27,7 @@ def test_estimates_of_sec_6_2_3(request):
     import workbench
     from workbench.sim.scenario import run_scenario
 
-    res = workbench.design(workbench.load_design("designs/feliu-two-mass.toml"), optimise=False)
+    res = workbench.design(workbench.load_design(DESIGNS / "feliu-two-mass.toml"), optimise=False)
     for name, true in (("adaptive-54g", 54.0), ("adaptive-133g", 133.0)):
         sc = next(s for s in res.spec.scenarios if s.name == name)
         est_g = run_scenario(res, sc, trace=False).figures["estimated_payload"][0] * 453.59237
@@ -38,7 +39,7 @@ def test_double_integral_estimator_single_mass_sec_6_1_3():
     import workbench
     from workbench.sim.scenario import run_scenario
 
-    res = workbench.design(workbench.load_design("designs/feliu-single-mass.toml"), optimise=False)
+    res = workbench.design(workbench.load_design(DESIGNS / "feliu-single-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
     pay = np.array([15.73, 54.0, 142.0])
     est = run_scenario(res, sc, payload=pay, trace=False).figures["estimated_payload"]

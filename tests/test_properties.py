@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import DESIGNS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import linalg
@@ -89,7 +90,7 @@ def test_estimators_exact_on_model_data(kind, m, c, fit):
     assert estimate(s)[0] == pytest.approx(m, rel=1e-7)
 
 
-VALID = open("designs/feliu-two-mass.toml").read() if __name__ != "__main__" else ""
+VALID = (DESIGNS / "feliu-two-mass.toml").read_text()
 TOKENS = [
     '"x"',
     "0",

@@ -67,22 +67,14 @@ def test_distributed_sweep_matches_local(tmp_path):
     pytest = __import__("pytest")
     distributed = pytest.importorskip("dask.distributed")
     import workbench
-    from workbench.sweep import CHUNK, parse_vary, sweep
+    from workbench.sweep import parse_vary, sweep
 
     spec = workbench.load_design(TWO)
     varies = [parse_vary("payload=0.07:0.35"), parse_vary("noise=0.0:0.0005")]
-    n = 6
-    import workbench.sweep as sw
-
-    old = sw.CHUNK
-    sw.CHUNK = 2  # three chunks, so the cluster really splits the work
-    try:
-        local = sweep(spec, "adaptive-54g", varies, n, seed=5)
-        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-            remote = sweep(spec, "adaptive-54g", varies, n, seed=5, scheduler=cluster.scheduler_address)
-    finally:
-        sw.CHUNK = old
-    assert CHUNK == old
+    n = 6  # in chunks of 2: three chunks, so the cluster really splits the work
+    local = sweep(spec, "adaptive-54g", varies, n, seed=5, chunk=2, jobs=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        remote = sweep(spec, "adaptive-54g", varies, n, seed=5, chunk=2, scheduler=cluster.scheduler_address)
     np.testing.assert_array_equal(local.params, remote.params)
     for k in local.figures:
         np.testing.assert_array_equal(local.figures[k], remote.figures[k])
@@ -122,7 +114,7 @@ def test_manipulator_sweep_bad_options(cli):
     for args, expect in (
         (["--vary", "payload=0.1:0.2"], "'payload' cannot be varied on a manipulator design"),
         (["--vary", "load=-1:2"], "load: -1 is negative"),
-        (["--vary", "load=0:2", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler: is for flexible-arm designs"),
+        (["--vary", "load=0:2", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler: is not for manipulator designs"),
     ):
         r = cli("sweep", HWANG, "--scenario", "free-simplified", *args)
         assert r.code == 2 and r.err.count("\n") == 1 and expect in r.err, (args, r.err)

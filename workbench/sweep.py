@@ -22,34 +22,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench import kinds
 from workbench.checks import _evaluate, passes
 from workbench.errors import OptionError
 from workbench.sim.scenario import run_scenario
 from workbench.spec.schema import DesignSpec
-from workbench.synthesis.pipeline import design
 
-__all__ = ["VARIABLES", "MAX_SAMPLES", "CHUNK", "parse_vary", "SweepResult", "sweep"]
+__all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "sweep", "run_flexible_arm_chunk", "run_manipulator_chunk"]
 
-#: What can be varied: the key on the command line → the engine's per-sample input.
-VARIABLES = {
-    "payload": "payload",
-    "coulomb": "coulomb",
-    "motor.coulomb": "coulomb",
-    "stiffness_scale": "stiffness_scale",
-    "arm.stiffness_scale": "stiffness_scale",
-    "noise": "noise",
-    "sensors.noise": "noise",
-}
-#: What can be varied on a manipulator design (Hwang 1985): the load at the hand (kg)
-#: and when it is put there (s).
-MANIPULATOR_VARIABLES = {"load": "load", "load_time": "load_time"}
-#: Samples per batch for a manipulator (each logs its deviation at every period: ~80 kB).
-MANIPULATOR_CHUNK = 100
 #: Samples per sweep at most: each costs ~1 ms of engine time and ~200 bytes of
 #: results (arrays and the CSV row); 1e6 samples is ~20 min and ~200 MB of CSV.
 MAX_SAMPLES = 1_000_000
-#: Samples per batch: bounds the engine's memory (~25 kB of matrices per sample).
-CHUNK = 2500
 
 
 def parse_vary(text: str) -> tuple[str, float, float]:
@@ -57,7 +40,7 @@ def parse_vary(text: str) -> tuple[str, float, float]:
     if "=" not in text or ":" not in text.split("=", 1)[1]:
         raise OptionError(f"'{text}' is not KEY=LOW:HIGH", key="--vary", expected="e.g. --vary payload=0.07:0.35")
     key, rng = text.split("=", 1)
-    known = {**VARIABLES, **MANIPULATOR_VARIABLES}
+    known = {k: v for name in kinds.names() for k, v in kinds.get(name).sweep_variables.items()}
     if key not in known:
         near = difflib.get_close_matches(key, list(known), n=1)
         raise OptionError(
@@ -151,7 +134,7 @@ def samples(varies: list[tuple[str, float, float]], n: int, grid: bool, seed: in
     return lo + (hi - lo) * rng.random((n, k))
 
 
-def _run_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:
+def run_flexible_arm_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:
     """One batch of samples (also what a Dask worker runs)."""
     kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
     if not kw:
@@ -170,7 +153,7 @@ def _manipulator_members(sc, n: int, kw: dict) -> dict:
     }
 
 
-def _run_manipulator_chunk(res, sc, varies, part: np.ndarray, start: int, base_max: float | None = None) -> dict:
+def run_manipulator_chunk(res, sc, varies, part: np.ndarray, start: int, base_max: float | None = None) -> dict:
     """One batch of manipulator samples (also what a Dask worker runs)."""
     from workbench.metrics import baseline_comparison, tracking_figures
     from workbench.sim.manipulator import simulate_manipulator
@@ -194,12 +177,15 @@ def sweep(
     progress=None,
     scheduler: str | None = None,
     jobs: int | None = None,
+    chunk: int | None = None,
 ) -> SweepResult:
     """Run ``scenario`` over the samples (see module doc).
 
     ``jobs``: local worker processes for the chunks (default: the machine's cores;
     1: in this process). Every member's figures are independent of how the samples
     are chunked and where a chunk runs, so the results do not depend on ``jobs``.
+
+    ``chunk``: samples per batch (default: the kind's, which bounds the engine's memory).
 
     ``scheduler``: the address of a Dask distributed scheduler; the chunks are
     then run by its workers (``pip install 'workbench[distributed]'``). The results
@@ -216,6 +202,8 @@ def sweep(
         )
     if n < 1:
         raise OptionError(f"{n} samples", key="--samples", expected="at least 1")
+    if chunk is not None and chunk < 1:
+        raise OptionError(f"{chunk} samples per chunk", key="chunk", expected="at least 1")
     if jobs is not None and jobs < 1:
         raise OptionError(f"{jobs} jobs", key="--jobs", expected="at least 1 worker process")
     if n > MAX_SAMPLES:
@@ -227,52 +215,35 @@ def sweep(
     if len({v[0] for v in varies}) != len(varies):
         raise OptionError("the same quantity is varied twice", key="--vary")
     sc = spec.scenarios[names.index(scenario)]
-    manip = spec.meta.kind == "manipulator"
-    allowed = set(MANIPULATOR_VARIABLES.values()) if manip else set(VARIABLES.values())
+    kind = kinds.of(spec)
     for var, _, _ in varies:
-        if var not in allowed:
+        if var not in set(kind.sweep_variables.values()):
             raise OptionError(
-                f"'{var}' cannot be varied on a {spec.meta.kind} design",
+                f"'{var}' cannot be varied on a {kind.name} design",
                 key="--vary",
-                expected="one of " + ", ".join(MANIPULATOR_VARIABLES if manip else VARIABLES),
+                expected="one of " + ", ".join(kind.sweep_variables),
             )
-    if manip and scheduler is not None:
+    if not kind.sweep_distributable and scheduler is not None:
         raise OptionError(
-            "is for flexible-arm designs: a manipulator's engine is a compiled casadi function that does not travel to workers",
+            f"is not for {kind.name} designs: their engine is compiled code that does not travel to workers",
             key="--scheduler",
-            expected="a local sweep (no --scheduler) for a manipulator design",
+            expected=f"a local sweep (no --scheduler) for a {kind.name} design",
         )
     t0 = time.perf_counter()
     P = samples(varies, n, grid, seed)
     N = len(P)
-    chunk = MANIPULATOR_CHUNK if manip else CHUNK
+    chunk = kind.sweep_chunk if chunk is None else chunk
     starts = list(range(0, N, chunk))
     workers = None
-    if scheduler is None and not manip:  # start the workers now: they load the compiled engine while this process designs
+    if scheduler is None and kind.sweep_prestart_workers:  # they load the compiled engine while this process designs
         workers = _start_workers(jobs, len(starts))
     try:
-        if manip:
-            res = design(spec)
-        else:  # the design-time QP comparison is not needed unless the scenario runs the QP
-            from dataclasses import replace
-
-            if sc.feedforward != "qp" and spec.feedforward.method != "analytic":
-                spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
-            res = design(spec, optimise=False)
-        runner = _run_chunk
-        extra: tuple = ()
-        if manip:
-            runner = _run_manipulator_chunk
-            base = None
-            if sc.baseline is not None:
-                bsc = spec.scenarios[names.index(sc.baseline)]
-                base = float(_run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
-            extra = (base,)
-        parts: list[dict] = []
+        plan = kind.sweep_plan(spec, sc)
+        work = (plan.design, sc, varies, P, starts, chunk, plan.extra)
         if scheduler is None:
-            parts = _run_local(runner, (res, sc, varies, P, starts, chunk, extra), jobs, progress, workers)
+            parts = _run_local(plan.runner, work, jobs, progress, workers)
         else:
-            parts = _run_distributed(scheduler, runner, res, sc, varies, P, starts, chunk, extra, progress)
+            parts = _run_distributed(scheduler, plan.runner, *work, progress)
     finally:
         if workers is not None:
             workers.terminate()
@@ -295,7 +266,7 @@ def sweep(
         checks=checks,
         passed=passed,
         wall_s=time.perf_counter() - t0,
-        worst_key="max_error_mm" if manip else "max_tip_error",
+        worst_key=kind.worst_figure,
     )
 
 

@@ -56,14 +56,34 @@ def _scenario_dict(sc, run: ScenarioRun) -> dict:
 
 
 def verify(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> VerifyResult:
-    """Design, simulate every ``[[scenario]]``, evaluate every ``[[check]]``.
+    """Design, simulate every ``[[scenario]]``, evaluate every ``[[check]]``, for a design of any kind.
+
+    Parameters
+    ----------
+    spec
+        A validated design (:func:`workbench.load_design`).
+    progress
+        Optional callable ``progress(stage: str, fraction: float)``.
+    optimise
+        Run the inner-loop optimisation (flexible arms); default: as the file says.
+
+    Returns
+    -------
+    VerifyResult
+    """
+    from workbench import kinds
+
+    return kinds.of(spec).verify(spec, progress=progress, optimise=optimise)
+
+
+def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> VerifyResult:
+    """A flexible arm (Feliu et al. 1989): design, every scenario on the compiled engine, the
+    pole map over ``[adaptation] payload_range``, every check.
 
     The inner-loop optimisation runs when the file asks for it (``[inner]
     optimise = true``), as with ``design``; the loops simulated use the file's
     A(z), B(z).
     """
-    if spec.meta.kind == "manipulator":
-        return _verify_manipulator(spec, progress)
     res = design(spec, optimise=optimise, progress=progress)
     d = design_to_dict(res)
     if spec.payload_range is not None:
@@ -110,8 +130,9 @@ class ManipulatorRun:
     Kv: np.ndarray
 
 
-def _verify_manipulator(spec, progress=None) -> VerifyResult:
-    """Hwang 1985: every scenario in one batch along C, then the study, then the checks."""
+def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> VerifyResult:
+    """A manipulator (Hwang 1985): every scenario in one batch along C, then the study, then the
+    checks. ``optimise`` has no meaning here (no inner-loop optimisation)."""
     from workbench.metrics import baseline_comparison, tracking_figures
     from workbench.sim.manipulator import simulate_manipulator
 

@@ -110,12 +110,21 @@ def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:
 
 def design_tables(console: Console, d: dict) -> None:
     """Print the design result as tables, the paper's values beside the computed ones."""
+    from workbench import kinds
+
     meta = d["design"]
     console.print(f"[bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]", markup=True)
-    if meta["kind"] == "manipulator":
-        _manipulator_tables(console, d)
-        _paper_table(console, d)
-        return
+    kinds.of(d).design_tables(console, d)
+
+
+def manipulator_design_tables(console: Console, d: dict) -> None:
+    """A manipulator design's tables (Hwang 1985)."""
+    _manipulator_tables(console, d)
+    _paper_table(console, d)
+
+
+def flexible_arm_design_tables(console: Console, d: dict) -> None:
+    """A flexible arm's tables (Feliu et al. 1989): plant, outer loop, feedforward, inner loop, paper."""
     p = d["plant"]
     rows = [
         ("natural frequencies (rad/s)", fmt(p["natural_frequencies"]), "(1), (6)"),
@@ -285,9 +294,15 @@ def verify_tables(console: Console, d: dict) -> None:
     meta = d["design"]
     status = "[green]PASS[/green]" if d["passed"] else "[red]FAIL[/red]"
     console.print(f"{status} [bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]")
-    if meta["kind"] == "manipulator":
-        _manipulator_scenarios(console, d)
-    elif d["scenarios"]:
+    from workbench import kinds
+
+    kinds.of(d).scenario_tables(console, d)
+    _check_table(console, d)
+
+
+def flexible_arm_scenarios(console: Console, d: dict) -> None:
+    """A flexible arm's scenario figures."""
+    if d["scenarios"]:
         t = Table(title="Scenarios", title_justify="left", header_style="bold")
         for c in (
             "scenario",
@@ -314,6 +329,9 @@ def verify_tables(console: Console, d: dict) -> None:
                 fmt(s["peak_current"], 4),
             )
         console.print(t)
+
+
+def _check_table(console: Console, d: dict) -> None:
     if d["checks"]:
         t = Table(title="Checks", title_justify="left", header_style="bold")
         for c in ("check", "quantity", "value", "limit", "result"):
@@ -325,7 +343,7 @@ def verify_tables(console: Console, d: dict) -> None:
         console.print(t)
 
 
-def _manipulator_scenarios(console: Console, d: dict) -> None:
+def manipulator_scenarios(console: Console, d: dict) -> None:
     if d["scenarios"]:
         t = Table(title="Scenarios along C", title_justify="left", header_style="bold")
         for c in ("scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"):

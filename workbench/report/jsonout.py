@@ -56,8 +56,13 @@ def _meta(spec: DesignSpec) -> dict:
 
 def design_to_dict(result: DesignResult) -> dict:
     """The design result as the JSON object of the contract (with paper comparisons)."""
-    if result.spec.meta.kind == "manipulator":
-        return manipulator_to_dict(result)
+    from workbench import kinds
+
+    return kinds.of(result).design_dict(result)
+
+
+def flexible_arm_to_dict(result: DesignResult) -> dict:
+    """A flexible arm's design result as the JSON object of the contract."""
     p, o, f = result.plant, result.outer, result.feedforward
     d: dict[str, Any] = {
         "design": _meta(result.spec),

@@ -12,6 +12,7 @@ import json
 from datetime import UTC, datetime
 from pathlib import Path
 
+from workbench import kinds
 from workbench.report.files import Transaction
 from workbench.report.jsonout import dumps
 from workbench.report.traces import trace_csv
@@ -41,12 +42,7 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
             tx.write_text(asset, js)
         when = datetime.now(UTC)
         sweeps = tuple(sorted(f.name for f in folder.glob("sweep-*.html"))) if folder.is_dir() else ()
-        if vr.result["design"]["kind"] == "manipulator":
-            from workbench.report.html_manipulator import manipulator_page
-
-            tx.write_text(page, manipulator_page(vr, version, when, sweep_files=sweeps))
-        else:
-            tx.write_text(page, html.design_page(vr, version, when, sweep_files=sweeps))
+        tx.write_text(page, kinds.of(vr.result).page(vr, version, when, sweeps))
         checks = vr.result["checks"]
         run = {
             "name": name,

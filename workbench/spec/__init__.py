@@ -1,6 +1,6 @@
 """Design files → typed, immutable specifications."""
 
-from workbench.spec.load import KINDS, load_design, parse_design
+from workbench.spec.load import load_design, parse_design
 from workbench.spec.schema import (
     ArmSpec,
     DesignSpec,
@@ -13,7 +13,6 @@ from workbench.spec.schema import (
 )
 
 __all__ = [
-    "KINDS",
     "load_design",
     "parse_design",
     "ArmSpec",

@@ -26,11 +26,9 @@ from workbench.spec.schema import (
     SensorSpec,
 )
 
-__all__ = ["load_design", "parse_design", "KINDS"]
+__all__ = ["load_design", "parse_design", "parse_flexible_arm"]
 
-KINDS = ("flexible-arm", "manipulator")
 NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
-TOP_LEVEL = ("design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "feedforward", "scenario", "check")
 
 
 def load_design(path: str | Path) -> DesignSpec | ManipulatorDesignSpec:
@@ -72,18 +70,19 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec | ManipulatorD
     except tomllib.TOMLDecodeError as exc:
         # tomllib's message ends with "(at line L, column C)".
         raise DesignFileError(f"not valid TOML: {exc}", file=file) from None
-    root = Table(data, "", file)
-    kind = Table(data.get("design", {}), "design", file).string("kind", choices=KINDS) if "design" in data else None
-    if kind == "manipulator":
-        from workbench.spec.manipulator import TOP_LEVEL as M_TOP
-        from workbench.spec.manipulator import parse_manipulator
+    from workbench import kinds
 
-        root.finish(also_allowed=M_TOP)
-        root._read.clear()
-        return parse_manipulator(root, _meta(root.table("design")), file)
-    root.finish(also_allowed=TOP_LEVEL)  # unknown tables first: a typo'd [armm] is not "arm is missing"
+    root = Table(data, "", file)
+    names = kinds.names()
+    kind = Table(data.get("design", {}), "design", file).string("kind", choices=names) if "design" in data else names[0]
+    k = kinds.get(kind)
+    root.finish(also_allowed=k.top_level)  # unknown tables first: a typo'd [armm] is not "arm is missing"
     root._read.clear()
-    meta = _meta(root.table("design"))
+    return k.parse(root, _meta(root.table("design")), file)
+
+
+def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
+    """A flexible arm's design file (Feliu et al. 1989), its tables read from ``root``."""
     arm = _arm(root.table("arm"))
     outer = _outer(root.table("outer"), arm.n)
     motor_t = root.table("motor", required=False)
@@ -305,13 +304,15 @@ def _is_multiple(big: float, small: float) -> bool:
 
 
 def _meta(t: Table) -> Meta:
+    from workbench import kinds
+
     name = t.string("name")
     if not NAME_RE.match(name):
         raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and single '-', e.g. 'feliu-two-mass'")
     meta = Meta(
         name=name,
         title=t.string("title"),
-        kind=t.string("kind", choices=KINDS),
+        kind=t.string("kind", choices=kinds.names()),
         source=t.string("source", default=""),
         units=t.string("units", default=""),
     )

@@ -1,4 +1,4 @@
-"""Design files of ``[design] kind = "manipulator"`` (Hwang 1985) → :class:`ManipulatorDesignSpec`.
+"""Design files of manipulators (Hwang 1985) → :class:`ManipulatorDesignSpec`.
 
 Besides the schema, loading checks what makes a design impossible before anything
 is computed or written: the circle C must lie inside the arm's reach and clear of
@@ -24,9 +24,8 @@ from workbench.spec.schema import (
     TrajectorySpec,
 )
 
-__all__ = ["parse_manipulator", "TOP_LEVEL", "SCENARIO_FIGURES", "LAWS", "UNITS"]
+__all__ = ["parse_manipulator", "SCENARIO_FIGURES", "LAWS", "UNITS"]
 
-TOP_LEVEL = ("design", "arm", "trajectory", "reference_model", "adaptation", "controller", "study", "paper", "scenario", "check")
 LAWS = ("full", "simplified", "fixed")
 UNITS = ("m", "cm", "mm")
 #: Figures every manipulator scenario produces (the keys a check may name under scenarios.<name>.)

@@ -245,7 +245,7 @@ class DesignSpec:
     feedforward: FeedforwardSpec = field(default_factory=FeedforwardSpec)
 
 
-# -- rigid manipulators (Hwang 1985), ``[design] kind = "manipulator"`` ------------------------
+# -- rigid manipulators (Hwang 1985) ---------------------------------------------------------
 
 
 @dataclass(frozen=True, eq=False)
@@ -350,7 +350,7 @@ class StudySpec:
 
 @dataclass(frozen=True, eq=False)
 class ManipulatorDesignSpec:
-    """A whole ``kind = "manipulator"`` design file, validated."""
+    """A whole manipulator design file (Hwang 1985), validated."""
 
     path: str
     meta: Meta

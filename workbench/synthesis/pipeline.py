@@ -97,10 +97,11 @@ def _warnings(spec: DesignSpec, plant: BeamModel, outer: LQRResult) -> tuple[str
 
 
 def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> DesignResult:
-    """Compute the models, gains, filters and controllers of a design.
+    """Compute the models, gains, filters and controllers of a design, of whatever kind.
 
-    A manipulator design (``kind = "manipulator"``) gives a
-    :class:`workbench.synthesis.manipulator.ManipulatorDesign` instead.
+    A flexible arm gives a :class:`DesignResult` (:func:`design_flexible_arm`); a
+    manipulator a :class:`workbench.synthesis.manipulator.ManipulatorDesign`. The
+    design's kind (:mod:`workbench.kinds`) decides.
 
     Parameters
     ----------
@@ -116,10 +117,15 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
     -------
     DesignResult
     """
-    if spec.meta.kind == "manipulator":
-        from workbench.synthesis.manipulator import manipulator_design
+    from workbench import kinds
 
-        return manipulator_design(spec, progress=progress)
+    return kinds.of(spec).design(spec, optimise=optimise, progress=progress)
+
+
+def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> DesignResult:
+    """A flexible arm's design (Feliu et al. 1989): the beam model, the LQR (13), the feedforward
+    (11)/(12), the inner loop (Sec. 3), the minimum-phase scheme (27), the QP feedforward.
+    Parameters as for :func:`design`."""
     plant = beam_model(spec.arm)
     outer = outer_lqr(plant, spec.outer.R1, spec.outer.R2, file=spec.path)
     ff = optimal_feedforward(plant, file=spec.path)

@@ -1,0 +1,83 @@
+"""What a kind of design provides: the interface every command talks to."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+__all__ = ["DesignKind", "SweepPlan"]
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """How a kind runs one scenario over many samples (``workbench sweep``).
+
+    Attributes
+    ----------
+    design
+        The design result the chunks run on.
+    runner
+        ``runner(design, scenario, varies, samples, start, *extra) -> {figure: array}``.
+    extra
+        Further positional arguments of ``runner``.
+    """
+
+    design: Any
+    runner: Callable[..., dict]
+    extra: tuple = ()
+
+
+class DesignKind(Protocol):
+    """One kind of design (a flexible arm, a manipulator, …).
+
+    Attributes
+    ----------
+    name
+        The ``[design] kind`` of its files.
+    top_level
+        The tables its files may have.
+    sweep_variables
+        What ``--vary`` may name on it: the command-line key → the engine's variable.
+    sweep_chunk
+        Samples per batch of a sweep.
+    sweep_distributable
+        Whether its chunks can run on a Dask cluster (they must pickle).
+    sweep_prestart_workers
+        Whether local workers start before the design (their work is sent to them)
+        or are forked after it (and inherit it).
+    worst_figure
+        The figure whose largest value is a sweep's worst sample.
+    """
+
+    name: str
+    top_level: tuple[str, ...]
+    sweep_variables: dict[str, str]
+    sweep_chunk: int
+    sweep_distributable: bool
+    sweep_prestart_workers: bool
+    worst_figure: str
+
+    def parse(self, root, meta, file: str):
+        """The validated spec from the file's tables (``root``: a reader Table; ``meta``: [design])."""
+
+    def design(self, spec, *, optimise: bool | None = None, progress=None):
+        """The design result (models, gains, controllers)."""
+
+    def design_dict(self, result) -> dict:
+        """The design result as the JSON contract's object."""
+
+    def verify(self, spec, *, progress=None, optimise: bool | None = None):
+        """Design, every scenario, every check: a :class:`workbench.verify.VerifyResult`."""
+
+    def sweep_plan(self, spec, scenario) -> SweepPlan:
+        """Design for a sweep of ``scenario`` and name its chunk runner."""
+
+    def page(self, vr, version: str, when, sweep_files: tuple[str, ...]) -> str:
+        """The design's HTML page."""
+
+    def design_tables(self, console, d: dict) -> None:
+        """The design's terminal tables (the CLI layer; ``d`` as :meth:`design_dict` gives it)."""
+
+    def scenario_tables(self, console, d: dict) -> None:
+        """The verify result's scenario tables (the CLI layer)."""

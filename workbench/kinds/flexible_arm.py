@@ -1,0 +1,90 @@
+"""The flexible arm (Feliu, Rattan & Brown 1989): single-link arms with lumped masses.
+
+Its file is read by :func:`workbench.spec.load.parse_flexible_arm`, designed by
+:func:`workbench.synthesis.pipeline.design_flexible_arm`, verified by
+:func:`workbench.verify.verify_flexible_arm` on the compiled engine, written as
+JSON by :func:`workbench.report.jsonout.flexible_arm_to_dict`, drawn by
+:func:`workbench.report.html.design_page`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from workbench.kinds import register
+from workbench.kinds.base import SweepPlan
+
+__all__ = ["FlexibleArm"]
+
+
+@dataclass(frozen=True)
+class FlexibleArm:
+    name: str = "flexible-arm"
+    top_level: tuple[str, ...] = (
+        "design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "feedforward", "scenario", "check",
+    )  # fmt: skip
+    #: ``--vary`` keys → the engine's per-sample input.
+    sweep_variables: dict[str, str] = field(
+        default_factory=lambda: {
+            "payload": "payload",
+            "coulomb": "coulomb",
+            "motor.coulomb": "coulomb",
+            "stiffness_scale": "stiffness_scale",
+            "arm.stiffness_scale": "stiffness_scale",
+            "noise": "noise",
+            "sensors.noise": "noise",
+        }
+    )
+    #: Samples per batch: bounds the engine's memory (~25 kB of matrices per sample).
+    sweep_chunk: int = 2500
+    sweep_distributable: bool = True
+    sweep_prestart_workers: bool = True  # the workers start numba while the parent designs
+    worst_figure: str = "max_tip_error"
+
+    def parse(self, root, meta, file: str):
+        from workbench.spec.load import parse_flexible_arm
+
+        return parse_flexible_arm(root, meta, file)
+
+    def design(self, spec, *, optimise: bool | None = None, progress=None):
+        from workbench.synthesis.pipeline import design_flexible_arm
+
+        return design_flexible_arm(spec, optimise=optimise, progress=progress)
+
+    def design_dict(self, result) -> dict:
+        from workbench.report.jsonout import flexible_arm_to_dict
+
+        return flexible_arm_to_dict(result)
+
+    def verify(self, spec, *, progress=None, optimise: bool | None = None):
+        from workbench.verify import verify_flexible_arm
+
+        return verify_flexible_arm(spec, progress=progress, optimise=optimise)
+
+    def sweep_plan(self, spec, scenario) -> SweepPlan:
+        from dataclasses import replace
+
+        from workbench.sweep import run_flexible_arm_chunk
+
+        if scenario.feedforward != "qp" and spec.feedforward.method != "analytic":
+            # the design-time QP comparison is not needed unless the scenario runs the QP
+            spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
+        return SweepPlan(design=self.design(spec, optimise=False), runner=run_flexible_arm_chunk)
+
+    def page(self, vr, version: str, when, sweep_files: tuple[str, ...]) -> str:
+        from workbench.report.html import design_page
+
+        return design_page(vr, version, when, sweep_files=sweep_files)
+
+    def design_tables(self, console, d: dict) -> None:
+        from workbench.cli.render import flexible_arm_design_tables
+
+        flexible_arm_design_tables(console, d)
+
+    def scenario_tables(self, console, d: dict) -> None:
+        from workbench.cli.render import flexible_arm_scenarios
+
+        flexible_arm_scenarios(console, d)
+
+
+register(FlexibleArm())

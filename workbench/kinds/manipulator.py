@@ -1,0 +1,83 @@
+"""The manipulator (Hwang 1985): model-reference adaptive trajectory control of a
+3-DOF arm in a frame moving along the target path.
+
+Its file is read by :func:`workbench.spec.manipulator.parse_manipulator`, designed
+by :func:`workbench.synthesis.manipulator.manipulator_design`, verified by
+:func:`workbench.verify.verify_manipulator` on the compiled casadi step, written
+as JSON by :func:`workbench.report.jsonout.manipulator_to_dict`, drawn by
+:func:`workbench.report.html_manipulator.manipulator_page`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from workbench.kinds import register
+from workbench.kinds.base import SweepPlan
+
+__all__ = ["Manipulator"]
+
+
+@dataclass(frozen=True)
+class Manipulator:
+    name: str = "manipulator"
+    top_level: tuple[str, ...] = (
+        "design", "arm", "trajectory", "reference_model", "adaptation", "controller", "study", "paper", "scenario", "check",
+    )  # fmt: skip
+    #: ``--vary`` keys: the load at the hand (kg) and when it is put there (s).
+    sweep_variables: dict[str, str] = field(default_factory=lambda: {"load": "load", "load_time": "load_time"})
+    #: Samples per batch (each logs its deviation at every period: ~80 kB).
+    sweep_chunk: int = 100
+    sweep_distributable: bool = False  # the compiled casadi step cannot be pickled
+    sweep_prestart_workers: bool = False  # forked after the design, they inherit it
+    worst_figure: str = "max_error_mm"
+
+    def parse(self, root, meta, file: str):
+        from workbench.spec.manipulator import parse_manipulator
+
+        return parse_manipulator(root, meta, file)
+
+    def design(self, spec, *, optimise: bool | None = None, progress=None):
+        from workbench.synthesis.manipulator import manipulator_design
+
+        return manipulator_design(spec, progress=progress)
+
+    def design_dict(self, result) -> dict:
+        from workbench.report.jsonout import manipulator_to_dict
+
+        return manipulator_to_dict(result)
+
+    def verify(self, spec, *, progress=None, optimise: bool | None = None):
+        from workbench.verify import verify_manipulator
+
+        return verify_manipulator(spec, progress=progress, optimise=optimise)
+
+    def sweep_plan(self, spec, scenario) -> SweepPlan:
+        import numpy as np
+
+        from workbench.sweep import run_manipulator_chunk
+
+        res = self.design(spec)
+        base = None
+        if scenario.baseline is not None:  # each sample is compared with the declared baseline at its own values
+            bsc = next(s for s in spec.scenarios if s.name == scenario.baseline)
+            base = float(run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
+        return SweepPlan(design=res, runner=run_manipulator_chunk, extra=(base,))
+
+    def page(self, vr, version: str, when, sweep_files: tuple[str, ...]) -> str:
+        from workbench.report.html_manipulator import manipulator_page
+
+        return manipulator_page(vr, version, when, sweep_files=sweep_files)
+
+    def design_tables(self, console, d: dict) -> None:
+        from workbench.cli.render import manipulator_design_tables
+
+        manipulator_design_tables(console, d)
+
+    def scenario_tables(self, console, d: dict) -> None:
+        from workbench.cli.render import manipulator_scenarios
+
+        manipulator_scenarios(console, d)
+
+
+register(Manipulator())
