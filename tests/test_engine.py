@@ -197,27 +197,31 @@ def test_compiled_loop_drives_the_arm_with_the_current_it_reports():
     assert modes == {-1.0, 0.0, 1.0}  # it sticks and moves both ways
 
 
-def test_compiled_loop_runs_fig_3_and_4_as_the_inner_loop_design_does():
-    # The compiled loop's inner controller (Fig. 3), compensation (4) and amplifier, against
-    # motor_loop.inner_controller_step (the inner-loop design's) fed with the traced θ_mr and θ_m (1e-12).
+def test_compiled_loop_runs_the_controller_objects_inner_loop():
+    # The engine runs the scenario's controller object: its inner loop (Fig. 3, the compensation (4),
+    # the amplifier's limit), stepped in numpy on the traced θ_mr, θ_m and Θ, gives the traced current
+    # (1e-12), saturation included; and the inner-loop design's own step (motor_loop) gives the same v.
     from workbench.sim.motor_loop import inner_controller_init, inner_controller_step
 
     res, sc, pay, cf, run = _traced_two_mass()
-    spec, tr = res.spec, run.trace
+    spec, tr, ctrl = res.spec, run.trace, run.controller
+    assert ctrl.inner.A == tuple(spec.inner.A) and ctrl.inner.compensation.coulomb == spec.motor.coulomb
     arm, motor, n = spec.arm, spec.motor, spec.arm.n
-    ctl = inner_controller_init(2, spec.inner.delay)
+    st = ctrl.inner.initial_state(2)
+    design_st = inner_controller_init(2, spec.inner.delay)
     prev = np.zeros(2)
     for k in range(tr["t"].size):
-        th_m = tr["motor"][:, k]
-        ctl, v = inner_controller_step(ctl, tr["motor_ref"][:, k], th_m, np.array(spec.inner.A), np.array(spec.inner.B))
+        ref, th_m = tr["motor_ref"][:, k], tr["motor"][:, k]
+        st, command, current = ctrl.inner.step(st, ref, th_m, tr["masses"][:, k])
+        np.testing.assert_allclose(tr["current"][:, k], current, rtol=0, atol=1e-12)
+        design_st, v = inner_controller_step(design_st, ref, th_m, np.array(spec.inner.A), np.array(spec.inner.B))
         w_hat = (th_m - prev) / spec.inner.period
         prev = th_m
         ic = (
             tr["masses"][:, k] @ arm.coupling[:n] + arm.coupling[n] * th_m + motor.coulomb * np.sign(w_hat)
         ) / motor.torque_constant
-        want = np.clip(v + ic, -motor.current_limit, motor.current_limit)
-        np.testing.assert_allclose(tr["current"][:, k], want, rtol=0, atol=1e-12)
-    assert np.any(np.abs(tr["current"]) >= motor.current_limit)  # the amplifier's limit was reached
+        np.testing.assert_allclose(command, v + ic, rtol=0, atol=1e-12)  # (4) written out by hand
+    assert np.any(np.abs(tr["current"]) >= spec.motor.current_limit)  # the amplifier's limit was reached
 
 
 @pytest.mark.parametrize("kind", ["acceleration", "velocity", "double-integral"])
@@ -234,3 +238,42 @@ def test_compiled_loop_estimates_as_estimator_update_does(kind):
         st = estimator_update(st, tr["masses"][:, k, -1], force)
         np.testing.assert_allclose(tr["estimate"][:, k], estimate(st), rtol=1e-12, atol=0)
     assert np.all(np.isfinite(tr["estimate"][:, -1]))
+
+
+def test_the_engines_cache_key_covers_every_source(tmp_path):
+    # numba's cache of the engine is keyed by the hash of every file the compiled loop is built
+    # from (kernels.py, control/laws.py, control/experiment.py): a change to any one of them is
+    # a new key; a file outside them is not the engine's.
+    from numba.core import caching
+
+    from workbench.sim import kernels
+
+    assert kernels._CACHE  # numba's caching interface is the one expected: the disk cache is on
+    names = {p.rsplit("/", 2)[-2] + "/" + p.rsplit("/", 1)[-1] for p in kernels.ENGINE_SOURCES}
+    assert names == {"sim/kernels.py", "control/laws.py", "control/experiment.py"}
+    copies = []
+    for p in kernels.ENGINE_SOURCES:
+        c = tmp_path / p.rsplit("/", 1)[-1]
+        c.write_bytes(open(p, "rb").read())
+        copies.append(str(c))
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    saved = list(impl._locator_classes)
+    try:
+
+        def locate(file):  # as numba does: the first locator that takes the file
+            return next((loc for c in impl._locator_classes if (loc := c.from_function(kernels.run_members.py_func, file))), None)
+
+        def stamp():
+            kernels._key_the_cache_by_every_source(tuple(copies))
+            loc = locate(copies[0])
+            assert type(loc).__name__.startswith("Engine")
+            return loc.get_source_stamp()
+
+        first = stamp()
+        assert stamp() == first  # deterministic
+        with open(copies[1], "a") as fh:
+            fh.write("# a change to the laws\n")
+        assert stamp() != first  # the laws' file is part of the key
+        assert not type(locate(__file__)).__name__.startswith("Engine")  # not an engine file: numba's own key
+    finally:
+        impl._locator_classes[:] = saved

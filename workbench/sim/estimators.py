@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.control.estimator import ESTIMATORS, parabola_weights
 from workbench.sim.kernels import DEN, NUM, update_batch
 
 __all__ = [
@@ -32,16 +33,6 @@ __all__ = [
     "estimate",
     "parabola_weights",
 ]
-
-ESTIMATORS = ("acceleration", "velocity", "double-integral")
-
-
-def parabola_weights(n: int, T: float) -> tuple[np.ndarray, np.ndarray]:
-    """Weights giving the 2nd and 1st derivative at the centre of an n-point LS parabola."""
-    t = (np.arange(n) - (n - 1) / 2) * T
-    V = np.stack([np.ones(n), t, t * t], axis=1)
-    P = np.linalg.pinv(V)  # rows: c0, c1, c2
-    return 2 * P[2], P[1]
 
 
 #: Estimator kinds by their index in the compiled code.

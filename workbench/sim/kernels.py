@@ -1,20 +1,78 @@
-"""The compiled engine: every numba function of the flexible-arm simulation, in one file.
+"""The compiled engine: every numba function of the flexible-arm simulation.
 
-numba's on-disk cache keeps a compiled function until *its own file* changes; a function
-that calls (or inlines) compiled code from another file would keep the old code after
-that file changed. So the arm's step (:mod:`workbench.sim.arm` builds its matrices), the
-payload estimators (:mod:`workbench.sim.estimators`) and the closed loop
-(:mod:`workbench.sim.closed_loop` declares its data) are compiled from here.
+numba's on-disk cache keeps a compiled function until *its own file* changes, so a
+loop that inlines code from another file would keep the old code after that file
+changed. :func:`_key_the_cache_by_every_source` makes the key of every function
+compiled here the hash of *all* the files the compiled loop is built from
+(:data:`ENGINE_SOURCES`: this file, the controllers' laws in
+:mod:`workbench.control.laws` and the experiments' numbers in :mod:`workbench.control.experiment`), so a change to any of them recompiles the engine.
+Where numba's cache interface is not the one this expects, the engine compiles
+without a disk cache (the same results; each process compiles once).
 
 Sections: the arm (beam (1) + motor (2) + coupling (3), exact flows and friction events),
-the estimators of Sec. 5.1, the closed loop of Sec. 6.
+the estimators of Sec. 5.1, the closed loop of Sec. 6 (its controllers' difference
+equations from :mod:`workbench.control.laws`).
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+
 import numba
 import numba.core.cpu
 import numpy as np
+
+from workbench.control import experiment, laws
+
+#: Every file the compiled loop is built from: the cache key covers all of them.
+ENGINE_SOURCES = tuple(os.path.abspath(m) for m in (__file__, laws.__file__, experiment.__file__))
+
+
+def _key_the_cache_by_every_source(sources: tuple[str, ...]) -> bool:
+    """Make numba's cache key of a function from one of ``sources`` the hash of all of them.
+
+    numba finds a function's cache through "locator" classes whose source stamp is the
+    function's own file (its mtime and size). Locators put first here handle only the
+    engine's files and give them one stamp, the SHA-256 of every source. Returns False
+    (and the engine compiles without a disk cache) when numba's caching module does not
+    have the interface this relies on (``CacheImpl._locator_classes``, numba 0.59–0.68).
+    """
+    try:
+        from numba.core import caching
+
+        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+        bases = [caching.UserProvidedCacheLocator, caching.InTreeCacheLocator, caching.UserWideCacheLocator]
+        classes = impl._locator_classes
+    except AttributeError:
+        return False
+    digest = hashlib.sha256()
+    for path in sources:
+        with open(path, "rb") as fh:
+            digest.update(os.path.basename(path).encode() + b"\0" + fh.read())
+    stamp = ("workbench-engine", digest.hexdigest())
+    real = {os.path.realpath(p) for p in sources}
+
+    def keyed(base):
+        class EngineLocator(base):
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if os.path.realpath(py_file) not in real:
+                    return None
+                return super().from_function(py_func, py_file)
+
+            def get_source_stamp(self):
+                return stamp
+
+        EngineLocator.__name__ = EngineLocator.__qualname__ = f"Engine{base.__name__}"
+        return EngineLocator
+
+    classes[:] = [c for c in classes if not c.__name__.startswith("Engine")]
+    classes[:0] = [keyed(b) for b in bases]
+    return True
+
+
+_CACHE = _key_the_cache_by_every_source(ENGINE_SOURCES)
 
 __all__ = [
     "hot",
@@ -47,9 +105,9 @@ __all__ = [
 #: ``_nrt`` is outside numba's documented options; without it they compile with counting
 #: (the same results, several times slower). Fused multiply-adds allowed, nothing else.
 _NO_REFCOUNT = {"_nrt": False} if hasattr(numba.core.cpu.CPUTargetOptions, "_nrt") else {}
-hot = numba.njit(cache=True, fastmath={"contract"}, **_NO_REFCOUNT)
+hot = numba.njit(cache=_CACHE, fastmath={"contract"}, **_NO_REFCOUNT)
 #: The same, inlined into the caller by numba (the per-step functions).
-hot_inline = numba.njit(cache=True, inline="always", fastmath={"contract"}, **_NO_REFCOUNT)
+hot_inline = numba.njit(cache=_CACHE, inline="always", fastmath={"contract"}, **_NO_REFCOUNT)
 
 #: Rows of the scratch array ``work`` (WORK_ROWS, d+2) of :func:`arm_member_step`.
 Z1, Z0, ZU, ZE, EV_V, EV_MV, EV_MMV, FL_V, FL_W, FL_MV, FL_OUT = range(11)
@@ -81,7 +139,7 @@ def _sgn(x):
     return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=_CACHE)
 def step_kernel(z, mode, cur, CF, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events):
     """One held-current step of every member (compiled by numba): :func:`arm_member_step` in a loop."""
     B, d = z.shape
@@ -309,7 +367,7 @@ def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels, wor
 F1, F2, F_PREV, NUM, DEN = range(5)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=_CACHE)
 def update_batch(kind, count, pos, tip, force, T, w2, w1, tip_hist, force_hist, sums):
     for b in range(tip.shape[0]):
         estimator_member_update(kind, count, pos, tip[b], force[b], T, w2, w1, tip_hist, force_hist, sums, b)
@@ -369,7 +427,11 @@ def member_estimate(s, b):
 
 # ---- the closed loop (Sec. 6) -----------------------------------------------------------
 
-MOVE, FOUR_PHASE = 0, 1
+MOVE, FOUR_PHASE = experiment.MOVE, experiment.FOUR_PHASE
+_fig3_error = hot_inline(laws.fig3_error)
+_fig3_current = hot_inline(laws.fig3_current)
+_gc27 = hot_inline(laws.gc27)
+_compensation_torque = hot_inline(laws.compensation_torque)
 
 
 @hot_inline
@@ -420,7 +482,7 @@ def _outer(b, k, cfg, refs, mem, s, Th_f, vel):
     if cfg.minphase:  # Fig. 4/10: G_c(z) (27), the gain block m_n, the linearising loop (7)
         K, z0, zp, eta_gain = cfg.pd[0], cfg.pd[1], cfg.pd[2], cfg.pd[3]
         e = refs.p0[k] - Th_f[n - 1]
-        y = K * e - K * z0 * s.pd[b, 0] + zp * s.pd[b, 1] if k > 0 else K * e
+        y = _gc27(K, z0, zp, e, s.pd[b, 0], s.pd[b, 1]) if k > 0 else K * e
         s.pd[b, 0] = e
         s.pd[b, 1] = y
         cmd = eta_gain * (m * (refs.p2[kl] + y))
@@ -475,8 +537,8 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
         else:
             s.theta_mr[b] = cmd
     # the inner loop (Fig. 3): e = θ_mr − B(z)θ_m, v = A(z)e, then its computation delay
-    e = s.theta_mr[b] - (cfg.B_in[0] * th_m + cfg.B_in[1] * s.ctl[b, 0])
-    v = cfg.A_in[0] * e + cfg.A_in[1] * s.ctl[b, 1]
+    e = _fig3_error(cfg.B_in[0], cfg.B_in[1], s.theta_mr[b], th_m, s.ctl[b, 0])
+    v = _fig3_current(cfg.A_in[0], cfg.A_in[1], e, s.ctl[b, 1])
     s.ctl[b, 0] = th_m
     s.ctl[b, 1] = e
     line = s.inner_line
@@ -492,7 +554,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     w_hat = (th_m - s.th_m_prev[b]) / cfg.Ti
     s.th_m_prev[b] = th_m
     sg = 1.0 if w_hat > 0 else (-1.0 if w_hat < 0 else 0.0)
-    ic = c[n] * th_m + c[n + 1] * sg
+    ic = _compensation_torque(c[n], c[n + 1], th_m, sg)
     for j in range(n):
         ic += Th_f[j] * c[j]
     i_cmd = v + ic / c[n + 2]

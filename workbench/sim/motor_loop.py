@@ -9,9 +9,9 @@ Interconnection (README, "The inner loop"):
 held by a zero-order hold for one period. B(1) = 1 makes θ_m → θ_mr for the
 type-1 motor (5); A(1) = 15 A/rad is the loop gain. :func:`inner_controller_step`
 serves the inner loop's design (the motor alone, a batch of candidate controllers);
-the whole-arm engine runs the same two difference equations compiled
-(:func:`workbench.sim.kernels._post`), and tests/test_engine.py checks that the
-two give the same motor loop.
+the whole-arm engine compiles the same law (:mod:`workbench.control.laws`,
+one definition), and tests/test_engine.py checks that the two give the same motor
+loop.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.control.laws import fig3_current, fig3_error
 from workbench.plants.motor import coulomb_friction_step, motor_matrices, zoh
 
 #: Relative tolerance on the current limit: within it, the limit counts as met.
@@ -59,8 +60,8 @@ def inner_controller_step(state: InnerControllerState, r, y, A: np.ndarray, B: n
     """
     A = np.atleast_2d(A)
     B = np.atleast_2d(B)
-    e = r - (B[:, 0] * y + B[:, 1] * state.y_prev)
-    v = A[:, 0] * e + A[:, 1] * state.e_prev
+    e = fig3_error(B[:, 0], B[:, 1], r, y, state.y_prev)
+    v = fig3_current(A[:, 0], A[:, 1], e, state.e_prev)
     if state.delay_line.shape[1] == 0:
         out, line = v, state.delay_line
     else:

@@ -36,12 +36,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.control.arm_controller import ArmController, arm_controller
+from workbench.control.outer import MinimumPhaseLoop
 from workbench.errors import DesignError
 from workbench.metrics import overshoot, settling_time
 from workbench.sim.arm import MAX_EVENTS, arm_batch
 from workbench.sim.closed_loop import (
-    FOUR_PHASE,
-    MOVE,
     LoopConfig,
     LoopMembers,
     LoopOut,
@@ -50,7 +50,6 @@ from workbench.sim.closed_loop import (
     run_members,
     work_array,
 )
-from workbench.sim.estimators import KIND, parabola_weights
 from workbench.sim.profiles import filter_profile, make_profile
 from workbench.synthesis.adaptation import retune_gain
 
@@ -70,6 +69,7 @@ class ScenarioRun:
     figures: dict
     trace: dict | None = None
     phases: list = field(default_factory=list)
+    controller: ArmController | None = None  # what the engine ran (the nominal tuning; retuned per member at k_est)
 
 
 def _members(x, B):
@@ -81,6 +81,42 @@ def _per_outer_step(u: np.ndarray, L: int, ko: int, D: float) -> np.ndarray:
     i = np.arange(L) // ko
     M = u.shape[1]
     return np.where(i[None, :] < M, u[:, np.minimum(i, M - 1)], D)
+
+
+def _loop_config(ctrl: ArmController, n: int, D: float, K: float) -> LoopConfig:
+    """The compiled loop's scalars and rows, read from the controller (and the true arm's K)."""
+    il, outer, est, sched = ctrl.inner, ctrl.outer, ctrl.estimator, ctrl.schedule
+    minphase = isinstance(outer, MinimumPhaseLoop)
+    ko = ctrl.outer_ratio
+    w2, w1 = est.weights()
+    return LoopConfig(
+        n=n,
+        ko=ko,
+        lead=outer.delay * ko,  # the outer computation delay in inner steps
+        k_est=sched.k_est,
+        k2=sched.k2,
+        k3=sched.k3,
+        experiment=sched.code,
+        minphase=minphase,
+        D=D,
+        Ti=il.period,
+        To=ko * il.period,
+        pd=np.array([outer.K, outer.z0, outer.zp, outer.eta_gain], dtype=float) if minphase else np.zeros(4),
+        theta_gains=np.asarray(outer.theta_gains, dtype=float) if minphase else np.zeros(n),
+        est_kind=est.code,
+        w2=w2,
+        w1=w1,
+        a_lp=est.lowpass_pole,
+        f_row=np.asarray(est.force_row, dtype=float),
+        A_in=np.asarray(il.A, dtype=float),
+        B_in=np.asarray(il.B, dtype=float),
+        compensation=il.compensation.as_row(),
+        current_limit=il.current_limit,
+        K=K,
+        h=il.period,
+        max_events=MAX_EVENTS,
+        blowup=BLOWUP,
+    )
 
 
 def run_scenario(
@@ -123,7 +159,6 @@ def run_scenario(
     m_nom = float(arm.masses[-1])
     minphase = result.pd is not None
     D = sc.distance
-    lead = spec.outer.delay * To
 
     if minphase and sc.experiment == "four-phase":
         raise DesignError(
@@ -153,22 +188,9 @@ def run_scenario(
     else:
         pdr = prof.derivatives(tg)  # P_p, Ṗ_p, P̈_p
         ref_tip = pdr[0]
-    # phase boundaries (inner steps)
-    k_est = int(round(sc.estimation_time / Ti))
-    if sc.experiment == "four-phase":
-        k2 = k_est + int(round(sc.return_time / Ti))
-        k3 = k2 + int(round(prof.duration / Ti))
-        phases = [
-            ("1: open loop, estimating", 0),
-            ("2: tuned feedback, return", k_est),
-            ("3: tuned feedforward", k2),
-            ("4: tuned feedback", k3),
-        ]
-        k_eval = k2
-    else:
-        k2 = k3 = None
-        phases = [("move", 0)]
-        k_eval = 0
+    ctrl = arm_controller(result, sc, prof.duration)
+    sched = ctrl.schedule
+    k_est, k_eval = sched.k_est, sched.k_eval
     if N <= k_eval + 4:
         raise DesignError(
             f"duration {sc.duration:g} s ends before the evaluated move", file=spec.path, key=f"scenario.{sc.name}.duration"
@@ -190,12 +212,11 @@ def run_scenario(
             result, prof, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight, file=spec.path
         )
 
-    adaptive = sc.controller == "adaptive"
-    gain = np.asarray(result.outer.gain, dtype=float)
+    adaptive = ctrl.adaptive
+    gain = np.asarray(ctrl.outer.gain, dtype=float) if not minphase else np.zeros(2 * n)
     L = len(tg)
     zeros_L = np.zeros(L)
     if minphase:
-        pd = result.pd
         refs = LoopRefs(zeros_L, zeros_L, np.zeros((L, n)), np.zeros((L, n)), zeros_L, pdr[0], pdr[2])
     else:
         if qp_nom is not None:  # the QP's commands per outer step, held at the goal after its horizon
@@ -204,42 +225,12 @@ def run_scenario(
             cmd1 = ref_p + m_nom * ref_s
         refs = LoopRefs(ref_p, ref_s, ref_Th_p, ref_Th_s, cmd1, zeros_L, zeros_L)
     # the tip's reference for the error figures
-    ks = np.arange(N)
-    tip_ref = ref_tip[:N]
-    if sc.experiment == "four-phase":
-        tip_ref = np.where(ks < k_est, ref_tip[:N], 0.0)
-        tip_ref = np.where((ks >= k2) & (ks < k3), ref_tip[np.clip(ks - k2, 0, None)], tip_ref)
-        tip_ref = np.where(ks >= k3, D, tip_ref)
-    H_nom = np.asarray(arm.coupling[:n]) if arm.coupling is not None else np.zeros(n)
-    h_nom = float(arm.coupling[n]) if arm.coupling is not None else 0.0
-    w2, w1 = parabola_weights(sc.fit, Ti)
-    cfg = LoopConfig(
-        n=n,
-        ko=ko,
-        lead=int(round(lead / Ti)),
-        k_est=k_est,
-        k2=-1 if k2 is None else k2,
-        k3=-1 if k3 is None else k3,
-        experiment=FOUR_PHASE if sc.experiment == "four-phase" else MOVE,
-        minphase=minphase,
-        D=float(D),
-        Ti=Ti,
-        To=To,
-        pd=np.array([pd.K, pd.z0, pd.zp, pd.eta_gain], dtype=float) if minphase else np.zeros(4),
-        theta_gains=np.asarray(pd.theta_gains, dtype=float) if minphase else np.zeros(n),
-        est_kind=KIND[sc.estimator],
-        w2=w2,
-        w1=w1,
-        a_lp=float(np.exp(-sc.lowpass * Ti)) if sc.lowpass > 0 else 0.0,
-        f_row=np.append(np.asarray(arm.stiffness[-1], dtype=float), float(arm.input[-1])),
-        A_in=np.asarray(inner.A, dtype=float),
-        B_in=np.asarray(inner.B, dtype=float),
-        compensation=np.concatenate([H_nom, [h_nom, motor.coulomb, motor.torque_constant]]).astype(float),
-        current_limit=float(motor.current_limit),
+    tip_ref = sched.tip_reference(ref_tip, N, D)
+    cfg = _loop_config(
+        ctrl,
+        n,
+        float(D),
         K=float(plant.K),
-        h=Ti,
-        max_events=MAX_EVENTS,
-        blowup=BLOWUP,
     )
     draws = np.zeros((B, 0, n))
     if np.any(noise > 0):  # member b's stream is (seed, first_member + b), whatever the chunking
@@ -262,10 +253,10 @@ def run_scenario(
         sums=np.zeros((B, 5)),
         Th_prev=np.zeros((B, n)),
         th_m_prev=np.zeros(B),
-        outer_line=np.zeros((B, spec.outer.delay)),
+        outer_line=np.zeros((B, ctrl.outer.delay)),
         theta_mr=np.zeros(B),
         ctl=np.zeros((B, 2)),
-        inner_line=np.zeros((B, inner.delay)),
+        inner_line=np.zeros((B, ctrl.inner.delay)),
         pd=np.zeros((B, 2)),
         blown=np.zeros(B, dtype=bool),
         blow_t=np.full(B, np.nan),
@@ -293,7 +284,7 @@ def run_scenario(
             )
             gain_t = nominal.gain
             if adaptive and not minphase:
-                gain_t = np.atleast_2d(retune_gain(gain, m_hat / m_nom, sc.retune, arm, result.outer.closed_loop_poles))
+                gain_t = np.atleast_2d(retune_gain(gain, m_hat / m_nom, ctrl.retune, arm, result.outer.closed_loop_poles))
             qp3 = nominal.qp3
             if qp_nom is not None:  # the QP re-solved for the estimate, warm-started from the nominal one
                 tuned = [
@@ -360,4 +351,6 @@ def run_scenario(
     tr = None
     if trace:
         tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
-    return ScenarioRun(name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in phases])
+    return ScenarioRun(
+        name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases], controller=ctrl
+    )

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.control.estimator import ESTIMATORS as PAYLOAD_ESTIMATORS
+from workbench.control.retune import RETUNE_METHODS
 from workbench.errors import DesignError, DesignFileError
 from workbench.spec.reader import Table, readonly
 from workbench.spec.schema import (
@@ -157,8 +159,8 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
 CONTROLLERS = ("nominal", "adaptive")
 EXPERIMENTS = ("move", "four-phase")
 PROFILES = ("parabolic", "quasi-parabolic")
-ESTIMATORS = ("acceleration", "velocity", "double-integral")
-RETUNES = ("rule", "poles", "none")
+ESTIMATORS = PAYLOAD_ESTIMATORS
+RETUNES = tuple(RETUNE_METHODS)
 #: Figures every scenario produces (the keys a check may name under scenarios.<name>.)
 SCENARIO_FIGURES = (
     "stable",

@@ -19,53 +19,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.errors import DesignError
+from workbench.control.retune import RETUNE_METHODS, state_matrices
 from workbench.spec.schema import ArmSpec
 
 __all__ = ["RETUNE", "retune_gain", "state_matrices", "PoleMap", "pole_map"]
 
-RETUNE = ("rule", "poles", "none")
-
-
-def state_matrices(arm: ArmSpec, tip_mass: float, stiffness_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of (14) with the tip mass replaced."""
-    n = arm.n
-    m = np.array(arm.masses, dtype=float)
-    m[-1] = tip_mass
-    W = stiffness_scale * arm.stiffness / m[:, None]
-    w = stiffness_scale * arm.input / m
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [W, np.zeros((n, n))]])
-    return A, np.concatenate([np.zeros(n), w])[:, None]
+#: The retune methods' names (the registry is :data:`workbench.control.retune.RETUNE_METHODS`).
+RETUNE = tuple(RETUNE_METHODS)
 
 
 def retune_gain(gain: np.ndarray, rho, method: str, arm: ArmSpec | None = None, poles=None) -> np.ndarray:
-    """Λ' for ρ = m̂_n/m_n by (35)/(36) (``"rule"``), pole placement (``"poles"``) or none.
+    """Λ' for ρ = m̂_n/m_n by the retune method named ``method`` (:mod:`workbench.control.retune`).
 
     ``rho`` a number (returns Λ', (2n,)) or an array of them (returns one row per ρ).
     """
-    gain = np.asarray(gain, dtype=float)
-    r = np.asarray(rho, dtype=float)
-    n = gain.size // 2
-    if method == "none":
-        return np.broadcast_to(gain, r.shape + gain.shape).copy()
-    if method == "rule":
-        out = np.broadcast_to(gain, r.shape + gain.shape).copy()
-        out[..., :n] = r[..., None] * (1 + gain[:n]) - 1  # (35)
-        out[..., n:] = r[..., None] * gain[n:]  # (36)
-        return out
-    if method == "poles":
-        if r.ndim:
-            if r.size == 0:
-                return np.empty(r.shape + gain.shape)
-            return np.stack([retune_gain(gain, x, method, arm, poles) for x in r.ravel()]).reshape(r.shape + gain.shape)
-        import control as ct
-
-        A, B = state_matrices(arm, float(r) * arm.masses[-1])
-        try:
-            return np.asarray(ct.place(A, B, poles), dtype=float).ravel()
-        except Exception as exc:  # noqa: BLE001 - python-control raises several types
-            raise DesignError(f"cannot re-place the poles for ρ = {float(r):.4g}: {exc}", key="scenario.retune") from None
-    raise ValueError(method)
+    return RETUNE_METHODS[method].gains(np.asarray(gain, dtype=float), rho, arm, poles)
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,97 @@
+"""The whole sampled controller of a flexible arm for one scenario, built from the design.
+
+:func:`arm_controller` gathers what the compiled engine runs against the plant —
+the inner loop with (4), the tip controller, the payload estimator, the experiment's
+schedule and the retune method — as one frozen :class:`ArmController`. The engine
+reads its numbers from it (:func:`workbench.sim.scenario.run_scenario`), and so do
+the loop analysis and the C export: the numbers that define a controller exist once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from workbench.control.estimator import PayloadEstimator
+from workbench.control.experiment import EXPERIMENTS, Schedule
+from workbench.control.inner import Compensation, InnerLoop
+from workbench.control.outer import MinimumPhaseLoop, OuterLQR
+
+__all__ = ["ArmController", "arm_controller"]
+
+
+@dataclass(frozen=True)
+class ArmController:
+    """A flexible arm's controller for one scenario.
+
+    Attributes
+    ----------
+    inner
+        Fig. 3 with the compensation (4), at the inner period (the base period).
+    outer
+        The tip controller at the outer period: :class:`OuterLQR` or :class:`MinimumPhaseLoop`.
+    estimator
+        The payload estimator (Sec. 5.1); it runs for nominal controllers too (nothing is tuned).
+    schedule
+        The experiment's phases.
+    adaptive
+        Whether the estimate at ``schedule.k_est`` tunes the controller (Sec. 5.2).
+    retune
+        The retune method of Λ (general scheme), a name of
+        :data:`workbench.control.retune.RETUNE_METHODS`.
+    """
+
+    inner: InnerLoop
+    outer: OuterLQR | MinimumPhaseLoop
+    estimator: PayloadEstimator
+    schedule: Schedule
+    adaptive: bool
+    retune: str
+
+    @property
+    def outer_ratio(self) -> int:
+        """The outer period in inner periods."""
+        return int(round(self.outer.period / self.inner.period))
+
+
+def arm_controller(result, sc, move_duration: float) -> ArmController:
+    """The controller scenario ``sc`` runs, from the design ``result`` (a flexible arm's
+    :class:`~workbench.synthesis.pipeline.DesignResult`); ``move_duration``: the profile's."""
+    spec = result.spec
+    arm, motor, inner = spec.arm, spec.motor, spec.inner
+    n = arm.n
+    Ti = inner.period
+    ko = int(round(spec.outer.period / Ti))
+    comp = Compensation(
+        coupling=tuple(float(x) for x in arm.coupling[:n]) if arm.coupling is not None else (0.0,) * n,
+        motor_coupling=float(arm.coupling[n]) if arm.coupling is not None else 0.0,
+        coulomb=float(motor.coulomb),
+        torque_constant=float(motor.torque_constant),
+    )
+    il = InnerLoop(
+        period=Ti,
+        A=(float(inner.A[0]), float(inner.A[1])),
+        B=(float(inner.B[0]), float(inner.B[1])),
+        delay=int(inner.delay),
+        current_limit=float(motor.current_limit),
+        compensation=comp,
+    )
+    To = ko * Ti
+    m_nom = float(arm.masses[-1])
+    if result.pd is not None:
+        pd = result.pd
+        outer = MinimumPhaseLoop(
+            period=To, delay=spec.outer.delay, K=float(pd.K), z0=float(pd.z0), zp=float(pd.zp),
+            eta_gain=float(pd.eta_gain), theta_gains=tuple(float(x) for x in pd.theta_gains), tip_mass=m_nom,
+        )  # fmt: skip
+    else:
+        outer = OuterLQR(period=To, delay=spec.outer.delay, gain=tuple(float(x) for x in result.outer.gain), tip_mass=m_nom)
+    est = PayloadEstimator(
+        method=sc.estimator,
+        period=Ti,
+        fit=sc.fit,
+        lowpass=float(sc.lowpass),
+        force_row=(*(float(x) for x in arm.stiffness[-1]), float(arm.input[-1])),
+        frozen_at=int(round(sc.estimation_time / Ti)),
+    )
+    schedule = EXPERIMENTS[sc.experiment].schedule(sc, Ti, move_duration)
+    return ArmController(il, outer, est, schedule, adaptive=sc.controller == "adaptive", retune=sc.retune)

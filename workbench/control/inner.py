@@ -1,0 +1,106 @@
+"""The motor-position loop of Fig. 3 with the compensation (4): a sampled controller.
+
+    e(k) = θ_mr(k) − B(z)·θ_m(k),  v(k) = A(z)·e(k),
+    i(k) = sat( v(k − d) + i_c(k) ),  i_c = (ℋ·Θ + h_{n+1}·θ_m + CF·sgn ω̂_m)/K   (4)
+
+with ω̂_m the backward difference of θ_m, d the computation delay in samples, and
+the amplifier's limit ±i_max (README, "The inner loop").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.control import laws
+
+__all__ = ["Compensation", "InnerLoop", "InnerState"]
+
+
+@dataclass(frozen=True)
+class Compensation:
+    """The coupling and friction compensation (4), from the nominal model.
+
+    Attributes
+    ----------
+    coupling
+        ℋ of (3): the coupling torque per rad of each mass angle Θ_j (file's torque unit).
+    motor_coupling
+        h_{n+1}: the coupling torque per rad of θ_m.
+    coulomb
+        CF, the Coulomb friction torque compensated.
+    torque_constant
+        K, torque per ampere.
+    """
+
+    coupling: tuple[float, ...]
+    motor_coupling: float
+    coulomb: float
+    torque_constant: float
+
+    def as_row(self) -> np.ndarray:
+        """(ℋ, h_{n+1}, CF, K): the layout the compiled engine and the C export read."""
+        return np.array([*self.coupling, self.motor_coupling, self.coulomb, self.torque_constant], dtype=float)
+
+
+@dataclass(frozen=True, eq=False)
+class InnerState:
+    """What the inner loop carries from one sample to the next (arrays over a batch)."""
+
+    theta_m_prev: np.ndarray  # θ_m(k−1): B(z) and ω̂_m
+    e_prev: np.ndarray  # e(k−1): A(z)
+    line: np.ndarray  # (batch, d): v(k−d)..v(k−1), oldest first
+
+
+@dataclass(frozen=True)
+class InnerLoop:
+    """Fig. 3 and (4) at ``period`` s.
+
+    Attributes
+    ----------
+    period
+        T_i, s.
+    A, B
+        (c0, c1) of A(z) = c0 + c1·z⁻¹ (A/rad) and B(z) = c0 + c1·z⁻¹.
+    delay
+        Computation delay d, whole samples.
+    current_limit
+        i_max, A.
+    compensation
+        (4) from the nominal model.
+    """
+
+    period: float
+    A: tuple[float, float]
+    B: tuple[float, float]
+    delay: int
+    current_limit: float
+    compensation: Compensation
+
+    def initial_state(self, batch: int = 1) -> InnerState:
+        """At rest at θ_m = 0."""
+        return InnerState(np.zeros(batch), np.zeros(batch), np.zeros((batch, self.delay)))
+
+    def step(self, state: InnerState, theta_mr, theta_m, Theta) -> tuple[InnerState, np.ndarray, np.ndarray]:
+        """One sample: (next state, the current commanded before the limit, the current after it).
+
+        ``theta_mr``, ``theta_m`` (batch,), ``Theta`` (batch, n): the held reference and the
+        measurements at this sample.
+        """
+        theta_mr, theta_m = np.asarray(theta_mr, dtype=float), np.asarray(theta_m, dtype=float)
+        (a0, a1), (b0, b1) = self.A, self.B
+        e = laws.fig3_error(b0, b1, theta_mr, theta_m, state.theta_m_prev)
+        v = laws.fig3_current(a0, a1, e, state.e_prev)
+        if self.delay:
+            v, line = state.line[:, 0], np.concatenate([state.line[:, 1:], v[:, None]], axis=1)
+        else:
+            line = state.line
+        c = self.compensation
+        sign = np.sign((theta_m - state.theta_m_prev) / self.period)
+        torque = laws.compensation_torque(c.motor_coupling, c.coulomb, theta_m, sign)
+        for j, hj in enumerate(c.coupling):
+            torque = torque + np.asarray(Theta, dtype=float)[:, j] * hj
+        command = v + torque / c.torque_constant
+        current = np.clip(command, -self.current_limit, self.current_limit)
+        return InnerState(theta_m, e, line), command, current

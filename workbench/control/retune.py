@@ -1,0 +1,85 @@
+"""The retuning of Λ for a payload estimate (Sec. 5.2.2): named strategies, one registry.
+
+ρ = m̂_n/m_n. ``rule`` is the paper's law (35)/(36), λ'_i = ρ·(1 + λ_i) − 1 for the
+position gains and λ'_j = ρ·λ_j for the velocity gains; ``poles`` re-places all 2n
+closed-loop poles of (14) with the new tip mass at the nominal ones (the last bullet
+of 5.2.2); ``none`` keeps Λ. A scenario's ``retune`` names one of :data:`RETUNE_METHODS`
+(validated when the file is read).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import DesignError
+
+__all__ = ["RetuneMethod", "RETUNE_METHODS", "state_matrices"]
+
+
+def state_matrices(arm, tip_mass: float, stiffness_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of (14) with the tip mass replaced."""
+    n = arm.n
+    m = np.array(arm.masses, dtype=float)
+    m[-1] = tip_mass
+    W = stiffness_scale * arm.stiffness / m[:, None]
+    w = stiffness_scale * arm.input / m
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [W, np.zeros((n, n))]])
+    return A, np.concatenate([np.zeros(n), w])[:, None]
+
+
+@dataclass(frozen=True)
+class RetuneMethod:
+    """A way to retune Λ for ρ: ``gains(gain, rho, arm, poles)`` → Λ' (one row per ρ)."""
+
+    name: str
+    summary: str
+
+    def gains(self, gain: np.ndarray, rho, arm=None, poles=None) -> np.ndarray:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class _Keep(RetuneMethod):
+    def gains(self, gain, rho, arm=None, poles=None):
+        return np.broadcast_to(gain, np.shape(rho) + gain.shape).copy()
+
+
+@dataclass(frozen=True)
+class _Rule(RetuneMethod):
+    def gains(self, gain, rho, arm=None, poles=None):
+        r = np.asarray(rho, dtype=float)
+        n = gain.size // 2
+        out = np.broadcast_to(gain, r.shape + gain.shape).copy()
+        out[..., :n] = r[..., None] * (1 + gain[:n]) - 1  # (35)
+        out[..., n:] = r[..., None] * gain[n:]  # (36)
+        return out
+
+
+@dataclass(frozen=True)
+class _Poles(RetuneMethod):
+    def gains(self, gain, rho, arm=None, poles=None):
+        r = np.asarray(rho, dtype=float)
+        if r.ndim:
+            if r.size == 0:
+                return np.empty(r.shape + gain.shape)
+            return np.stack([self.gains(gain, x, arm, poles) for x in r.ravel()]).reshape(r.shape + gain.shape)
+        import control as ct
+
+        A, B = state_matrices(arm, float(r) * arm.masses[-1])
+        try:
+            return np.asarray(ct.place(A, B, poles), dtype=float).ravel()
+        except Exception as exc:  # noqa: BLE001 - python-control raises several types
+            raise DesignError(f"cannot re-place the poles for ρ = {float(r):.4g}: {exc}", key="scenario.retune") from None
+
+
+#: Every retune method by its name in a design file.
+RETUNE_METHODS: dict[str, RetuneMethod] = {
+    m.name: m
+    for m in (
+        _Rule("rule", "(35)/(36) as printed"),
+        _Poles("poles", "re-place the 2n poles of (14) at the nominal ones"),
+        _Keep("none", "keep Λ"),
+    )
+}
