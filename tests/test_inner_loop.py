@@ -16,9 +16,23 @@ SPEC = InnerSpec(
 
 
 def test_printed_controllers_static_gains_sec_6_1_1():
-    # Sec. 6.1.1: A(1) = 15, B(1) = 1 -- what makes the chosen interconnection sensible.
-    assert sum(SPEC.A) == pytest.approx(15.0, abs=1e-12)
-    assert sum(SPEC.B) == pytest.approx(1.0, abs=1e-12)
+    # Sec. 6.1.1 prints A(z) = 17.442 − 2.442z⁻¹, B(z) = 6.667 − 5.667z⁻¹: A(1) = 15 A/rad, B(1) = 1,
+    # which is what makes the chosen interconnection sensible (README, "The inner loop"). The shipped
+    # file carries them, and the loop they close holds θ_m = θ_mr in steady state (B(1) = 1), with
+    # no friction, to 1e-9 of the step.
+    import workbench
+    from conftest import DESIGNS
+
+    from workbench.sim.motor_loop import motor_step_responses
+
+    inner = workbench.load_design(DESIGNS / "feliu-single-mass.toml").inner
+    assert inner.A == (17.442, -2.442) and inner.B == (6.667, -5.667)
+    assert sum(inner.A) == pytest.approx(15.0, abs=1e-12) and sum(inner.B) == pytest.approx(1.0, abs=1e-12)
+    r = motor_step_responses(
+        np.array([inner.A]), np.array([inner.B]), step=0.1, period=0.003, delay=1, J=MOTOR.inertia, V=MOTOR.viscous,
+        K=MOTOR.torque_constant, current_limit=MOTOR.current_limit, horizon=1.0,
+    )  # fmt: skip
+    assert abs(r.theta[0, -1] - 0.1) < 1e-9 * 0.1 + 1e-12
 
 
 def test_closed_loop_poles_against_python_control():

@@ -11,14 +11,21 @@ from workbench.synthesis.lqr import check_stabilisable, riccati_residual
 
 
 def test_double_integrator_closed_form():
-    # ẍ = u, Q = I, R = 1: K = [1, √3] (the textbook case; Drake's controllers_test).
-    import control as ct
+    # ẍ = u, Q = I, R = 1 through the workbench's outer_lqr: K = [1, √3] (the textbook case;
+    # Drake's controllers_test), closed-loop poles (−√3 ± j)/2, X = [[√3, 1], [1, √3]]; 1e-12.
+    from types import SimpleNamespace
+
+    from workbench.synthesis.lqr import outer_lqr
 
     A = np.array([[0.0, 1.0], [0.0, 0.0]])
     B = np.array([[0.0], [1.0]])
-    K, X, _ = ct.lqr(A, B, np.eye(2), 1.0)
-    np.testing.assert_allclose(np.ravel(K), [1.0, np.sqrt(3.0)], rtol=1e-12)
-    assert riccati_residual(A, B, np.eye(2), 1.0, X) < 1e-12
+    res = outer_lqr(SimpleNamespace(A=A, B=B), np.eye(2), 1.0)
+    np.testing.assert_allclose(res.gain, [1.0, np.sqrt(3.0)], rtol=1e-12)
+    np.testing.assert_allclose(res.riccati, [[np.sqrt(3.0), 1.0], [1.0, np.sqrt(3.0)]], rtol=1e-12)
+    np.testing.assert_allclose(
+        np.sort_complex(res.closed_loop_poles), np.sort_complex((-np.sqrt(3) + np.array([1j, -1j])) / 2), rtol=1e-12
+    )
+    assert res.riccati_residual < 1e-12 and riccati_residual(A, B, np.eye(2), 1.0, res.riccati) == res.riccati_residual
 
 
 @pytest.mark.parametrize("fixture", ["two_mass", "single_mass", "three_mass"])

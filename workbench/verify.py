@@ -22,9 +22,13 @@ __all__ = ["VerifyResult", "verify"]
 
 @dataclass(frozen=True, eq=False)
 class VerifyResult:
+    """What ``verify`` found: the design, the JSON-ready result, the scenario runs (time series) and
+    the curves its page draws (the page computes nothing)."""
+
     design: DesignResult
     result: dict
     runs: tuple[ScenarioRun, ...]
+    curves: object = None  # a flexible arm's :class:`workbench.synthesis.curves.ArmCurves`
 
     @property
     def passed(self) -> bool:
@@ -110,7 +114,9 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
     d["checks"] = [clean(c.to_dict()) for c in checks]
     d["passed"] = all(c.passed for c in checks)
     d["report"] = None
-    return VerifyResult(design=res, result=d, runs=tuple(runs))
+    from workbench.synthesis.curves import arm_curves
+
+    return VerifyResult(design=res, result=d, runs=tuple(runs), curves=arm_curves(res))
 
 
 @dataclass(frozen=True, eq=False)

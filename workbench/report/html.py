@@ -70,11 +70,8 @@ def _line(x, y, name, **kw) -> dict:
     return {"type": "scatter", "mode": "lines", "x": x, "y": np.where(np.isfinite(y), y, np.nan), "name": name, **kw}
 
 
-def _pz_figure(res, d: dict) -> str:
-    p = res.plant
-    ol = np.linalg.eigvals(p.A)
-    cl = res.outer.closed_loop_poles
-    z = p.tip_zeros
+def _pz_figure(c) -> str:
+    ol, cl, z = c.open_loop_poles, c.closed_loop_poles, c.tip_zeros
     tr = [
         {
             "type": "scatter",
@@ -107,17 +104,8 @@ def _pz_figure(res, d: dict) -> str:
     return _fig("pz", "Pole-zero map: open and closed loop", tr, "Re s (1/s)", "Im s (rad/s)")
 
 
-def _bode_figure(res) -> str:
-    g = res.plant.tip
-    f = res.feedforward.filter
-    wmin = max(1e-1, 0.1 * float(np.min(res.plant.natural_frequencies)))
-    w = np.logspace(np.log10(wmin), np.log10(100 * float(np.max(res.plant.natural_frequencies))), 600)
-    s = 1j * w
-    gn = np.polyval(g.num, s) / np.polyval(g.den, s)
-    # the outer loop broken at θ_m: L(s) = Λ·(sI − A)⁻¹·B
-    A, B, K = res.plant.A, res.plant.B, res.outer.gain
-    L = np.array([K @ np.linalg.solve(si * np.eye(A.shape[0]) - A, B[:, 0]) for si in s])
-    F = np.polyval(f.num, s) / np.polyval(f.den, s)
+def _bode_figure(c) -> str:
+    w, gn, L, F = c.w, c.tip_response, c.loop_response, c.filter_response
     mag = lambda h: 20 * np.log10(np.maximum(np.abs(h), 1e-300))  # noqa: E731
     tr = [
         _line(w, mag(gn), "|g_n(jω)| (6)"),
@@ -134,21 +122,11 @@ def _bode_figure(res) -> str:
     )
 
 
-def _inner_figure(res) -> str:
-    if res.inner is None:
+def _inner_figure(r) -> str:
+    if r is None:
         return ""
-
-    from workbench.synthesis.inner import step_responses
-
-    ins, mot = res.inner.spec, res.inner.motor
-    rows = [("paper A(z), B(z)", ins.A, ins.B)]
-    if res.inner.optimised is not None:
-        rows.append(("optimised", res.inner.optimised.A, res.inner.optimised.B))
-    A = np.array([r[1] for r in rows])
-    B = np.array([r[2] for r in rows])
-    r = step_responses(A, B, ins, mot, horizon=0.15)
-    tr = [_line(r.t, r.theta[k], f"θ_m, {rows[k][0]}") for k in range(len(rows))]
-    tr.append(_line([0, r.t[-1]], [ins.step] * 2, "θ_mr (step)", line={"dash": "dot"}))
+    tr = [_line(r.t, r.theta[k], f"θ_m, {lab}") for k, lab in enumerate(r.labels)]
+    tr.append(_line([0, r.t[-1]], [r.step] * 2, "θ_mr (step)", line={"dash": "dot"}))
     out = _fig("inner-step", "Inner loop: motor step response (Fig. 3, Sec. 6.1.1)", tr, "t (s)", "θ_m (rad)")
     tr = [
         {
@@ -157,40 +135,29 @@ def _inner_figure(res) -> str:
             "line": {"shape": "hv"},
             "x": r.t_samples,
             "y": r.current[k],
-            "name": f"i, {rows[k][0]}",
+            "name": f"i, {lab}",
         }
-        for k in range(len(rows))
+        for k, lab in enumerate(r.labels)
     ]
-    tr.append(_line([0, r.t[-1]], [mot.current_limit] * 2, "current limit", line={"dash": "dash"}))
-    tr.append(_line([0, r.t[-1]], [-mot.current_limit] * 2, "−limit", line={"dash": "dash"}, showlegend=False))
+    tr.append(_line([0, r.t[-1]], [r.current_limit] * 2, "current limit", line={"dash": "dash"}))
+    tr.append(_line([0, r.t[-1]], [-r.current_limit] * 2, "−limit", line={"dash": "dash"}, showlegend=False))
     return out + _fig("inner-current", "Inner loop: motor current against the amplifier limit", tr, "t (s)", "i (A)")
 
 
-def _feedforward_figures(res) -> str:
-    if res.pd is not None or not res.spec.scenarios:
+def _feedforward_figures(f) -> str:
+    if f is None:
         return ""
-    from workbench.sim.profiles import filter_profile, make_profile
-
-    sc = res.spec.scenarios[0]
-    T = res.spec.inner.period
-    prof = make_profile(sc.profile, sc.distance, sc.move_time, res.spec.outer.period, sc.transition)
-    t = np.arange(int(round((prof.duration + 0.3) / T))) * T
-    ff = res.feedforward
-    pp = prof.derivatives(t)[0]
-    nr = filter_profile(ff.filter.num, ff.filter.den, prof, t)
-    a = filter_profile(ff.g_hat_prime.num, ff.g_hat_prime.den, prof, t)
-    b = filter_profile(ff.g_hat_second.num, ff.g_hat_second.den, prof, t)
     out = _fig(
         "fig15",
         "Reference θ_nr = g_n·ĝ_n·P_p against P_p (the paper's Fig. 15/16; captions swapped in the text)",
-        [_line(t, pp, "P_p"), _line(t, nr, "θ_nr (12)")],
+        [_line(f.t, f.profile, "P_p"), _line(f.t, f.tip_reference, "θ_nr (12)")],
         "t (s)",
         "rad",
     )
     return out + _fig(
         "fig16",
         "The two feedforward components (21), (32), (33)",
-        [_line(t, a, "θ̂'_mr"), _line(t, b, "θ̂''_mr (per unit tip mass)")],
+        [_line(f.t, f.prime, "θ̂'_mr"), _line(f.t, f.second, "θ̂''_mr (per unit tip mass)")],
         "t (s)",
         "rad (θ̂''_mr: rad per mass unit)",
     )
@@ -327,7 +294,7 @@ def design_page(
 ) -> str:
     """The page of one design: header, checks (failures first), tables, figures."""
     d = vr.result
-    res = vr.design
+    c = vr.curves
     when = when or datetime.now(UTC)
     p = d["plant"]
     mrow = [
@@ -377,7 +344,13 @@ def design_page(
         )
         for s in d["scenarios"]
     ]
-    figs = _pz_figure(res, d) + _bode_figure(res) + _inner_figure(res) + _feedforward_figures(res) + _scenario_figures(vr.runs, d)
+    figs = (
+        _pz_figure(c)
+        + _bode_figure(c)
+        + _inner_figure(c.inner)
+        + _feedforward_figures(c.feedforward)
+        + _scenario_figures(vr.runs, d)
+    )
     links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
     sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
     return f"""{page_head(d, version, when, asset_prefix)}

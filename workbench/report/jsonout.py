@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.spec.schema import DesignSpec, PaperValue
-from workbench.synthesis.feedforward import Rational
-from workbench.synthesis.pipeline import DesignResult
+if TYPE_CHECKING:  # types only: the report serialises records, it runs no design code
+    from workbench.spec.schema import DesignSpec, PaperValue
+    from workbench.synthesis.feedforward import Rational
+    from workbench.synthesis.pipeline import DesignResult
 
 __all__ = ["design_to_dict", "manipulator_to_dict", "dumps", "lookup", "compare_with_paper", "clean"]
 

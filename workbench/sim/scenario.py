@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.control.arm_controller import ArmController, arm_controller
+from workbench.control.experiment import EXPERIMENTS, FOUR_PHASE
 from workbench.control.outer import MinimumPhaseLoop
 from workbench.errors import DesignError
 from workbench.metrics import overshoot, settling_time
@@ -160,7 +161,7 @@ def run_scenario(
     minphase = result.pd is not None
     D = sc.distance
 
-    if minphase and sc.experiment == "four-phase":
+    if minphase and EXPERIMENTS[sc.experiment].general_scheme_only:
         raise DesignError(
             "the four-phase experiment is for the general scheme",
             file=spec.path,
@@ -198,7 +199,7 @@ def run_scenario(
 
     qp_nom = None
     if sc.feedforward == "qp":
-        if minphase or sc.experiment != "four-phase":
+        if minphase or EXPERIMENTS[sc.experiment].code != FOUR_PHASE:
             raise DesignError(
                 "the QP feedforward drives the open-loop phases of the four-phase experiment",
                 file=spec.path,

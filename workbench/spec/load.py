@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.control.estimator import ESTIMATORS as PAYLOAD_ESTIMATORS
+from workbench.control.experiment import EXPERIMENTS as EXPERIMENT_REGISTRY
 from workbench.control.retune import RETUNE_METHODS
 from workbench.errors import DesignError, DesignFileError
 from workbench.spec.reader import Table, readonly
@@ -132,7 +133,7 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
         )
     checks = tuple(_check(t, set(names)) for t in root.tables("check"))
     for i, sc in enumerate(scenarios):
-        if sc.experiment == "four-phase" and outer.pd is not None:
+        if EXPERIMENT_REGISTRY[sc.experiment].general_scheme_only and outer.pd is not None:
             raise DesignFileError(
                 "the four-phase experiment is for the general scheme",
                 file=file,
@@ -157,7 +158,7 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
 
 
 CONTROLLERS = ("nominal", "adaptive")
-EXPERIMENTS = ("move", "four-phase")
+EXPERIMENTS = tuple(EXPERIMENT_REGISTRY)
 PROFILES = ("parabolic", "quasi-parabolic")
 ESTIMATORS = PAYLOAD_ESTIMATORS
 RETUNES = tuple(RETUNE_METHODS)
@@ -207,7 +208,7 @@ def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSp
     name = t.string("name")
     if not NAME_RE.match(name):
         raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and '-'")
-    experiment = t.string("experiment", default="move", choices=EXPERIMENTS)
+    experiment = t.string("experiment", default=EXPERIMENTS[0], choices=EXPERIMENTS)
     move_time = t.number("move_time", positive=True)
     sc = ScenarioSpec(
         name=name,
