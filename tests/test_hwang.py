@@ -213,7 +213,7 @@ def test_scenario_figures(shipped):
     # * Fig. 9: 3 kg with its weight in g(q): the maximum deviation grows by < 0.6 mm;
     # * an unknown 3 kg load: adaptation keeps the deviation below 30 % of the fixed-gain baseline's.
     # Regression values (this engine, 1 ms period): 1.016, 0.121, 2.039, 1.436, 11.52, 91.76 mm, to 2 %.
-    s = {x["name"]: x for x in shipped.result["scenarios"]}
+    s = {x["name"]: x for x in shipped.quantities["scenarios"]}
     assert 0.5 <= s["free-simplified"]["max_error_mm"] <= 1.5
     assert s["free-full"]["max_error_mm"] <= s["free-simplified"]["max_error_mm"] < s["free-fixed"]["max_error_mm"]
     assert s["loaded-3kg"]["max_error_change_mm"] < 0.6
@@ -229,7 +229,7 @@ def test_scenario_figures(shipped):
 def test_study_shows_speed_and_unit(shipped):
     # The deviation grows with the speed along C (every unit and the fixed gains: monotone in the revolution
     # time), and the adaptive part matters more in smaller units (mm ≤ cm ≤ m at every speed, 2 % slack).
-    st = shipped.result["study"]
+    st = shipped.quantities["study"]
     for unit in [*st["length_units"], None]:
         rows = [r for r in st["runs"] if r["length_unit"] == unit]
         errs = [r["max_error_mm"] for r in sorted(rows, key=lambda r: r["duration"])]

@@ -20,9 +20,9 @@ def test_printed_controllers_static_gains_sec_6_1_1():
     # which is what makes the chosen interconnection sensible (README, "The inner loop"). The shipped
     # file carries them, and the loop they close holds θ_m = θ_mr in steady state (B(1) = 1), with
     # no friction, to 1e-9 of the step.
-    import workbench
     from conftest import DESIGNS
 
+    import workbench
     from workbench.sim.motor_loop import motor_step_responses
 
     inner = workbench.load_design(DESIGNS / "feliu-single-mass.toml").inner

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import DesignFileError
-from workbench.report.jsonout import lookup as _lookup
+from workbench.quantities import lookup as _lookup
 from workbench.spec.schema import CheckSpec
 
 __all__ = ["CheckResult", "evaluate_checks", "passes", "DISCRETE_POLES"]

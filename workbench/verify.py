@@ -1,17 +1,22 @@
 """``verify(spec)``: design → every scenario on the engine → every check.
 
-Returns the JSON-ready result (the ``workbench verify --json`` contract) and the
-scenario runs (time series, for reports). Nothing here prints or writes.
+Returns a :class:`VerifyResult`: the design's records, the run's named quantities (the
+design's, the pole map, every scenario's figures: the registry checks read), the check
+results, the scenario runs (time series) and the page's curves. Each stage builds its
+own records from the previous ones; nothing is added to them afterwards. The JSON is
+:func:`workbench.report.jsonout.verify_to_dict`. Nothing here prints or writes.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
-from workbench.checks import evaluate_checks, validate_quantities
-from workbench.report.jsonout import clean, design_to_dict
+from workbench.checks import CheckResult, evaluate_checks, validate_quantities
+from workbench.quantities import clean, design_quantities
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
 from workbench.synthesis.adaptation import pole_map
@@ -22,17 +27,43 @@ __all__ = ["VerifyResult", "verify"]
 
 @dataclass(frozen=True, eq=False)
 class VerifyResult:
-    """What ``verify`` found: the design, the JSON-ready result, the scenario runs (time series) and
-    the curves its page draws (the page computes nothing)."""
+    """What ``verify`` found.
+
+    Attributes
+    ----------
+    design
+        The design's records (with the paper comparison, ``design.paper``).
+    quantities
+        The run's named quantities, read-only: the design's, ``adaptation`` (the pole map),
+        ``scenarios`` (each scenario's figures), ``study`` (a manipulator's); dotted keys as
+        in the JSON contract.
+    checks
+        Every ``[[check]]``'s result.
+    runs
+        The scenarios' time series (for the CSVs and the page).
+    curves
+        What a flexible arm's page draws besides the runs (:class:`workbench.synthesis.curves.ArmCurves`).
+    """
 
     design: DesignResult
-    result: dict
-    runs: tuple[ScenarioRun, ...]
-    curves: object = None  # a flexible arm's :class:`workbench.synthesis.curves.ArmCurves`
+    quantities: Mapping
+    checks: tuple[CheckResult, ...]
+    runs: tuple
+    curves: object = None
 
     @property
     def passed(self) -> bool:
-        return bool(self.result["passed"])
+        return all(c.passed for c in self.checks)
+
+    @property
+    def name(self) -> str:
+        return self.design.spec.meta.name
+
+
+def _finish(spec, res, quantities: dict, runs, curves=None) -> VerifyResult:
+    """The checks on the run's quantities, and the result record."""
+    checks = tuple(evaluate_checks(spec.checks, quantities))
+    return VerifyResult(design=res, quantities=MappingProxyType(quantities), checks=checks, runs=tuple(runs), curves=curves)
 
 
 def _scenario_dict(sc, run: ScenarioRun) -> dict:
@@ -89,12 +120,12 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
     A(z), B(z).
     """
     res = design(spec, optimise=optimise, progress=progress)
-    d = design_to_dict(res)
+    adaptation = {}
     if spec.payload_range is not None:
         lo, hi = spec.payload_range
         pm = pole_map(spec.arm, res.outer.gain, res.outer.closed_loop_poles, np.linspace(lo, hi, 27))
-        d["adaptation"] = clean({"payload_range": [lo, hi], **pm.to_dict()})
-    validate_quantities(spec.checks, d, spec.path)
+        adaptation = {"adaptation": clean({"payload_range": [lo, hi], **pm.to_dict()})}
+    validate_quantities(spec.checks, {**design_quantities(res), **adaptation}, spec.path)
     runs = []
     scen = []
     for i, sc in enumerate(spec.scenarios):
@@ -109,14 +140,9 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
             progress(f"scenario {sc.name}", 1.0)
         runs.append(run)
         scen.append(_scenario_dict(sc, run))
-    d["scenarios"] = scen
-    checks = evaluate_checks(spec.checks, d)
-    d["checks"] = [clean(c.to_dict()) for c in checks]
-    d["passed"] = all(c.passed for c in checks)
-    d["report"] = None
     from workbench.synthesis.curves import arm_curves
 
-    return VerifyResult(design=res, result=d, runs=tuple(runs), curves=arm_curves(res))
+    return _finish(spec, res, {**design_quantities(res), **adaptation, "scenarios": scen}, runs, arm_curves(res))
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,8 +169,7 @@ def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> 
     from workbench.sim.manipulator import simulate_manipulator
 
     res = design(spec, progress=progress)
-    d = design_to_dict(res)
-    validate_quantities(spec.checks, d, spec.path)
+    validate_quantities(spec.checks, design_quantities(res), spec.path)
     scs = spec.scenarios
     runs: list[ManipulatorRun] = []
     scen: list[dict] = []
@@ -196,14 +221,8 @@ def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> 
             else:
                 x["max_error_change_mm"] = None
                 x["max_error_ratio"] = None
-    d["scenarios"] = [clean(x) for x in scen]
-    if spec.study is not None:
-        d["study"] = clean(_study(res, spec, progress))
-    checks = evaluate_checks(spec.checks, d)
-    d["checks"] = [clean(c.to_dict()) for c in checks]
-    d["passed"] = all(c.passed for c in checks)
-    d["report"] = None
-    return VerifyResult(design=res, result=d, runs=tuple(runs))
+    study = {"study": clean(_study(res, spec, progress))} if spec.study is not None else {}
+    return _finish(spec, res, {**design_quantities(res), "scenarios": [clean(x) for x in scen], **study}, runs)
 
 
 def _study(res, spec, progress=None) -> dict:

@@ -149,8 +149,7 @@ def verify(
         for spec in specs:
             with render.progress(console, enabled=not json_out) as prog:
                 vr = run_verify(spec, progress=prog)
-            publish_verify(tx, Path(out), vr, version, report=not no_report)
-            results.append(vr.result)
+            results.append(publish_verify(tx, Path(out), vr, version, report=not no_report))
         if junit is not None:
             tx.write_text(junit, junit_xml(results))
     if not json_out:

@@ -64,8 +64,9 @@ class DesignKind(Protocol):
     def design(self, spec, *, optimise: bool | None = None, progress=None):
         """The design result (models, gains, controllers)."""
 
-    def design_dict(self, result) -> dict:
-        """The design result as the JSON contract's object."""
+    def quantities(self, result) -> dict:
+        """The design's named quantities (:mod:`workbench.quantities`): the JSON contract's
+        design object without the paper comparison."""
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
         """Design, every scenario, every check: a :class:`workbench.verify.VerifyResult`."""
@@ -73,11 +74,11 @@ class DesignKind(Protocol):
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         """Design for a sweep of ``scenario`` and name its chunk runner."""
 
-    def page(self, vr, version: str, when, sweep_files: tuple[str, ...]) -> str:
-        """The design's HTML page."""
+    def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
+        """The design's HTML page (``d``: the verify JSON, ``vr``: its runs and curves)."""
 
     def design_tables(self, console, d: dict) -> None:
-        """The design's terminal tables (the CLI layer; ``d`` as :meth:`design_dict` gives it)."""
+        """The design's terminal tables (the CLI layer; ``d``: the JSON form)."""
 
     def scenario_tables(self, console, d: dict) -> None:
         """The verify result's scenario tables (the CLI layer)."""

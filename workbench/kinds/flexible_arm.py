@@ -3,7 +3,7 @@
 Its file is read by :func:`workbench.spec.load.parse_flexible_arm`, designed by
 :func:`workbench.synthesis.pipeline.design_flexible_arm`, verified by
 :func:`workbench.verify.verify_flexible_arm` on the compiled engine, written as
-JSON by :func:`workbench.report.jsonout.flexible_arm_to_dict`, drawn by
+named quantities by :func:`workbench.quantities.arm_quantities`, drawn by
 :func:`workbench.report.html.design_page`.
 """
 
@@ -51,10 +51,10 @@ class FlexibleArm:
 
         return design_flexible_arm(spec, optimise=optimise, progress=progress)
 
-    def design_dict(self, result) -> dict:
-        from workbench.report.jsonout import flexible_arm_to_dict
+    def quantities(self, result) -> dict:
+        from workbench.quantities import arm_quantities
 
-        return flexible_arm_to_dict(result)
+        return arm_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
         from workbench.verify import verify_flexible_arm
@@ -71,10 +71,10 @@ class FlexibleArm:
             spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
         return SweepPlan(design=self.design(spec, optimise=False), runner=run_flexible_arm_chunk)
 
-    def page(self, vr, version: str, when, sweep_files: tuple[str, ...]) -> str:
+    def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
         from workbench.report.html import design_page
 
-        return design_page(vr, version, when, sweep_files=sweep_files)
+        return design_page(vr, d, version, when, sweep_files=sweep_files)
 
     def design_tables(self, console, d: dict) -> None:
         from workbench.cli.render import flexible_arm_design_tables

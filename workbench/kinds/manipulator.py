@@ -4,7 +4,7 @@
 Its file is read by :func:`workbench.spec.manipulator.parse_manipulator`, designed
 by :func:`workbench.synthesis.manipulator.manipulator_design`, verified by
 :func:`workbench.verify.verify_manipulator` on the compiled casadi step, written
-as JSON by :func:`workbench.report.jsonout.manipulator_to_dict`, drawn by
+named quantities by :func:`workbench.quantities.manipulator_quantities`, drawn by
 :func:`workbench.report.html_manipulator.manipulator_page`.
 """
 
@@ -42,10 +42,10 @@ class Manipulator:
 
         return manipulator_design(spec, progress=progress)
 
-    def design_dict(self, result) -> dict:
-        from workbench.report.jsonout import manipulator_to_dict
+    def quantities(self, result) -> dict:
+        from workbench.quantities import manipulator_quantities
 
-        return manipulator_to_dict(result)
+        return manipulator_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
         from workbench.verify import verify_manipulator
@@ -64,10 +64,10 @@ class Manipulator:
             base = float(run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
         return SweepPlan(design=res, runner=run_manipulator_chunk, extra=(base,))
 
-    def page(self, vr, version: str, when, sweep_files: tuple[str, ...]) -> str:
+    def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
         from workbench.report.html_manipulator import manipulator_page
 
-        return manipulator_page(vr, version, when, sweep_files=sweep_files)
+        return manipulator_page(vr, d, version, when, sweep_files=sweep_files)
 
     def design_tables(self, console, d: dict) -> None:
         from workbench.cli.render import manipulator_design_tables

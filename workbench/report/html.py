@@ -290,10 +290,9 @@ def paper_section(d: dict) -> str:
 
 
 def design_page(
-    vr, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files: tuple[str, ...] = ()
+    vr, d: dict, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files: tuple[str, ...] = ()
 ) -> str:
-    """The page of one design: header, checks (failures first), tables, figures."""
-    d = vr.result
+    """The page of one design (``d``: its verify JSON): header, checks (failures first), tables, figures."""
     c = vr.curves
     when = when or datetime.now(UTC)
     p = d["plant"]

@@ -192,9 +192,8 @@ def _assumptions(spec) -> list[str]:
     ]
 
 
-def manipulator_page(vr, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files=()) -> str:
-    """The page of one manipulator design."""
-    d = vr.result
+def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, asset_prefix: str = "../", sweep_files=()) -> str:
+    """The page of one manipulator design (``d``: its verify JSON)."""
     spec = vr.design.spec
     when = when or datetime.now(UTC)
     m, tr, dy = d["mrac"], d["trajectory"], d["dynamics"]

@@ -14,27 +14,28 @@ from pathlib import Path
 
 from workbench import kinds
 from workbench.report.files import Transaction
-from workbench.report.jsonout import dumps
+from workbench.report.jsonout import dumps, verify_to_dict
 from workbench.report.traces import trace_csv
 
 __all__ = ["publish_verify", "publish_sweep", "rebuild_index"]
 
 
-def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = True) -> Path | None:
+def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = True) -> dict:
     """Write OUT/<name>/verify.json, scenario CSVs and (with ``report``) the HTML page.
 
-    Returns the page's path (or None). The JSON's ``report`` key names the page.
+    Returns the JSON object written (its ``report`` key names the page, or is null).
+    Nothing is written into ``vr``: the JSON is :func:`verify_to_dict` of it.
     """
     from workbench.report import html
 
     out = Path(out)
-    name = vr.result["design"]["name"]
+    name = vr.name
     folder = out / name
     page = folder / "index.html" if report else None
-    vr.result["report"] = str(page) if page else None
+    d = verify_to_dict(vr, report=str(page) if page else None)
     for run in vr.runs:
         tx.write_text(folder / f"scenario-{run.name}.csv", trace_csv(run))
-    tx.write_text(folder / "verify.json", dumps(vr.result))
+    tx.write_text(folder / "verify.json", dumps(d))
     if report:
         asset = out / html.ASSET
         js = html.plotly_js()
@@ -42,12 +43,12 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
             tx.write_text(asset, js)
         when = datetime.now(UTC)
         sweeps = tuple(sorted(f.name for f in folder.glob("sweep-*.html"))) if folder.is_dir() else ()
-        tx.write_text(page, kinds.of(vr.result).page(vr, version, when, sweeps))
-        checks = vr.result["checks"]
+        tx.write_text(page, kinds.of(vr).page(vr, d, version, when, sweeps))
+        checks = d["checks"]
         run = {
             "name": name,
-            "title": vr.result["design"]["title"],
-            "passed": vr.result["passed"],
+            "title": d["design"]["title"],
+            "passed": d["passed"],
             "checks": len(checks),
             "checks_passed": sum(c["passed"] for c in checks),
             "time": when.strftime("%Y-%m-%d %H:%M:%S UTC"),
@@ -55,7 +56,7 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
         }
         tx.write_text(folder / "run.json", json.dumps(run, indent=2) + "\n")
         rebuild_index(tx, out)
-    return page
+    return d
 
 
 def rebuild_index(tx: Transaction, out: Path) -> None:

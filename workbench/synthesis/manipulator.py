@@ -67,6 +67,7 @@ class ManipulatorDesign:
     check_48: dict
     rnea: tuple  # (q, q̇, q̈, m_L, τ) of :func:`workbench.plants.manipulator.inverse_dynamics`
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    paper: tuple = ()  # the paper comparison (workbench.paper.PaperRow), attached by design()
 
     @cached_property
     def ap(self) -> np.ndarray:

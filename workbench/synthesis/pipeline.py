@@ -50,6 +50,7 @@ class DesignResult:
     pd: object | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
     qp: object | None = None
+    paper: tuple = ()  # the paper comparison (workbench.paper.PaperRow), attached by design()
 
     # python-control views, for a notebook
     @property
@@ -117,9 +118,14 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
     -------
     DesignResult
     """
-    from workbench import kinds
+    from dataclasses import replace
 
-    return kinds.of(spec).design(spec, optimise=optimise, progress=progress)
+    from workbench import kinds
+    from workbench.paper import compare_with_paper
+
+    kind = kinds.of(spec)
+    res = kind.design(spec, optimise=optimise, progress=progress)
+    return replace(res, paper=compare_with_paper(kind.quantities(res), spec.paper))
 
 
 def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> DesignResult:

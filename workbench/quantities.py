@@ -1,0 +1,225 @@
+"""The named quantities of a design and of a verify run, built from the typed records.
+
+Each design kind's records become one nested mapping whose dotted keys are the JSON
+contract's (``outer.gain``, ``plant.transfer_functions.1.gain``,
+``scenarios.<name>.stable``, README "JSON contract"): the one registry that checks
+(:mod:`workbench.checks`) and the paper comparison (:mod:`workbench.paper`) look
+quantities up in, and that the report serialises. Nothing here mutates a record, and
+no stage adds to a mapping another stage made: each builds its own.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # types only (and a fast start: this module is imported by every command)
+    from workbench.spec.schema import DesignSpec
+    from workbench.synthesis.feedforward import Rational
+    from workbench.synthesis.pipeline import DesignResult
+
+__all__ = ["design_quantities", "arm_quantities", "manipulator_quantities", "lookup", "clean", "cplx"]
+
+
+def clean(x: Any) -> Any:
+    """Make ``x`` JSON-ready: arrays → lists, complex → [re, im], non-finite → None."""
+    if isinstance(x, dict):
+        return {k: clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return clean(x.tolist())
+    if isinstance(x, complex | np.complexfloating):
+        return [clean(float(x.real)), clean(float(x.imag))]
+    if isinstance(x, bool | np.bool_):
+        return bool(x)
+    if isinstance(x, int | np.integer):
+        return int(x)
+    if isinstance(x, float | np.floating):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    return x
+
+
+def cplx(z: np.ndarray) -> list:
+    """A list of complex numbers as [re, im] pairs (even when they are real)."""
+    return [[float(np.real(v)), float(np.imag(v))] for v in np.atleast_1d(z)]
+
+
+def rational(r: Rational) -> dict:
+    return {"num": r.num, "den": r.den}
+
+
+def _meta(spec: DesignSpec) -> dict:
+    m = spec.meta
+    return {"name": m.name, "title": m.title, "kind": m.kind, "source": m.source, "units": m.units, "file": spec.path}
+
+
+def design_quantities(result: DesignResult) -> dict:
+    """The design result as the JSON object of the contract (with paper comparisons)."""
+    from workbench import kinds
+
+    return kinds.of(result).quantities(result)
+
+
+def arm_quantities(result: DesignResult) -> dict:
+    """A flexible arm's design quantities (the JSON contract's design object, without ``paper``)."""
+    p, o, f = result.plant, result.outer, result.feedforward
+    d: dict[str, Any] = {
+        "design": _meta(result.spec),
+        "plant": {
+            "n": p.n,
+            "masses": result.spec.arm.masses,
+            "natural_frequencies": p.natural_frequencies,
+            "open_loop_poles": cplx(np.linalg.eigvals(p.A)),
+            "tip_zeros": cplx(p.tip_zeros),
+            "minimum_phase": p.minimum_phase,
+            "transfer_functions": [
+                {
+                    "mass": g.mass,
+                    "num": g.num,
+                    "den": g.den,
+                    "gain": g.gain,
+                    "zeros_s2": cplx(g.zeros_s2) if np.iscomplexobj(g.zeros_s2) else g.zeros_s2,
+                    "zeros": cplx(g.zeros),
+                    "dc_gain": g.dc_gain,
+                }
+                for g in p.transfer_functions
+            ],
+            "state_space": {"A": p.A, "B": p.B},
+            "characteristic_polynomial": p.d,
+            "characteristic_split": {"d_prime": p.d_prime, "d_second": p.d_second},
+        },
+        "outer": {
+            "period": result.spec.outer.period,
+            "R1": o.R1,
+            "R2": o.R2,
+            "gain": o.gain,
+            "closed_loop_poles": cplx(o.closed_loop_poles),
+            "riccati_residual": o.riccati_residual,
+        },
+        "feedforward": {
+            "nmp_zeros": f.nmp_zeros if np.isrealobj(f.nmp_zeros) else cplx(f.nmp_zeros),
+            "mp_zeros": f.mp_zeros if np.isrealobj(f.mp_zeros) else cplx(f.mp_zeros),
+            "alpha": f.alpha,
+            "q": f.q,
+            "filter": rational(f.filter),
+            "g_hat": rational(f.g_hat),
+            "g_hat_prime": rational(f.g_hat_prime),
+            "g_hat_second": rational(f.g_hat_second),
+            "reference": [rational(r) for r in f.reference],
+            "reference_prime": [rational(r) for r in f.reference_prime],
+            "reference_second": [rational(r) for r in f.reference_second],
+            "cost": f.cost,
+            "low_order_residual": f.low_order_residual,
+            "paper_form": {
+                "gain": f.paper_gain,
+                "q": f.paper_q,
+                "denominator_roots": cplx(f.denominator_roots),
+                "d_prime": p.d_prime,
+                "d_second": p.d_second,
+            },
+        },
+    }
+    if result.qp is not None:
+        f_ = result.spec.feedforward
+        d["feedforward"]["qp"] = {
+            "method": f_.method,
+            "motor_max": f_.motor_max,
+            "rate_max": f_.rate_max,
+            "effort_weight": f_.effort_weight,
+            **result.qp.to_dict(),
+        }
+    if result.inner is not None:
+        d["inner"] = result.inner.to_dict()
+    if result.pd is not None:
+        d["outer"]["pd"] = result.pd.to_dict()
+    d["warnings"] = list(result.warnings)
+    return clean(d)
+
+
+def manipulator_quantities(res) -> dict:
+    """A manipulator design (Hwang 1985) as the JSON object of the contract."""
+    sp = res.spec
+    rm = res.reference_model
+    tr = sp.trajectory
+    ref, path = res.reference, res.path
+    q0 = path.q[0]
+    F = res.functions
+    acc = np.linalg.norm(ref.ddr, axis=1)
+    d: dict[str, Any] = {
+        "design": _meta(sp),
+        "arm": {
+            "dof": 3,
+            "a": sp.arm.a,
+            "s": sp.arm.s,
+            "alpha_deg": np.degrees(sp.arm.alpha),
+            "offset_deg": np.degrees(sp.arm.offset),
+            "masses": sp.arm.masses,
+            "com": sp.arm.com,
+            "gyration": sp.arm.gyration,
+            "hand": sp.arm.hand,
+        },
+        "dynamics": {
+            "check_48": res.check_48,
+            "inertia_at_start": np.asarray(F["I"](q0)),
+            "gravity_at_start": np.asarray(F["g"](q0)).ravel(),
+        },
+        "trajectory": {
+            "radius": tr.radius,
+            "center": tr.center,
+            "alpha_deg": np.degrees(tr.alpha),
+            "beta_deg": np.degrees(tr.beta),
+            "duration": tr.duration,
+            "ramp": tr.ramp,
+            "hold": tr.hold,
+            "cruise_speed": ref.speed,
+            "peak_acceleration": float(np.max(acc)),
+            "frame_at_start": ref.Js[0],
+            "elbow": tr.elbow,
+            "start_joint_angles_deg": np.degrees(q0),
+            "max_condition_number": float(np.max(path.condition)),
+            "peak_joint_rates": np.max(np.abs(path.dq), axis=0),
+        },
+        "mrac": {
+            "A1": rm.lam1,
+            "A2": rm.lam2,
+            "Gamma1": rm.gam1,
+            "Gamma2": rm.gam2,
+            "A_M": rm.A_M,
+            "P": rm.P,
+            "P_lyapunov": rm.P_lyapunov,
+            "lyapunov_residual": rm.residual_42,
+            "time_constants": rm.time_constants,
+            "eigenvalues": cplx(rm.eigenvalues),
+            "gains": {
+                "G_p": sp.adaptation.G_p,
+                "G_i": sp.adaptation.G_i,
+                "gamma_p": sp.adaptation.gamma_p,
+                "gamma_v": sp.adaptation.gamma_v,
+                "gamma_k": sp.adaptation.gamma_k,
+            },
+            "length_unit": sp.adaptation.length_unit,
+            "controller_period": sp.controller.period,
+        },
+        "warnings": list(res.warnings),
+    }
+    return clean(d)
+
+
+def lookup(d: Any, key: str) -> Any:
+    """Follow a dotted path (``plant.transfer_functions.1.gain``) into a JSON object."""
+    cur = d
+    for part in key.split("."):
+        if isinstance(cur, list):
+            try:
+                cur = cur[int(part)]
+            except (ValueError, IndexError):
+                raise KeyError(key) from None
+        elif isinstance(cur, dict) and part in cur:
+            cur = cur[part]
+        else:
+            raise KeyError(key)
+    return cur
