@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import DesignFileError
+from workbench.polynomials import match_roots
 from workbench.quantities import lookup as _lookup
 from workbench.spec.schema import CheckSpec
 
@@ -128,11 +129,8 @@ def _evaluate(ck: CheckSpec, value, d: dict) -> CheckResult:
             ref = np.array([complex(a, b) for a, b in ck.values])
             if ref.size != s.size:
                 return CheckResult(ck.name, ck.quantity, False, f"{s.size} poles", f"{ref.size} poles", ck.where)
-            rest = list(s)
-            dev = 0.0
-            for r in ref:
-                k = int(np.argmin([abs(x - r) for x in rest]))
-                dev = max(dev, abs(rest.pop(k) - r) / max(abs(r), 1e-300))
+            paired = match_roots(ref, s)
+            dev = float(np.max(np.abs(paired - ref) / np.maximum(np.abs(ref), 1e-300)))
             ok &= dev <= ck.tolerance
             worst["max relative deviation"] = dev
             limits.append(f"each listed pole within {ck.tolerance:g} (relative)")

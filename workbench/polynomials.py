@@ -1,4 +1,4 @@
-"""Small polynomial helpers (coefficients in descending powers, numpy's convention)."""
+"""Small polynomial and root helpers (coefficients in descending powers, numpy's convention)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,18 @@ from collections.abc import Iterable
 
 import numpy as np
 
-__all__ = ["in_s_squared", "from_roots", "trim", "taylor_ratio", "chop", "polymul"]
+__all__ = ["in_s_squared", "from_roots", "trim", "taylor_ratio", "chop", "polymul", "match_roots"]
+
+
+def match_roots(ref, roots) -> np.ndarray:
+    """``roots`` reordered so that the k-th is paired with ``ref[k]``: greedily, each reference
+    root in turn takes the nearest root not yet taken (len(roots) ≥ len(ref))."""
+    rest = list(np.asarray(roots).ravel())
+    out = []
+    for r in np.asarray(ref).ravel():
+        k = int(np.argmin([abs(x - r) for x in rest]))
+        out.append(rest.pop(k))
+    return np.array(out)
 
 
 def in_s_squared(c_lambda: np.ndarray) -> np.ndarray:

@@ -270,7 +270,15 @@ def sweep(
     )
 
 
-_WORK: tuple | None = None  # what workers forked after the design run (inherited, not pickled)
+_INHERITED: tuple | None = None  # set in a worker forked after the design, by _inherit (never in the parent)
+
+
+def _inherit(runner, work) -> None:
+    """A worker forked after the design: ignore Ctrl-C and keep what it inherited. With the fork
+    start method a pool's ``initargs`` are not pickled: the worker has the parent's objects."""
+    global _INHERITED
+    _ignore_sigint()
+    _INHERITED = (runner, work)
 
 
 def _ignore_sigint() -> None:
@@ -292,7 +300,7 @@ def _warm_worker() -> None:
 
 
 def _work_chunk(j: int):
-    runner, (res, sc, varies, P, starts, chunk, extra) = _WORK
+    runner, (res, sc, varies, P, starts, chunk, extra) = _INHERITED
     s = starts[j]
     return j, runner(res, sc, varies, P[s : s + chunk], s, *extra)
 
@@ -328,7 +336,6 @@ def _run_local(runner, work: tuple, jobs: int | None, progress, workers=None) ->
     """
     import multiprocessing
 
-    global _WORK
     res, sc, varies, P, starts, chunk, extra = work
     N = len(P)
     out: list = [None] * len(starts)
@@ -347,15 +354,11 @@ def _run_local(runner, work: tuple, jobs: int | None, progress, workers=None) ->
             if progress:
                 progress(min(1.0, (start + chunk) / N))
         return parts
-    _WORK = (runner, work)
-    try:
-        with multiprocessing.get_context("fork").Pool(jobs, initializer=_ignore_sigint) as pool:
-            for done, (j, part) in enumerate(pool.imap_unordered(_work_chunk, range(len(starts))), 1):
-                out[j] = part
-                if progress:
-                    progress(done / len(starts))
-    finally:
-        _WORK = None
+    with multiprocessing.get_context("fork").Pool(jobs, initializer=_inherit, initargs=(runner, work)) as pool:
+        for done, (j, part) in enumerate(pool.imap_unordered(_work_chunk, range(len(starts))), 1):
+            out[j] = part
+            if progress:
+                progress(done / len(starts))
     return out
 
 

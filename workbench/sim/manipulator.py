@@ -35,10 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
+from workbench.spec.manipulator import LAWS, LENGTH_UNITS
+
 __all__ = ["LAWS", "UNITS", "ManipulatorBatch", "simulate_manipulator", "ap_along_path"]
 
-LAWS = ("fixed", "simplified", "full")
-UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+UNITS = LENGTH_UNITS  # declared once, with the file's keys
 #: A member whose hand strays this far (m) from C has diverged: its samples from then on are NaN.
 BLOWUP = 1.0
 NLOG = 25  # δr_s (3), |r − r_d|, T (3), v (3), k (3), diag K_p (3), diag K_v (3), r (3), q (3)

@@ -24,10 +24,13 @@ from workbench.spec.schema import (
     TrajectorySpec,
 )
 
-__all__ = ["parse_manipulator", "SCENARIO_FIGURES", "LAWS", "UNITS"]
+__all__ = ["parse_manipulator", "SCENARIO_FIGURES", "LAWS", "UNITS", "LENGTH_UNITS"]
 
+#: The laws of a scenario: (38), (47), fixed gains (32).
 LAWS = ("full", "simplified", "fixed")
-UNITS = ("m", "cm", "mm")
+#: The length units the controller's δr_s, δṙ_s and v may be expressed in, with their size in m.
+LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+UNITS = tuple(LENGTH_UNITS)
 #: Figures every manipulator scenario produces (the keys a check may name under scenarios.<name>.)
 SCENARIO_FIGURES = (
     "stable",

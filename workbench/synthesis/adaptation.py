@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.control.retune import RETUNE_METHODS, state_matrices
+from workbench.polynomials import match_roots
 from workbench.spec.schema import ArmSpec
 
 __all__ = ["RETUNE", "retune_gain", "state_matrices", "PoleMap", "pole_map"]
@@ -54,16 +55,6 @@ class PoleMap:
         }
 
 
-def _match(ref: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Order p to pair each with the nearest reference pole (greedy)."""
-    p = list(p)
-    out = []
-    for r in ref:
-        k = int(np.argmin([abs(x - r) for x in p]))
-        out.append(p.pop(k))
-    return np.array(out)
-
-
 def pole_map(arm: ArmSpec, gain: np.ndarray, nominal_poles: np.ndarray, payloads: np.ndarray) -> PoleMap:
     """Poles of A(m) − B·Λ'(m) for each payload m, with Λ' by each method."""
     poles = {m: [] for m in RETUNE}
@@ -74,7 +65,7 @@ def pole_map(arm: ArmSpec, gain: np.ndarray, nominal_poles: np.ndarray, payloads
             rho = m / arm.masses[-1]
             g = retune_gain(gain, rho, method, arm, nominal_poles)
             A, B = state_matrices(arm, m)
-            p = _match(nominal_poles, np.linalg.eigvals(A - B @ g[None, :]))
+            p = match_roots(nominal_poles, np.linalg.eigvals(A - B @ g[None, :]))
             poles[method].append(p)
             worst = max(worst, float(np.max(np.abs(p - nominal_poles) / np.abs(nominal_poles))))
         dev[method] = worst

@@ -267,8 +267,9 @@ def _slacks(P, j_star: int, spec: InnerSpec, motor: MotorSpec) -> np.ndarray:
     return np.where(np.isfinite(g), g, -1e3)
 
 
-def _feasibility_solve(p0: np.ndarray, j_star: int, spec: InnerSpec, motor: MotorSpec) -> np.ndarray | None:
-    """Maximise the least slack s over (p, s) from p0 (SLSQP); return p when s ≥ 0."""
+def _feasibility_solve(p0: np.ndarray, j_star: int, spec: InnerSpec, motor: MotorSpec) -> np.ndarray:
+    """Maximise the least slack s over (p, s) from p0 (SLSQP); return the p reached (the caller
+    re-simulates it and keeps it only if it meets the specification)."""
     scale = np.maximum(np.abs(p0), 1.0)
     cache: dict[bytes, np.ndarray] = {}
 
@@ -372,8 +373,13 @@ def settling_floor(spec: InnerSpec, motor: MotorSpec) -> float:
     return float(hi * T / m)
 
 
-def optimise_inner(spec: InnerSpec, motor: MotorSpec, paper: InnerMetrics, progress=None) -> tuple[InnerMetrics, dict]:
-    """Minimise the settling time (see module doc). Returns the verified optimum and solver facts."""
+def optimise_inner(
+    spec: InnerSpec, motor: MotorSpec, paper: InnerMetrics, progress=None, floor: float | None = None
+) -> tuple[InnerMetrics, dict]:
+    """Minimise the settling time (see module doc). Returns the verified optimum and solver facts.
+
+    ``floor``: :func:`settling_floor` of the same specification, when the caller has it (the
+    bisection starts there); computed otherwise."""
     lim, r = motor.current_limit, spec.step
     if motor.current_limit <= motor.coulomb / motor.torque_constant:
         raise DesignError(
@@ -407,7 +413,7 @@ def optimise_inner(spec: InnerSpec, motor: MotorSpec, paper: InnerMetrics, progr
     h = spec.period / SUBSTEPS
     t_grid = np.arange(int(round(HORIZON / spec.period)) * SUBSTEPS + 1) * h
     hi = int(np.searchsorted(t_grid, best_t))
-    floor = settling_floor(spec, motor)
+    floor = settling_floor(spec, motor) if floor is None else floor
     lo = max(int(np.floor(floor / h)) - 1, 0)
     steps = 0
     tried = 0
@@ -461,8 +467,8 @@ def inner_loop_design(spec: DesignSpec, *, optimise: bool, progress=None) -> Inn
     opt = floor = facts = None
     if optimise:
         try:
-            opt, facts = optimise_inner(ins, mot, paper, progress)
-            floor = settling_floor(ins, mot)
+            floor = settling_floor(ins, mot)  # solved once: the bisection's lower end, and reported
+            opt, facts = optimise_inner(ins, mot, paper, progress, floor=floor)
         except (DesignError, SolverError) as exc:
             raise exc.with_file(spec.path) from None
     return InnerDesign(spec=ins, motor=mot, paper=paper, optimised=opt, floor_settling_time=floor, solver=facts)
