@@ -8,9 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.control.estimator import ESTIMATORS as PAYLOAD_ESTIMATORS
 from workbench.control.experiment import EXPERIMENTS as EXPERIMENT_REGISTRY
-from workbench.control.retune import RETUNE_METHODS
 from workbench.errors import DesignError, DesignFileError
 from workbench.spec.reader import Table, readonly
 from workbench.spec.schema import (
@@ -92,15 +90,8 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     motor = _motor(motor_t) if motor_t is not None else None
     inner_t = root.table("inner", required=False)
     inner = _inner(inner_t) if inner_t is not None else None
-    if inner is not None and motor is None:
-        raise DesignFileError("is missing", file=file, key="motor", expected="a [motor] table when [inner] is given")
-    if inner is not None and not _is_multiple(outer.period, inner.period):
-        raise DesignFileError(
-            f"{outer.period:g} s is not a whole multiple of inner.period = {inner.period:g} s",
-            file=file,
-            key="outer.period",
-            expected="outer.period = k * inner.period for a whole k",
-        )
+    if inner is not None:  # the rules between tables (DesignSpec), before the rest is read
+        root.build(DesignSpec, path=file, meta=meta, arm=arm, outer=outer, motor=motor, inner=inner)
     paper = tuple(_paper(t) for t in root.tables("paper"))
     sens_t = root.table("sensors", required=False)
     sensors = _sensors(sens_t) if sens_t is not None else SensorSpec()
@@ -108,8 +99,6 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     payload_range = None
     if adapt_t is not None:
         pr = adapt_t.vector("payload_range", length=2, positive=True)
-        if not pr[0] < pr[1]:
-            raise adapt_t.error("payload_range", f"[{pr[0]:g}, {pr[1]:g}] is empty", "[low, high] with low < high")
         payload_range = (float(pr[0]), float(pr[1]))
         adapt_t.finish()
     ff_t = root.table("feedforward", required=False)
@@ -127,10 +116,6 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     for i, nm in enumerate(names):
         if nm in names[:i]:
             raise DesignFileError(f"'{nm}' is used twice", file=file, key=f"scenario[{i}].name", expected="unique scenario names")
-    if scenarios and (motor is None or inner is None):
-        raise DesignFileError(
-            "scenarios need the motor and the inner loop", file=file, key="scenario", expected="[motor] and [inner] tables"
-        )
     checks = tuple(_check(t, set(names)) for t in root.tables("check"))
     for i, sc in enumerate(scenarios):
         if EXPERIMENT_REGISTRY[sc.experiment].general_scheme_only and outer.pd is not None:
@@ -141,7 +126,8 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
                 expected="'move' for a minimum-phase design with [outer.pd]",
             )
     root.finish()
-    return DesignSpec(
+    return root.build(
+        DesignSpec,
         path=file,
         meta=meta,
         arm=arm,
@@ -157,11 +143,6 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     )
 
 
-CONTROLLERS = ("nominal", "adaptive")
-EXPERIMENTS = tuple(EXPERIMENT_REGISTRY)
-PROFILES = ("parabolic", "quasi-parabolic")
-ESTIMATORS = PAYLOAD_ESTIMATORS
-RETUNES = tuple(RETUNE_METHODS)
 #: Figures every scenario produces (the keys a check may name under scenarios.<name>.)
 SCENARIO_FIGURES = (
     "stable",
@@ -177,29 +158,13 @@ SCENARIO_FIGURES = (
 
 
 def _feedforward(t: Table) -> FeedforwardSpec:
-    f = FeedforwardSpec(
-        method=t.string("method", default="analytic", choices=("analytic", "qp", "both")),
-        motor_max=t.number("motor_max", default=float("inf"), positive=True),
-        rate_max=t.number("rate_max", default=float("inf"), positive=True),
-        effort_weight=t.number("effort_weight", default=1e-6, nonnegative=True),
-        distance=t.number("distance", default=0.2),
-        move_time=t.number("move_time", default=0.4, positive=True),
-        profile=t.string("profile", default="quasi-parabolic", choices=PROFILES),
-    )
-    if f.method != "analytic" and not (np.isfinite(f.motor_max) or np.isfinite(f.rate_max)):
-        raise t.error("method", f"'{f.method}' needs bounds", "motor_max and/or rate_max for the QP")
+    f = t.build(FeedforwardSpec, **t.read(FeedforwardSpec))
     t.finish()
     return f
 
 
 def _sensors(t: Table) -> SensorSpec:
-    s = SensorSpec(
-        noise=t.number("noise", default=0.0, nonnegative=True),
-        lowpass=t.number("lowpass", default=0.0, nonnegative=True),
-        fit=t.integer("fit", default=9, minimum=3, expected="an odd number of samples ≥ 3 (the parabola's centre is a sample)"),
-    )
-    if s.fit % 2 == 0:
-        raise t.error("fit", f"{s.fit} is even", "an odd number of samples ≥ 3 (the parabola's centre is a sample)")
+    s = t.build(SensorSpec, **t.read(SensorSpec))
     t.finish()
     return s
 
@@ -208,36 +173,13 @@ def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSp
     name = t.string("name")
     if not NAME_RE.match(name):
         raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and '-'")
-    experiment = t.string("experiment", default=EXPERIMENTS[0], choices=EXPERIMENTS)
-    move_time = t.number("move_time", positive=True)
-    sc = ScenarioSpec(
-        name=name,
-        payload=t.number("payload", positive=True),
-        controller=t.string("controller", choices=CONTROLLERS),
-        experiment=experiment,
-        profile=t.string("profile", default="quasi-parabolic", choices=PROFILES),
-        distance=t.number("distance"),
-        move_time=move_time,
-        duration=t.number("duration", positive=True),
-        estimator=t.string("estimator", default="acceleration", choices=ESTIMATORS),
-        estimation_time=t.number("estimation_time", default=0.15, positive=True),
-        retune=t.string("retune", default="rule", choices=RETUNES),
-        return_time=t.number("return_time", default=1.0, positive=True),
-        transition=t.number("transition", default=0.2, positive=True),
-        coulomb=t.number("coulomb", default=motor.coulomb if motor else 0.0, nonnegative=True),
-        stiffness_scale=t.number("stiffness_scale", default=1.0, positive=True),
-        noise=t.number("noise", default=sensors.noise, nonnegative=True),
-        lowpass=t.number("lowpass", default=sensors.lowpass, nonnegative=True),
-        fit=t.integer("fit", default=sensors.fit, minimum=3),
-        seed=t.integer("seed", default=0, minimum=0),
-        feedforward=t.string("feedforward", default="analytic", choices=("analytic", "qp")),
-    )
-    if sc.fit % 2 == 0:
-        raise t.error("fit", f"{sc.fit} is even", "an odd number of samples ≥ 3 (the parabola's centre is a sample)")
-    if sc.distance == 0:
-        raise t.error("distance", "is 0", "a non-zero move, rad")
-    if sc.transition >= 0.5:
-        raise t.error("transition", f"{sc.transition:g} is too long", "a fraction below 0.5 of the half-move")
+    inherited = {  # a scenario's defaults that are the design's own values
+        "coulomb": motor.coulomb if motor else 0.0,
+        "noise": sensors.noise,
+        "lowpass": sensors.lowpass,
+        "fit": sensors.fit,
+    }
+    sc = t.build(ScenarioSpec, name=name, **t.read(ScenarioSpec, defaults=inherited))
     t.finish()
     return sc
 
@@ -299,11 +241,6 @@ def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENAR
         raise t.error("tolerance", "is missing", "a relative tolerance for the listed poles")
     t.finish()
     return ck
-
-
-def _is_multiple(big: float, small: float) -> bool:
-    k = round(big / small)
-    return k >= 1 and abs(big - k * small) <= 1e-9 * big
 
 
 def _meta(t: Table) -> Meta:
@@ -368,7 +305,7 @@ def _check_restoring(t: Table, masses: np.ndarray, stiffness: np.ndarray) -> Non
 
 
 def _outer(t: Table, n: int) -> OuterSpec:
-    period = t.number("period", positive=True)
+    values = t.read(OuterSpec)
     raw = t.raw("R1", required=True)
     if isinstance(raw, list) and raw and all(isinstance(r, list) for r in raw):
         R1 = t.matrix("R1", shape=(2 * n, 2 * n))
@@ -378,29 +315,17 @@ def _outer(t: Table, n: int) -> OuterSpec:
         R1 = readonly(np.diag(t.vector("R1", length=2 * n, nonnegative=True)))
     if np.min(np.linalg.eigvalsh(R1)) < -1e-12 * max(1.0, np.max(np.abs(R1))):
         raise t.error("R1", "is not positive semi-definite", "R1 ⪰ 0")
-    R2 = t.number("R2", positive=True)
     pd_t = t.table("pd", required=False)
     pd = None
     if pd_t is not None:
-        pd = PDSpec(
-            kp=pd_t.number("kp", positive=True),
-            kd=pd_t.number("kd", positive=True),
-            filter_pole=pd_t.number("filter_pole", positive=True),
-        )
+        pd = pd_t.build(PDSpec, **pd_t.read(PDSpec))
         pd_t.finish()
-    delay = t.integer("delay", default=0, minimum=0, expected="a whole number of outer periods: 0, 1, 2, …")
     t.finish()
-    return OuterSpec(period=period, R1=R1, R2=R2, pd=pd, delay=delay)
+    return t.build(OuterSpec, R1=R1, pd=pd, **values)
 
 
 def _motor(t: Table) -> MotorSpec:
-    m = MotorSpec(
-        inertia=t.number("inertia", positive=True),
-        viscous=t.number("viscous", nonnegative=True),
-        torque_constant=t.number("torque_constant", positive=True),
-        coulomb=t.number("coulomb", nonnegative=True),
-        current_limit=t.number("current_limit", positive=True),
-    )
+    m = t.build(MotorSpec, **t.read(MotorSpec))
     t.finish()
     return m
 
@@ -411,19 +336,8 @@ def _coeffs(t: Table, name: str) -> tuple[float, float]:
 
 
 def _inner(t: Table) -> InnerSpec:
-    period = t.number("period", positive=True)
-    spec = InnerSpec(
-        period=period,
-        delay=t.integer("delay", default=1, minimum=0, expected="a whole number of samples of inner.period: 0, 1, 2, …"),
-        A=_coeffs(t, "A"),
-        B=_coeffs(t, "B"),
-        step=t.number("step", positive=True),
-        optimise=t.boolean("optimise", default=False),
-        max_overshoot=t.number("max_overshoot", default=0.0, nonnegative=True),
-        settle_band=t.number("settle_band", default=0.01, positive=True),
-    )
-    if spec.settle_band >= 1:
-        raise t.error("settle_band", f"{spec.settle_band:g} is not a fraction", "a fraction below 1, e.g. 0.01 for 1 %")
+    values = t.read(InnerSpec)
+    spec = t.build(InnerSpec, A=_coeffs(t, "A"), B=_coeffs(t, "B"), **values)
     t.finish()
     return spec
 

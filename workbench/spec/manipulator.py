@@ -13,6 +13,8 @@ import numpy as np
 from workbench.errors import DesignFileError
 from workbench.spec.reader import Table, readonly
 from workbench.spec.schema import (
+    LAWS,
+    LENGTH_UNITS,
     AdaptationGainsSpec,
     ControllerSpec,
     ManipulatorArmSpec,
@@ -26,10 +28,6 @@ from workbench.spec.schema import (
 
 __all__ = ["parse_manipulator", "SCENARIO_FIGURES", "LAWS", "UNITS", "LENGTH_UNITS"]
 
-#: The laws of a scenario: (38), (47), fixed gains (32).
-LAWS = ("full", "simplified", "fixed")
-#: The length units the controller's δr_s, δṙ_s and v may be expressed in, with their size in m.
-LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 UNITS = tuple(LENGTH_UNITS)
 #: Figures every manipulator scenario produces (the keys a check may name under scenarios.<name>.)
 SCENARIO_FIGURES = (
@@ -132,24 +130,15 @@ def _positive_matrix(t: Table, name: str) -> np.ndarray:
 
 
 def _trajectory(t: Table) -> TrajectorySpec:
-    duration = t.number("duration", positive=True)
-    tr = TrajectorySpec(
-        radius=t.number("radius", positive=True),
+    duration = t.read(TrajectorySpec, skip=("radius", "revolutions", "ramp", "hold", "elbow", "max_condition"))["duration"]
+    tr = t.build(
+        TrajectorySpec,
+        **t.read(TrajectorySpec, defaults={"ramp": duration / 4}),
         center=t.vector("center", length=3),
         alpha=float(np.radians(t.number("alpha_deg"))),
         beta=float(np.radians(t.number("beta_deg"))),
         start=float(np.radians(t.number("start_deg", default=0.0))),
-        revolutions=t.number("revolutions", default=1.0, positive=True),
-        duration=duration,
-        ramp=t.number("ramp", default=duration / 4, positive=True),
-        hold=t.number("hold", default=1.0, nonnegative=True),
-        elbow=t.string("elbow", default="up", choices=("up", "down")),
-        max_condition=t.number("max_condition", default=1e3, positive=True),
     )
-    if not 2 * tr.ramp <= tr.duration:
-        raise t.error("ramp", f"{tr.ramp:g} s is more than half of duration = {tr.duration:g} s", "ramp ≤ duration / 2")
-    if not tr.max_condition > 1:
-        raise t.error("max_condition", f"{tr.max_condition:g} is not above 1", "a condition-number bound > 1, e.g. 1000")
     t.finish()
     return tr
 
@@ -166,23 +155,14 @@ def _model(t: Table) -> ReferenceModelSpec:
 
 
 def _adaptation(t: Table) -> AdaptationGainsSpec:
-    a = AdaptationGainsSpec(
-        G_p=t.number("G_p", nonnegative=True),
-        G_i=t.number("G_i", positive=True),
-        gamma_p=t.number("gamma_p", positive=True),
-        gamma_v=t.number("gamma_v", positive=True),
-        gamma_k=t.number("gamma_k", positive=True),
-        length_unit=t.string("length_unit", choices=UNITS),
-    )
+    a = t.build(AdaptationGainsSpec, **t.read(AdaptationGainsSpec))
     t.finish()
     return a
 
 
 def _controller(t: Table, tr: TrajectorySpec) -> ControllerSpec:
-    c = ControllerSpec(
-        period=t.number("period", positive=True),
-        substeps=t.integer("substeps", default=2, minimum=1, expected="a whole number of RK4 steps per period ≥ 1"),
-        torque_limit=t.vector("torque_limit", length=3, positive=True, required=False),
+    c = t.build(
+        ControllerSpec, **t.read(ControllerSpec), torque_limit=t.vector("torque_limit", length=3, positive=True, required=False)
     )
     periods = (tr.duration + tr.hold) / c.period
     if periods > MAX_PERIODS:
@@ -223,13 +203,10 @@ def _scenario(t: Table, adapt: AdaptationGainsSpec, tr: TrajectorySpec) -> Manip
     if not NAME_RE.match(name):
         raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and '-'")
     off = t.vector("initial_offset", length=3, required=False)
-    sc = ManipulatorScenarioSpec(
+    sc = t.build(
+        ManipulatorScenarioSpec,
         name=name,
-        law=t.string("law", choices=LAWS),
-        load=t.number("load", default=0.0, nonnegative=True),
-        length_unit=t.string("length_unit", default=adapt.length_unit, choices=UNITS),
-        load_in_gravity=t.boolean("load_in_gravity", default=False),
-        load_time=t.number("load_time", default=0.0, nonnegative=True),
+        **t.read(ManipulatorScenarioSpec, defaults={"length_unit": adapt.length_unit}),
         initial_offset=off if off is not None else readonly(np.zeros(3)),
         baseline=t.string("baseline", required=False),
     )

@@ -218,6 +218,45 @@ class Table:
             raise self.error(name, f"is {a.shape[0]}x{a.shape[1]}", f"{shape[0]}x{shape[1]}")
         return readonly(a)
 
+    # -- specs declared by rules (workbench.spec.rules) -------------------------------
+    def read(self, cls, *, defaults: dict[str, Any] | None = None, skip: Iterable[str] = ()) -> dict[str, Any]:
+        """The parameters of spec class ``cls`` that carry a rule, read by those rules: each by its
+        file key, with the field's default (or ``defaults[name]``, a default that depends on
+        other tables); a parameter without either is required."""
+        import dataclasses
+
+        from workbench.spec.rules import rules_of
+
+        defaults = defaults or {}
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        out: dict[str, Any] = {}
+        for name, r in rules_of(cls).items():
+            if name in skip:
+                continue
+            key = r.key or name
+            has_default = name in defaults or fields[name].default is not dataclasses.MISSING
+            default = defaults[name] if name in defaults else (fields[name].default if has_default else None)
+            if r.kind == "number":
+                out[name] = self.number(
+                    key, default=default, required=not has_default, positive=r.positive, nonnegative=r.nonnegative
+                )
+            elif r.kind == "integer":
+                out[name] = self.integer(key, default=default, minimum=r.minimum, expected=r.expected or "a whole number")
+            elif r.kind == "string":
+                out[name] = self.string(key, default=default, choices=r.allowed(), required=not has_default)
+            else:
+                out[name] = self.boolean(key, default=default)
+        return out
+
+    def build(self, cls, **values: Any):
+        """``cls(**values)``, its rule errors reported at this table's key and file."""
+        from workbench.spec.rules import RuleError
+
+        try:
+            return cls(**values)
+        except RuleError as exc:
+            raise self.error(exc.field, exc.message, exc.expected) from None
+
     def raw(self, name: str, *, required: bool = False) -> Any:
         return self._get(name, required)
 

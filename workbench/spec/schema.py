@@ -12,6 +12,34 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.spec.rules import RuleError, rule, validated
+
+
+def _odd_fit(fit: int, section: str) -> None:
+    if fit % 2 == 0:
+        raise RuleError("fit", f"{fit} is even", "an odd number of samples ≥ 3 (the parabola's centre is a sample)", section)
+
+
+def _registry(module: str, name: str):
+    """The names of a registry, looked up when a spec is checked (the registries import this module)."""
+
+    def names():
+        import importlib
+
+        return tuple(getattr(importlib.import_module(module), name))
+
+    return names
+
+
+_EXPERIMENTS = _registry("workbench.control.experiment", "EXPERIMENTS")
+_ESTIMATORS = _registry("workbench.control.estimator", "ESTIMATORS")
+_RETUNES = _registry("workbench.control.retune", "RETUNE_METHODS")
+PROFILES = ("parabolic", "quasi-parabolic")
+#: A manipulator scenario's laws: (38), (47), fixed gains (32).
+LAWS = ("full", "simplified", "fixed")
+#: The length units a manipulator's controller may express δr_s, δṙ_s and v in, with their size in m.
+LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+
 __all__ = [
     "Meta",
     "ArmSpec",
@@ -47,6 +75,7 @@ class Meta:
     units: str
 
 
+@validated("arm")
 @dataclass(frozen=True, eq=False)
 class ArmSpec:
     """``[arm]``: the lumped-mass beam (1) and its coupling torque (3).
@@ -77,7 +106,22 @@ class ArmSpec:
     def n(self) -> int:
         return len(self.masses)
 
+    def _check(self) -> None:
+        m = np.asarray(self.masses, dtype=float)
+        n = m.size
+        for i, x in enumerate(m):
+            if not x > 0:
+                raise RuleError(f"masses[{i}]", f"{x:g} is not positive", "a value > 0", "arm")
+        shapes = {"stiffness": (n, n), "input": (n,), "coupling": (n + 1,)}
+        for name, shape in shapes.items():
+            a = getattr(self, name)
+            if a is not None and np.shape(a) != shape:
+                raise RuleError(name, f"has shape {np.shape(a)}", f"{shape} for {n} masses", "arm")
+            if a is not None and not np.all(np.isfinite(a)):
+                raise RuleError(name, "has a value that is not finite", "finite numbers", "arm")
 
+
+@validated("outer.pd")
 @dataclass(frozen=True)
 class PDSpec:
     """``[outer.pd]``: the continuous P.D. of the minimum-phase scheme (Fig. 4, (27)).
@@ -86,37 +130,42 @@ class PDSpec:
     (the Tustin map of a pure P.D. has its pole at z = -1; (27) has one at 0.74).
     """
 
-    kp: float
-    kd: float
-    filter_pole: float
+    kp: float = rule("number", positive=True, doc="proportional gain, rad/rad")
+    kd: float = rule("number", positive=True, doc="derivative gain, rad·s/rad")
+    filter_pole: float = rule("number", positive=True, doc="the derivative filter's pole p, rad/s")
 
 
-@dataclass(frozen=True, eq=False)
+@validated("outer")
+@dataclass(frozen=True, eq=False, kw_only=True)
 class OuterSpec:
     """``[outer]``: the tip loop. LQR (13) on the state model (14).
 
     ``delay`` is the outer loop's computation delay, in outer periods.
     """
 
-    period: float
+    period: float = rule("number", positive=True, doc="outer-loop sampling period, s")
     R1: np.ndarray
-    R2: float
+    R2: float = rule("number", positive=True, doc="weight on the motor-angle input of (13)")
     pd: PDSpec | None = None
-    delay: int = 0
+    delay: int = rule(
+        "integer", 0, minimum=0, expected="a whole number of outer periods: 0, 1, 2, …", doc="computation delay, outer periods"
+    )
 
 
+@validated("motor")
 @dataclass(frozen=True)
 class MotorSpec:
     """``[motor]``: the D.C. motor submodel (2), in the file's torque unit."""
 
-    inertia: float
-    viscous: float
-    torque_constant: float
-    coulomb: float
-    current_limit: float
+    inertia: float = rule("number", positive=True, doc="J, torque·s²/rad")
+    viscous: float = rule("number", nonnegative=True, doc="V, torque·s/rad")
+    torque_constant: float = rule("number", positive=True, doc="K, torque per ampere")
+    coulomb: float = rule("number", nonnegative=True, doc="Coulomb (and static) friction torque CF")
+    current_limit: float = rule("number", positive=True, doc="the amplifier's limit, A")
 
 
-@dataclass(frozen=True)
+@validated("inner")
+@dataclass(frozen=True, kw_only=True)
 class InnerSpec:
     """``[inner]``: the sampled motor-position loop of Fig. 3.
 
@@ -124,39 +173,57 @@ class InnerSpec:
     A(z) = A[0] + A[1]·z⁻¹ and B(z) = B[0] + B[1]·z⁻¹.
     """
 
-    period: float
-    delay: int
+    period: float = rule("number", positive=True, doc="s")
+    delay: int = rule("integer", 1, minimum=0, expected="a whole number of samples of inner.period: 0, 1, 2, …", doc="samples")
     A: tuple[float, float]
     B: tuple[float, float]
-    step: float
-    optimise: bool
-    max_overshoot: float
-    settle_band: float
+    step: float = rule("number", positive=True, doc="the design step of θ_mr, rad")
+    optimise: bool = rule("boolean", False, doc="run the optimisation with workbench design")
+    max_overshoot: float = rule("number", 0.0, nonnegative=True, doc="the bound the optimiser holds, a fraction")
+    settle_band: float = rule("number", 0.01, positive=True, doc="the settling band, a fraction")
+
+    def _check(self) -> None:
+        if self.settle_band >= 1:
+            raise RuleError(
+                "settle_band", f"{self.settle_band:g} is not a fraction", "a fraction below 1, e.g. 0.01 for 1 %", "inner"
+            )
 
 
+@validated("feedforward")
 @dataclass(frozen=True)
 class FeedforwardSpec:
     """``[feedforward]``: which feedforward to compute, and the QP's bounds."""
 
-    method: str = "analytic"  # "analytic" | "qp" | "both"
-    motor_max: float = float("inf")  # |θ_m| bound, rad
-    rate_max: float = float("inf")  # |θ̇_m| bound the inner loop can follow, rad/s
-    effort_weight: float = 1e-6
-    distance: float = 0.2  # the move the design-time comparison uses, rad
-    move_time: float = 0.4  # s
-    profile: str = "quasi-parabolic"
+    method: str = rule("string", "analytic", choices=("analytic", "qp", "both"))
+    motor_max: float = rule("number", float("inf"), positive=True, unbounded=True, doc="|θ_m| bound, rad")
+    rate_max: float = rule(
+        "number", float("inf"), positive=True, unbounded=True, doc="|θ̇_m| bound the inner loop can follow, rad/s"
+    )
+    effort_weight: float = rule("number", 1e-6, nonnegative=True, doc="weight on (u_k − u_{k−1})²")
+    distance: float = rule("number", 0.2, doc="the move the design-time comparison uses, rad")
+    move_time: float = rule("number", 0.4, positive=True, doc="s")
+    profile: str = rule("string", "quasi-parabolic", choices=PROFILES)
+
+    def _check(self) -> None:
+        if self.method != "analytic" and not (np.isfinite(self.motor_max) or np.isfinite(self.rate_max)):
+            raise RuleError("method", f"'{self.method}' needs bounds", "motor_max and/or rate_max for the QP", "feedforward")
 
 
+@validated("sensors")
 @dataclass(frozen=True)
 class SensorSpec:
     """``[sensors]``: what the outer loop measures (defaults for every scenario)."""
 
-    noise: float = 0.0  # std of the position measurement noise on Θ, rad
-    lowpass: float = 0.0  # cut-off of a first-order low-pass on Θ, rad/s (0: none; Sec. 6.2.3 uses 100)
-    fit: int = 9  # samples of the parabola fitted for the tip acceleration (Sec. 6.2.3)
+    noise: float = rule("number", 0.0, nonnegative=True, doc="std of the position measurement noise on Θ, rad")
+    lowpass: float = rule("number", 0.0, nonnegative=True, doc="first-order low-pass on Θ, rad/s (0: none; Sec. 6.2.3: 100)")
+    fit: int = rule("integer", 9, minimum=3, expected="an odd number of samples ≥ 3 (the parabola's centre is a sample)")
+
+    def _check(self) -> None:
+        _odd_fit(self.fit, "sensors")
 
 
-@dataclass(frozen=True)
+@validated(lambda sc: f"scenario.{sc.name}")
+@dataclass(frozen=True, kw_only=True)
 class ScenarioSpec:
     """``[[scenario]]``: one closed-loop experiment.
 
@@ -167,25 +234,34 @@ class ScenarioSpec:
     """
 
     name: str
-    payload: float
-    controller: str
-    experiment: str
-    profile: str
-    distance: float
-    move_time: float
-    duration: float
-    estimator: str
-    estimation_time: float
-    retune: str
-    return_time: float
-    transition: float
-    coulomb: float
-    stiffness_scale: float
-    noise: float
-    lowpass: float
-    fit: int
-    seed: int
-    feedforward: str = "analytic"
+    payload: float = rule("number", positive=True, doc="the true tip mass, the file's mass unit")
+    controller: str = rule("string", choices=("nominal", "adaptive"))
+    experiment: str = rule("string", "move", choices=_EXPERIMENTS)
+    profile: str = rule("string", "quasi-parabolic", choices=PROFILES)
+    distance: float = rule("number", doc="the move, rad")
+    move_time: float = rule("number", positive=True, doc="s")
+    duration: float = rule("number", positive=True, doc="simulated time, s")
+    estimator: str = rule("string", "acceleration", choices=_ESTIMATORS)
+    estimation_time: float = rule("number", 0.15, positive=True, doc="when the estimate tunes the controller, s")
+    retune: str = rule("string", "rule", choices=_RETUNES)
+    return_time: float = rule("number", 1.0, positive=True, doc="four-phase: length of phase 2, s")
+    transition: float = rule("number", 0.2, positive=True, doc="the profile's transition, a fraction of the half-move")
+    coulomb: float = rule("number", 0.0, nonnegative=True, doc="the true Coulomb friction (default: the motor's)")
+    stiffness_scale: float = rule("number", 1.0, positive=True, doc="a scale on EI")
+    noise: float = rule("number", 0.0, nonnegative=True, doc="std of the Θ noise, rad (default: [sensors])")
+    lowpass: float = rule("number", 0.0, nonnegative=True, doc="rad/s (default: [sensors])")
+    fit: int = rule("integer", 9, minimum=3, doc="parabola points (default: [sensors])")
+    seed: int = rule("integer", 0, minimum=0, doc="the noise stream")
+    feedforward: str = rule("string", "analytic", choices=("analytic", "qp"))
+
+    def _check(self) -> None:
+        _odd_fit(self.fit, f"scenario.{self.name}")
+        if self.distance == 0:
+            raise RuleError("distance", "is 0", "a non-zero move, rad", f"scenario.{self.name}")
+        if self.transition >= 0.5:
+            raise RuleError(
+                "transition", f"{self.transition:g} is too long", "a fraction below 0.5 of the half-move", f"scenario.{self.name}"
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,6 +303,7 @@ class PaperValue:
     note: str = ""
 
 
+@validated("")
 @dataclass(frozen=True, eq=False)
 class DesignSpec:
     """A whole design file, validated."""
@@ -243,6 +320,23 @@ class DesignSpec:
     checks: tuple[CheckSpec, ...] = field(default_factory=tuple)
     payload_range: tuple[float, float] | None = None
     feedforward: FeedforwardSpec = field(default_factory=FeedforwardSpec)
+
+    def _check(self) -> None:
+        if self.inner is not None and self.motor is None:
+            raise RuleError("motor", "is missing", "a [motor] table when [inner] is given")
+        if self.inner is not None:
+            k = round(self.outer.period / self.inner.period)
+            if not (k >= 1 and abs(self.outer.period - k * self.inner.period) <= 1e-9 * self.outer.period):
+                raise RuleError(
+                    "outer.period",
+                    f"{self.outer.period:g} s is not a whole multiple of inner.period = {self.inner.period:g} s",
+                    "outer.period = k * inner.period for a whole k",
+                )
+        if self.scenarios and (self.motor is None or self.inner is None):
+            raise RuleError("scenario", "scenarios need the motor and the inner loop", "[motor] and [inner] tables")
+        if self.payload_range is not None and not 0 < self.payload_range[0] < self.payload_range[1]:
+            lo, hi = self.payload_range
+            raise RuleError("adaptation.payload_range", f"[{lo:g}, {hi:g}] is empty", "[low, high] with low < high")
 
 
 # -- rigid manipulators (Hwang 1985) ---------------------------------------------------------
@@ -268,21 +362,35 @@ class ManipulatorArmSpec:
     hand: np.ndarray
 
 
-@dataclass(frozen=True, eq=False)
+@validated("trajectory")
+@dataclass(frozen=True, eq=False, kw_only=True)
 class TrajectorySpec:
     """``[trajectory]``: the circle C of Fig. 3 and the speed along it (Fig. 4, assumed)."""
 
-    radius: float
+    radius: float = rule("number", positive=True, doc="ρ, m")
     center: np.ndarray
     alpha: float  # rad (the file gives degrees)
     beta: float
     start: float  # φ at t = 0, rad
-    revolutions: float
-    duration: float  # s, the move along C
-    ramp: float  # s, the speed's rise and fall
-    hold: float  # s at rest on C after the move
-    elbow: str
-    max_condition: float
+    revolutions: float = rule("number", 1.0, positive=True)
+    duration: float = rule("number", positive=True, doc="s, the move along C")
+    ramp: float = rule("number", positive=True, doc="s, the speed's rise and fall (default: duration / 4)")
+    hold: float = rule("number", 1.0, nonnegative=True, doc="s at rest on C after the move")
+    elbow: str = rule("string", "up", choices=("up", "down"))
+    max_condition: float = rule("number", 1e3, positive=True, doc="κ(J) above this is a singular pose")
+
+    def _check(self) -> None:
+        if not 2 * self.ramp <= self.duration:
+            raise RuleError(
+                "ramp",
+                f"{self.ramp:g} s is more than half of duration = {self.duration:g} s",
+                "ramp ≤ duration / 2",
+                "trajectory",
+            )
+        if not self.max_condition > 1:
+            raise RuleError(
+                "max_condition", f"{self.max_condition:g} is not above 1", "a condition-number bound > 1, e.g. 1000", "trajectory"
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -295,6 +403,7 @@ class ReferenceModelSpec:
     gam2: np.ndarray
 
 
+@validated("adaptation")
 @dataclass(frozen=True)
 class AdaptationGainsSpec:
     """``[adaptation]`` of a manipulator: (51) and the controller's length unit.
@@ -302,24 +411,26 @@ class AdaptationGainsSpec:
     G_jp = G_p·I, G_ji = G_i·I for j = p, v, k; γ_p, γ_v, γ_k multiply them (38), (47).
     """
 
-    G_p: float
-    G_i: float
-    gamma_p: float
-    gamma_v: float
-    gamma_k: float
-    length_unit: str
+    G_p: float = rule("number", nonnegative=True)
+    G_i: float = rule("number", positive=True)
+    gamma_p: float = rule("number", positive=True)
+    gamma_v: float = rule("number", positive=True)
+    gamma_k: float = rule("number", positive=True)
+    length_unit: str = rule("string", choices=tuple(LENGTH_UNITS))
 
 
-@dataclass(frozen=True, eq=False)
+@validated("controller")
+@dataclass(frozen=True, eq=False, kw_only=True)
 class ControllerSpec:
     """``[controller]``: the sampled implementation of (19): period, plant substeps, torque limits."""
 
-    period: float
-    substeps: int
-    torque_limit: np.ndarray | None
+    period: float = rule("number", positive=True, doc="the sampling period of (19), s")
+    substeps: int = rule("integer", 2, minimum=1, expected="a whole number of RK4 steps per period ≥ 1")
+    torque_limit: np.ndarray | None = None
 
 
-@dataclass(frozen=True, eq=False)
+@validated(lambda sc: f"scenario.{sc.name}")
+@dataclass(frozen=True, eq=False, kw_only=True)
 class ManipulatorScenarioSpec:
     """``[[scenario]]`` of a manipulator: one run along C.
 
@@ -330,13 +441,13 @@ class ManipulatorScenarioSpec:
     """
 
     name: str
-    law: str
-    load: float
-    length_unit: str
-    load_in_gravity: bool
-    load_time: float
+    law: str = rule("string", choices=LAWS)
+    load: float = rule("number", 0.0, nonnegative=True, doc="kg at the hand")
+    length_unit: str = rule("string", choices=tuple(LENGTH_UNITS), doc="(default: [adaptation]'s)")
+    load_in_gravity: bool = rule("boolean", False)
+    load_time: float = rule("number", 0.0, nonnegative=True, doc="s")
     initial_offset: np.ndarray
-    baseline: str | None
+    baseline: str | None = None
 
 
 @dataclass(frozen=True)

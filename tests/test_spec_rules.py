@@ -1,0 +1,73 @@
+"""A spec cannot be built invalid: the rules of workbench/spec/rules.py, declared once in the
+schema, hold for the loader, for dataclasses.replace and for specs built in Python."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from conftest import DESIGNS
+
+import workbench
+from workbench.spec import schema
+from workbench.spec.reader import Table
+from workbench.spec.rules import RuleError, rules_of
+
+TWO = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+HWANG = workbench.load_design(DESIGNS / "hwang-3dof.toml")
+R = dataclasses.replace
+
+
+@pytest.mark.parametrize(
+    "build, line",
+    [
+        (lambda: R(TWO.motor, inertia=-1.0), "motor.inertia: -1 is not positive (expected a value > 0)"),
+        (lambda: R(TWO.inner, settle_band=1.5), "inner.settle_band: 1.5 is not a fraction"),
+        (lambda: R(TWO.inner, delay=-1), "inner.delay: -1 is below 0"),
+        (lambda: R(TWO.outer, R2=0.0), "outer.R2: 0 is not positive"),
+        (lambda: R(TWO.sensors, fit=4), "sensors.fit: 4 is even"),
+        (lambda: R(TWO.scenarios[0], fit=8), "scenario.adaptive-54g.fit: 8 is even"),
+        (
+            lambda: R(TWO.scenarios[0], retune="rulez"),
+            "scenario.adaptive-54g.retune: 'rulez' is not a valid choice (expected did you mean 'rule'?)",
+        ),
+        (lambda: R(TWO.scenarios[0], payload=float("nan")), "scenario.adaptive-54g.payload: is nan (expected a finite number)"),
+        (lambda: R(TWO.feedforward, method="qp", motor_max=np.inf, rate_max=np.inf), "feedforward.method: 'qp' needs bounds"),
+        (lambda: R(TWO.arm, masses=np.array([0.1, -0.2])), "arm.masses[1]: -0.2 is not positive"),
+        (
+            lambda: R(TWO, outer=R(TWO.outer, period=0.0045)),
+            "outer.period: 0.0045 s is not a whole multiple of inner.period = 0.003 s",
+        ),
+        (lambda: R(TWO, motor=None), "motor: is missing"),
+        (lambda: R(HWANG.trajectory, ramp=HWANG.trajectory.duration), "trajectory.ramp:"),
+        (lambda: R(HWANG.scenarios[0], law="fast"), "is not a valid choice"),
+        (lambda: R(HWANG.controller, substeps=0), "controller.substeps: 0 is below 1"),
+    ],
+)
+def test_replace_cannot_build_an_invalid_spec(build, line):
+    with pytest.raises(RuleError) as exc:
+        build()
+    assert line in exc.value.line()
+
+
+def test_the_shipped_specs_satisfy_their_rules():
+    # Every spec object of the shipped designs rebuilt field for field passes its rules.
+    for spec in (TWO, HWANG):
+        for part in dataclasses.fields(spec):
+            v = getattr(spec, part.name)
+            for obj in v if isinstance(v, tuple) else (v,):
+                if dataclasses.is_dataclass(obj):
+                    R(obj)
+
+
+@pytest.mark.parametrize(
+    "cls", [schema.OuterSpec, schema.FeedforwardSpec, schema.SensorSpec, schema.InnerSpec, schema.ScenarioSpec]
+)
+def test_the_reader_takes_its_defaults_from_the_schema(cls):
+    # Defaults are declared once: reading a table that omits a parameter gives the field's default.
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    with_default = [n for n in rules_of(cls) if fields[n].default is not dataclasses.MISSING]
+    assert with_default  # every class here has some
+    got = Table({}, "t", "f.toml").read(cls, skip=[n for n in rules_of(cls) if n not in with_default])
+    assert got == {n: fields[n].default for n in with_default}
