@@ -29,7 +29,7 @@ def test_json_contract_two_mass(cli, tmp_path):
 
 
 def test_out_moves_reports(cli, tmp_path):
-    r = cli("design", DESIGNS / "feliu-single-mass.toml", "--json", "--out", "elsewhere")
+    r = cli("design", DESIGNS / "feliu-single-mass.toml", "--json", "--no-optimise", "--out", "elsewhere")
     assert r.code == 0, r.err
     assert (tmp_path / "elsewhere" / "feliu-single-mass" / "design.json").is_file()
     assert not (tmp_path / "reports").exists()

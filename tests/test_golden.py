@@ -57,9 +57,19 @@ def test_verify_outputs_are_unchanged(reports, path):
     assert differences(then, now) == []
 
 
+#: What the inner-loop optimisation adds to a design (compared in the verify outputs, which run it).
+OPTIMISER = ("inner.optimised", "inner.floor_settling_time", "inner.solver")
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 def test_design_outputs_are_unchanged(cli, path):
-    r = cli("design", path, "--json")
+    # The design command without the optimiser (its results are in the verify outputs above).
+    r = cli("design", path, "--json", "--no-optimise")
     assert r.code == 0, r.err
     then = json.loads((GOLDEN / f"{path.stem}.design.json").read_text())
-    assert differences(then, json.loads(r.out)) == []
+    now = json.loads(r.out)
+    skipped = [k for k in OPTIMISER if k.split(".")[1] in then.get("inner", {})]
+    for k in skipped:
+        then["inner"].pop(k.split(".")[1])
+    assert differences(then, now) == []
+    assert not skipped or "optimised" in json.loads((GOLDEN / f"{path.stem}.verify.json").read_text())["inner"]

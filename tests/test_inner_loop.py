@@ -131,9 +131,5 @@ def test_optimum_no_worse_than_exhaustive_search(optimised):
     assert opt.settling_time <= np.min(ts[ok]) + facts["resolution"]
 
 
-def test_deterministic(optimised):
-    from workbench.synthesis.inner import optimise_inner
-
-    paper, opt, _ = optimised
-    again, _ = optimise_inner(SPEC, MOTOR, paper)
-    assert again.A == opt.A and again.B == opt.B
+# Determinism of the optimiser: tests/test_golden.py reproduces the stored optimum (inner.optimised) to
+# 1e-12 in a fresh process on every run.

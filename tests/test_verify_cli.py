@@ -59,10 +59,10 @@ def test_unknown_scenario_in_check(cli, tmp_path):
     assert r.code == 2 and "did you mean 'adaptive-54g'" in r.err
 
 
-def test_diverging_scenario_is_reported_not_crashed(cli):
-    r = cli("verify", DESIGNS / "feliu-single-mass.toml", "--json")
-    assert r.code == 0, r.err
-    d = json.loads(r.out)
+def test_diverging_scenario_is_reported_not_crashed(reports):
+    # verify on the shipped single-mass design (the session's run): the 15.73 g arm diverges.
+    d = json.loads((reports / "feliu-single-mass" / "verify.json").read_text())
+    assert d["passed"] is True
     s = next(s for s in d["scenarios"] if s["name"] == "nominal-15g")
     assert s["stable"] is False
     for v in s.values():

@@ -1,4 +1,9 @@
-"""Plant models: the lumped-mass beam (1), the D.C. motor (2)."""
+"""Plant models: the lumped-mass beam (1), the D.C. motor (2), the manipulator of Table 1.
+
+Owns: pure functions and frozen parameters of the plants. May import: numpy,
+scipy, casadi, ``workbench.spec`` (types), ``workbench.polynomials``; never a
+controller, the simulator or the report.
+"""
 
 from workbench.plants.beam import BeamModel, TransferFunction, beam_model
 
