@@ -158,15 +158,11 @@ SCENARIO_FIGURES = (
 
 
 def _feedforward(t: Table) -> FeedforwardSpec:
-    f = t.build(FeedforwardSpec, **t.read(FeedforwardSpec))
-    t.finish()
-    return f
+    return t.whole(FeedforwardSpec)
 
 
 def _sensors(t: Table) -> SensorSpec:
-    s = t.build(SensorSpec, **t.read(SensorSpec))
-    t.finish()
-    return s
+    return t.whole(SensorSpec)
 
 
 def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSpec) -> ScenarioSpec:
@@ -318,16 +314,13 @@ def _outer(t: Table, n: int) -> OuterSpec:
     pd_t = t.table("pd", required=False)
     pd = None
     if pd_t is not None:
-        pd = pd_t.build(PDSpec, **pd_t.read(PDSpec))
-        pd_t.finish()
+        pd = pd_t.whole(PDSpec)
     t.finish()
     return t.build(OuterSpec, R1=R1, pd=pd, **values)
 
 
 def _motor(t: Table) -> MotorSpec:
-    m = t.build(MotorSpec, **t.read(MotorSpec))
-    t.finish()
-    return m
+    return t.whole(MotorSpec)
 
 
 def _coeffs(t: Table, name: str) -> tuple[float, float]:

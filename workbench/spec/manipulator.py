@@ -155,9 +155,7 @@ def _model(t: Table) -> ReferenceModelSpec:
 
 
 def _adaptation(t: Table) -> AdaptationGainsSpec:
-    a = t.build(AdaptationGainsSpec, **t.read(AdaptationGainsSpec))
-    t.finish()
-    return a
+    return t.whole(AdaptationGainsSpec)
 
 
 def _controller(t: Table, tr: TrajectorySpec) -> ControllerSpec:

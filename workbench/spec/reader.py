@@ -257,6 +257,13 @@ class Table:
         except RuleError as exc:
             raise self.error(exc.field, exc.message, exc.expected) from None
 
+    def whole(self, cls):
+        """A spec whose parameters all carry rules: read by them, built, and the table finished
+        (an unknown key in it is an error)."""
+        spec = self.build(cls, **self.read(cls))
+        self.finish()
+        return spec
+
     def raw(self, name: str, *, required: bool = False) -> Any:
         return self._get(name, required)
 
