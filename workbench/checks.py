@@ -17,6 +17,8 @@ import numpy as np
 from workbench.errors import DesignFileError
 from workbench.polynomials import match_roots
 from workbench.quantities import lookup as _lookup
+from workbench.spec.load import criterion_fits_figure
+from workbench.spec.reader import Table
 from workbench.spec.schema import CheckSpec
 
 __all__ = ["CheckResult", "evaluate_checks", "passes", "DISCRETE_POLES"]
@@ -75,7 +77,7 @@ def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> No
         if ck.quantity.startswith("scenarios."):
             continue
         try:
-            _lookup(d, ck.quantity)
+            value = _lookup(d, ck.quantity)
         except KeyError:
             near = difflib.get_close_matches(ck.quantity, _known_keys(d), n=1)
             raise DesignFileError(
@@ -84,6 +86,15 @@ def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> No
                 key=f"check[{i}].quantity",
                 expected=f"did you mean '{near[0]}'?" if near else "a key of the design or scenario results",
             ) from None
+        poles = isinstance(value, list) and bool(value) and all(isinstance(v, list) and len(v) == 2 for v in value)
+        if isinstance(value, list | dict) and not poles:
+            raise DesignFileError(
+                f"'{ck.quantity}' is {'a table' if isinstance(value, dict) else 'a list'}, not a value a check can judge",
+                file=file,
+                key=f"check[{i}].quantity",
+                expected="a number, a flag or a list of poles (an element: e.g. .0)",
+            )
+        criterion_fits_figure(ck, isinstance(value, bool), Table({}, f"check[{i}]", file), poles=poles)
 
 
 def _fmt(x) -> str:

@@ -215,7 +215,10 @@ def lookup(d: Any, key: str) -> Any:
     for part in key.split("."):
         if isinstance(cur, list):
             try:
-                cur = cur[int(part)]
+                i = int(part)
+                if i < 0 or not part.isdigit():  # "-1" is not the last element: indices count from 0
+                    raise ValueError(part)
+                cur = cur[i]
             except (ValueError, IndexError):
                 raise KeyError(key) from None
         elif isinstance(cur, dict) and part in cur:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import difflib
 import io
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -26,10 +26,14 @@ from workbench import kinds
 from workbench.checks import _evaluate, passes
 from workbench.errors import OptionError
 from workbench.sim.scenario import run_scenario
+from workbench.spec.rules import RuleError
 from workbench.spec.schema import DesignSpec
 
 __all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "sweep", "run_flexible_arm_chunk", "run_manipulator_chunk"]
 
+#: The memory a chunk of samples may hold (bytes): chunks shrink to fit it (results do not
+#: depend on the chunking), and a scenario whose one sample exceeds it is refused.
+MEMORY_BUDGET = 2 * 1024**3
 #: Samples per sweep at most: each costs ~1 ms of engine time and ~200 bytes of
 #: results (arrays and the CSV row); 1e6 samples is ~20 min and ~200 MB of CSV.
 MAX_SAMPLES = 1_000_000
@@ -54,12 +58,7 @@ def parse_vary(text: str) -> tuple[str, float, float]:
         raise OptionError(f"'{rng}' is not LOW:HIGH with numbers", key="--vary") from None
     if not (np.isfinite(lo) and np.isfinite(hi)) or not lo < hi:
         raise OptionError(f"{key}: LOW ({lo:g}) must be below HIGH ({hi:g})", key="--vary", expected="LOW < HIGH, both finite")
-    var = known[key]
-    if var in ("payload", "stiffness_scale") and lo <= 0:
-        raise OptionError(f"{key}: {lo:g} is not positive", key="--vary", expected=f"{key} > 0")
-    if var in ("coulomb", "noise", "load", "load_time") and lo < 0:
-        raise OptionError(f"{key}: {lo:g} is negative", key="--vary", expected=f"{key} >= 0")
-    return var, lo, hi
+    return known[key], lo, hi  # the bounds are the design file's, checked by sweep() on the scenario
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,6 +211,8 @@ def sweep(
             key="--samples",
             expected=f"at most {MAX_SAMPLES:,} (about 1 ms and 200 bytes of results each)",
         )
+    if seed < 0:
+        raise OptionError(f"{seed} is negative", key="--seed", expected="a seed >= 0")
     if len({v[0] for v in varies}) != len(varies):
         raise OptionError("the same quantity is varied twice", key="--vary")
     sc = spec.scenarios[names.index(scenario)]
@@ -229,10 +230,23 @@ def sweep(
             key="--scheduler",
             expected=f"a local sweep (no --scheduler) for a {kind.name} design",
         )
+    for var, lo, hi in varies:  # the same bounds as in a design file: the scenario built at either end
+        for x in (lo, hi):
+            try:
+                replace(spec, scenarios=tuple(replace(s, **{var: x}) if s is sc else s for s in spec.scenarios))
+            except RuleError as exc:
+                raise OptionError(f"{var}: {exc.message}", key="--vary", expected=exc.expected) from None
     t0 = time.perf_counter()
     P = samples(varies, n, grid, seed)
     N = len(P)
-    chunk = kind.sweep_chunk if chunk is None else chunk
+    per_sample = kind.sweep_bytes_per_sample(spec, sc)
+    if per_sample > MEMORY_BUDGET:
+        raise OptionError(
+            f"one sample of scenario '{scenario}' needs {per_sample / 2**30:.3g} GiB",
+            key="--scenario",
+            expected=f"a run within the sweep's memory budget of {MEMORY_BUDGET / 2**30:g} GiB per chunk (a shorter duration)",
+        )
+    chunk = min(kind.sweep_chunk, MEMORY_BUDGET // per_sample) if chunk is None else chunk
     starts = list(range(0, N, chunk))
     workers = None
     if scheduler is None and kind.sweep_prestart_workers:  # they load the compiled engine while this process designs

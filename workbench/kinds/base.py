@@ -71,6 +71,9 @@ class DesignKind(Protocol):
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
         """Design, every scenario, every check: a :class:`workbench.verify.VerifyResult`."""
 
+    def sweep_bytes_per_sample(self, spec, scenario) -> int:
+        """The memory one sample of a sweep of ``scenario`` holds while its chunk runs (bytes)."""
+
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         """Design for a sweep of ``scenario`` and name its chunk runner."""
 

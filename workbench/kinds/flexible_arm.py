@@ -61,6 +61,11 @@ class FlexibleArm:
 
         return verify_flexible_arm(spec, progress=progress, optimise=optimise)
 
+    def sweep_bytes_per_sample(self, spec, scenario) -> int:
+        steps = int(scenario.duration / spec.inner.period) + 1
+        # the tip's trace, the noise draws (n per step), the arm's flow tables (~25 kB)
+        return 8 * steps * (1 + spec.arm.n) + 25_000
+
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         from dataclasses import replace
 

@@ -52,6 +52,11 @@ class Manipulator:
 
         return verify_manipulator(spec, progress=progress, optimise=optimise)
 
+    def sweep_bytes_per_sample(self, spec, scenario) -> int:
+        tr = spec.trajectory
+        periods = int((tr.duration + tr.hold) / spec.controller.period) + 1
+        return 8 * periods * 25  # the logged signals per period (casadi's mapaccum keeps them all)
+
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         import numpy as np
 

@@ -30,6 +30,20 @@ from workbench.spec.schema import (
 __all__ = ["load_design", "parse_design", "parse_flexible_arm"]
 
 NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
+#: A design's or a scenario's name becomes a file name: at most this long.
+MAX_NAME = 64
+#: Lumped masses at most (Part I's arms have up to 3; the model's polynomials are of degree 2n).
+MAX_MASSES = 10
+
+
+def read_name(t: Table) -> str:
+    """The ``name`` of a design or a scenario: lower-case words joined by single '-', ≤ MAX_NAME long."""
+    name = t.string("name")
+    if not NAME_RE.match(name):
+        raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and single '-', e.g. 'feliu-two-mass'")
+    if len(name) > MAX_NAME:
+        raise t.error("name", f"is {len(name)} characters long", f"at most {MAX_NAME} (it names files)")
+    return name
 
 
 def load_design(path: str | Path) -> DesignSpec | ManipulatorDesignSpec:
@@ -66,11 +80,16 @@ def load_design(path: str | Path) -> DesignSpec | ManipulatorDesignSpec:
 
 def parse_design(text: str, file: str = "<string>") -> DesignSpec | ManipulatorDesignSpec:
     """Validate the text of a design file (see :func:`load_design`)."""
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark, as some editors write
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         # tomllib's message ends with "(at line L, column C)".
         raise DesignFileError(f"not valid TOML: {exc}", file=file) from None
+    except RecursionError:
+        raise DesignFileError(
+            "is nested too deeply to be a design file", file=file, expected="tables and arrays a few levels deep"
+        ) from None
     from workbench import kinds
 
     root = Table(data, "", file)
@@ -117,6 +136,7 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
         if nm in names[:i]:
             raise DesignFileError(f"'{nm}' is used twice", file=file, key=f"scenario[{i}].name", expected="unique scenario names")
     checks = tuple(_check(t, set(names)) for t in root.tables("check"))
+    no_duplicate_names(checks, file)
     for i, sc in enumerate(scenarios):
         if EXPERIMENT_REGISTRY[sc.experiment].general_scheme_only and outer.pd is not None:
             raise DesignFileError(
@@ -166,9 +186,7 @@ def _sensors(t: Table) -> SensorSpec:
 
 
 def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSpec) -> ScenarioSpec:
-    name = t.string("name")
-    if not NAME_RE.match(name):
-        raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and '-'")
+    name = read_name(t)
     inherited = {  # a scenario's defaults that are the design's own values
         "coulomb": motor.coulomb if motor else 0.0,
         "noise": sensors.noise,
@@ -235,16 +253,44 @@ def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENAR
         raise t.error("values", "is not a list of [re, im] pairs", "[[re, im], …]")
     if values is not None and ck.tolerance is None:
         raise t.error("tolerance", "is missing", "a relative tolerance for the listed poles")
+    if ck.expect is not None and (isinstance(ck.expect, str | list | dict) or not isinstance(ck.expect, bool | int | float)):
+        raise t.error("expect", f"is {type(ck.expect).__name__}", "true, false or a number")
+    if ck.min is not None and ck.max is not None and ck.min > ck.max:
+        raise t.error("min", f"{ck.min:g} is above max = {ck.max:g}", "min ≤ max")
+    if parts[0] == "scenarios":  # the figures' types are known: "stable" is a flag, the others numbers
+        criterion_fits_figure(ck, parts[2] == "stable", t)
     t.finish()
     return ck
+
+
+def criterion_fits_figure(ck: CheckSpec, flag: bool, t: Table, poles: bool = False) -> None:
+    """A check's criterion must suit its quantity: a pole region or listed poles for a list of
+    poles, ``expect = true/false`` for a flag, bounds or a number for a number."""
+    region = any(getattr(ck, k) is not None for k in ("min_decay", "min_damping", "max_frequency"))
+    if (region or ck.values is not None) and not poles:
+        what = "a flag" if flag else "a number"
+        raise t.error("quantity", f"'{ck.quantity}' is {what}, not a list of poles", "max, min or expect for it")
+    if poles and (ck.max is not None or ck.min is not None or ck.expect is not None):
+        raise t.error(
+            "quantity", f"'{ck.quantity}' is a list of poles", "a pole region (min_decay, min_damping, max_frequency) or values"
+        )
+    if flag and (ck.max is not None or ck.min is not None):
+        raise t.error("max" if ck.max is not None else "min", f"is a bound on a flag ('{ck.quantity}')", "expect = true or false")
+    if not flag and not poles and isinstance(ck.expect, bool):
+        raise t.error("expect", f"is {str(ck.expect).lower()} for a number ('{ck.quantity}')", "max, min, or expect = a number")
+
+
+def no_duplicate_names(checks: tuple[CheckSpec, ...], file: str) -> None:
+    names = [c.name for c in checks]
+    for i, nm in enumerate(names):
+        if nm in names[:i]:
+            raise DesignFileError(f"'{nm}' is used twice", file=file, key=f"check[{i}].name", expected="unique check names")
 
 
 def _meta(t: Table) -> Meta:
     from workbench import kinds
 
-    name = t.string("name")
-    if not NAME_RE.match(name):
-        raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and single '-', e.g. 'feliu-two-mass'")
+    name = read_name(t)
     meta = Meta(
         name=name,
         title=t.string("title"),
@@ -259,6 +305,8 @@ def _meta(t: Table) -> Meta:
 def _arm(t: Table) -> ArmSpec:
     masses = t.vector("masses", positive=True)
     n = len(masses)
+    if n > MAX_MASSES:
+        raise t.error("masses", f"has {n} masses", f"at most {MAX_MASSES} lumped masses")
     if t.has("lengths"):
         for k in ("stiffness", "input", "coupling"):
             if t.has(k):

@@ -46,7 +46,7 @@ MAX_PERIODS = 200_000
 
 def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSpec:
     """Validate the tables of a manipulator design (``[design]`` already read into ``meta``)."""
-    from workbench.spec.load import _check, _paper
+    from workbench.spec.load import _check, _paper, no_duplicate_names
 
     arm = _arm(root.table("arm"))
     traj = _trajectory(root.table("trajectory"))
@@ -70,6 +70,7 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
                 expected="the name of another [[scenario]]: " + (", ".join(n for n in names if n != sc.name) or "none declared"),
             )
     checks = tuple(_check(t, set(names), SCENARIO_FIGURES) for t in root.tables("check"))
+    no_duplicate_names(checks, file)
     root.finish()
     spec = ManipulatorDesignSpec(
         path=file,
@@ -195,11 +196,9 @@ def _units(t: Table, name: str) -> list[str]:
 
 
 def _scenario(t: Table, adapt: AdaptationGainsSpec, tr: TrajectorySpec) -> ManipulatorScenarioSpec:
-    from workbench.spec.load import NAME_RE
+    from workbench.spec.load import read_name
 
-    name = t.string("name")
-    if not NAME_RE.match(name):
-        raise t.error("name", f"'{name}' is not a valid name", "lower-case letters, digits and '-'")
+    name = read_name(t)
     off = t.vector("initial_offset", length=3, required=False)
     sc = t.build(
         ManipulatorScenarioSpec,
@@ -208,9 +207,6 @@ def _scenario(t: Table, adapt: AdaptationGainsSpec, tr: TrajectorySpec) -> Manip
         initial_offset=off if off is not None else readonly(np.zeros(3)),
         baseline=t.string("baseline", required=False),
     )
-    if sc.load_time >= tr.duration + tr.hold:
-        raise t.error("load_time", f"{sc.load_time:g} s is after the run ends", f"a time before {tr.duration + tr.hold:g} s")
-    if np.linalg.norm(sc.initial_offset) >= tr.radius:
-        raise t.error("initial_offset", "is as large as the circle", f"an offset (m) well below radius = {tr.radius:g} m")
+    sc.check_against(tr, t)  # the rules that need the trajectory
     t.finish()
     return sc

@@ -17,11 +17,16 @@ import numpy as np
 
 from workbench.errors import DesignFileError
 
-__all__ = ["Table", "HUGE", "readonly"]
+__all__ = ["Table", "HUGE", "TINY", "MAX_DEPTH", "readonly"]
 
 #: Magnitudes past this are rejected as input: no physical parameter of an arm in
 #: any unit system comes near it, and squaring it inside a Riccati solve overflows.
 HUGE = 1e12
+#: A positive parameter below this is rejected too (1e-300 kg of tip mass makes the
+#: mass matrix singular in floating point; no unit system needs it).
+TINY = 1e-12
+#: TOML nested deeper than this is not a design file (tomllib recurses per level).
+MAX_DEPTH = 64
 
 
 def readonly(a: np.ndarray) -> np.ndarray:
@@ -109,6 +114,8 @@ class Table:
     def _check_sign(self, name: str, x: float, positive: bool, nonnegative: bool) -> None:
         if positive and not x > 0:
             raise self.error(name, f"{x:g} is not positive", "a value > 0")
+        if positive and x < TINY:
+            raise self.error(name, f"{x:g} is absurdly small", f"a value of at least {TINY:g}")
         if nonnegative and x < 0:
             raise self.error(name, f"{x:g} is negative", "a value >= 0")
 
@@ -120,12 +127,15 @@ class Table:
         required: bool = True,
         positive: bool = False,
         nonnegative: bool = False,
+        maximum: float | None = None,
     ) -> float | None:
         v = self._get(name, required and default is None)
         if v is None:
             return default
         x = self._check_number(name, v)
         self._check_sign(name, x, positive, nonnegative)
+        if maximum is not None and x > maximum:
+            raise self.error(name, f"{x:g} is above {maximum:g}", f"at most {maximum:g}")
         return x
 
     def integer(
@@ -134,6 +144,7 @@ class Table:
         *,
         default: int | None = None,
         minimum: int | None = None,
+        maximum: int | None = None,
         expected: str = "a whole number",
     ) -> int | None:
         v = self._get(name, default is None)
@@ -146,6 +157,8 @@ class Table:
                 raise self.error(name, f"{v!r} is not a whole number", expected)
         if minimum is not None and v < minimum:
             raise self.error(name, f"{v} is below {minimum}", expected)
+        if maximum is not None and v > maximum:
+            raise self.error(name, f"{v} is above {maximum}", f"at most {maximum}")
         return int(v)
 
     def string(
@@ -238,10 +251,17 @@ class Table:
             default = defaults[name] if name in defaults else (fields[name].default if has_default else None)
             if r.kind == "number":
                 out[name] = self.number(
-                    key, default=default, required=not has_default, positive=r.positive, nonnegative=r.nonnegative
+                    key,
+                    default=default,
+                    required=not has_default,
+                    positive=r.positive,
+                    nonnegative=r.nonnegative,
+                    maximum=r.maximum,
                 )
             elif r.kind == "integer":
-                out[name] = self.integer(key, default=default, minimum=r.minimum, expected=r.expected or "a whole number")
+                out[name] = self.integer(
+                    key, default=default, minimum=r.minimum, maximum=r.maximum, expected=r.expected or "a whole number"
+                )
             elif r.kind == "string":
                 out[name] = self.string(key, default=default, choices=r.allowed(), required=not has_default)
             else:

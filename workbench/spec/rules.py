@@ -21,7 +21,7 @@ from workbench.errors import DesignFileError
 
 __all__ = ["Rule", "rule", "validated", "RuleError", "violation", "rules_of"]
 
-HUGE = 1e12  # as the reader's: no physical parameter of an arm comes near it
+from workbench.spec.reader import HUGE, TINY  # noqa: E402  (the reader's bounds, one definition)
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,8 @@ class Rule:
         Bounds of a number.
     minimum
         The least value of an integer.
+    maximum
+        The largest value of a number or an integer (counts and durations have one: README, "Bounds").
     choices
         The strings allowed (a sequence, or a function returning one: a registry's names).
     expected
@@ -53,6 +55,7 @@ class Rule:
     positive: bool = False
     nonnegative: bool = False
     minimum: int | None = None
+    maximum: float | None = None
     choices: Sequence[str] | Callable[[], Sequence[str]] | None = None
     expected: str | None = None
     doc: str = ""
@@ -95,10 +98,14 @@ def violation(r: Rule, v) -> tuple[str, str | None] | None:
             return f"{v:g} is absurdly large", f"a magnitude below {HUGE:g}"
         if r.positive and not v > 0:
             return f"{v:g} is not positive", "a value > 0"
+        if r.positive and v < TINY:
+            return f"{v:g} is absurdly small", f"a value of at least {TINY:g}"
         if r.nonnegative and v < 0:
             return f"{v:g} is negative", "a value >= 0"
         if r.minimum is not None and v < r.minimum:
             return f"{v} is below {r.minimum}", r.expected or "a whole number"
+        if r.maximum is not None and v > r.maximum:
+            return f"{v:g} is above {r.maximum:g}", f"at most {r.maximum:g}"
         return None
     if r.kind == "string":
         if not isinstance(v, str):

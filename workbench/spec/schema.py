@@ -35,6 +35,9 @@ _EXPERIMENTS = _registry("workbench.control.experiment", "EXPERIMENTS")
 _ESTIMATORS = _registry("workbench.control.estimator", "ESTIMATORS")
 _RETUNES = _registry("workbench.control.retune", "RETUNE_METHODS")
 PROFILES = ("parabolic", "quasi-parabolic")
+#: A flexible-arm scenario runs at most this many inner periods (50 minutes at 3 ms; a traced
+#: run keeps ~(6 + 2n) numbers per period: ~80 MB at the bound).
+MAX_STEPS = 1_000_000
 #: A manipulator scenario's laws: (38), (47), fixed gains (32).
 LAWS = ("full", "simplified", "fixed")
 #: The length units a manipulator's controller may express δr_s, δṙ_s and v in, with their size in m.
@@ -148,7 +151,12 @@ class OuterSpec:
     R2: float = rule("number", positive=True, doc="weight on the motor-angle input of (13)")
     pd: PDSpec | None = None
     delay: int = rule(
-        "integer", 0, minimum=0, expected="a whole number of outer periods: 0, 1, 2, …", doc="computation delay, outer periods"
+        "integer",
+        0,
+        minimum=0,
+        maximum=100,
+        expected="a whole number of outer periods: 0, 1, 2, …",
+        doc="computation delay, outer periods",
     )
 
 
@@ -174,7 +182,9 @@ class InnerSpec:
     """
 
     period: float = rule("number", positive=True, doc="s")
-    delay: int = rule("integer", 1, minimum=0, expected="a whole number of samples of inner.period: 0, 1, 2, …", doc="samples")
+    delay: int = rule(
+        "integer", 1, minimum=0, maximum=100, expected="a whole number of samples of inner.period: 0, 1, 2, …", doc="samples"
+    )
     A: tuple[float, float]
     B: tuple[float, float]
     step: float = rule("number", positive=True, doc="the design step of θ_mr, rad")
@@ -186,6 +196,13 @@ class InnerSpec:
         if self.settle_band >= 1:
             raise RuleError(
                 "settle_band", f"{self.settle_band:g} is not a fraction", "a fraction below 1, e.g. 0.01 for 1 %", "inner"
+            )
+        if abs(self.B[0] + self.B[1]) <= 1e-12 * max(abs(self.B[0]), abs(self.B[1]), 1.0):
+            raise RuleError(
+                "B",
+                f"B(1) = {self.B[0]:g} + {self.B[1]:g} is 0: θ_m would not follow θ_mr",
+                "B(1) ≠ 0 (the paper's B(1) = 1)",
+                "inner",
             )
 
 
@@ -216,7 +233,9 @@ class SensorSpec:
 
     noise: float = rule("number", 0.0, nonnegative=True, doc="std of the position measurement noise on Θ, rad")
     lowpass: float = rule("number", 0.0, nonnegative=True, doc="first-order low-pass on Θ, rad/s (0: none; Sec. 6.2.3: 100)")
-    fit: int = rule("integer", 9, minimum=3, expected="an odd number of samples ≥ 3 (the parabola's centre is a sample)")
+    fit: int = rule(
+        "integer", 9, minimum=3, maximum=1001, expected="an odd number of samples ≥ 3 (the parabola's centre is a sample)"
+    )
 
     def _check(self) -> None:
         _odd_fit(self.fit, "sensors")
@@ -250,7 +269,7 @@ class ScenarioSpec:
     stiffness_scale: float = rule("number", 1.0, positive=True, doc="a scale on EI")
     noise: float = rule("number", 0.0, nonnegative=True, doc="std of the Θ noise, rad (default: [sensors])")
     lowpass: float = rule("number", 0.0, nonnegative=True, doc="rad/s (default: [sensors])")
-    fit: int = rule("integer", 9, minimum=3, doc="parabola points (default: [sensors])")
+    fit: int = rule("integer", 9, minimum=3, maximum=1001, doc="parabola points (default: [sensors])")
     seed: int = rule("integer", 0, minimum=0, doc="the noise stream")
     feedforward: str = rule("string", "analytic", choices=("analytic", "qp"))
 
@@ -262,6 +281,11 @@ class ScenarioSpec:
             raise RuleError(
                 "transition", f"{self.transition:g} is too long", "a fraction below 0.5 of the half-move", f"scenario.{self.name}"
             )
+        if self.move_time >= self.duration:
+            raise RuleError(
+                "move_time", f"{self.move_time:g} s is not shorter than duration = {self.duration:g} s",
+                "a move that ends inside the run", f"scenario.{self.name}",
+            )  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -334,6 +358,14 @@ class DesignSpec:
                 )
         if self.scenarios and (self.motor is None or self.inner is None):
             raise RuleError("scenario", "scenarios need the motor and the inner loop", "[motor] and [inner] tables")
+        for sc in self.scenarios:
+            steps = sc.duration / self.inner.period
+            if steps > MAX_STEPS:
+                raise RuleError(
+                    f"scenario.{sc.name}.duration",
+                    f"{sc.duration:g} s is {steps:.3g} inner periods",
+                    f"at most {MAX_STEPS:,} periods of inner.period = {self.inner.period:g} s per run",
+                )
         if self.payload_range is not None and not 0 < self.payload_range[0] < self.payload_range[1]:
             lo, hi = self.payload_range
             raise RuleError("adaptation.payload_range", f"[{lo:g}, {hi:g}] is empty", "[low, high] with low < high")
@@ -372,7 +404,7 @@ class TrajectorySpec:
     alpha: float  # rad (the file gives degrees)
     beta: float
     start: float  # φ at t = 0, rad
-    revolutions: float = rule("number", 1.0, positive=True)
+    revolutions: float = rule("number", 1.0, positive=True, maximum=1000.0)
     duration: float = rule("number", positive=True, doc="s, the move along C")
     ramp: float = rule("number", positive=True, doc="s, the speed's rise and fall (default: duration / 4)")
     hold: float = rule("number", 1.0, nonnegative=True, doc="s at rest on C after the move")
@@ -425,7 +457,7 @@ class ControllerSpec:
     """``[controller]``: the sampled implementation of (19): period, plant substeps, torque limits."""
 
     period: float = rule("number", positive=True, doc="the sampling period of (19), s")
-    substeps: int = rule("integer", 2, minimum=1, expected="a whole number of RK4 steps per period ≥ 1")
+    substeps: int = rule("integer", 2, minimum=1, maximum=100, expected="a whole number of RK4 steps per period ≥ 1")
     torque_limit: np.ndarray | None = None
 
 
@@ -449,6 +481,19 @@ class ManipulatorScenarioSpec:
     initial_offset: np.ndarray
     baseline: str | None = None
 
+    def check_against(self, tr: TrajectorySpec, table=None) -> None:
+        """The rules between a scenario and the trajectory: the load comes before the run ends, the
+        initial offset is well inside the circle (``table``: report at its key)."""
+        bad = None
+        if self.load_time >= tr.duration + tr.hold:
+            bad = ("load_time", f"{self.load_time:g} s is after the run ends", f"a time before {tr.duration + tr.hold:g} s")
+        elif np.linalg.norm(self.initial_offset) >= tr.radius:
+            bad = ("initial_offset", "is as large as the circle", f"an offset (m) well below radius = {tr.radius:g} m")
+        if bad is not None:
+            if table is not None:
+                raise table.error(*bad)
+            raise RuleError(bad[0], bad[1], bad[2], f"scenario.{self.name}")
+
 
 @dataclass(frozen=True)
 class StudySpec:
@@ -459,6 +504,7 @@ class StudySpec:
     law: str
 
 
+@validated("")
 @dataclass(frozen=True, eq=False)
 class ManipulatorDesignSpec:
     """A whole manipulator design file (Hwang 1985), validated."""
@@ -474,3 +520,7 @@ class ManipulatorDesignSpec:
     paper: tuple[PaperValue, ...] = field(default_factory=tuple)
     scenarios: tuple[ManipulatorScenarioSpec, ...] = field(default_factory=tuple)
     checks: tuple[CheckSpec, ...] = field(default_factory=tuple)
+
+    def _check(self) -> None:
+        for sc in self.scenarios:
+            sc.check_against(self.trajectory)
