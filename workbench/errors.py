@@ -7,7 +7,10 @@ and exit code 2.
 
 from __future__ import annotations
 
-__all__ = ["WorkbenchError", "DesignFileError", "DesignError", "OptionError", "SolverError"]
+__all__ = ["WorkbenchError", "DesignFileError", "DesignError", "OptionError", "SolverError", "collected_warnings"]
+
+import contextlib
+import warnings as _warnings
 
 
 class WorkbenchError(Exception):
@@ -76,3 +79,20 @@ class SolverError(WorkbenchError):
     """A numerical solver failed to converge; no result is reported as optimal (exit 4)."""
 
     exit_code = 4
+
+
+@contextlib.contextmanager
+def collected_warnings():
+    """Collect the Python warnings (numpy's and scipy's floating-point and conditioning
+    warnings among them) raised inside the block into the yielded list of one-line texts,
+    instead of letting them reach stderr: a stage adds them to its result's ``warnings``."""
+    out: list[str] = []
+    with _warnings.catch_warnings(record=True) as caught:
+        _warnings.simplefilter("always")
+        try:
+            yield out
+        finally:
+            seen = dict.fromkeys(
+                f"{w.category.__name__}: {w.message} ({w.filename.rsplit('/', 1)[-1]}:{w.lineno})" for w in caught
+            )
+            out.extend(seen)

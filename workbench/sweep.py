@@ -94,15 +94,18 @@ class SweepResult:
         }
 
     def csv(self) -> str:
+        import csv
+
         buf = io.StringIO()
+        out = csv.writer(buf, lineterminator="\n")  # a check's name may hold a comma, a quote or a newline
         figs = list(self.figures)
-        buf.write(",".join([*self.names, *figs, *(f"check:{c}" for c in self.checks), "passed"]) + "\n")
+        out.writerow([*self.names, *figs, *(f"check:{c}" for c in self.checks), "passed"])
         for i in range(len(self.passed)):
             row = [repr(float(x)) for x in self.params[i]]
             row += [_cell(self.figures[f][i]) for f in figs]
             row += [str(bool(self.checks[c][i])).lower() for c in self.checks]
             row.append(str(bool(self.passed[i])).lower())
-            buf.write(",".join(row) + "\n")
+            out.writerow(row)
         return buf.getvalue()
 
 

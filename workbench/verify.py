@@ -16,6 +16,7 @@ from types import MappingProxyType
 import numpy as np
 
 from workbench.checks import CheckResult, evaluate_checks, validate_quantities
+from workbench.errors import collected_warnings
 from workbench.quantities import clean, design_quantities
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
@@ -106,9 +107,16 @@ def verify(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> 
     -------
     VerifyResult
     """
+    from dataclasses import replace
+
     from workbench import kinds
 
-    return kinds.of(spec).verify(spec, progress=progress, optimise=optimise)
+    with collected_warnings() as caught:  # the simulations' numpy/scipy warnings go to the result, not stderr
+        vr = kinds.of(spec).verify(spec, progress=progress, optimise=optimise)
+    if not caught:
+        return vr
+    warnings = [*vr.quantities.get("warnings", []), *(w for w in caught if w not in vr.quantities.get("warnings", []))]
+    return replace(vr, quantities=MappingProxyType({**vr.quantities, "warnings": warnings}))
 
 
 def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> VerifyResult:

@@ -29,7 +29,7 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-_state: dict = {"debug": False, "interrupted": False, "tx": None}
+_state: dict = {"debug": False, "interrupted": False, "tx": None, "outcome": 0}
 
 FilesArg = Annotated[
     list[Path] | None,
@@ -55,19 +55,36 @@ def _root(
     _state["debug"] = debug
 
 
-def _outputs():
-    """The run's one output transaction (files renamed into place together at the end)."""
+def _outputs(out: Path):
+    """The run's one output transaction (files renamed into place together at the end, one run's
+    commit at a time into ``out``)."""
     from workbench.report.files import Transaction
 
-    _state["tx"] = Transaction()
+    _state["tx"] = Transaction(lock=out)
     return _state["tx"]
+
+
+def _writable(out: Path, junit: Path | None = None) -> None:
+    """Every output place checked before any work: exit 2 with one line, nothing written."""
+    from workbench.report.files import file_problem, folder_problem
+
+    problem = folder_problem(out)
+    if problem:
+        raise OptionError(f"{out} {problem}", key="--out", expected="a folder where results can be written")
+    if junit is not None and (problem := file_problem(junit)):
+        raise OptionError(f"{junit} {problem}", key="--junit", expected="a file path where the JUnit XML can be written")
 
 
 def _console(json_mode: bool):
     from rich.console import Console
 
+    class _Console(Console):
+        def on_broken_pipe(self) -> None:  # rich exits 1 here; a closed pipe is not a failed check
+            self.quiet = True
+            raise BrokenPipeError
+
     # rich turns colour off when stdout is not a terminal and under NO_COLOR.
-    return Console(stderr=json_mode, no_color=bool(os.environ.get("NO_COLOR")) or None, highlight=False)
+    return _Console(stderr=json_mode, no_color=bool(os.environ.get("NO_COLOR")) or None, highlight=False)
 
 
 @app.command()
@@ -95,10 +112,11 @@ def design(
     paths = _design_files(files)
     if json_out and len(paths) != 1:
         raise OptionError(f"--json takes exactly one design file (got {len(paths)})", key="--json")
+    _writable(out)
     console = _console(json_out)
     specs = [load_design(p) for p in paths]
     done = []
-    with _outputs() as tx:
+    with _outputs(Path(out)) as tx:
         for spec in specs:
             with render.progress(console, enabled=not json_out) as prog:
                 result = run_design(spec, optimise=optimise, progress=prog)
@@ -142,20 +160,22 @@ def verify(
     from workbench.verify import verify as run_verify
 
     paths = _design_files(files)
+    _writable(out, junit)
     console = _console(json_out)
     specs = [load_design(p) for p in paths]
     results = []
-    with _outputs() as tx:
+    with _outputs(Path(out)) as tx:
         for spec in specs:
             with render.progress(console, enabled=not json_out) as prog:
                 vr = run_verify(spec, progress=prog)
             results.append(publish_verify(tx, Path(out), vr, version, report=not no_report))
         if junit is not None:
             tx.write_text(junit, junit_xml(results))
+    passed = all(r["passed"] for r in results)
+    _state["outcome"] = 0 if passed else 1  # also when the reader of stdout has gone (… | head)
     if not json_out:
         for d in results:
             render.verify_tables(console, d)
-    passed = all(r["passed"] for r in results)
     if json_out:
         obj = results[0] if len(results) == 1 else {"passed": passed, "designs": results}
         sys.stdout.write(dumps(obj))
@@ -222,6 +242,7 @@ def sweep(
     from workbench.sweep import sweep as run_sweep
 
     varies = [parse_vary(v) for v in vary]
+    _writable(out)
     spec = load_design(file)
     console = _console(json_out)
     with render.progress(console, enabled=not json_out) as prog:
@@ -237,7 +258,7 @@ def sweep(
             progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
         )
     summary = res.summary()
-    with _outputs() as tx:
+    with _outputs(Path(out)) as tx:
         csv_path, page = publish_sweep(tx, Path(out), res, summary, version)
     summary["csv"] = str(csv_path)
     summary["report"] = str(page)
@@ -263,7 +284,7 @@ def main() -> None:
     """Console-script entry point: one error path for every command."""
     import signal
 
-    _state.update(interrupted=False, tx=None)
+    _state.update(interrupted=False, tx=None, outcome=0)
     previous = signal.signal(signal.SIGINT, _on_sigint)
     try:
         rv = app(standalone_mode=False)
@@ -296,6 +317,10 @@ def _report(exc: BaseException) -> int:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     if isinstance(exc, typer.Exit):
         return exc.exit_code
+    if isinstance(exc, BrokenPipeError):  # stdout's reader left (… | head): the results are written
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the interpreter's last flush does not fail too
+        return _state["outcome"]
     if isinstance(exc, KeyboardInterrupt | typer.Abort) or _state["interrupted"]:
         tx = _state["tx"]
         done = tx is not None and tx.committed

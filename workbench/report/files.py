@@ -19,7 +19,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-__all__ = ["Transaction", "write_text_atomic"]
+__all__ = ["Transaction", "write_text_atomic", "folder_problem", "file_problem"]
 
 _TMP = re.compile(r"^\..+\.(\d+)\.[^.]+\.tmp$")
 
@@ -58,11 +58,13 @@ class Transaction:
         True once every staged file is in place.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, lock: Path | None = None) -> None:
         self._staged: dict[Path, Path] = {}
         self._texts: dict[Path, str] = {}
         self._made: list[Path] = []
         self._cleaned: set[Path] = set()
+        self._owned: list[tuple[Path, str]] = []
+        self._lock = Path(lock) if lock is not None else None
         self.committed = False
 
     def __enter__(self) -> Transaction:
@@ -114,17 +116,37 @@ class Transaction:
         """The target paths staged so far."""
         return tuple(self._staged)
 
+    def owns(self, folder: Path, pattern: str) -> None:
+        """At commit, files in ``folder`` matching ``pattern`` that this run did not write are
+        removed: the run's files replace the previous run's whole (a renamed scenario leaves no
+        stale CSV)."""
+        self._owned.append((Path(folder), pattern))
+
     def commit(self) -> None:
         """Rename every staged file into place, with Ctrl-C held back until all are."""
         blocked = threading.current_thread() is threading.main_thread()
         if blocked:
             signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        lock = None
         try:
+            if self._lock is not None and self._staged:
+                # one commit at a time into an output folder: two runs on it leave one run's files
+                import fcntl
+
+                self._lock.mkdir(parents=True, exist_ok=True)
+                lock = open(self._lock / ".workbench.lock", "w")  # noqa: SIM115 - held until the renames end
+                fcntl.flock(lock, fcntl.LOCK_EX)
             for path, tmp in self._staged.items():
                 os.replace(tmp, path)
+            for folder, pattern in self._owned:
+                for old in folder.glob(pattern):
+                    if old not in self._staged:
+                        old.unlink(missing_ok=True)
             self.committed = True
             self._staged.clear()
         finally:
+            if lock is not None:
+                lock.close()  # releases the lock
             if blocked:
                 signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
@@ -138,6 +160,40 @@ class Transaction:
                 folder.rmdir()
             except OSError:
                 pass  # not empty: something else wrote there meanwhile
+
+
+_NOT_FOR_RESULTS = ("/proc", "/sys", "/dev")
+
+
+def folder_problem(path: Path) -> str | None:
+    """Why results cannot be written into folder ``path`` (made if missing), or None. Checked
+    before any work, so that a run never computes for minutes and then fails to write."""
+    path = Path(path)
+    real = os.path.realpath(path)
+    for root in _NOT_FOR_RESULTS:
+        if real == root or real.startswith(root + os.sep):
+            return f"is under {root}, which is not a place for results"
+    probe = path
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        return "is a file" if probe == path else f"cannot be made: {probe} is a file"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return "is not writable" if probe == path else f"cannot be made: {probe} is not writable"
+    return None
+
+
+def file_problem(path: Path) -> str | None:
+    """Why a file cannot be written at ``path``, or None (see :func:`folder_problem`)."""
+    path = Path(path)
+    if path.is_dir():
+        return "is a folder"
+    if path.exists() and not os.access(path, os.W_OK):
+        return "is not writable"
+    problem = folder_problem(path.parent if str(path.parent) else Path("."))
+    return None if problem is None else f"is in a folder that {problem}"
 
 
 def write_text_atomic(path: Path, text: str) -> None:

@@ -33,6 +33,7 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
     folder = out / name
     page = folder / "index.html" if report else None
     d = verify_to_dict(vr, report=str(page) if page else None)
+    tx.owns(folder, "scenario-*.csv")  # the CSVs of this run's scenarios, no other
     for run in vr.runs:
         tx.write_text(folder / f"scenario-{run.name}.csv", trace_csv(run))
     tx.write_text(folder / "verify.json", dumps(d))

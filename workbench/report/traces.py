@@ -30,14 +30,14 @@ def _manipulator_csv(run) -> str:
     cols = ["t", "xd", "yd", "zd", "x", "y", "z", "deviation", "dr_t", "dr_n", "dr_b", "T1", "T2", "T3"]
     cols += ["v1", "v2", "v3", "k1", "k2", "k3"]
     data = np.column_stack([run.t, run.target, run.hand, run.deviation, run.dr_s, run.torque, run.v, run.k])
-    buf = io.StringIO()
-    np.savetxt(buf, data, fmt="%.9g", delimiter=",", header=",".join(cols), comments="")
-    return buf.getvalue().replace("nan", "")  # an empty field where a diverged run has no value
+    return _rows(cols, data, lambda v: f"{v:.9g}")
 
 
-def _rows(cols, data) -> str:
+def _rows(cols, data, fmt=lambda v: repr(float(v))) -> str:
+    """CSV rows; a value that is not finite (a diverged run: NaN or ±inf) is an empty field, as
+    the JSON's null."""
     buf = io.StringIO()
     buf.write(",".join(cols) + "\n")
     for row in data:
-        buf.write(",".join("" if not np.isfinite(v) else repr(float(v)) for v in row) + "\n")
+        buf.write(",".join(fmt(v) if np.isfinite(v) else "" for v in row) + "\n")
     return buf.getvalue()

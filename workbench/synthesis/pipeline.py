@@ -121,10 +121,13 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
     from dataclasses import replace
 
     from workbench import kinds
+    from workbench.errors import collected_warnings
     from workbench.paper import compare_with_paper
 
     kind = kinds.of(spec)
-    res = kind.design(spec, optimise=optimise, progress=progress)
+    with collected_warnings() as caught:
+        res = kind.design(spec, optimise=optimise, progress=progress)
+    res = replace(res, warnings=tuple(res.warnings) + tuple(caught))
     return replace(res, paper=compare_with_paper(kind.quantities(res), spec.paper))
 
 
