@@ -156,3 +156,27 @@ def test_numerical_warnings_go_to_the_json_not_stderr(cli, tmp_path):
     assert any("overflow" in w and w.startswith("RuntimeWarning") for w in caught) and len(caught) == 2
     r = cli("design", TWO, "--json", "--no-optimise")
     assert r.code == 0 and r.err == ""
+
+
+def test_a_sweep_fits_its_chunks_to_the_memory_budget(monkeypatch):
+    # The chunk shrinks so that a chunk's samples fit the budget (results do not depend on it), and a
+    # scenario whose one sample would not fit is refused before anything runs.
+    import workbench
+    import workbench.sweep as sw
+    from workbench import kinds
+    from workbench.errors import OptionError
+
+    spec = workbench.load_design(TWO)
+    sc = next(s for s in spec.scenarios if s.name == "adaptive-54g")
+    per = kinds.of(spec).sweep_bytes_per_sample(spec, sc)
+    v = [sw.parse_vary("payload=0.1:0.2")]
+    whole = sw.sweep(spec, "adaptive-54g", v, 6, grid=True, jobs=1)
+    monkeypatch.setattr(sw, "MEMORY_BUDGET", 2 * per)  # two samples a chunk: three chunks
+    reports = []
+    chunked = sw.sweep(spec, "adaptive-54g", v, 6, grid=True, jobs=1, progress=reports.append)
+    assert len(reports) == 3  # one progress report per chunk
+    for k in whole.figures:
+        np.testing.assert_array_equal(whole.figures[k], chunked.figures[k])
+    monkeypatch.setattr(sw, "MEMORY_BUDGET", per - 1)
+    with pytest.raises(OptionError, match="needs .* GiB"):
+        sw.sweep(spec, "adaptive-54g", v, 6, grid=True, jobs=1)
