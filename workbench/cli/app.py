@@ -268,6 +268,84 @@ def sweep(
         render.sweep_summary(console, summary)
 
 
+@app.command()
+def export(
+    files: FilesArg = None,
+    out: Annotated[Path, typer.Option("--out", help="Where the libraries go: OUT/<design name>/.")] = Path("export"),
+    precision: Annotated[str, typer.Option("--precision", help="double or float: the type of every real.")] = "double",
+    prefix: Annotated[
+        str | None, typer.Option("--prefix", help="Names of the C functions and types (default: the design's name).")
+    ] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Write the designed controllers as C99 for the real-time target, from what verify simulated.
+
+    Verifies the design (its checks must pass), then writes OUT/<name>/<prefix>.h, <prefix>.c,
+    <prefix>_replay.c (replays a scenario CSV of verify through the C controller), README.md and
+    export.json. No FILE: every designs/*.toml that can be exported (the others are named).
+
+    Example: workbench export designs/feliu-two-mass.toml --out build --precision float
+    """
+    from workbench import __version__ as version
+    from workbench.cli import render
+    from workbench.export import check_exportable, check_prefix, interface_readme
+    from workbench.export import export as run_export
+    from workbench.report.jsonout import dumps
+    from workbench.spec.load import load_design
+    from workbench.verify import verify as run_verify
+
+    paths = _design_files(files)
+    if prefix is not None:
+        check_prefix(prefix)
+        if len(paths) > 1:
+            raise OptionError("--prefix names one library", key="--prefix", expected="one design file with --prefix")
+    if json_out and len(paths) != 1:
+        raise OptionError(f"--json takes exactly one design file (got {len(paths)})", key="--json")
+    _writable(out)
+    console = _console(json_out)
+    specs = [load_design(p) for p in paths]
+    made, left_out = [], []
+    if files:
+        for spec in specs:  # before any work: a design the export does not cover is bad input
+            check_exportable(spec)
+    with _outputs(Path(out)) as tx:
+        for spec in specs:
+            try:
+                check_exportable(spec)
+            except OptionError as exc:
+                left_out.append(exc.line())  # every shipped design: those that cannot be exported are named
+                continue
+            with render.progress(console, enabled=not json_out) as prog:
+                vr = run_verify(spec, progress=prog)
+            try:
+                r = run_export(vr, prefix=prefix, precision=precision, version=version)
+            except OptionError as exc:
+                if files or exc.key != "export":
+                    raise
+                left_out.append(exc.line())  # every shipped design: those that cannot be exported are said, not fatal
+                continue
+            folder = Path(out) / r.design
+            for name, text in r.files.items():
+                tx.write_text(folder / name, text)
+            tx.write_text(folder / "README.md", interface_readme(r))
+            manifest = {
+                "design": r.design, "prefix": r.prefix, "precision": r.precision, "folder": str(folder),
+                "files": sorted([*r.files, "README.md"]), "scenarios": list(r.scenarios), "not_exported": r.skipped,
+            }  # fmt: skip
+            tx.write_text(folder / "export.json", dumps(manifest))
+            made.append(manifest)
+    if json_out:
+        sys.stdout.write(dumps(made[0]))
+        return
+    for m in made:
+        console.print(f"[bold]{m['design']}[/bold]: {m['folder']}/{m['prefix']}.h, .c, _replay.c ({m['precision']})")
+        console.print(f"  scenarios: {', '.join(m['scenarios'])}")
+        for k, v in m["not_exported"].items():
+            console.print(f"  [yellow]not exported yet[/yellow]: {k} ({v})")
+    for line in left_out:
+        console.print(f"[yellow]not exported[/yellow]: {line}")
+
+
 def _design_files(files: list[Path] | None) -> list[Path]:
     """The files given, or every designs/*.toml below the working folder."""
     if files:

@@ -77,6 +77,13 @@ class DesignKind(Protocol):
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         """Design for a sweep of ``scenario`` and name its chunk runner."""
 
+    def export_refusal(self, spec) -> str | None:
+        """Why this design's controllers cannot be exported at all (checked before verifying), or None."""
+
+    def export_sources(self, vr, prefix: str, precision: str, version: str):
+        """The controllers of a verified design as C: (files by name, scenarios exported, scenarios
+        left out with the reason); :class:`~workbench.errors.OptionError` where the kind cannot be."""
+
     def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
         """The design's HTML page (``d``: the verify JSON, ``vr``: its runs and curves)."""
 

@@ -76,6 +76,14 @@ class FlexibleArm:
             spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
         return SweepPlan(design=self.design(spec, optimise=False), runner=run_flexible_arm_chunk)
 
+    def export_refusal(self, spec) -> str | None:
+        return None if spec.scenarios else "it declares no [[scenario]]: there is no closed-loop controller to export"
+
+    def export_sources(self, vr, prefix: str, precision: str, version: str):
+        from workbench.export.c_arm import arm_c_sources
+
+        return arm_c_sources(vr, prefix, precision, version)
+
     def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
         from workbench.report.html import design_page
 

@@ -69,6 +69,12 @@ class Manipulator:
             base = float(run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
         return SweepPlan(design=res, runner=run_manipulator_chunk, extra=(base,))
 
+    def export_refusal(self, spec) -> str | None:
+        return "a manipulator's controller (19) cannot be exported yet (its export, by casadi's code generation, is to come)"
+
+    def export_sources(self, vr, prefix: str, precision: str, version: str):
+        raise NotImplementedError(self.export_refusal(vr.design.spec))
+
     def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
         from workbench.report.html_manipulator import manipulator_page
 

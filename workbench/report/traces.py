@@ -10,7 +10,11 @@ __all__ = ["trace_csv"]
 
 
 def trace_csv(run) -> str:
-    """One row per inner sample: t, tip, tip_ref, motor, motor_ref, current, estimate (member 0).
+    """One row per inner sample (member 0): the tick k, t, tip, tip_ref, the motor angle θ_m (the encoder:
+    what the controller measures), the held reference θ_mr, the current after the amplifier's
+    limit, the payload estimate, the mass angles Θ and Θ as measured (with the sensor noise): every
+    input and output of the controller, so that a recorded run can be replayed through it
+    (``workbench export``).
 
     A manipulator run (Hwang 1985) gives one row per controller period instead: t, the
     target r_d and the hand r (m), the deviation |r − r_d| (m), δr_s in (tangent,
@@ -19,10 +23,13 @@ def trace_csv(run) -> str:
     if not hasattr(run, "trace"):
         return _manipulator_csv(run)
     tr = run.trace
-    cols = ["t", "tip", "tip_ref", "motor", "motor_ref", "current", "estimate"]
-    data = np.stack(
-        [tr["t"], tr["tip"][0], tr["tip_ref"], tr["motor"][0], tr["motor_ref"][0], tr["current"][0], tr["estimate"][0]], axis=1
-    )
+    n = tr["masses"].shape[2]
+    cols = ["k", "t", "tip", "tip_ref", "motor", "motor_ref", "current", "estimate"]
+    cols += [f"theta_{j + 1}" for j in range(n)] + [f"theta_{j + 1}_measured" for j in range(n)]
+    data = np.column_stack(
+        [np.arange(tr["t"].size), tr["t"], tr["tip"][0], tr["tip_ref"], tr["motor"][0], tr["motor_ref"][0], tr["current"][0],
+         tr["estimate"][0], tr["masses"][0], tr["measured"][0]]
+    )  # fmt: skip
     return _rows(cols, data)
 
 

@@ -71,6 +71,7 @@ class ScenarioRun:
     trace: dict | None = None
     phases: list = field(default_factory=list)
     controller: ArmController | None = None  # what the engine ran (the nominal tuning; retuned per member at k_est)
+    loop: tuple | None = None  # (LoopConfig, LoopRefs): the numbers the compiled loop ran, as the C export writes them
 
 
 def _members(x, B):
@@ -320,6 +321,8 @@ def run_scenario(
             "current": out.current,
             "estimate": out.estimate,
             "masses": out.masses,
+            # Θ as the controller measured it (the noise added as the compiled loop adds it)
+            "measured": out.masses + noise[:, None, None] * draws[:, :N] if draws.shape[1] else out.masses,
         }
 
     t_axis = np.arange(N) * Ti
@@ -353,5 +356,6 @@ def run_scenario(
     if trace:
         tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
     return ScenarioRun(
-        name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases], controller=ctrl
-    )
+        name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases],
+        controller=ctrl, loop=(cfg, refs),
+    )  # fmt: skip
