@@ -115,3 +115,81 @@ def test_what_cannot_be_exported_says_so(cli, tmp_path):
     r = cli("export", f, "--out", "c")
     assert r.code == 2 and "does not verify (failed: impossible)" in r.err, r.err
     assert not (tmp_path / "c").exists()
+
+
+SHIM = r"""
+#include <stdlib.h>
+#include "PREFIX.h"
+void *shim_new(const char *name) {
+    PREFIX_state *s = malloc(sizeof *s);
+    PREFIX_init(s, PREFIX_scenario(name));
+    return s;
+}
+double shim_tick(void *s, double theta_m, const double *Theta) {
+    PREFIX_inputs in;
+    PREFIX_outputs out;
+    int j;
+    in.theta_m = theta_m;
+    for (j = 0; j < UPPER_N; j++) in.Theta[j] = Theta[j];
+    PREFIX_step((PREFIX_state *)s, &in, &out);
+    return out.current;
+}
+"""
+
+
+def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp_path):
+    # The compiled controller (ctypes) drives the engine's own arm (ArmBatch.step, friction events and
+    # all) tick by tick: the tip follows verify's trace, and verify's figures come out the same.
+    import ctypes
+
+    import workbench
+    from workbench.metrics import overshoot, settling_time
+    from workbench.sim.arm import arm_batch
+
+    r = cli("export", DESIGNS / "feliu-two-mass.toml", "--out", "c", "--json")
+    m = json.loads(r.out)
+    lib = tmp_path / "c" / "feliu-two-mass"
+    (lib / "shim.c").write_text(SHIM.replace("UPPER", m["prefix"].upper()).replace("PREFIX", m["prefix"]))
+    subprocess.run(
+        ["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{m['prefix']}.c", "shim.c", "-lm", "-o", "lib.so"], cwd=lib, check=True
+    )
+    so = ctypes.CDLL(str(lib / "lib.so"))
+    so.shim_new.restype = ctypes.c_void_p
+    so.shim_tick.restype = ctypes.c_double
+    so.shim_tick.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
+    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    arm, motor, n = spec.arm, spec.motor, spec.arm.n
+    verified = json.loads((reports / "feliu-two-mass" / "verify.json").read_text())
+    for name in ("nominal-133g", "adaptive-133g-rule"):
+        sc = next(s for s in spec.scenarios if s.name == name)
+        masses = np.array([arm.masses], dtype=float)
+        masses[0, -1] = sc.payload
+        plant = arm_batch(masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous,
+                          motor.torque_constant, np.array([sc.coulomb]), np.array([sc.stiffness_scale]), spec.inner.period)  # fmt: skip
+        st, ctl = plant.initial(), so.shim_new(name.encode())
+        rows = list(csv.DictReader(open(reports / "feliu-two-mass" / f"scenario-{name}.csv")))
+        tip = np.empty(len(rows))
+        for k in range(len(rows)):
+            z = st.z[0]
+            tip[k] = z[1 + n]
+            theta = (ctypes.c_double * n)(*z[2 : 2 + n])
+            st = plant.step(st, np.array([so.shim_tick(ctl, z[0], theta)]))
+        ref_tip = np.array([float(x["tip"]) for x in rows])
+        np.testing.assert_allclose(tip, ref_tip, rtol=0, atol=1e-9)  # rad, at every tick
+        fig = next(s for s in verified["scenarios"] if s["name"] == name)
+        tip_ref = np.array([float(x["tip_ref"]) for x in rows])
+        k2 = int(round(sc.estimation_time / spec.inner.period)) + int(round(sc.return_time / spec.inner.period))
+        t = np.arange(len(rows))[k2:] * spec.inner.period
+        ours = {
+            "max_tip_error": float(np.max(np.abs(tip - tip_ref)[k2:])),
+            "tip_overshoot": float(overshoot(tip[None, k2:], np.array([sc.distance]), 0.0)[0]),
+            "tip_settling_time": float(settling_time(t - t[0], tip[None, k2:], np.array([sc.distance]), y0=0.0, band=0.01)[0]),
+        }
+        compared = 0
+        for key, value in ours.items():
+            if fig[key] is None:  # verify reports null for a figure of a diverged or never-settling run
+                assert not np.isfinite(value) or fig["stable"] is False, (name, key, value)
+                continue
+            np.testing.assert_allclose(value, fig[key], rtol=1e-6, atol=1e-12, err_msg=f"{name} {key}")
+            compared += 1
+        assert compared >= 1
