@@ -9,7 +9,7 @@ from workbench.plants.geometry import arm_matrices_from_geometry
 
 
 def test_equal_spacing_has_the_shape_of_29_and_28():
-    # NOTES.md: (28), (29) fit two equally spaced masses: A11/A22 = 8, A12/A21 = 4,
+    # docs/papers.md: (28), (29) fit two equally spaced masses: A11/A22 = 8, A12/A21 = 4,
     # h1 : h2 : h3 = −3 : 1 : 2, and the rows of [A | B] sum to zero.
     A, B, h = arm_matrices_from_geometry(np.array([0.3, 0.3]), 5.0)
     assert A[0, 0] / A[1, 1] == pytest.approx(8.0, rel=1e-12)

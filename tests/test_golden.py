@@ -73,3 +73,15 @@ def test_design_outputs_are_unchanged(cli, path):
         then["inner"].pop(k.split(".")[1])
     assert differences(then, now) == []
     assert not skipped or "optimised" in json.loads((GOLDEN / f"{path.stem}.verify.json").read_text())["inner"]
+
+
+def test_the_docs_stay_inside_the_repository():
+    # A clone has no ../shared: README and docs/ send readers only to files of the repository.
+    import re
+
+    root = GOLDEN.parent.parent
+    for doc in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+        text = doc.read_text()
+        assert "../" not in text and "NOTES.md" not in text, doc
+        for target in re.findall(r"\]\(([^)#:]+)\)", text):  # relative links point at files that exist
+            assert (doc.parent / target).exists(), (doc, target)

@@ -145,7 +145,7 @@ def test_batch_equals_batch_of_one_member_by_member():
 
 
 def test_fixed_gains_do_not_depend_on_the_length_unit():
-    # NOTES.md: A_1, A_2 (and k) do not depend on the unit; with adaptation off the run is the same in m, cm, mm
+    # docs/papers.md: A_1, A_2 (and k) do not depend on the unit; with adaptation off the run is the same in m, cm, mm
     # (to 1e-12 m: only rounding differs).
     b = simulate_manipulator(SHORT, loads=[0.0] * 3, units=["m", "cm", "mm"], laws=["fixed"] * 3)
     np.testing.assert_allclose(b.deviation[1], b.deviation[0], atol=1e-12)

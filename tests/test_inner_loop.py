@@ -53,7 +53,7 @@ def test_closed_loop_poles_against_python_control():
 
 def test_paper_controllers_overshoot_contrary_to_sec_3():
     # Sec. 3 claims "without any overshoot"; with the one-sample delay the printed A(z), B(z)
-    # overshoot by 6.7 % (NOTES.md asks us to check the claim). Tolerance 1e-3 absolute.
+    # overshoot by 6.7 % (docs/papers.md asks us to check the claim). Tolerance 1e-3 absolute.
     m = analyse_inner(SPEC.A, SPEC.B, SPEC, MOTOR)
     assert m.overshoot == pytest.approx(0.0671, abs=1e-3)
     assert m.settling_time == pytest.approx(0.0667, abs=1e-3)

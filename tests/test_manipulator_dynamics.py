@@ -15,7 +15,7 @@ STATES = [(RNG.uniform(-np.pi, np.pi, 3), RNG.normal(scale=2.0, size=3)) for _ i
 
 @pytest.mark.parametrize(("q", "dq"), STATES)
 def test_lagrangian_matches_48(q, dq):
-    # (48) with c_1's first product read θ̇_1θ̇_2 (NOTES.md) equals the Lagrangian of Table 1 to 1e-12
+    # (48) with c_1's first product read θ̇_1θ̇_2 (docs/papers.md) equals the Lagrangian of Table 1 to 1e-12
     # (absolute, SI: kg·m², N·m); I(q) symmetric positive definite.
     I4, c4, g4 = dynamics_48(q, dq)
     I = np.array(F["I"](q))
@@ -47,7 +47,7 @@ def test_c1_as_printed_is_a_slip():
 
 
 def test_counterweighted_link_2_as_printed():
-    # NOTES.md asks whether x̄_2 = −51.87 cm is a slip: the Lagrangian of Table 1 *with* that value
+    # docs/papers.md asks whether x̄_2 = −51.87 cm is a slip: the Lagrangian of Table 1 *with* that value
     # reproduces (48)'s I_22 and g_2 (tested above), so it is a counterweighted link, not a slip.
     p = HWANG_TABLE_1
     assert p.a[1] + p.com[1, 0] < 0  # the centre of link 2 lies behind joint 2

@@ -30,7 +30,7 @@ def test_tustin_scale_invariance():
 
 
 def test_linearising_feedback_26_corrected(single_mass):
-    # (26) as corrected in NOTES.md: θ_mr = η/2362.5 + θ1 (the text prints − θ_m).
+    # (26) as corrected in docs/papers.md: θ_mr = η/2362.5 + θ1 (the text prints − θ_m).
     pd = single_mass.pd
     assert pd.eta_gain == pytest.approx(1 / 2362.5, rel=1e-12)
     np.testing.assert_allclose(pd.theta_gains, [1.0], rtol=1e-12)

@@ -35,7 +35,7 @@ def test_transfer_function_30(two_mass):
 
 
 def test_transfer_function_31_with_its_slip(two_mass):
-    # (31): θ2/θm = -45.465 (s² - 1273.3)/(...) as printed. NOTES.md: -45.475 is the value that
+    # (31): θ2/θm = -45.465 (s² - 1273.3)/(...) as printed. docs/papers.md: -45.475 is the value that
     # gives a DC gain of exactly 1 (a rigid rotation); the printed -45.465 is a slip.
     g = two_mass.plant.transfer_functions[1]
     assert g.gain == pytest.approx(-45.475, abs=5e-4)
@@ -58,7 +58,7 @@ def test_lqr_poles_after_34(two_mass):
 
 
 def test_feedforward_factor_32_33(two_mass):
-    # (32), (33): 1 + 0.05605 s + 0.00157075 s² = 1 + 2s/b + 2s²/b² (NOTES.md); the paper's
+    # (32), (33): 1 + 0.05605 s + 0.00157075 s² = 1 + 2s/b + 2s²/b² (docs/papers.md); the paper's
     # 0.00157075 is 2/35.683² (b rounded), so relative 3e-5 on it, half a unit on 0.05605.
     f = two_mass.feedforward
     q = f.paper_q

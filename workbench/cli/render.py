@@ -150,7 +150,7 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
     f = d["feedforward"]
     rows = [
         ("NMP zeros b_j", fmt(f["nmp_zeros"]) if f["nmp_zeros"] else "none (minimum phase)", "(11)"),
-        ("α0, α1, α2", fmt(f["alpha"]), "(11), NOTES"),
+        ("α0, α1, α2", fmt(f["alpha"]), "(11), docs/papers.md"),
         ("g_n·ĝ_n", f"({poly(f['filter']['num'])}) / ({poly(f['filter']['den'])})", "(12)"),
         ("1 − g_n·ĝ_n, s⁰..s² coeff. (rel.)", fmt(f["low_order_residual"], 2), "triple zero"),
         ("cost J at the optimum (P_p = 2/s³)", fmt(f["cost"], 4), "(10)"),

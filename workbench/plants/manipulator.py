@@ -226,7 +226,7 @@ def manipulator_functions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray
 
 
 def dynamics_48(q: np.ndarray, dq: np.ndarray, p: ManipulatorParams = HWANG_TABLE_1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """I, c, g of (48) as printed, with two readings (NOTES.md): c_1's first product is
+    """I, c, g of (48) as printed, with two readings (docs/papers.md): c_1's first product is
     θ̇_1θ̇_2 (printed θ̇_2θ̇_2), and k_i jj subscripts as k_{i,jj} (k_222 ≡ k_233 here)."""
     t1, t2, t3 = q
     d1, d2, d3 = dq

@@ -16,10 +16,10 @@ Per controller period h (zero-order hold on the torques):
   measured q and A_p1, A_p2 of (17) along the desired motion;
 * F_s = −(J_sJ)^{-T}·g(q) − K_v·δṙ_s − K_p·δr_s + k (19), T = (J_sJ)ᵀ·F_s (11), i.e.
   T = −g(q) + (J_sJ)ᵀ(−K_v·δṙ_s − K_p·δr_s + k): the gravity term the text prints as
-  (J_sJ)^{-1} must be (J_sJ)^{-T} to cancel g (NOTES.md);
+  (J_sJ)^{-1} must be (J_sJ)^{-T} to cancel g (docs/papers.md);
 * the integrals of (38)/(47) advance by h·(v·δr_sᵀ, v·δṙ_sᵀ, v) (forward Euler).
 
-The controller works in its own length unit u (``m``, ``cm``, ``mm``; NOTES.md:
+The controller works in its own length unit u (``m``, ``cm``, ``mm``; docs/papers.md:
 the adaptive parts of (47) scale by u⁻²): δr_s, δṙ_s, v are expressed in u and
 F_s comes out in kg·u/s², converted back to newtons. The fixed parts A_1, A_2 and
 k do not depend on u.

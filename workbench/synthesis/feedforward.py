@@ -14,7 +14,7 @@ Why: with the all-pass B(s) = Π(s − b_j)/Π(s + b_j), ‖(1 − B·Q)·2/s³�
 ‖(B⁻¹ − Q)·2/s³‖; B⁻¹·2/s³ splits into its principal part at 0 (matched exactly
 by Q/s³, which is what makes 1 − g_n·ĝ_n vanish to third order at s = 0) and a
 part with poles at b_j that no stable filter can touch. The text of (11)/(12)
-prints α2·s² + α1·s + α0, attaching the α to the wrong powers (NOTES.md);
+prints α2·s² + α1·s + α0, attaching the α to the wrong powers (docs/papers.md);
 (32)'s factor 1 + 2s/b + 2s²/b² is Q(s)/α2 for one zero b.
 """
 

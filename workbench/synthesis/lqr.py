@@ -1,6 +1,6 @@
 """The outer-loop LQR (13) on the state model (14) → Λ = (Λ_1 Λ_2).
 
-A continuous-time design with the motor angle as the input (see NOTES.md):
+A continuous-time design with the motor angle as the input (see docs/papers.md):
 python-control's ``lqr`` with Q = R1, R = R2.
 """
 

@@ -5,7 +5,7 @@ A_M = [[0, I], [−A_1, −A_2]] with A_1 = diag(λ_1i), A_2 = diag(λ_2i) (39),
     P = [[A_2⁻¹Γ_1 + A_2Γ_1A_1⁻¹ + A_2⁻¹Γ_2A_1,  Γ_1A_1⁻¹],
          [A_1⁻¹Γ_1,                               A_2⁻¹Γ_1A_1⁻¹ + A_2⁻¹Γ_2]]   (40)
 
-(the text prints "V_2⁻¹" in P_22: it is A_2⁻¹, NOTES.md), for which
+(the text prints "V_2⁻¹" in P_22: it is A_2⁻¹, docs/papers.md), for which
 A_Mᵀ·P + P·A_M = −2·diag(Γ_1, Γ_2) (42) exactly. (50) prints F_1, F_2 for Γ_1, Γ_2.
 On v = 0 the position error decays with the time constant
 τ_i = (γ_1i + λ_1i·γ_2i)/(λ_2i·γ_1i) (45).
