@@ -14,19 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import DesignError
+from workbench.plants.beam import state_matrices
 
 __all__ = ["RetuneMethod", "RETUNE_METHODS", "state_matrices"]
-
-
-def state_matrices(arm, tip_mass: float, stiffness_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of (14) with the tip mass replaced."""
-    n = arm.n
-    m = np.array(arm.masses, dtype=float)
-    m[-1] = tip_mass
-    W = stiffness_scale * arm.stiffness / m[:, None]
-    w = stiffness_scale * arm.input / m
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [W, np.zeros((n, n))]])
-    return A, np.concatenate([np.zeros(n), w])[:, None]
 
 
 @dataclass(frozen=True)

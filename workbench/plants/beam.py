@@ -21,7 +21,7 @@ from workbench.polynomials import chop, in_s_squared
 from workbench.spec.reader import readonly
 from workbench.spec.schema import ArmSpec
 
-__all__ = ["BeamModel", "TransferFunction", "beam_model"]
+__all__ = ["BeamModel", "TransferFunction", "beam_model", "state_matrices"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,6 +179,19 @@ def _zeros_s2(num_lambda: np.ndarray) -> np.ndarray:
     return np.sort(z) if np.isrealobj(z) else z[np.lexsort((z.imag, z.real))]
 
 
+def state_matrices(arm: ArmSpec, tip_mass: float | None = None, stiffness_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the state model (14), x = (Θ, Θ̇), input θ_m: optionally with the tip mass
+    replaced and EI scaled (the retuning and the QP feedforward take the estimated payload)."""
+    n = arm.n
+    m = np.array(arm.masses, dtype=float)
+    if tip_mass is not None:
+        m[-1] = tip_mass
+    W = stiffness_scale * arm.stiffness / m[:, None]
+    w = stiffness_scale * arm.input / m
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [W, np.zeros((n, n))]])
+    return A, np.concatenate([np.zeros(n), w])[:, None]
+
+
 def beam_model(arm: ArmSpec) -> BeamModel:
     """Build the lumped-mass model (1), (6), (14) of ``arm``.
 
@@ -195,8 +208,7 @@ def beam_model(arm: ArmSpec) -> BeamModel:
     masses = np.array(arm.masses, dtype=float)
     W = arm.stiffness / masses[:, None]
     w = arm.input / masses
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [W, np.zeros((n, n))]])
-    B = np.concatenate([np.zeros(n), w]).reshape(-1, 1)
+    A, B = state_matrices(arm)
 
     eigW = np.linalg.eigvals(W)
     omega = np.sort(np.sqrt(-eigW.real))
