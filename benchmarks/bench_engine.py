@@ -166,7 +166,9 @@ def main() -> None:
     for B, t in per.items():
         print(f"  ratio python-control / engine at batch {B:>6}: {pc / t:8.1f}x")
     for jobs, (total, samples) in sweep_wall.items():
-        print(f"  10,000-sample sweep, --jobs {jobs}: {total:6.2f} s (samples {samples:.2f} s, design and checks {total - samples:.2f} s)")
+        print(
+            f"  10,000-sample sweep, --jobs {jobs}: {total:6.2f} s (samples {samples:.2f} s, design and checks {total - samples:.2f} s)"
+        )
     wall, command = _sweep_cli()
     print(f"  workbench sweep --samples 10000 in a fresh process (best of 3): wall_s {wall:.2f} s, whole command {command:.2f} s")
     print("CLI start-up and design (best of 5):")
