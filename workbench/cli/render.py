@@ -278,7 +278,9 @@ def _inner_tables(console: Console, inner: dict) -> None:
             figs("  Coulomb friction, compensated by (4)", r["friction_compensated"])
             figs("  Coulomb friction, not compensated", r["friction"])
 
-    block("paper (Sec. 6.1.1)", inner)
+    from workbench.quantities import inner_label
+
+    block(inner_label(inner), inner)
     if "optimised" in inner:
         block("optimised", inner["optimised"])
     console.print(t)

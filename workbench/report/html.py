@@ -15,6 +15,8 @@ from datetime import UTC, datetime
 
 import numpy as np
 
+from workbench.quantities import inner_label
+
 __all__ = ["design_page", "index_page", "sweep_page", "plotly_js", "ASSET"]
 
 ASSET = "assets/plotly.min.js"
@@ -310,7 +312,7 @@ def design_page(
         i = d["inner"]
         mrow.append(
             (
-                "inner loop: settling, overshoot, peak i (paper A, B)",
+                f"inner loop: settling, overshoot, peak i ({_e(inner_label(i))})",
                 f"{_num(i['settling_time'])} s, {100 * i['overshoot']:.2f} %, {_num(i['peak_current'])} A",
                 "Sec. 6.1.1",
             )

@@ -81,7 +81,9 @@ def _inner_steps(res) -> InnerStepCurves | None:
     from workbench.synthesis.inner import step_responses
 
     ins, mot = res.inner.spec, res.inner.motor
-    rows = [("design file's A(z), B(z)", ins.A, ins.B)]
+    from workbench.quantities import inner_label
+
+    rows = [(inner_label({"A": ins.A, "B": ins.B}), ins.A, ins.B)]
     if res.inner.optimised is not None:
         rows.append(("optimised", res.inner.optimised.A, res.inner.optimised.B))
     r = step_responses(np.array([x[1] for x in rows]), np.array([x[2] for x in rows]), ins, mot, horizon=0.15)
