@@ -43,6 +43,17 @@ R = dataclasses.replace
         (lambda: R(HWANG.trajectory, ramp=HWANG.trajectory.duration), "trajectory.ramp:"),
         (lambda: R(HWANG.scenarios[0], law="fast"), "is not a valid choice"),
         (lambda: R(HWANG.controller, substeps=0), "controller.substeps: 0 is below 1"),
+        (lambda: R(HWANG.arm, hand=np.zeros(3)), "arm.hand: is the origin of frame 3"),
+        (lambda: R(HWANG.arm, gyration=-HWANG.arm.gyration), "arm.gyration[0][0]:"),
+        (lambda: R(HWANG.model, lam1=np.array([1.0, 0.0, 1.0])), "reference_model.A1[1]: 0 is not positive"),
+        (lambda: R(HWANG.study, length_units=("km",)), "study.length_units: 'km' is not a length unit"),
+        (lambda: R(HWANG.checks[0], expect="yes", max=None, min=None), "expect: is str"),
+        (
+            lambda: R(
+                TWO.checks[0], min=2.0, max=1.0, expect=None, values=None, min_decay=None, min_damping=None, max_frequency=None
+            ),
+            "min: 2 is above max = 1",
+        ),
     ],
 )
 def test_replace_cannot_build_an_invalid_spec(build, line):

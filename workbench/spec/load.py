@@ -11,6 +11,7 @@ import numpy as np
 from workbench.control.experiment import EXPERIMENTS as EXPERIMENT_REGISTRY
 from workbench.errors import DesignError, DesignFileError
 from workbench.spec.reader import Table, readonly
+from workbench.spec.rules import RuleError
 from workbench.spec.schema import (
     ArmSpec,
     CheckSpec,
@@ -98,7 +99,10 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec | ManipulatorD
     k = kinds.get(kind)
     root.finish(also_allowed=k.top_level)  # unknown tables first: a typo'd [armm] is not "arm is missing"
     root._read.clear()
-    return k.parse(root, _meta(root.table("design")), file)
+    try:
+        return k.parse(root, _meta(root.table("design")), file)
+    except RuleError as exc:  # a rule checked where a spec is built, reported against the file
+        raise exc.with_file(file) from None
 
 
 def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
@@ -228,7 +232,10 @@ def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENAR
             )
     raw_values = t.raw("values")
     values = t.matrix("values", required=False) if raw_values is not None else None
-    ck = CheckSpec(
+    if values is not None and (values.ndim != 2 or values.shape[1] != 2):
+        raise t.error("values", "is not a list of [re, im] pairs", "[[re, im], …]")
+    ck = t.build(
+        CheckSpec,
         name=name,
         quantity=quantity,
         max=t.number("max", required=False),
@@ -241,22 +248,6 @@ def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENAR
         tolerance=t.number("tolerance", required=False, positive=True),
         where=t.string("where", default=""),
     )
-    kinds = [k for k in ("max", "min", "expect", "values") if getattr(ck, k) is not None]
-    region = any(getattr(ck, k) is not None for k in ("min_decay", "min_damping", "max_frequency"))
-    if not kinds and not region:
-        raise t.error(
-            "name",
-            f"check '{name}' has no criterion",
-            "one of max, min, expect, values, or a pole region (min_decay, min_damping, max_frequency)",
-        )
-    if values is not None and (values.ndim != 2 or values.shape[1] != 2):
-        raise t.error("values", "is not a list of [re, im] pairs", "[[re, im], …]")
-    if values is not None and ck.tolerance is None:
-        raise t.error("tolerance", "is missing", "a relative tolerance for the listed poles")
-    if ck.expect is not None and (isinstance(ck.expect, str | list | dict) or not isinstance(ck.expect, bool | int | float)):
-        raise t.error("expect", f"is {type(ck.expect).__name__}", "true, false or a number")
-    if ck.min is not None and ck.max is not None and ck.min > ck.max:
-        raise t.error("min", f"{ck.min:g} is above max = {ck.max:g}", "min ≤ max")
     if parts[0] == "scenarios":  # the figures' types are known: "stable" is a flag, the others numbers
         criterion_fits_figure(ck, parts[2] == "stable", t)
     t.finish()
@@ -320,7 +311,7 @@ def _arm(t: Table) -> ArmSpec:
         t.finish()
         stiffness, inp, coupling = (readonly(a) for a in arm_matrices_from_geometry(lengths, EI))
         _check_restoring(t, masses, stiffness)
-        return ArmSpec(masses=masses, stiffness=stiffness, input=inp, coupling=coupling, lengths=lengths, EI=EI)
+        return t.build(ArmSpec, masses=masses, stiffness=stiffness, input=inp, coupling=coupling, lengths=lengths, EI=EI)
     stiffness = t.matrix("stiffness", shape=(n, n))
     inp = t.vector("input", length=n)
     coupling = t.vector("coupling", length=n + 1, required=False)
@@ -330,7 +321,7 @@ def _arm(t: Table) -> ArmSpec:
         raise DesignError(
             "is all zeros: the motor does not move the beam", file=t.file, key="arm.input", expected="a non-zero EI·B"
         )
-    return ArmSpec(masses=masses, stiffness=stiffness, input=inp, coupling=coupling)
+    return t.build(ArmSpec, masses=masses, stiffness=stiffness, input=inp, coupling=coupling)
 
 
 def _check_restoring(t: Table, masses: np.ndarray, stiffness: np.ndarray) -> None:

@@ -72,7 +72,8 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
     checks = tuple(_check(t, set(names), SCENARIO_FIGURES) for t in root.tables("check"))
     no_duplicate_names(checks, file)
     root.finish()
-    spec = ManipulatorDesignSpec(
+    spec = root.build(
+        ManipulatorDesignSpec,
         path=file,
         meta=meta,
         arm=arm,
@@ -104,7 +105,8 @@ def _check_reachable(spec: ManipulatorDesignSpec) -> None:
 
 
 def _arm(t: Table) -> ManipulatorArmSpec:
-    arm = ManipulatorArmSpec(
+    arm = t.build(
+        ManipulatorArmSpec,
         a=t.vector("a", length=3),
         s=t.vector("s", length=3),
         alpha=readonly(np.radians(t.vector("alpha_deg", length=3))),
@@ -115,8 +117,6 @@ def _arm(t: Table) -> ManipulatorArmSpec:
         gravity=t.number("gravity", default=9.81, nonnegative=True),
         hand=t.vector("hand", length=3),
     )
-    if not np.any(arm.hand):
-        raise t.error("hand", "is the origin of frame 3 (the elbow)", "the hand point in frame 3, e.g. [0, 0, 0.30] m")
     t.finish()
     return arm
 
@@ -145,7 +145,8 @@ def _trajectory(t: Table) -> TrajectorySpec:
 
 
 def _model(t: Table) -> ReferenceModelSpec:
-    m = ReferenceModelSpec(
+    m = t.build(
+        ReferenceModelSpec,
         lam1=t.vector("A1", length=3, positive=True),
         lam2=t.vector("A2", length=3, positive=True),
         gam1=t.vector("Gamma1", length=3, positive=True),
@@ -176,10 +177,11 @@ def _controller(t: Table, tr: TrajectorySpec) -> ControllerSpec:
 
 def _study(t: Table, tr: TrajectorySpec) -> StudySpec:
     durations = t.vector("durations", positive=True)
-    s = StudySpec(
+    s = t.build(
+        StudySpec,
         durations=tuple(float(x) for x in durations),
         length_units=tuple(_units(t, "length_units")),
-        law=t.string("law", default="simplified", choices=LAWS),
+        **t.read(StudySpec),
     )
     t.finish()
     return s

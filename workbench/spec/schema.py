@@ -20,6 +20,16 @@ def _odd_fit(fit: int, section: str) -> None:
         raise RuleError("fit", f"{fit} is even", "an odd number of samples ≥ 3 (the parabola's centre is a sample)", section)
 
 
+def _positive_array(a, shape: tuple[int, ...], name: str, section: str) -> None:
+    """An array parameter of the given shape whose entries are all > 0 (finite)."""
+    if np.shape(a) != shape:
+        raise RuleError(name, f"has shape {np.shape(a)}", f"{shape}", section)
+    bad = np.argwhere(~(np.asarray(a, dtype=float) > 0) | ~np.isfinite(a))
+    if bad.size:
+        idx = "".join(f"[{i}]" for i in bad[0])
+        raise RuleError(f"{name}{idx}", f"{np.asarray(a)[tuple(bad[0])]:g} is not positive", "a value > 0", section)
+
+
 def _registry(module: str, name: str):
     """The names of a registry, looked up when a spec is checked (the registries import this module)."""
 
@@ -288,6 +298,7 @@ class ScenarioSpec:
             )  # fmt: skip
 
 
+@validated("check")
 @dataclass(frozen=True, eq=False)
 class CheckSpec:
     """``[[check]]``: one pass/fail criterion on a quantity of the verify result.
@@ -311,6 +322,22 @@ class CheckSpec:
     values: np.ndarray | None = None
     tolerance: float | None = None
     where: str = ""
+
+    def _check(self) -> None:
+        sec = f"check.{self.name}"
+        region = any(getattr(self, k) is not None for k in ("min_decay", "min_damping", "max_frequency"))
+        if not region and all(getattr(self, k) is None for k in ("max", "min", "expect", "values")):
+            raise RuleError(
+                "name", f"check '{self.name}' has no criterion", "one of max, min, expect, values, or a pole region", sec
+            )
+        if self.expect is not None and (
+            isinstance(self.expect, str | list | dict) or not isinstance(self.expect, bool | int | float)
+        ):
+            raise RuleError("expect", f"is {type(self.expect).__name__}", "true, false or a number", sec)
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise RuleError("min", f"{self.min:g} is above max = {self.max:g}", "min ≤ max", sec)
+        if self.values is not None and self.tolerance is None:
+            raise RuleError("tolerance", "is missing", "a relative tolerance for the listed poles", sec)
 
 
 @dataclass(frozen=True, eq=False)
@@ -374,6 +401,7 @@ class DesignSpec:
 # -- rigid manipulators (Hwang 1985) ---------------------------------------------------------
 
 
+@validated("arm")
 @dataclass(frozen=True, eq=False)
 class ManipulatorArmSpec:
     """``[arm]`` of a manipulator: Table 1 (SI). DH: T_i = Rz(θ_i + offset_i)·Tz(s_i)·Tx(a_i)·Rx(α_i).
@@ -392,6 +420,21 @@ class ManipulatorArmSpec:
     gyration: np.ndarray
     gravity: float
     hand: np.ndarray
+
+    def _check(self) -> None:
+        for name in ("a", "s", "alpha", "offset", "hand"):
+            if np.shape(getattr(self, name)) != (3,):
+                raise RuleError(name, f"has shape {np.shape(getattr(self, name))}", "3 numbers", "arm")
+        _positive_array(self.masses, (3,), "masses", "arm")
+        _positive_array(self.gyration, (3, 3), "gyration", "arm")
+        if np.shape(self.com) != (3, 3):
+            raise RuleError("com", f"has shape {np.shape(self.com)}", "3x3", "arm")
+        if not (np.isfinite(self.gravity) and self.gravity >= 0):
+            raise RuleError("gravity", f"{self.gravity:g} is negative", "a value >= 0", "arm")
+        if not np.any(self.hand):
+            raise RuleError(
+                "hand", "is the origin of frame 3 (the elbow)", "the hand point in frame 3, e.g. [0, 0, 0.30] m", "arm"
+            )
 
 
 @validated("trajectory")
@@ -425,6 +468,7 @@ class TrajectorySpec:
             )
 
 
+@validated("reference_model")
 @dataclass(frozen=True, eq=False)
 class ReferenceModelSpec:
     """``[reference_model]``: the diagonals of A_1, A_2 (39) and Γ_1, Γ_2 (41), (50)."""
@@ -433,6 +477,10 @@ class ReferenceModelSpec:
     lam2: np.ndarray
     gam1: np.ndarray
     gam2: np.ndarray
+
+    def _check(self) -> None:
+        for name, key in (("lam1", "A1"), ("lam2", "A2"), ("gam1", "Gamma1"), ("gam2", "Gamma2")):
+            _positive_array(getattr(self, name), (3,), key, "reference_model")
 
 
 @validated("adaptation")
@@ -495,13 +543,22 @@ class ManipulatorScenarioSpec:
             raise RuleError(bad[0], bad[1], bad[2], f"scenario.{self.name}")
 
 
+@validated("study")
 @dataclass(frozen=True)
 class StudySpec:
     """``[study]``: the maximum deviation over revolution times and length units (the paper states neither)."""
 
     durations: tuple[float, ...]
     length_units: tuple[str, ...]
-    law: str
+    law: str = rule("string", "simplified", choices=LAWS)
+
+    def _check(self) -> None:
+        _positive_array(np.array(self.durations, dtype=float), (len(self.durations),), "durations", "study")
+        for u in self.length_units:
+            if u not in LENGTH_UNITS:
+                raise RuleError(
+                    "length_units", f"'{u}' is not a length unit", "one of " + ", ".join(map(repr, LENGTH_UNITS)), "study"
+                )
 
 
 @validated("")
