@@ -40,6 +40,11 @@ R = dataclasses.replace
             "outer.period: 0.0045 s is not a whole multiple of inner.period = 0.003 s",
         ),
         (lambda: R(TWO, motor=None), "motor: is missing"),
+        (lambda: R(TWO, scenarios=(*TWO.scenarios, TWO.scenarios[0])), "scenario[5].name: 'adaptive-54g' is used twice"),
+        (
+            lambda: R(TWO, feedforward=R(TWO.feedforward, method="analytic", motor_max=np.inf, rate_max=np.inf)),
+            "scenario[4].feedforward: asks for the QP feedforward without bounds",
+        ),
         (lambda: R(HWANG.trajectory, ramp=HWANG.trajectory.duration), "trajectory.ramp:"),
         (lambda: R(HWANG.scenarios[0], law="fast"), "is not a valid choice"),
         (lambda: R(HWANG.controller, substeps=0), "controller.substeps: 0 is below 1"),

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.control.experiment import EXPERIMENTS as EXPERIMENT_REGISTRY
 from workbench.errors import DesignError, DesignFileError
 from workbench.spec.reader import Table, readonly
 from workbench.spec.rules import RuleError
@@ -127,28 +126,9 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     ff_t = root.table("feedforward", required=False)
     feedforward = _feedforward(ff_t) if ff_t is not None else FeedforwardSpec()
     scenarios = tuple(_scenario(t, arm, motor, sensors) for t in root.tables("scenario"))
-    for i, sc in enumerate(scenarios):
-        if sc.feedforward == "qp" and not np.isfinite(feedforward.motor_max) and not np.isfinite(feedforward.rate_max):
-            raise DesignFileError(
-                "asks for the QP feedforward without bounds",
-                file=file,
-                key=f"scenario[{i}].feedforward",
-                expected="[feedforward] motor_max and/or rate_max",
-            )
     names = [sc.name for sc in scenarios]
-    for i, nm in enumerate(names):
-        if nm in names[:i]:
-            raise DesignFileError(f"'{nm}' is used twice", file=file, key=f"scenario[{i}].name", expected="unique scenario names")
     checks = tuple(_check(t, set(names)) for t in root.tables("check"))
     no_duplicate_names(checks, file)
-    for i, sc in enumerate(scenarios):
-        if EXPERIMENT_REGISTRY[sc.experiment].general_scheme_only and outer.pd is not None:
-            raise DesignFileError(
-                "the four-phase experiment is for the general scheme",
-                file=file,
-                key=f"scenario[{i}].experiment",
-                expected="'move' for a minimum-phase design with [outer.pd]",
-            )
     root.finish()
     return root.build(
         DesignSpec,

@@ -42,6 +42,14 @@ def _registry(module: str, name: str):
 
 
 _EXPERIMENTS = _registry("workbench.control.experiment", "EXPERIMENTS")
+
+
+def _experiment(name: str):
+    from workbench.control.experiment import EXPERIMENTS
+
+    return EXPERIMENTS[name]
+
+
 _ESTIMATORS = _registry("workbench.control.estimator", "ESTIMATORS")
 _RETUNES = _registry("workbench.control.retune", "RETUNE_METHODS")
 PROFILES = ("parabolic", "quasi-parabolic")
@@ -385,6 +393,23 @@ class DesignSpec:
                 )
         if self.scenarios and (self.motor is None or self.inner is None):
             raise RuleError("scenario", "scenarios need the motor and the inner loop", "[motor] and [inner] tables")
+        names = [sc.name for sc in self.scenarios]
+        for i, sc in enumerate(self.scenarios):
+            if sc.name in names[:i]:
+                raise RuleError(f"scenario[{i}].name", f"'{sc.name}' is used twice", "unique scenario names")
+            f = self.feedforward
+            if sc.feedforward == "qp" and not np.isfinite(f.motor_max) and not np.isfinite(f.rate_max):
+                raise RuleError(
+                    f"scenario[{i}].feedforward",
+                    "asks for the QP feedforward without bounds",
+                    "[feedforward] motor_max and/or rate_max",
+                )
+            if _experiment(sc.experiment).general_scheme_only and self.outer.pd is not None:
+                raise RuleError(
+                    f"scenario[{i}].experiment",
+                    "the four-phase experiment is for the general scheme",
+                    "'move' for a minimum-phase design with [outer.pd]",
+                )
         for sc in self.scenarios:
             steps = sc.duration / self.inner.period
             if steps > MAX_STEPS:
