@@ -112,7 +112,7 @@ def cli_times() -> dict:
 def _sweep_wall() -> dict:
     """``workbench sweep``'s own wall time (design + samples) for 10,000 samples, 1 and 2 workers."""
     import workbench
-    import workbench.sweep as S
+    import workbench.sweeps as S
 
     spent = {}
     orig = S._run_local

@@ -201,7 +201,7 @@ def test_a_diverging_run_is_a_failed_check_not_a_crash(cli, tmp_path):
 
 @pytest.fixture(scope="module")
 def shipped():
-    from workbench.verify import verify
+    from workbench.verification import verify
 
     return verify(SPEC)
 

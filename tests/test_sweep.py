@@ -67,7 +67,7 @@ def test_distributed_sweep_matches_local(tmp_path):
     pytest = __import__("pytest")
     distributed = pytest.importorskip("dask.distributed")
     import workbench
-    from workbench.sweep import parse_vary, sweep
+    from workbench.sweeps import parse_vary, sweep
 
     spec = workbench.load_design(TWO)
     varies = [parse_vary("payload=0.07:0.35"), parse_vary("noise=0.0:0.0005")]
@@ -150,7 +150,7 @@ def test_vectorised_checks_agree_with_one_by_one():
     # checks._evaluate does for one value: NaN (a diverged sample) fails, a bound never holds for a flag.
     from workbench.checks import _evaluate, passes
     from workbench.spec.schema import CheckSpec
-    from workbench.sweep import _py
+    from workbench.sweeps import _py
 
     def spec(**kw):
         return CheckSpec(name="c", quantity="scenarios.s.x", **kw)

@@ -18,19 +18,23 @@ from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_design", "parse_design", "design", "design_to_dict", "WorkbenchError"]
+__all__ = ["__version__", "load_design", "parse_design", "design", "design_to_dict", "verify", "sweep", "WorkbenchError"]
 
 if TYPE_CHECKING:  # pragma: no cover
     from workbench.errors import WorkbenchError
     from workbench.report.jsonout import design_to_dict
     from workbench.spec.load import load_design, parse_design
+    from workbench.sweeps import sweep
     from workbench.synthesis.pipeline import design
+    from workbench.verification import verify
 
 _LAZY = {
     "load_design": ("workbench.spec.load", "load_design"),
     "parse_design": ("workbench.spec.load", "parse_design"),
     "design": ("workbench.synthesis.pipeline", "design"),
     "design_to_dict": ("workbench.report.jsonout", "design_to_dict"),
+    "verify": ("workbench.verification", "verify"),
+    "sweep": ("workbench.sweeps", "sweep"),
     "WorkbenchError": ("workbench.errors", "WorkbenchError"),
 }
 

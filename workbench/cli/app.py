@@ -157,7 +157,7 @@ def verify(
     from workbench.report.junit import junit_xml
     from workbench.report.publish import publish_verify
     from workbench.spec.load import load_design
-    from workbench.verify import verify as run_verify
+    from workbench.verification import verify as run_verify
 
     paths = _design_files(files)
     _writable(out, junit)
@@ -238,8 +238,8 @@ def sweep(
     from workbench.report.jsonout import dumps
     from workbench.report.publish import publish_sweep
     from workbench.spec.load import load_design
-    from workbench.sweep import parse_vary
-    from workbench.sweep import sweep as run_sweep
+    from workbench.sweeps import parse_vary
+    from workbench.sweeps import sweep as run_sweep
 
     varies = [parse_vary(v) for v in vary]
     _writable(out)
@@ -292,7 +292,7 @@ def export(
     from workbench.export import export as run_export
     from workbench.report.jsonout import dumps
     from workbench.spec.load import load_design
-    from workbench.verify import verify as run_verify
+    from workbench.verification import verify as run_verify
 
     paths = _design_files(files)
     if prefix is not None:

@@ -57,7 +57,7 @@ class ExportResult:
 
 
 def export(vr, *, prefix: str | None = None, precision: str = "double", version: str = "") -> ExportResult:
-    """The controllers of a verified design (:func:`workbench.verify`) as C99 sources.
+    """The controllers of a verified design (:func:`workbench.verification`) as C99 sources.
 
     Parameters
     ----------

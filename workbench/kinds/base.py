@@ -69,7 +69,7 @@ class DesignKind(Protocol):
         design object without the paper comparison."""
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        """Design, every scenario, every check: a :class:`workbench.verify.VerifyResult`."""
+        """Design, every scenario, every check: a :class:`workbench.verification.VerifyResult`."""
 
     def sweep_bytes_per_sample(self, spec, scenario) -> int:
         """The memory one sample of a sweep of ``scenario`` holds while its chunk runs (bytes)."""

@@ -2,7 +2,7 @@
 
 Its file is read by :func:`workbench.spec.load.parse_flexible_arm`, designed by
 :func:`workbench.synthesis.pipeline.design_flexible_arm`, verified by
-:func:`workbench.verify.verify_flexible_arm` on the compiled engine, written as
+:func:`workbench.verification.verify_flexible_arm` on the compiled engine, written as
 named quantities by :func:`workbench.quantities.arm_quantities`, drawn by
 :func:`workbench.report.html.design_page`.
 """
@@ -57,7 +57,7 @@ class FlexibleArm:
         return arm_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        from workbench.verify import verify_flexible_arm
+        from workbench.verification import verify_flexible_arm
 
         return verify_flexible_arm(spec, progress=progress, optimise=optimise)
 
@@ -69,7 +69,7 @@ class FlexibleArm:
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         from dataclasses import replace
 
-        from workbench.sweep import run_flexible_arm_chunk
+        from workbench.sweeps import run_flexible_arm_chunk
 
         if scenario.feedforward != "qp" and spec.feedforward.method != "analytic":
             # the design-time QP comparison is not needed unless the scenario runs the QP

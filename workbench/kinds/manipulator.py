@@ -3,7 +3,7 @@
 
 Its file is read by :func:`workbench.spec.manipulator.parse_manipulator`, designed
 by :func:`workbench.synthesis.manipulator.manipulator_design`, verified by
-:func:`workbench.verify.verify_manipulator` on the compiled casadi step, written
+:func:`workbench.verification.verify_manipulator` on the compiled casadi step, written
 named quantities by :func:`workbench.quantities.manipulator_quantities`, drawn by
 :func:`workbench.report.html_manipulator.manipulator_page`.
 """
@@ -48,7 +48,7 @@ class Manipulator:
         return manipulator_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        from workbench.verify import verify_manipulator
+        from workbench.verification import verify_manipulator
 
         return verify_manipulator(spec, progress=progress, optimise=optimise)
 
@@ -60,7 +60,7 @@ class Manipulator:
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         import numpy as np
 
-        from workbench.sweep import run_manipulator_chunk
+        from workbench.sweeps import run_manipulator_chunk
 
         res = self.design(spec)
         base = None

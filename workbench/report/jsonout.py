@@ -20,7 +20,7 @@ def design_to_dict(result) -> dict:
 
 
 def verify_to_dict(vr, report: str | None = None) -> dict:
-    """A :class:`workbench.verify.VerifyResult` as the JSON object of ``workbench verify --json``;
+    """A :class:`workbench.verification.VerifyResult` as the JSON object of ``workbench verify --json``;
     ``report``: the HTML page's path, when one was written."""
     return {
         **vr.quantities,
