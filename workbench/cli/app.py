@@ -337,13 +337,15 @@ def export(
     if json_out:
         sys.stdout.write(dumps(made[0]))
         return
+    from rich.markup import escape
+
     for m in made:
-        console.print(f"[bold]{m['design']}[/bold]: {m['folder']}/{m['prefix']}.h, .c, _replay.c ({m['precision']})")
+        console.print(f"[bold]{m['design']}[/bold]: {escape(m['folder'])}/{m['prefix']}.h, .c, _replay.c ({m['precision']})")
         console.print(f"  scenarios: {', '.join(m['scenarios'])}")
         for k, v in m["not_exported"].items():
-            console.print(f"  [yellow]not exported yet[/yellow]: {k} ({v})")
+            console.print(f"  [yellow]not exported yet[/yellow]: {k} ({escape(v)})")
     for line in left_out:
-        console.print(f"[yellow]not exported[/yellow]: {line}")
+        console.print(f"[yellow]not exported[/yellow]: {escape(line)}")
 
 
 def _design_files(files: list[Path] | None) -> list[Path]:
