@@ -74,14 +74,14 @@ def python_control_loop(res, sc) -> float:
 
     def update(t, x, u, params):
         z, mode = x[:d][None, :], x[d : d + 1]
-        ctl = InnerControllerState(y_prev=x[d + 1 : d + 2], e_prev=x[d + 2 : d + 3], delay_line=x[d + 3 : d + 3 + nd][None, :])
+        ctl = InnerControllerState(theta_m_prev=x[d + 1 : d + 2], e_prev=x[d + 2 : d + 3], line=x[d + 3 : d + 3 + nd][None, :])
         th_m = z[:, 0]
         ctl, v = inner_controller_step(ctl, np.array([u[0]]), th_m, A_in, B_in)
         w_hat = (th_m - x[-1]) / inner.period
         ic = (z[:, 2 : 2 + n] @ H + h * th_m + motor.coulomb * np.sign(w_hat)) / motor.torque_constant
         i = np.clip(v + ic, -motor.current_limit, motor.current_limit)
         st = plant.step(ArmState(z=z, mode=mode), i)
-        return np.concatenate([st.z[0], st.mode, ctl.y_prev, ctl.e_prev, ctl.delay_line[0], th_m])
+        return np.concatenate([st.z[0], st.mode, ctl.theta_m_prev, ctl.e_prev, ctl.line[0], th_m])
 
     nx = d + 3 + nd + 1
     loop = ct.nlsys(update, None, inputs=1, outputs=nx, states=nx, dt=inner.period, name="arm_loop")

@@ -15,7 +15,7 @@ import numpy as np
 
 from workbench.control import laws
 
-__all__ = ["Compensation", "InnerLoop", "InnerState"]
+__all__ = ["Compensation", "InnerLoop", "InnerState", "fig3_initial", "fig3_step"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,25 @@ class InnerState:
     line: np.ndarray  # (batch, d): v(k−d)..v(k−1), oldest first
 
 
+def fig3_initial(batch: int, delay: int, theta_m0=0.0) -> InnerState:
+    """The state of Fig. 3 at rest at θ_m = ``theta_m0``, with an empty delay line of ``delay`` samples."""
+    return InnerState(np.full(batch, theta_m0, dtype=float), np.zeros(batch), np.zeros((batch, delay)))
+
+
+def fig3_step(state: InnerState, theta_mr, theta_m, A, B) -> tuple[InnerState, np.ndarray]:
+    """One sample of Fig. 3 and its computation delay: (next state, v(k − d)), the current before
+    the compensation (4) and the amplifier's limit. ``A``, ``B``: (c0, c1) each, or (batch, 2)
+    arrays (a batch of candidate controllers, as the inner-loop design simulates)."""
+    A, B = np.atleast_2d(A), np.atleast_2d(B)
+    e = laws.fig3_error(B[:, 0], B[:, 1], theta_mr, theta_m, state.theta_m_prev)
+    v = laws.fig3_current(A[:, 0], A[:, 1], e, state.e_prev)
+    if state.line.shape[1]:
+        v, line = state.line[:, 0], np.concatenate([state.line[:, 1:], v[:, None]], axis=1)
+    else:
+        line = state.line
+    return InnerState(np.asarray(theta_m, dtype=float) * np.ones_like(e), e, line), v
+
+
 @dataclass(frozen=True)
 class InnerLoop:
     """Fig. 3 and (4) at ``period`` s.
@@ -80,7 +99,7 @@ class InnerLoop:
 
     def initial_state(self, batch: int = 1) -> InnerState:
         """At rest at θ_m = 0."""
-        return InnerState(np.zeros(batch), np.zeros(batch), np.zeros((batch, self.delay)))
+        return fig3_initial(batch, self.delay)
 
     def step(self, state: InnerState, theta_mr, theta_m, Theta) -> tuple[InnerState, np.ndarray, np.ndarray]:
         """One sample: (next state, the current commanded before the limit, the current after it).
@@ -88,19 +107,14 @@ class InnerLoop:
         ``theta_mr``, ``theta_m`` (batch,), ``Theta`` (batch, n): the held reference and the
         measurements at this sample.
         """
-        theta_mr, theta_m = np.asarray(theta_mr, dtype=float), np.asarray(theta_m, dtype=float)
-        (a0, a1), (b0, b1) = self.A, self.B
-        e = laws.fig3_error(b0, b1, theta_mr, theta_m, state.theta_m_prev)
-        v = laws.fig3_current(a0, a1, e, state.e_prev)
-        if self.delay:
-            v, line = state.line[:, 0], np.concatenate([state.line[:, 1:], v[:, None]], axis=1)
-        else:
-            line = state.line
+        theta_m = np.asarray(theta_m, dtype=float)
+        prev = state.theta_m_prev
+        state, v = fig3_step(state, np.asarray(theta_mr, dtype=float), theta_m, self.A, self.B)
         c = self.compensation
-        sign = np.sign((theta_m - state.theta_m_prev) / self.period)
+        sign = np.sign((theta_m - prev) / self.period)
         torque = laws.compensation_torque(c.motor_coupling, c.coulomb, theta_m, sign)
         for j, hj in enumerate(c.coupling):
             torque = torque + np.asarray(Theta, dtype=float)[:, j] * hj
         command = v + torque / c.torque_constant
         current = np.clip(command, -self.current_limit, self.current_limit)
-        return InnerState(theta_m, e, line), command, current
+        return state, command, current

@@ -6,8 +6,7 @@ and only when the whole run has succeeded are they all renamed into place
 (``os.replace`` is atomic on POSIX). Ctrl-C is held back while the renames run,
 so an interrupt, an error or a bad second design file leaves the previous
 results untouched; a kill leaves at worst some temporary files, which the next
-run removes (their process is gone). :func:`write_text_atomic` is the
-one-file form.
+run removes (their process is gone).
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-__all__ = ["Transaction", "write_text_atomic", "folder_problem", "file_problem"]
+__all__ = ["Transaction", "folder_problem", "file_problem"]
 
 _TMP = re.compile(r"^\..+\.(\d+)\.[^.]+\.tmp$")
 
@@ -194,9 +193,3 @@ def file_problem(path: Path) -> str | None:
         return "is not writable"
     problem = folder_problem(path.parent if str(path.parent) else Path("."))
     return None if problem is None else f"is in a folder that {problem}"
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and an atomic rename."""
-    with Transaction() as tx:
-        tx.write_text(path, text)

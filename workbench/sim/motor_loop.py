@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.control.laws import fig3_current, fig3_error
+from workbench.control.inner import InnerState, fig3_initial, fig3_step
 from workbench.plants.motor import coulomb_friction_step, motor_matrices, zoh
 
 #: Relative tolerance on the current limit: within it, the limit counts as met.
@@ -36,38 +36,17 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class InnerControllerState:
-    """State of A(z), B(z) and the delay line (arrays over the batch)."""
-
-    y_prev: np.ndarray
-    e_prev: np.ndarray
-    delay_line: np.ndarray  # (batch, d): v(k−d)..v(k−1), oldest first
+InnerControllerState = InnerState  # the state of Fig. 3 (workbench.control.inner), one definition
 
 
-def inner_controller_init(batch: int, delay: int, y0=0.0) -> InnerControllerState:
-    return InnerControllerState(
-        y_prev=np.full(batch, y0, dtype=float),
-        e_prev=np.zeros(batch),
-        delay_line=np.zeros((batch, delay)),
-    )
+def inner_controller_init(batch: int, delay: int, y0=0.0) -> InnerState:
+    return fig3_initial(batch, delay, y0)
 
 
-def inner_controller_step(state: InnerControllerState, r, y, A: np.ndarray, B: np.ndarray):
-    """One sample of Fig. 3: returns (new state, v(k − d)), the current before i_c and saturation.
-
-    ``A`` and ``B`` are (batch, 2) coefficient arrays (or (2,)).
-    """
-    A = np.atleast_2d(A)
-    B = np.atleast_2d(B)
-    e = fig3_error(B[:, 0], B[:, 1], r, y, state.y_prev)
-    v = fig3_current(A[:, 0], A[:, 1], e, state.e_prev)
-    if state.delay_line.shape[1] == 0:
-        out, line = v, state.delay_line
-    else:
-        out = state.delay_line[:, 0]
-        line = np.concatenate([state.delay_line[:, 1:], v[:, None]], axis=1)
-    return InnerControllerState(y_prev=np.asarray(y, dtype=float) * np.ones_like(e), e_prev=e, delay_line=line), out
+def inner_controller_step(state: InnerState, r, y, A: np.ndarray, B: np.ndarray):
+    """One sample of Fig. 3: returns (new state, v(k − d)), the current before i_c and saturation
+    (:func:`workbench.control.inner.fig3_step`; ``A`` and ``B`` are (batch, 2) arrays or (2,))."""
+    return fig3_step(state, r, y, A, B)
 
 
 @dataclass(frozen=True, eq=False)

@@ -56,7 +56,7 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
     study_t = root.table("study", required=False)
     study = _study(study_t, traj) if study_t is not None else None
     paper = tuple(_paper(t) for t in root.tables("paper"))
-    scenarios = tuple(_scenario(t, adapt, traj) for t in root.tables("scenario"))
+    scenarios = tuple(_scenario(t, adapt) for t in root.tables("scenario"))
     names = [sc.name for sc in scenarios]
     for i, nm in enumerate(names):
         if nm in names[:i]:
@@ -197,7 +197,7 @@ def _units(t: Table, name: str) -> list[str]:
     return v
 
 
-def _scenario(t: Table, adapt: AdaptationGainsSpec, tr: TrajectorySpec) -> ManipulatorScenarioSpec:
+def _scenario(t: Table, adapt: AdaptationGainsSpec) -> ManipulatorScenarioSpec:
     from workbench.spec.load import read_name
 
     name = read_name(t)
@@ -209,6 +209,5 @@ def _scenario(t: Table, adapt: AdaptationGainsSpec, tr: TrajectorySpec) -> Manip
         initial_offset=off if off is not None else readonly(np.zeros(3)),
         baseline=t.string("baseline", required=False),
     )
-    sc.check_against(tr, t)  # the rules that need the trajectory
     t.finish()
     return sc

@@ -275,7 +275,8 @@ class Table:
         try:
             return cls(**values)
         except RuleError as exc:
-            raise self.error(exc.field, exc.message, exc.expected) from None
+            # a sub-table reports at its own key; the whole file's spec at the rule's full key
+            raise self.error(exc.field if self.path else exc.key, exc.message, exc.expected) from None
 
     def whole(self, cls):
         """A spec whose parameters all carry rules: read by them, built, and the table finished

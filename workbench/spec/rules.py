@@ -18,10 +18,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import MISSING, dataclass
 
 from workbench.errors import DesignFileError
+from workbench.spec.reader import HUGE, TINY  # the reader's bounds, one definition
 
 __all__ = ["Rule", "rule", "validated", "RuleError", "violation", "rules_of"]
-
-from workbench.spec.reader import HUGE, TINY  # noqa: E402  (the reader's bounds, one definition)
 
 
 @dataclass(frozen=True)

@@ -554,18 +554,18 @@ class ManipulatorScenarioSpec:
     initial_offset: np.ndarray
     baseline: str | None = None
 
-    def check_against(self, tr: TrajectorySpec, table=None) -> None:
+    def check_against(self, tr: TrajectorySpec) -> None:
         """The rules between a scenario and the trajectory: the load comes before the run ends, the
-        initial offset is well inside the circle (``table``: report at its key)."""
-        bad = None
+        initial offset is well inside the circle."""
+        sec = f"scenario.{self.name}"
         if self.load_time >= tr.duration + tr.hold:
-            bad = ("load_time", f"{self.load_time:g} s is after the run ends", f"a time before {tr.duration + tr.hold:g} s")
-        elif np.linalg.norm(self.initial_offset) >= tr.radius:
-            bad = ("initial_offset", "is as large as the circle", f"an offset (m) well below radius = {tr.radius:g} m")
-        if bad is not None:
-            if table is not None:
-                raise table.error(*bad)
-            raise RuleError(bad[0], bad[1], bad[2], f"scenario.{self.name}")
+            raise RuleError(
+                "load_time", f"{self.load_time:g} s is after the run ends", f"a time before {tr.duration + tr.hold:g} s", sec
+            )
+        if np.linalg.norm(self.initial_offset) >= tr.radius:
+            raise RuleError(
+                "initial_offset", "is as large as the circle", f"an offset (m) well below radius = {tr.radius:g} m", sec
+            )
 
 
 @validated("study")
