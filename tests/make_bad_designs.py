@@ -362,7 +362,11 @@ M_CASES = {
     ),
     "tiny-period": ("controller.period: 1e-07 s gives", "period = 0.002", "period = 1e-7"),
     "typo-table": ("trajectry: unknown key", "[trajectory]", "[trajectry]"),
-    "load-after-run": ("scenario.s.load_time: 99 s is after the run ends", 'law = "simplified"', 'law = "simplified"\nload_time = 99.0'),
+    "load-after-run": (
+        "scenario.s.load_time: 99 s is after the run ends",
+        'law = "simplified"',
+        'law = "simplified"\nload_time = 99.0',
+    ),
     "huge-substeps": ("controller.substeps: 1000000 is above 100", "period = 0.002", "period = 0.002\nsubsteps = 1000000"),
     "many-revolutions": ("trajectory.revolutions: 1e+06 is above 1000", "ramp = 0.5", "ramp = 0.5\nrevolutions = 1e6"),
     "study-unit": (

@@ -156,11 +156,13 @@ def test_batched_expm_matches_scipy():
             assert np.max(np.abs(got[k] - ref)) <= 1e-13 * np.max(np.abs(ref))
 
 
-def _traced_two_mass(**changes):
+def _traced_two_mass(timing="delayed", **changes):
     import workbench
     from workbench.sim.scenario import run_scenario
 
-    res = workbench.design(workbench.load_design(DESIGNS / "feliu-two-mass.toml"), optimise=False)
+    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    spec = dataclasses.replace(spec, inner=dataclasses.replace(spec.inner, compensation_timing=timing))
+    res = workbench.design(spec, optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
     sc = dataclasses.replace(sc, duration=1.2, **changes)
     pay, cf = np.array([0.10, 0.25]), np.array([0.2883, 0.4])
@@ -197,13 +199,15 @@ def test_compiled_loop_drives_the_arm_with_the_current_it_reports():
     assert modes == {-1.0, 0.0, 1.0}  # it sticks and moves both ways
 
 
-def test_compiled_loop_runs_the_controller_objects_inner_loop():
+@pytest.mark.parametrize("timing", ["delayed", "immediate"])
+def test_compiled_loop_runs_the_controller_objects_inner_loop(timing):
     # The engine runs the scenario's controller object: its inner loop (Fig. 3, the compensation (4),
     # the amplifier's limit), stepped in numpy on the traced θ_mr, θ_m and Θ, gives the traced current
-    # (1e-12), saturation included; and the inner-loop design's own step (motor_loop) gives the same v.
+    # (1e-12), saturation included; and the inner-loop design's own step (motor_loop) gives the same
+    # command with (4) written out by hand, through the computation delay or after it.
     from workbench.sim.motor_loop import inner_controller_init, inner_controller_step
 
-    res, sc, pay, cf, run = _traced_two_mass()
+    res, sc, pay, cf, run = _traced_two_mass(timing)
     spec, tr, ctrl = res.spec, run.trace, run.controller
     assert ctrl.inner.A == tuple(spec.inner.A) and ctrl.inner.compensation.coulomb == spec.motor.coulomb
     arm, motor, n = spec.arm, spec.motor, spec.arm.n
@@ -214,13 +218,18 @@ def test_compiled_loop_runs_the_controller_objects_inner_loop():
         ref, th_m = tr["motor_ref"][:, k], tr["motor"][:, k]
         st, command, current = ctrl.inner.step(st, ref, th_m, tr["masses"][:, k])
         np.testing.assert_allclose(tr["current"][:, k], current, rtol=0, atol=1e-12)
-        design_st, v = inner_controller_step(design_st, ref, th_m, np.array(spec.inner.A), np.array(spec.inner.B))
         w_hat = (th_m - prev) / spec.inner.period
         prev = th_m
         ic = (
             tr["masses"][:, k] @ arm.coupling[:n] + arm.coupling[n] * th_m + motor.coulomb * np.sign(w_hat)
         ) / motor.torque_constant
-        np.testing.assert_allclose(command, v + ic, rtol=0, atol=1e-12)  # (4) written out by hand
+        AB = np.array(spec.inner.A), np.array(spec.inner.B)
+        if timing == "delayed":  # i(k) = (v + i_c)(k − d), Sec. 6.1.1
+            design_st, hand = inner_controller_step(design_st, ref, th_m, *AB, delayed=ic)
+        else:  # i(k) = v(k − d) + i_c(k)
+            design_st, v = inner_controller_step(design_st, ref, th_m, *AB)
+            hand = v + ic
+        np.testing.assert_allclose(command, hand, rtol=0, atol=1e-12)
     assert np.any(np.abs(tr["current"]) >= spec.motor.current_limit)  # the amplifier's limit was reached
 
 

@@ -28,6 +28,7 @@ DISCRETE_POLES = {
     "inner.closed_loop_poles": "inner.period",
     "inner.optimised.closed_loop_poles": "inner.period",
     "outer.pd.loop_poles": "outer.pd.period",
+    "loop.poles": "loop.period",
 }
 
 
@@ -106,9 +107,12 @@ def evaluate_checks(checks: tuple[CheckSpec, ...], d: dict) -> list[CheckResult]
     out = []
     for ck in checks:
         if ck.quantity.startswith("scenarios."):
-            _, sname, fig = ck.quantity.split(".")
+            _, sname, fig = ck.quantity.split(".", 2)
             sc = next(s for s in d["scenarios"] if s["name"] == sname)
-            value = sc.get(fig)
+            try:
+                value = _lookup(sc, fig)
+            except KeyError:
+                value = None
         else:
             value = _lookup(d, ck.quantity)
         out.append(_evaluate(ck, value, d))

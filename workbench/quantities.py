@@ -136,6 +136,8 @@ def arm_quantities(result: DesignResult) -> dict:
         d["inner"] = result.inner.to_dict()
     if result.pd is not None:
         d["outer"]["pd"] = result.pd.to_dict()
+    if result.loop is not None:
+        d["loop"] = result.loop.to_dict()
     d["warnings"] = list(result.warnings)
     return clean(d)
 

@@ -67,7 +67,28 @@ def _finish(spec, res, quantities: dict, runs, curves=None) -> VerifyResult:
     return VerifyResult(design=res, quantities=MappingProxyType(quantities), checks=checks, runs=tuple(runs), curves=curves)
 
 
-def _scenario_dict(sc, run: ScenarioRun) -> dict:
+def _scenario_loop(res, sc, run: ScenarioRun) -> dict:
+    """The whole sampled loop the scenario ran after its estimate: the true payload and EI,
+    the controller's tuned Λ (and m̂ of the gain block): Coulomb friction out, the limit inactive."""
+    from workbench.analysis.loop import sampled_loop
+
+    gain, m_hat = run.tuned
+    c = run.controller
+    L = sampled_loop(
+        res.spec, c.inner, c.outer, tip_mass=sc.payload, stiffness_scale=sc.stiffness_scale, gain=gain[0], assumed_mass=m_hat[0]
+    )
+    return {
+        "spectral_radius": L.spectral_radius,
+        "stable": L.stable,
+        "slowest_time_constant": L.slowest_time_constant,
+        "period": L.period,
+        "poles": L.poles,
+        "gain": gain[0],
+        "assumed_mass": m_hat[0],
+    }
+
+
+def _scenario_dict(sc, run: ScenarioRun, loop: dict | None = None) -> dict:
     f = {k: v[0] for k, v in run.figures.items()}
     return clean(
         {
@@ -86,7 +107,15 @@ def _scenario_dict(sc, run: ScenarioRun) -> dict:
             "tip_settling_time": f["tip_settling_time"],
             "tip_overshoot": f["tip_overshoot"],
             "peak_current": f["peak_current"],
+            "saturation_time": f["saturation_time"],
+            "residual_window": sc.residual_window,
+            "residual_tip_pp": f["residual_tip_pp"],
+            "residual_tip_error": f["residual_tip_error"],
+            "residual_motor_pp": f["residual_motor_pp"],
+            "residual_current_pp": f["residual_current_pp"],
+            "limit_cycle": bool(f["limit_cycle"]),
             "phases": [{"name": nm, "start": t0} for nm, t0 in run.phases],
+            **({"loop": loop} if loop is not None else {}),
         }
     )
 
@@ -129,10 +158,21 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
     """
     res = design(spec, optimise=optimise, progress=progress)
     adaptation = {}
+    survey = None
     if spec.payload_range is not None:
         lo, hi = spec.payload_range
-        pm = pole_map(spec.arm, res.outer.gain, res.outer.closed_loop_poles, np.linspace(lo, hi, 27))
-        adaptation = {"adaptation": clean({"payload_range": [lo, hi], **pm.to_dict()})}
+        payloads = np.linspace(lo, hi, 27)
+        pm = pole_map(spec.arm, res.outer.gain, res.outer.closed_loop_poles, payloads)
+        d = pm.to_dict()
+        if res.loop is not None:  # the whole sampled loop of each reading: unstable is an infinite deviation
+            from workbench.analysis.loop import retune_survey
+
+            survey = retune_survey(res, payloads)
+            d["max_deviation"] = {
+                k: (float("inf") if np.any(survey.radius[k] >= 1) else v) for k, v in d["max_deviation"].items()
+            }
+            d["loop"] = survey.to_dict()
+        adaptation = {"adaptation": clean({"payload_range": [lo, hi], **d})}
     validate_quantities(spec.checks, {**design_quantities(res), **adaptation}, spec.path)
     runs = []
     scen = []
@@ -147,10 +187,10 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         if progress:
             progress(f"scenario {sc.name}", 1.0)
         runs.append(run)
-        scen.append(_scenario_dict(sc, run))
+        scen.append(_scenario_dict(sc, run, _scenario_loop(res, sc, run) if res.loop is not None else None))
     from workbench.synthesis.curves import arm_curves
 
-    return _finish(spec, res, {**design_quantities(res), **adaptation, "scenarios": scen}, runs, arm_curves(res))
+    return _finish(spec, res, {**design_quantities(res), **adaptation, "scenarios": scen}, runs, arm_curves(res, survey))
 
 
 @dataclass(frozen=True, eq=False)

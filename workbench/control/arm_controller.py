@@ -16,7 +16,7 @@ from workbench.control.experiment import EXPERIMENTS, Schedule
 from workbench.control.inner import Compensation, InnerLoop
 from workbench.control.outer import MinimumPhaseLoop, OuterLQR
 
-__all__ = ["ArmController", "arm_controller"]
+__all__ = ["ArmController", "arm_controller", "inner_loop", "outer_controller"]
 
 
 @dataclass(frozen=True)
@@ -53,38 +53,47 @@ class ArmController:
         return int(round(self.outer.period / self.inner.period))
 
 
-def arm_controller(result, sc, move_duration: float) -> ArmController:
-    """The controller scenario ``sc`` runs, from the design ``result`` (a flexible arm's
-    :class:`~workbench.synthesis.pipeline.DesignResult`); ``move_duration``: the profile's."""
-    spec = result.spec
+def inner_loop(spec) -> InnerLoop:
+    """Fig. 3 with the compensation (4) from the nominal model of ``spec`` (a flexible arm's design)."""
     arm, motor, inner = spec.arm, spec.motor, spec.inner
     n = arm.n
-    Ti = inner.period
-    ko = int(round(spec.outer.period / Ti))
     comp = Compensation(
         coupling=tuple(float(x) for x in arm.coupling[:n]) if arm.coupling is not None else (0.0,) * n,
         motor_coupling=float(arm.coupling[n]) if arm.coupling is not None else 0.0,
         coulomb=float(motor.coulomb),
         torque_constant=float(motor.torque_constant),
     )
-    il = InnerLoop(
-        period=Ti,
+    return InnerLoop(
+        period=inner.period,
         A=(float(inner.A[0]), float(inner.A[1])),
         B=(float(inner.B[0]), float(inner.B[1])),
         delay=int(inner.delay),
         current_limit=float(motor.current_limit),
         compensation=comp,
+        compensation_delayed=inner.compensation_timing == "delayed",
     )
-    To = ko * Ti
-    m_nom = float(arm.masses[-1])
+
+
+def outer_controller(result) -> OuterLQR | MinimumPhaseLoop:
+    """The tip controller of the design ``result`` at the outer period, tuned for the nominal tip mass."""
+    spec = result.spec
+    Ti = spec.inner.period
+    To = int(round(spec.outer.period / Ti)) * Ti
+    m_nom = float(spec.arm.masses[-1])
     if result.pd is not None:
         pd = result.pd
-        outer = MinimumPhaseLoop(
+        return MinimumPhaseLoop(
             period=To, delay=spec.outer.delay, K=float(pd.K), z0=float(pd.z0), zp=float(pd.zp),
             eta_gain=float(pd.eta_gain), theta_gains=tuple(float(x) for x in pd.theta_gains), tip_mass=m_nom,
         )  # fmt: skip
-    else:
-        outer = OuterLQR(period=To, delay=spec.outer.delay, gain=tuple(float(x) for x in result.outer.gain), tip_mass=m_nom)
+    return OuterLQR(period=To, delay=spec.outer.delay, gain=tuple(float(x) for x in result.outer.gain), tip_mass=m_nom)
+
+
+def arm_controller(result, sc, move_duration: float) -> ArmController:
+    """The controller scenario ``sc`` runs, from the design ``result`` (a flexible arm's
+    :class:`~workbench.synthesis.pipeline.DesignResult`); ``move_duration``: the profile's."""
+    spec = result.spec
+    arm, Ti = spec.arm, spec.inner.period
     est = PayloadEstimator(
         method=sc.estimator,
         period=Ti,
@@ -94,4 +103,6 @@ def arm_controller(result, sc, move_duration: float) -> ArmController:
         frozen_at=int(round(sc.estimation_time / Ti)),
     )
     schedule = EXPERIMENTS[sc.experiment].schedule(sc, Ti, move_duration)
-    return ArmController(il, outer, est, schedule, adaptive=sc.controller == "adaptive", retune=sc.retune)
+    return ArmController(
+        inner_loop(spec), outer_controller(result), est, schedule, adaptive=sc.controller == "adaptive", retune=sc.retune
+    )

@@ -1,7 +1,9 @@
 """The motor-position loop of Fig. 3 with the compensation (4): a sampled controller.
 
     e(k) = θ_mr(k) − B(z)·θ_m(k),  v(k) = A(z)·e(k),
-    i(k) = sat( v(k − d) + i_c(k) ),  i_c = (ℋ·Θ + h_{n+1}·θ_m + CF·sgn ω̂_m)/K   (4)
+    i(k) = sat( v(k − d) + i_c(k − d) )   (timing "delayed", Sec. 6.1.1), or
+    i(k) = sat( v(k − d) + i_c(k) )       (timing "immediate"),
+    i_c = (ℋ·Θ + h_{n+1}·θ_m + CF·sgn ω̂_m)/K   (4)
 
 with ω̂_m the backward difference of θ_m, d the computation delay in samples, and
 the amplifier's limit ±i_max (README, "The inner loop").
@@ -58,13 +60,15 @@ def fig3_initial(batch: int, delay: int, theta_m0=0.0) -> InnerState:
     return InnerState(np.full(batch, theta_m0, dtype=float), np.zeros(batch), np.zeros((batch, delay)))
 
 
-def fig3_step(state: InnerState, theta_mr, theta_m, A, B) -> tuple[InnerState, np.ndarray]:
-    """One sample of Fig. 3 and its computation delay: (next state, v(k − d)), the current before
-    the compensation (4) and the amplifier's limit. ``A``, ``B``: (c0, c1) each, or (batch, 2)
+def fig3_step(state: InnerState, theta_mr, theta_m, A, B, delayed=0.0) -> tuple[InnerState, np.ndarray]:
+    """One sample of Fig. 3 and its computation delay: (next state, (v + ``delayed``)(k − d)),
+    the current before what is added undelayed and the amplifier's limit. ``delayed``: the
+    part of the compensation (4) that waits the computation delay with v (all of it under
+    the timing "delayed", nothing under "immediate"). ``A``, ``B``: (c0, c1) each, or (batch, 2)
     arrays (a batch of candidate controllers, as the inner-loop design simulates)."""
     A, B = np.atleast_2d(A), np.atleast_2d(B)
     e = laws.fig3_error(B[:, 0], B[:, 1], theta_mr, theta_m, state.theta_m_prev)
-    v = laws.fig3_current(A[:, 0], A[:, 1], e, state.e_prev)
+    v = laws.fig3_current(A[:, 0], A[:, 1], e, state.e_prev) + delayed
     if state.line.shape[1]:
         v, line = state.line[:, 0], np.concatenate([state.line[:, 1:], v[:, None]], axis=1)
     else:
@@ -88,6 +92,9 @@ class InnerLoop:
         i_max, A.
     compensation
         (4) from the nominal model.
+    compensation_delayed
+        Whether i_c of (4) waits the computation delay with v (``[inner]
+        compensation_timing = "delayed"``, Sec. 6.1.1) or is added undelayed.
     """
 
     period: float
@@ -96,6 +103,7 @@ class InnerLoop:
     delay: int
     current_limit: float
     compensation: Compensation
+    compensation_delayed: bool = True
 
     def initial_state(self, batch: int = 1) -> InnerState:
         """At rest at θ_m = 0."""
@@ -109,12 +117,16 @@ class InnerLoop:
         """
         theta_m = np.asarray(theta_m, dtype=float)
         prev = state.theta_m_prev
-        state, v = fig3_step(state, np.asarray(theta_mr, dtype=float), theta_m, self.A, self.B)
         c = self.compensation
         sign = np.sign((theta_m - prev) / self.period)
         torque = laws.compensation_torque(c.motor_coupling, c.coulomb, theta_m, sign)
         for j, hj in enumerate(c.coupling):
             torque = torque + np.asarray(Theta, dtype=float)[:, j] * hj
-        command = v + torque / c.torque_constant
+        ic = torque / c.torque_constant
+        if self.compensation_delayed:
+            state, command = fig3_step(state, np.asarray(theta_mr, dtype=float), theta_m, self.A, self.B, delayed=ic)
+        else:
+            state, v = fig3_step(state, np.asarray(theta_mr, dtype=float), theta_m, self.A, self.B)
+            command = v + ic
         current = np.clip(command, -self.current_limit, self.current_limit)
         return state, command, current

@@ -1,7 +1,10 @@
 """The retuning of Λ for a payload estimate (Sec. 5.2.2): named strategies, one registry.
 
 ρ = m̂_n/m_n. ``rule`` is the paper's law (35)/(36), λ'_i = ρ·(1 + λ_i) − 1 for the
-position gains and λ'_j = ρ·λ_j for the velocity gains; ``poles`` re-places all 2n
+position gains and λ'_j = ρ·λ_j for the velocity gains, applied to every gain as printed;
+``tip-rule`` applies it to the tip's two gains only (λ_n, λ_2n: the gains of the mass whose
+value changed; the whole sampled loop shows the literal reading unstable on the two-mass
+arm from about 80 g, README "Retuning"); ``poles`` re-places all 2n
 closed-loop poles of (14) with the new tip mass at the nominal ones (the last bullet
 of 5.2.2); ``none`` keeps Λ. A scenario's ``retune`` names one of :data:`RETUNE_METHODS`
 (validated when the file is read).
@@ -48,6 +51,19 @@ class _Rule(RetuneMethod):
 
 
 @dataclass(frozen=True)
+class _TipRule(RetuneMethod):
+    """(35)/(36) on the tip's gains only (λ_n and λ_2n; for two masses λ2, λ4), the others kept."""
+
+    def gains(self, gain, rho, arm=None, poles=None):
+        r = np.asarray(rho, dtype=float)
+        n = gain.size // 2
+        out = np.broadcast_to(gain, r.shape + gain.shape).copy()
+        out[..., n - 1] = r * (1 + gain[n - 1]) - 1  # (35), the tip's position gain
+        out[..., 2 * n - 1] = r * gain[2 * n - 1]  # (36), the tip's velocity gain
+        return out
+
+
+@dataclass(frozen=True)
 class _Poles(RetuneMethod):
     def gains(self, gain, rho, arm=None, poles=None):
         r = np.asarray(rho, dtype=float)
@@ -69,6 +85,7 @@ RETUNE_METHODS: dict[str, RetuneMethod] = {
     m.name: m
     for m in (
         _Rule("rule", "(35)/(36) as printed"),
+        _TipRule("tip-rule", "(35)/(36) on the tip's gains only (λ_n, λ_2n)"),
         _Poles("poles", "re-place the 2n poles of (14) at the nominal ones"),
         _Keep("none", "keep Λ"),
     )

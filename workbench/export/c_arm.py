@@ -39,6 +39,7 @@ typedef {real} {prefix}_real;
 #define {PREFIX}_FIT_MAX {fit_max}  /* the estimator's longest parabola window */
 #define {PREFIX}_OUTER_DELAY {od}  /* outer computation delay, outer periods */
 #define {PREFIX}_INNER_DELAY {idl}  /* inner computation delay, samples */
+#define {PREFIX}_COMPENSATION_DELAYED {cdel}  /* 1: (4) waits the inner delay with A(z)'s output (Sec. 6.1.1) */
 
 typedef struct {{
     int ko;              /* outer period in base ticks */
@@ -48,7 +49,7 @@ typedef struct {{
     int four_phase;      /* 1: the four-phase experiment (Sec. 6.2.3), 0: a move */
     int minphase;        /* 1: the minimum-phase loop (7)/(27), 0: the general scheme */
     int adaptive;        /* 1: the estimate tunes the controller at k_est */
-    int retune;          /* 0: keep Lambda, 1: (35)/(36) */
+    int retune;          /* 0: keep Lambda, 1: (35)/(36), 2: (35)/(36) on the tip's gains */
     int est_kind;        /* 0: acceleration (18), 1: velocity, 2: double integral (19) */
     int fit;             /* parabola points of the estimator */
     long L;              /* length of the reference tables (base ticks) */
@@ -183,6 +184,11 @@ static void tune({prefix}_state *s) {{
         for (j = 0; j < N; j++) s->gain[j] = r * (1 + p->gain[j]) - 1;
         for (j = N; j < 2 * N; j++) s->gain[j] = r * p->gain[j];
     }}
+    if (!p->minphase && p->retune == 2) {{  /* (35), (36) on the tip's gains only */
+        real r = m_hat / p->m_nom;
+        s->gain[N - 1] = r * (1 + p->gain[N - 1]) - 1;
+        s->gain[2 * N - 1] = r * p->gain[2 * N - 1];
+    }}
 }}
 
 /* the tip controller at an outer sample (kernels._outer) */
@@ -247,11 +253,21 @@ void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_output
         s->theta_mr = cmd;
 #endif
     }}
-    /* Fig. 3: e = theta_mr - B(z) theta_m, v = A(z) e, then the computation delay */
+    /* (4) from the nominal model, omega-hat by the backward difference */
+    real w_hat = (th_m - s->th_m_prev) / p->Ti;
+    s->th_m_prev = th_m;
+    real sg = w_hat > 0 ? 1 : (w_hat < 0 ? -1 : 0);
+    real ic = p->comp[N] * th_m + p->comp[N + 1] * sg;
+    for (j = 0; j < N; j++) ic += in->Theta[j] * p->comp[j];
+    /* Fig. 3: e = theta_mr - B(z) theta_m, v = A(z) e, then the computation delay: on v + i_c
+       ({PREFIX}_COMPENSATION_DELAYED, Sec. 6.1.1) or on v alone, i_c added after it */
     real e = s->theta_mr - (p->B[0] * th_m + p->B[1] * s->ctl[0]);
     real v = p->A[0] * e + p->A[1] * s->ctl[1];
     s->ctl[0] = th_m;
     s->ctl[1] = e;
+#if {PREFIX}_COMPENSATION_DELAYED
+    v = v + ic / p->comp[N + 2];
+#endif
 #if {PREFIX}_INNER_DELAY
     {{
         real vd = s->inner_line[0];
@@ -260,13 +276,11 @@ void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_output
         v = vd;
     }}
 #endif
-    /* (4) from the nominal model, omega-hat by the backward difference */
-    real w_hat = (th_m - s->th_m_prev) / p->Ti;
-    s->th_m_prev = th_m;
-    real sg = w_hat > 0 ? 1 : (w_hat < 0 ? -1 : 0);
-    real ic = p->comp[N] * th_m + p->comp[N + 1] * sg;
-    for (j = 0; j < N; j++) ic += in->Theta[j] * p->comp[j];
+#if {PREFIX}_COMPENSATION_DELAYED
+    real i_cmd = v;
+#else
     real i_cmd = v + ic / p->comp[N + 2];
+#endif
     out->command = i_cmd;
     out->current = i_cmd < -p->current_limit ? -p->current_limit : (i_cmd > p->current_limit ? p->current_limit : i_cmd);
     out->theta_mr = s->theta_mr;
@@ -350,6 +364,11 @@ def _list(values, fmt=repr) -> str:
     return "{" + ", ".join(fmt(float(x)) for x in np.asarray(values, dtype=float).ravel()) + "}"
 
 
+#: The retune methods the C code runs online, by their code in the params (``poles`` re-places
+#: poles at the estimate, which the target does not: not exported).
+_RETUNE_CODES = {"none": 0, "rule": 1, "tip-rule": 2}
+
+
 def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[str, str], tuple[str, ...], dict[str, str]]:
     """The C files of a flexible arm's verify result ``vr`` (one params object per scenario): (files,
     the scenarios exported, the scenarios not exported with the reason)."""
@@ -369,7 +388,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
             f"design '{spec.meta.name}' has no scenario whose controller can be exported"
             + (f" ({'; '.join(f'{k}: {v}' for k, v in skipped.items())})" if skipped else " (it declares none)"),
             key="export",
-            expected="a scenario with the analytic feedforward and retune = 'rule' or 'none'",
+            expected="a scenario with the analytic feedforward and retune = 'tip-rule', 'rule' or 'none'",
         )
     fit_max = max([r.loop[0].w2.size for r in runs] or [3])
     P = prefix.upper()
@@ -389,7 +408,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         decls.append(f"extern const {prefix}_params {prefix}_scenario_{cname};  /* scenario '{r.name}' */")
         fields = {
             "ko": cfg.ko, "lead": cfg.lead, "k_est": cfg.k_est, "k2": cfg.k2, "k3": cfg.k3, "four_phase": int(cfg.experiment == 1),
-            "minphase": int(cfg.minphase), "adaptive": int(c.adaptive), "retune": int(c.retune == "rule"), "est_kind": cfg.est_kind,
+            "minphase": int(cfg.minphase), "adaptive": int(c.adaptive), "retune": _RETUNE_CODES.get(c.retune, 0), "est_kind": cfg.est_kind,
             "fit": int(cfg.w2.size), "L": int(refs.ref_p.size),
         }  # fmt: skip
         init = ", ".join(f".{k} = {v}" for k, v in fields.items())
@@ -408,6 +427,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
     fmt = {
         "prefix": prefix, "PREFIX": P, "guard": f"{P}_H", "design": spec.meta.name, "version": version, "source": spec.path,
         "real": real, "n": n, "fit_max": fit_max, "od": spec.outer.delay, "idl": spec.inner.delay,
+        "cdel": int(spec.inner.compensation_timing == "delayed"),
         "Ti": spec.inner.period, "ko": runs[0].loop[0].ko if runs else 1,
     }  # fmt: skip
     h = _HEADER.format(**fmt, scenario_decls="\n".join(decls))

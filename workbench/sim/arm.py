@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.plants.arm import arm_generator
 from workbench.sim.kernels import step_kernel
 
 __all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS"]
@@ -145,17 +146,7 @@ def arm_batch(
     s = np.asarray(stiffness_scale, dtype=float)
     H = coupling[:n]
     hm = coupling[n]
-    M = np.zeros((Bn, d + 2, d + 2))
-    M[:, 0, 1] = 1.0
-    M[:, 1, 1] = -V / J
-    M[:, 1, 0] = -s * hm / J
-    M[:, 1, 2 : 2 + n] = -(s[:, None] * H[None, :]) / J
-    M[:, 1, d] = K / J
-    M[:, 1, d + 1] = -1.0 / J
-    idx = np.arange(n)
-    M[:, 2 + idx, 2 + n + idx] = 1.0
-    M[:, 2 + n : 2 + 2 * n, 2 : 2 + n] = s[:, None, None] * stiffness[None, :, :] / masses[:, :, None]
-    M[:, 2 + n : 2 + 2 * n, 0] = s[:, None] * inp[None, :] / masses
+    M = arm_generator(masses, stiffness, inp, coupling, J, V, K, s)
     Ms = M.copy()
     Ms[:, 0:2, :] = 0.0
 

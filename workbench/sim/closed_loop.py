@@ -67,7 +67,10 @@ class LoopConfig(NamedTuple):
     A_in: np.ndarray  # A(z), B(z) of Fig. 3
     B_in: np.ndarray
     compensation: np.ndarray  # (n+3,): H (n), h, CF, K of the nominal model for (4)
+    comp_delayed: bool  # (4) through the inner computation delay with v (Sec. 6.1.1), else added after it
     current_limit: float
+    k_window: int  # the residual's windows: W = window steps from k_window, then the last W (k_window = N − 2W)
+    window: int
     K: float  # torque constant of the arm's motor
     h: float
     max_events: int
@@ -125,6 +128,8 @@ class LoopState(NamedTuple):
     blow_t: np.ndarray
     est_at: np.ndarray  # m̂ at k_est
     peak_cmd: np.ndarray
+    saturated: np.ndarray  # (B,) steps whose command exceeded the current limit
+    residual: np.ndarray  # (B, 8): (min, max) of θ_m, then of the current, over the window before the last, then the last
 
 
 class LoopOut(NamedTuple):

@@ -519,6 +519,15 @@ def _outer(b, k, cfg, refs, mem, s, Th_f, vel):
 
 
 @hot_inline
+def _extend(r, b, c, x):
+    """Widen the range (min, max) in columns c, c+1 of row b to take x."""
+    if x < r[b, c]:
+        r[b, c] = x
+    if x > r[b, c + 1]:
+        r[b, c + 1] = x
+
+
+@hot_inline
 def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     """Controllers, amplifier and arm at step k; returns False when the member blew up."""
     n = cfg.n
@@ -536,19 +545,6 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
             line[b, nd - 1] = cmd
         else:
             s.theta_mr[b] = cmd
-    # the inner loop (Fig. 3): e = θ_mr − B(z)θ_m, v = A(z)e, then its computation delay
-    e = _fig3_error(cfg.B_in[0], cfg.B_in[1], s.theta_mr[b], th_m, s.ctl[b, 0])
-    v = _fig3_current(cfg.A_in[0], cfg.A_in[1], e, s.ctl[b, 1])
-    s.ctl[b, 0] = th_m
-    s.ctl[b, 1] = e
-    line = s.inner_line
-    nd = line.shape[1]
-    if nd:
-        vd = line[b, 0]
-        for j in range(nd - 1):
-            line[b, j] = line[b, j + 1]
-        line[b, nd - 1] = v
-        v = vd
     # the compensation (4) from the nominal model, ω̂_m by the difference (17)
     c = cfg.compensation
     w_hat = (th_m - s.th_m_prev[b]) / cfg.Ti
@@ -557,10 +553,32 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     ic = _compensation_torque(c[n], c[n + 1], th_m, sg)
     for j in range(n):
         ic += Th_f[j] * c[j]
-    i_cmd = v + ic / c[n + 2]
+    # the inner loop (Fig. 3): e = θ_mr − B(z)θ_m, v = A(z)e, then its computation delay, on
+    # v + i_c (timing "delayed", Sec. 6.1.1) or on v alone (i_c added after it, "immediate")
+    e = _fig3_error(cfg.B_in[0], cfg.B_in[1], s.theta_mr[b], th_m, s.ctl[b, 0])
+    v = _fig3_current(cfg.A_in[0], cfg.A_in[1], e, s.ctl[b, 1])
+    s.ctl[b, 0] = th_m
+    s.ctl[b, 1] = e
+    if cfg.comp_delayed:
+        v = v + ic / c[n + 2]
+    line = s.inner_line
+    nd = line.shape[1]
+    if nd:
+        vd = line[b, 0]
+        for j in range(nd - 1):
+            line[b, j] = line[b, j + 1]
+        line[b, nd - 1] = v
+        v = vd
+    i_cmd = v if cfg.comp_delayed else v + ic / c[n + 2]
     if abs(i_cmd) > s.peak_cmd[b]:
         s.peak_cmd[b] = abs(i_cmd)
+    if abs(i_cmd) > cfg.current_limit:
+        s.saturated[b] += 1
     current = min(max(i_cmd, -cfg.current_limit), cfg.current_limit)
+    if k >= cfg.k_window:  # the residual's windows: [k_window, k_window + W) and the last W steps
+        w = 0 if k < cfg.k_window + cfg.window else 4
+        _extend(s.residual, b, w, th_m)
+        _extend(s.residual, b, w + 2, current)
     out.tip[b, k] = z[b, 1 + n]
     if out.motor.shape[1]:
         out.motor[b, k] = th_m

@@ -43,10 +43,11 @@ def inner_controller_init(batch: int, delay: int, y0=0.0) -> InnerState:
     return fig3_initial(batch, delay, y0)
 
 
-def inner_controller_step(state: InnerState, r, y, A: np.ndarray, B: np.ndarray):
-    """One sample of Fig. 3: returns (new state, v(k − d)), the current before i_c and saturation
-    (:func:`workbench.control.inner.fig3_step`; ``A`` and ``B`` are (batch, 2) arrays or (2,))."""
-    return fig3_step(state, r, y, A, B)
+def inner_controller_step(state: InnerState, r, y, A: np.ndarray, B: np.ndarray, delayed=0.0):
+    """One sample of Fig. 3: returns (new state, (v + ``delayed``)(k − d)), the current before what
+    is added undelayed and saturation (:func:`workbench.control.inner.fig3_step`; ``A`` and ``B``
+    are (batch, 2) arrays or (2,))."""
+    return fig3_step(state, r, y, A, B, delayed)
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +80,7 @@ def motor_step_responses(
     current_limit: float,
     coulomb: float = 0.0,
     compensate: bool = True,
+    compensation_delayed: bool = True,
     horizon: float = 0.3,
     substeps: int = 10,
 ) -> MotorStepResponse:
@@ -86,7 +88,8 @@ def motor_step_responses(
 
     The motor (2) is integrated exactly (:func:`coulomb_friction_step`); with
     ``compensate`` the loop adds i_c = CF·sign(θ̂̇_m)/K of (4), the velocity
-    estimated by the difference (17); the amplifier clips the total current.
+    estimated by the difference (17), through the computation delay with A(z)'s output when
+    ``compensation_delayed`` (Sec. 6.1.1), else undelayed; the amplifier clips the total current.
     The beam is absent (its coupling torque is compensated exactly by (4)).
     Without friction the motor is linear and every fine-grid point of a period is
     produced at once from the exact ZOH maps (same result, ten times fewer steps).
@@ -115,12 +118,15 @@ def motor_step_responses(
         x = np.zeros((batch, 2))
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(n):
-            st, v = inner_controller_step(st, step, theta, A, B)
             ic = 0.0
             if compensate and coulomb > 0:
                 ic = coulomb * np.sign(theta - prev_sample) / K
             prev_sample = theta.copy()
-            i_cmd = v + ic
+            if compensation_delayed:
+                st, i_cmd = inner_controller_step(st, step, theta, A, B, delayed=ic)
+            else:
+                st, v = inner_controller_step(st, step, theta, A, B)
+                i_cmd = v + ic
             i = np.clip(i_cmd, -current_limit, current_limit)
             sat |= np.abs(i_cmd) > current_limit * (1 + LIMIT_TOL)
             currents[:, k] = i

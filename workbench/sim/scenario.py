@@ -72,6 +72,9 @@ class ScenarioRun:
     phases: list = field(default_factory=list)
     controller: ArmController | None = None  # what the engine ran (the nominal tuning; retuned per member at k_est)
     loop: tuple | None = None  # (LoopConfig, LoopRefs): the numbers the compiled loop ran, as the C export writes them
+    tuned: tuple | None = (
+        None  # (Λ (B, 2n), m̂ (B,)): what the controller ran after the estimate (the nominal ones when not adaptive)
+    )
 
 
 def _members(x, B):
@@ -85,7 +88,7 @@ def _per_outer_step(u: np.ndarray, L: int, ko: int, D: float) -> np.ndarray:
     return np.where(i[None, :] < M, u[:, np.minimum(i, M - 1)], D)
 
 
-def _loop_config(ctrl: ArmController, n: int, D: float, K: float) -> LoopConfig:
+def _loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0) -> LoopConfig:
     """The compiled loop's scalars and rows, read from the controller (and the true arm's K)."""
     il, outer, est, sched = ctrl.inner, ctrl.outer, ctrl.estimator, ctrl.schedule
     minphase = isinstance(outer, MinimumPhaseLoop)
@@ -113,7 +116,10 @@ def _loop_config(ctrl: ArmController, n: int, D: float, K: float) -> LoopConfig:
         A_in=np.asarray(il.A, dtype=float),
         B_in=np.asarray(il.B, dtype=float),
         compensation=il.compensation.as_row(),
+        comp_delayed=il.compensation_delayed,
         current_limit=il.current_limit,
+        k_window=N - 2 * window if window else N,
+        window=window,
         K=K,
         h=il.period,
         max_events=MAX_EVENTS,
@@ -228,12 +234,8 @@ def run_scenario(
         refs = LoopRefs(ref_p, ref_s, ref_Th_p, ref_Th_s, cmd1, zeros_L, zeros_L)
     # the tip's reference for the error figures
     tip_ref = sched.tip_reference(ref_tip, N, D)
-    cfg = _loop_config(
-        ctrl,
-        n,
-        float(D),
-        K=float(plant.K),
-    )
+    W = min(int(round(sc.residual_window / Ti)), N // 2)  # the residual's window, steps
+    cfg = _loop_config(ctrl, n, float(D), K=float(plant.K), N=N, window=W)
     draws = np.zeros((B, 0, n))
     if np.any(noise > 0):  # member b's stream is (seed, first_member + b), whatever the chunking
         draws = np.stack([np.random.default_rng([sc.seed, first_member + b]).standard_normal((N, n)) for b in range(B)])
@@ -264,6 +266,8 @@ def run_scenario(
         blow_t=np.full(B, np.nan),
         est_at=np.full(B, np.nan),
         peak_cmd=np.zeros(B),
+        saturated=np.zeros(B),
+        residual=np.tile([np.inf, -np.inf], (B, 4)),
     )
     T = N if trace else 0
     out = LoopOut(
@@ -275,6 +279,7 @@ def run_scenario(
         masses=np.full((B, T, n), np.nan),
     )
     nominal = members(np.full(B, m_nom), np.tile(gain, (B, 1)), np.zeros((B, 0)))
+    tuned = (nominal.gain, nominal.use_m)
     # two segments: up to step k_est's estimate, then (after the tuning of Sec. 5.2) the rest
     segments = [(0, k_est, True, True), (k_est, N, False, False)] if k_est < N else [(0, N, True, False)]
     done, total = 0, B * N
@@ -300,6 +305,7 @@ def run_scenario(
                 ]  # fmt: skip
                 qp3 = np.ascontiguousarray(np.stack(tuned))
             seg = members(m_hat, np.ascontiguousarray(gain_t), qp3)
+            tuned = (seg.gain, seg.use_m)
         else:
             seg = nominal
         for b0 in range(0, B, BLOCK):
@@ -341,6 +347,17 @@ def run_scenario(
         ts = settling_time(t_axis[ev] - t0, tip[:, ev], np.full(B, D), y0=0.0, band=0.01)
         os_ = overshoot(tip[:, ev], np.full(B, D), 0.0)
     est_used = est_at if adaptive else np.full(B, np.nan)
+    # residual oscillation: peak-to-peak over the last window W and the one before it
+    res = state.residual
+    with np.errstate(invalid="ignore"):
+        tip_pp = np.ptp(tip[:, N - W :], axis=1) if W else np.zeros(B)
+        tip_win_err = np.nanmax(np.abs(err[:, N - W :]), axis=1) if W else final_err
+        tip_pp_prev = np.ptp(tip[:, N - 2 * W : N - W], axis=1) if W else np.zeros(B)
+    motor_pp, motor_pp_prev = res[:, 5] - res[:, 4], res[:, 1] - res[:, 0]
+    current_pp = res[:, 7] - res[:, 6]
+    # sustained: the last window swings at least 80 % of the one before, and visibly (> 1e-5 rad)
+    sustained = lambda last, prev: (last > 1e-5) & (last >= 0.8 * prev)  # noqa: E731
+    limit_cycle = ~blown & (sustained(motor_pp, motor_pp_prev) | sustained(tip_pp, tip_pp_prev))
     figures = {
         "stable": stable,
         "max_tip_error": np.where(blown, np.nan, max_err),
@@ -350,6 +367,12 @@ def run_scenario(
         "tip_settling_time": np.where(blown, np.nan, ts),
         "tip_overshoot": np.where(blown, np.nan, os_),
         "peak_current": peak_cmd,
+        "saturation_time": state.saturated * Ti,
+        "residual_tip_pp": np.where(blown, np.nan, tip_pp),
+        "residual_tip_error": np.where(blown, np.nan, tip_win_err),
+        "residual_motor_pp": np.where(blown, np.nan, motor_pp),
+        "residual_current_pp": np.where(blown, np.nan, current_pp),
+        "limit_cycle": limit_cycle,
         "blowup_time": blow_t,
     }
     tr = None
@@ -357,5 +380,5 @@ def run_scenario(
         tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
     return ScenarioRun(
         name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases],
-        controller=ctrl, loop=(cfg, refs),
+        controller=ctrl, loop=(cfg, refs), tuned=tuned,
     )  # fmt: skip

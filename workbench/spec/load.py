@@ -157,8 +157,19 @@ SCENARIO_FIGURES = (
     "tip_settling_time",
     "tip_overshoot",
     "peak_current",
+    "saturation_time",
+    "residual_tip_pp",
+    "residual_motor_pp",
+    "residual_current_pp",
+    "residual_tip_error",
+    "limit_cycle",
     "blowup_time",
+    "loop.spectral_radius",
+    "loop.stable",
+    "loop.slowest_time_constant",
 )
+#: The scenario figures that are flags (checked with expect = true/false).
+SCENARIO_FLAGS = ("stable", "limit_cycle", "loop.stable")
 
 
 def _feedforward(t: Table) -> FeedforwardSpec:
@@ -187,7 +198,8 @@ def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENAR
     quantity = t.string("quantity")
     parts = quantity.split(".")
     if parts[0] == "scenarios":
-        if len(parts) != 3:
+        figure = ".".join(parts[2:])
+        if len(parts) < 3:
             raise t.error(
                 "quantity", f"'{quantity}' is not scenarios.<name>.<figure>", "e.g. scenarios.adaptive-54g.max_tip_error"
             )
@@ -201,13 +213,13 @@ def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENAR
                 else f"one of: {', '.join(sorted(scenario_names)) or 'no scenarios declared'}"
             )
             raise t.error("quantity", f"names an unknown scenario '{parts[1]}'", hint)
-        if parts[2] not in figures:
+        if figure not in figures:
             import difflib
 
-            near = difflib.get_close_matches(parts[2], figures, n=1)
+            near = difflib.get_close_matches(figure, figures, n=1)
             raise t.error(
                 "quantity",
-                f"'{parts[2]}' is not a scenario figure",
+                f"'{figure}' is not a scenario figure",
                 f"did you mean '{near[0]}'?" if near else ", ".join(figures),
             )
     raw_values = t.raw("values")
@@ -228,8 +240,8 @@ def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENAR
         tolerance=t.number("tolerance", required=False, positive=True),
         where=t.string("where", default=""),
     )
-    if parts[0] == "scenarios":  # the figures' types are known: "stable" is a flag, the others numbers
-        criterion_fits_figure(ck, parts[2] == "stable", t)
+    if parts[0] == "scenarios":  # the figures' types are known: the flags, and numbers
+        criterion_fits_figure(ck, figure in SCENARIO_FLAGS, t)
     t.finish()
     return ck
 

@@ -195,7 +195,9 @@ class MotorSpec:
 class InnerSpec:
     """``[inner]``: the sampled motor-position loop of Fig. 3.
 
-    i(k) = z^-delay · A(z)·[θ_mr(k) − B(z)·θ_m(k)] + i_c(k), with
+    i(k) = z^-delay · (A(z)·[θ_mr(k) − B(z)·θ_m(k)] + i_c(k)) (``compensation_timing =
+    "delayed"``, the default: Sec. 6.1.1 puts the computation delay on the whole control
+    signal) or z^-delay · A(z)·[…] + i_c(k) (``"immediate"``), with
     A(z) = A[0] + A[1]·z⁻¹ and B(z) = B[0] + B[1]·z⁻¹.
     """
 
@@ -209,6 +211,12 @@ class InnerSpec:
     optimise: bool = rule("boolean", False, doc="run the optimisation with workbench design")
     max_overshoot: float = rule("number", 0.0, nonnegative=True, doc="the bound the optimiser holds, a fraction")
     settle_band: float = rule("number", 0.01, positive=True, doc="the settling band, a fraction")
+    compensation_timing: str = rule(
+        "string",
+        "delayed",
+        choices=("delayed", "immediate"),
+        doc="whether the compensation (4) waits the computation delay with A(z)'s output (Sec. 6.1.1: the delay is on the whole control signal)",
+    )
 
     def _check(self) -> None:
         if self.settle_band >= 1:
@@ -280,7 +288,12 @@ class ScenarioSpec:
     duration: float = rule("number", positive=True, doc="simulated time, s")
     estimator: str = rule("string", "acceleration", choices=_ESTIMATORS)
     estimation_time: float = rule("number", 0.15, positive=True, doc="when the estimate tunes the controller, s")
-    retune: str = rule("string", "rule", choices=_RETUNES)
+    retune: str = rule(
+        "string",
+        "tip-rule",
+        choices=_RETUNES,
+        doc='how Λ is retuned for the estimate (README, "Retuning"): stable over the payload range on the shipped arm',
+    )
     return_time: float = rule("number", 1.0, positive=True, doc="four-phase: length of phase 2, s")
     transition: float = rule("number", 0.2, positive=True, doc="the profile's transition, a fraction of the half-move")
     coulomb: float = rule("number", 0.0, nonnegative=True, doc="the true Coulomb friction (default: the motor's)")
@@ -290,9 +303,18 @@ class ScenarioSpec:
     fit: int = rule("integer", 9, minimum=3, maximum=1001, doc="parabola points (default: [sensors])")
     seed: int = rule("integer", 0, minimum=0, doc="the noise stream")
     feedforward: str = rule("string", "analytic", choices=("analytic", "qp"))
+    residual_window: float = rule(
+        "number", 0.5, positive=True, doc="the final window of the residual oscillation figures, s (at most half the run)"
+    )
 
     def _check(self) -> None:
         _odd_fit(self.fit, f"scenario.{self.name}")
+        if 2 * self.residual_window > self.duration:
+            raise RuleError(
+                "residual_window", f"{self.residual_window:g} s is more than half the run ({self.duration:g} s)",
+                "a window the run holds twice (the last one and the one before, for the limit-cycle test)",
+                f"scenario.{self.name}",
+            )  # fmt: skip
         if self.distance == 0:
             raise RuleError("distance", "is 0", "a non-zero move, rad", f"scenario.{self.name}")
         if self.transition >= 0.5:

@@ -51,9 +51,11 @@ class ArmCurves:
     filter_response: np.ndarray  # g_n·ĝ_n(jω)
     inner: InnerStepCurves | None
     feedforward: FeedforwardCurves | None
+    loop: object = None  # the whole sampled loop (workbench.analysis.loop.LoopAnalysis): poles, margins' curves
+    retune: object = None  # each retune reading's loop over the payload range (workbench.analysis.loop.RetuneSurvey)
 
 
-def arm_curves(res) -> ArmCurves:
+def arm_curves(res, retune=None) -> ArmCurves:
     """The curves of a flexible arm's design result (a :class:`~workbench.synthesis.pipeline.DesignResult`)."""
     p = res.plant
     g, f = p.tip, res.feedforward.filter
@@ -72,6 +74,8 @@ def arm_curves(res) -> ArmCurves:
         filter_response=np.polyval(f.num, s) / np.polyval(f.den, s),
         inner=_inner_steps(res),
         feedforward=_feedforward(res),
+        loop=res.loop,
+        retune=retune,
     )
 
 

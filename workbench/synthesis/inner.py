@@ -55,6 +55,8 @@ __all__ = [
 
 SUBSTEPS = 10
 HORIZON = 0.3
+#: The compensation (4)'s timings against the computation delay (``[inner] compensation_timing``).
+TIMINGS = ("delayed", "immediate")
 
 
 @dataclass(frozen=True)
@@ -78,8 +80,9 @@ class InnerMetrics:
     overshoot: float
     peak_current: float
     current_limit_hit: bool
-    friction_compensated: FrictionFigures | None
+    friction_compensated: FrictionFigures | None  # with the file's compensation timing
     friction_uncompensated: FrictionFigures | None
+    friction_by_timing: dict = None  # timing → FrictionFigures, both timings of (4) (README, "The inner loop")
 
     def to_dict(self) -> dict:
         d = {
@@ -95,6 +98,7 @@ class InnerMetrics:
         if self.friction_compensated is not None:
             d["friction_compensated"] = self.friction_compensated.__dict__
             d["friction"] = self.friction_uncompensated.__dict__
+            d["friction_by_timing"] = {t: f.__dict__ for t, f in (self.friction_by_timing or {}).items()}
         return d
 
 
@@ -160,9 +164,18 @@ def closed_loop_poles(A, B, motor: MotorSpec, T: float, delay: int) -> np.ndarra
 
 
 def step_responses(
-    A, B, spec: InnerSpec, motor: MotorSpec, coulomb: float = 0.0, compensate: bool = True, horizon: float | None = None
+    A,
+    B,
+    spec: InnerSpec,
+    motor: MotorSpec,
+    coulomb: float = 0.0,
+    compensate: bool = True,
+    horizon: float | None = None,
+    timing: str | None = None,
 ):
-    """Step responses of the loop of Fig. 3 for a batch of controllers (see :func:`motor_step_responses`)."""
+    """Step responses of the loop of Fig. 3 for a batch of controllers (see :func:`motor_step_responses`);
+    ``timing`` of the compensation (4): ``"delayed"`` or ``"immediate"`` (default: the file's)."""
+    timing = spec.compensation_timing if timing is None else timing
     return motor_step_responses(
         A,
         B,
@@ -175,13 +188,14 @@ def step_responses(
         current_limit=motor.current_limit,
         coulomb=coulomb,
         compensate=compensate,
+        compensation_delayed=timing == "delayed",
         horizon=HORIZON if horizon is None else horizon,
         substeps=SUBSTEPS,
     )
 
 
-def _friction_figures(A, B, spec: InnerSpec, motor: MotorSpec, compensate: bool) -> FrictionFigures:
-    r = step_responses(A, B, spec, motor, coulomb=motor.coulomb, compensate=compensate)
+def _friction_figures(A, B, spec: InnerSpec, motor: MotorSpec, compensate: bool, timing: str | None = None) -> FrictionFigures:
+    r = step_responses(A, B, spec, motor, coulomb=motor.coulomb, compensate=compensate, timing=timing)
     y = r.theta[0]
     return FrictionFigures(
         settling_time=float(settling_time(r.t, y, spec.step, band=spec.settle_band)),
@@ -201,8 +215,10 @@ def analyse_inner(A, B, spec: InnerSpec, motor: MotorSpec, *, friction: bool = T
     r = step_responses(np.array([A]), np.array([B]), spec, motor)
     y = r.theta[0]
     fc = fu = None
+    by_timing = {}
     if friction and motor.coulomb > 0:
-        fc = _friction_figures(np.array([A]), np.array([B]), spec, motor, compensate=True)
+        by_timing = {t: _friction_figures(np.array([A]), np.array([B]), spec, motor, True, t) for t in TIMINGS}
+        fc = by_timing[spec.compensation_timing]
         fu = _friction_figures(np.array([A]), np.array([B]), spec, motor, compensate=False)
     radius = float(np.max(np.abs(poles)))
     ts = float(settling_time(r.t, y, spec.step, band=spec.settle_band))
@@ -217,6 +233,7 @@ def analyse_inner(A, B, spec: InnerSpec, motor: MotorSpec, *, friction: bool = T
         current_limit_hit=bool(r.saturated[0]),
         friction_compensated=fc,
         friction_uncompensated=fu,
+        friction_by_timing=by_timing,
     )
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -38,6 +38,9 @@ class DesignResult:
         The inner motor loop analysis (Sec. 3), when ``[inner]`` is given.
     pd
         The minimum-phase scheme (7), (8), (27), when ``[outer.pd]`` is given.
+    loop
+        The nominal controller's whole sampled loop, its margins and bandwidths
+        (:class:`workbench.analysis.loop.LoopAnalysis`), when ``[inner]`` is given.
     warnings
         Numerical-honesty warnings (ill-conditioning, a non-rigid model).
     """
@@ -51,6 +54,7 @@ class DesignResult:
     warnings: tuple[str, ...] = field(default_factory=tuple)
     qp: object | None = None
     paper: tuple = ()  # the paper comparison (workbench.paper.PaperRow), attached by design()
+    loop: object | None = None  # the whole sampled loop (workbench.analysis.loop.LoopAnalysis), with an [inner]
 
     # python-control views, for a notebook
     @property
@@ -94,6 +98,32 @@ def _warnings(spec: DesignSpec, plant: BeamModel, outer: LQRResult) -> tuple[str
         out.append(f"the Riccati solution of (13) is ill-conditioned (condition number {xcond:.3g} > {CONDITION_BOUND:.0e})")
     if outer.riccati_residual > 1e-8:
         out.append(f"the Riccati residual of (13) is {outer.riccati_residual:.3g} (> 1e-8): Λ is inaccurate")
+    return tuple(out)
+
+
+#: The inner loop's bandwidth should be at least this many times the tip loop's (a cascade).
+BANDWIDTH_RATIO = 3.0
+
+
+def _loop_warnings(spec: DesignSpec, loop) -> tuple[str, ...]:
+    """What the whole sampled loop says before anything is simulated."""
+    out = []
+    if spec.inner is not None:
+        b1 = spec.inner.B[0] + spec.inner.B[1]
+        if abs(b1 - 1) > 1e-9:
+            out.append(f"inner.B: B(1) = {b1:.6g}, not 1: θ_m settles at θ_mr/B(1), not at θ_mr (Fig. 3)")
+    if loop is None:
+        return tuple(out)
+    if loop.bandwidth_ratio < BANDWIDTH_RATIO:
+        out.append(
+            f"the tip loop's bandwidth ({loop.outer_bandwidth:.4g} rad/s) is not well below the inner loop's "
+            f"({loop.inner_bandwidth:.4g} rad/s): ratio {loop.bandwidth_ratio:.3g} < {BANDWIDTH_RATIO:g}"
+        )
+    if not loop.loop.stable:
+        out.append(
+            f"the whole sampled loop is unstable at the nominal payload: |z|max = {loop.loop.spectral_radius:.6g} "
+            f'(period map over {loop.loop.period:g} s, README "The whole sampled loop")'
+        )
     return tuple(out)
 
 
@@ -164,13 +194,8 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
         )
         if progress:
             progress("feedforward QP (OSQP)", 1.0)
-    return DesignResult(
-        spec=spec,
-        plant=plant,
-        outer=outer,
-        feedforward=ff,
-        inner=inner,
-        pd=pd,
-        warnings=_warnings(spec, plant, outer),
-        qp=qp,
-    )
+    res = DesignResult(spec=spec, plant=plant, outer=outer, feedforward=ff, inner=inner, pd=pd, qp=qp)
+    from workbench.analysis.loop import loop_analysis
+
+    loop = loop_analysis(res)
+    return replace(res, loop=loop, warnings=_warnings(spec, plant, outer) + _loop_warnings(spec, loop))

@@ -1,0 +1,1 @@
+"""Analyses of a designed controller on its arm: the whole sampled loop (:mod:`.loop`)."""

@@ -1,0 +1,704 @@
+"""The whole sampled loop of a flexible arm, linear: its period map, poles and margins.
+
+The closed loop of Sec. 6 runs at two rates: the inner loop of Fig. 3 with its
+computation delay and the compensation (4) every T_i, the tip controller with its
+own delay every T_o = k_o·T_i (k_o whole). Over the common period T_o the loop is a
+linear time-invariant map of its whole state
+
+    X = (z, θ_m(k−1), e(k−1), the inner delay line, θ_mr, the outer delay line,
+         Θ at the last outer sample (the velocities (17)), G_c's state (27)),
+
+z = (θ_m, ω_m, Θ, Θ̇) the arm's, X(p+1) = Φ·X(p): the period map, one product of the
+k_o inner-step maps (the outer loop acts on the first). Its eigenvalues are the
+loop's exact poles (z-plane, period T_o); ρ = max |z| < 1 is stability. What is left
+out, and why:
+
+* Coulomb friction (and its compensation's sgn ω̂_m term): not linear; the arm flows
+  in its moving mode with σ·CF = 0;
+* the current limit: inactive (a saturated loop is not this loop);
+* references and feedforward: they do not move poles (the four-phase experiment's
+  feedback phases 2 and 4 and a move's Λ(x_r − x̂) have the same homogeneous loop).
+  The open-loop phases (1 and 3) have no tip feedback.
+
+Each inner step is written once, :func:`_step`, in the order of the compiled engine
+(:func:`workbench.sim.kernels.run_members`), from the controller objects (:class:`~workbench.control.arm_controller.ArmController`)
+and evaluated on the columns of the identity: the map is exact, not a fit.
+The tests tie it to the engine: the engine's linear loop (no friction, no limit)
+decays or grows at the rate ρ.
+
+Margins: the loop is broken at the motor reference θ_mr (where the outer loop's
+command enters the inner loop; a signal of the outer rate, so the broken loop is
+SISO at T_o) or at the current input (a signal of the inner rate: the broken loop is
+k_o-periodic, lifted to k_o inputs and outputs over T_o). A scalar gain k at the
+break point gives the period map Φ(k); the gain margins are the nearest real k with
+ρ(Φ(k)) = 1, the phase margin the nearest |φ| with ρ(Φ(e^{jφ})) = 1 (for a SISO LTI
+loop these are the classical margins), the delay margin the extra whole samples at
+the break point the loop still takes. |S| and |T| are the largest singular values of
+the lifted sensitivity (I + L)⁻¹ and L(I + L)⁻¹ on the unit circle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg
+
+from workbench.control.inner import InnerLoop
+from workbench.control.outer import MinimumPhaseLoop, OuterLQR
+from workbench.plants.arm import arm_generator
+
+__all__ = [
+    "BREAK_POINTS",
+    "SampledLoop",
+    "Margins",
+    "sampled_arm",
+    "sampled_loop",
+    "loop_margins",
+    "equivalent_s",
+]
+
+#: Where the loop can be broken for its margins: the motor reference θ_mr, the current input i.
+BREAK_POINTS = ("reference", "current")
+
+
+def sampled_arm(spec, tip_mass: float | None = None, stiffness_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The arm (1)–(3) sampled with a zero-order hold at the inner period: (A_d (d, d), b_d (d,)),
+    z(k+1) = A_d·z(k) + b_d·i(k), the motor moving with σ·CF = 0 (Coulomb friction excluded).
+
+    ``tip_mass``: the true tip mass (default: the file's); ``stiffness_scale``: the factor on EI.
+    """
+    arm, motor = spec.arm, spec.motor
+    masses = np.asarray(arm.masses, dtype=float).copy()
+    if tip_mass is not None:
+        masses[-1] = tip_mass
+    M = arm_generator(
+        masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant, stiffness_scale
+    )[0]
+    d = M.shape[0] - 2
+    E = linalg.expm(M * spec.inner.period)
+    return E[:d, :d], E[:d, d]
+
+
+@dataclass(frozen=True)
+class _Feedback:
+    """The feedback part of a controller: what the linear loop runs."""
+
+    inner: InnerLoop
+    outer: OuterLQR | MinimumPhaseLoop
+
+    @property
+    def outer_ratio(self) -> int:
+        return int(round(self.outer.period / self.inner.period))
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Where each part of the loop's state X sits."""
+
+    n: int
+    d: int  # the arm's state size
+    inner_delay: int
+    outer_delay: int
+    minphase: bool
+
+    @property
+    def q_prev(self) -> int:  # θ_m(k−1)
+        return self.d
+
+    @property
+    def e_prev(self) -> int:  # e(k−1)
+        return self.d + 1
+
+    @property
+    def inner_line(self) -> slice:
+        return slice(self.d + 2, self.d + 2 + self.inner_delay)
+
+    @property
+    def theta_mr(self) -> int:
+        return self.d + 2 + self.inner_delay
+
+    @property
+    def outer_line(self) -> slice:
+        s = self.theta_mr + 1
+        return slice(s, s + self.outer_delay)
+
+    @property
+    def theta_prev(self) -> slice:
+        s = self.theta_mr + 1 + self.outer_delay
+        return slice(s, s + self.n)
+
+    @property
+    def pd(self) -> slice:
+        s = self.theta_mr + 1 + self.outer_delay + self.n
+        return slice(s, s + (2 if self.minphase else 0))
+
+    @property
+    def size(self) -> int:
+        return self.pd.stop
+
+    def names(self) -> tuple[str, ...]:
+        n = self.n
+        out = ["θ_m", "ω_m", *(f"Θ_{j + 1}" for j in range(n)), *(f"Θ̇_{j + 1}" for j in range(n)), "θ_m(k−1)", "e(k−1)"]
+        out += [f"inner line {j + 1}" for j in range(self.inner_delay)] + ["θ_mr"]
+        out += [f"outer line {j + 1}" for j in range(self.outer_delay)] + [f"Θ_{j + 1}(p−1)" for j in range(n)]
+        return tuple(out + (["G_c e(p−1)", "G_c y(p−1)"] if self.minphase else []))
+
+
+def _step(X, u, j: int, ctrl: _Feedback, lay: _Layout, Ad, bd, gain, m: float, brk: str | None):
+    """One inner step of the linear loop on the columns of X (nx, c): (X⁺, y at the break point).
+
+    ``j``: the step within the common period (the outer loop acts at j = 0); ``gain``: Λ the
+    outer loop runs; ``m``: the tip mass it assumes (the minimum-phase loop's gain block);
+    ``brk``: None (the loop closed; ``u`` ignored) or a :data:`BREAK_POINTS` name: there the
+    loop takes ``u`` (c,) and returns what it would have taken in ``y``.
+    """
+    n, d = lay.n, lay.d
+    il, outer = ctrl.inner, ctrl.outer
+    Xn = X.copy()
+    y = np.zeros(X.shape[1], dtype=X.dtype)
+    Theta = X[2 : 2 + n]
+    th_m = X[0]
+    if j == 0:  # the tip controller at an outer sample, then its computation delay
+        if isinstance(outer, MinimumPhaseLoop):  # (27) on the tip error, the gain block, (7)
+            e_o = -Theta[n - 1]
+            yo = outer.K * e_o - outer.K * outer.z0 * X[lay.pd.start] + outer.zp * X[lay.pd.start + 1]
+            Xn[lay.pd.start], Xn[lay.pd.start + 1] = e_o, yo
+            cmd = outer.eta_gain * m * yo + np.asarray(outer.theta_gains) @ Theta
+        else:  # −Λ·x̂, the velocities by the difference (17) over T_o
+            g = np.asarray(gain, dtype=float)
+            vel = (Theta - X[lay.theta_prev]) / outer.period
+            cmd = -(g[:n] @ Theta + g[n:] @ vel)
+        Xn[lay.theta_prev] = Theta
+        ol = lay.outer_line
+        if lay.outer_delay:
+            new_mr = X[ol.start]
+            Xn[ol.start : ol.stop - 1] = X[ol.start + 1 : ol.stop]
+            Xn[ol.stop - 1] = cmd
+        else:
+            new_mr = cmd
+        if brk == "reference":
+            y, new_mr = new_mr, u
+        Xn[lay.theta_mr] = new_mr
+    theta_mr = Xn[lay.theta_mr]
+    # Fig. 3 and the linear part of (4): i_c = (ℋ·Θ + h_{n+1}·θ_m)/K
+    c = il.compensation
+    ic = (np.asarray(c.coupling) @ Theta + c.motor_coupling * th_m) / c.torque_constant
+    e = theta_mr - (il.B[0] * th_m + il.B[1] * X[lay.q_prev])
+    v = il.A[0] * e + il.A[1] * X[lay.e_prev]
+    Xn[lay.q_prev], Xn[lay.e_prev] = th_m, e
+    if il.compensation_delayed:
+        v = v + ic
+    if lay.inner_delay:
+        s = lay.inner_line
+        out = X[s.start]
+        Xn[s.start : s.stop - 1] = X[s.start + 1 : s.stop]
+        Xn[s.stop - 1] = v
+        v = out
+    i = v if il.compensation_delayed else v + ic
+    if brk == "current":
+        y, i = i, u
+    Xn[:d] = Ad @ X[:d] + np.outer(bd, i)
+    return Xn, y
+
+
+@dataclass(frozen=True, eq=False)
+class _Steps:
+    """The k_o inner-step maps of one common period, closed (A_j) and broken at a point
+    (A_j + B_j·C_j is A_j closed: the break point's input B_j, output C_j)."""
+
+    closed: tuple
+    broken: dict  # break point → (A_j, B_j, C_j) per step
+
+
+def _steps(ctrl, lay, Ad, bd, gain, m) -> _Steps:
+    nx, ko = lay.size, ctrl.outer_ratio
+    eye, zero, none = np.eye(nx), np.zeros(nx), np.zeros(nx)
+    closed, broken = [], {b: [] for b in BREAK_POINTS}
+    for j in range(ko):
+        closed.append(_step(eye, none, j, ctrl, lay, Ad, bd, gain, m, None)[0])
+        for b in BREAK_POINTS:
+            Aj, Cj = _step(eye, zero, j, ctrl, lay, Ad, bd, gain, m, b)
+            Bj, _ = _step(np.zeros((nx, 1)), np.ones(1), j, ctrl, lay, Ad, bd, gain, m, b)
+            if b == "reference" and j:  # θ_mr is held between outer samples: no input, no output there
+                Bj, Cj = np.zeros((nx, 1)), np.zeros(nx)
+            broken[b].append((Aj, Bj[:, 0], Cj))
+    return _Steps(tuple(closed), broken)
+
+
+def _product(maps) -> np.ndarray:
+    P = np.eye(maps[0].shape[0], dtype=np.result_type(*maps))
+    for A in maps:
+        P = A @ P
+    return P
+
+
+def equivalent_s(z: np.ndarray, period: float) -> np.ndarray:
+    """s = ln(z)/T (principal branch) of z-plane poles: the continuous poles the samples match."""
+    z = np.asarray(z, dtype=complex)
+    with np.errstate(divide="ignore"):
+        return np.log(z) / period
+
+
+@dataclass(frozen=True, eq=False)
+class SampledLoop:
+    """The linear sampled loop of one controller on one arm.
+
+    Attributes
+    ----------
+    period
+        The common period T_o (s): the period map's.
+    inner_period
+        T_i, s.
+    ratio
+        k_o = T_o/T_i.
+    states
+        The names of X's components.
+    matrix
+        Φ, the period map X(p+1) = Φ·X(p).
+    poles
+        Φ's eigenvalues (z-plane, period T_o), by decreasing |z|.
+    steps
+        The inner-step maps (for the margins).
+    payload, stiffness_scale
+        The true arm's tip mass and EI factor.
+    """
+
+    period: float
+    inner_period: float
+    ratio: int
+    states: tuple[str, ...]
+    matrix: np.ndarray
+    poles: np.ndarray
+    steps: _Steps
+    payload: float
+    stiffness_scale: float
+
+    @property
+    def spectral_radius(self) -> float:
+        """ρ = max |z|: the loop is stable when ρ < 1; a state decays as ρ^p over p periods."""
+        return float(np.max(np.abs(self.poles))) if self.poles.size else 0.0
+
+    @property
+    def stable(self) -> bool:
+        return self.spectral_radius < 1.0
+
+    @property
+    def equivalent_s_poles(self) -> np.ndarray:
+        """ln z / T_o: rad/s (poles at z = 0 — pure delays — have none and are left out)."""
+        z = self.poles[np.abs(self.poles) > 1e-12]
+        return equivalent_s(z, self.period)
+
+    @property
+    def slowest_time_constant(self) -> float:
+        """−T_o/ln ρ, s: how slowly the slowest mode decays (inf when ρ ≥ 1)."""
+        r = self.spectral_radius
+        return float(-self.period / np.log(r)) if 0 < r < 1 else (0.0 if r == 0 else float("inf"))
+
+    def with_gain(self, k: complex, at: str) -> np.ndarray:
+        """Φ(k): the period map with a scalar gain ``k`` at the break point ``at``."""
+        return _product([A + k * np.outer(B, C) for A, B, C in self.steps.broken[at]])
+
+
+def sampled_loop(
+    spec,
+    inner: InnerLoop,
+    outer: OuterLQR | MinimumPhaseLoop,
+    *,
+    tip_mass: float | None = None,
+    stiffness_scale: float = 1.0,
+    gain=None,
+    assumed_mass=None,
+) -> SampledLoop:
+    """The period map of the inner loop ``inner`` and the tip controller ``outer`` closed
+    around the arm of ``spec``.
+
+    Parameters
+    ----------
+    spec
+        The flexible arm's :class:`~workbench.spec.schema.DesignSpec` (its arm and motor).
+    inner, outer
+        The controller's loops (a scenario's :class:`~workbench.control.arm_controller.ArmController`
+        has both; :func:`~workbench.control.arm_controller.inner_loop` and
+        :func:`~workbench.control.arm_controller.outer_controller` build the nominal ones).
+    tip_mass, stiffness_scale
+        The true arm (default: the file's tip mass, EI as given).
+    gain
+        Λ the outer loop runs (default: the controller's nominal Λ; an adaptive run's
+        retuned one after the estimate).
+    assumed_mass
+        The tip mass the controller assumes (the minimum-phase gain block m̂_n of Fig. 4;
+        default: the nominal one).
+
+    Returns
+    -------
+    SampledLoop
+    """
+    n = spec.arm.n
+    ctrl = _Feedback(inner, outer)
+    lay = _Layout(n, 2 + 2 * n, ctrl.inner.delay, ctrl.outer.delay, isinstance(ctrl.outer, MinimumPhaseLoop))
+    Ad, bd = sampled_arm(spec, tip_mass, stiffness_scale)
+    g = np.asarray(ctrl.outer.gain if gain is None else gain, dtype=float) if not lay.minphase else np.zeros(2 * n)
+    m = float(ctrl.outer.tip_mass if assumed_mass is None else assumed_mass)
+    steps = _steps(ctrl, lay, Ad, bd, g, m)
+    Phi = _product(steps.closed)
+    z = np.linalg.eigvals(Phi)
+    z = z[np.argsort(-np.abs(z), kind="stable")]
+    return SampledLoop(
+        period=ctrl.outer_ratio * ctrl.inner.period,
+        inner_period=ctrl.inner.period,
+        ratio=ctrl.outer_ratio,
+        states=lay.names(),
+        matrix=Phi,
+        poles=z,
+        steps=steps,
+        payload=float(spec.arm.masses[-1] if tip_mass is None else tip_mass),
+        stiffness_scale=float(stiffness_scale),
+    )
+
+
+# ---- margins -----------------------------------------------------------------------------
+
+
+def _radius(M: np.ndarray) -> float:
+    return float(np.max(np.abs(np.linalg.eigvals(M))))
+
+
+def _first_crossing(f, xs) -> float:
+    """The first x of the ordered ``xs`` where f(x) ≥ 1, refined by bisection (inf: none)."""
+    prev = xs[0]
+    if f(prev) >= 1:
+        return float(prev)
+    for x in xs[1:]:
+        if f(x) >= 1:
+            lo, hi = prev, x
+            for _ in range(50):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (lo, mid) if f(mid) >= 1 else (mid, hi)
+            return float(0.5 * (lo + hi))
+        prev = x
+    return float("inf")
+
+
+def _lifted(loop: SampledLoop, at: str):
+    """The loop broken at ``at``, lifted over T_o: (A_L, B_L, C_L, D_L) with k_o inputs and
+    outputs (the reference break: one, at the outer sample)."""
+    steps = loop.steps.broken[at]
+    ko = len(steps)
+    nx = steps[0][0].shape[0]
+    A_L = np.eye(nx)
+    B_L = np.zeros((nx, ko))
+    C_L = np.zeros((ko, nx))
+    D_L = np.zeros((ko, ko))
+    for j, (A, B, C) in enumerate(steps):
+        # y_j = C·(state before step j); the state before step j is A_L·X + B_L·u (steps < j)
+        C_L[j] = C @ A_L
+        D_L[j] = C @ B_L
+        B_L = A @ B_L
+        B_L[:, j] += B
+        A_L = A @ A_L
+    if at == "reference":
+        return A_L, B_L[:, :1], C_L[:1], D_L[:1, :1]
+    return A_L, B_L, C_L, D_L
+
+
+def _crossings(w: np.ndarray, L: np.ndarray) -> list[tuple[float, complex]]:
+    """Every ω where |L| crosses 1 (log-linear between grid points) with L there (interpolated)."""
+    g = np.log(np.abs(L))
+    out = []
+    for i in np.nonzero(np.sign(g[:-1]) != np.sign(g[1:]))[0]:
+        t = g[i] / (g[i] - g[i + 1])
+        out.append((float(np.exp(np.log(w[i]) + t * (np.log(w[i + 1]) - np.log(w[i])))), complex(L[i] + t * (L[i + 1] - L[i]))))
+    return out
+
+
+def _frequency_response(sys, w: np.ndarray, period: float) -> np.ndarray:
+    """G(e^{jωT}) (len(w), p, m) of the lifted (A, B, C, D)."""
+    A, B, C, D = sys
+    nx = A.shape[0]
+    out = np.empty((w.size, C.shape[0], B.shape[1]), dtype=complex)
+    for i, wi in enumerate(w):
+        z = np.exp(1j * wi * period)
+        out[i] = C @ np.linalg.solve(z * np.eye(nx) - A, B) + D
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Margins:
+    """Stability margins of the loop broken at one point (:data:`BREAK_POINTS`).
+
+    Attributes
+    ----------
+    at
+        ``reference`` (θ_mr, SISO at T_o) or ``current`` (i, k_o-periodic, lifted).
+    gain_margin, gain_margin_low
+        The factors k > 1 and k < 1 at the break point where the loop becomes unstable
+        (inf / 0: none found in 1e-4 … 1e4).
+    phase_margin
+        Degrees: the smallest |φ| with the loop unstable under e^{jφ} (inf: none).
+    delay_margin
+        Extra whole samples (inner for ``current``, outer for ``reference``) at the break
+        point the loop still takes (−1: it is unstable as it is).
+    delay_margin_s
+        The reference break: the least continuous delay (s) at θ_mr that turns L onto −1 at
+        one of its crossovers (min over crossovers ω_c of (∠L(ω_c) + π) mod 2π / ω_c); None for
+        the periodic current break.
+    crossover
+        The reference break's first gain crossover |L| = 1, rad/s (None if none).
+    peak_sensitivity, peak_complementary
+        max σ(S), max σ(T) on the unit circle, S = (I + L)⁻¹, T = L·(I + L)⁻¹.
+    w, L, S, T
+        The curves: ω (rad/s, up to π/T_o) and, per ω, L (SISO: complex; lifted: σ_max),
+        |S|, |T| (σ_max).
+    """
+
+    at: str
+    gain_margin: float
+    gain_margin_low: float
+    phase_margin: float
+    delay_margin: int
+    delay_margin_s: float | None
+    crossover: float | None
+    peak_sensitivity: float
+    peak_complementary: float
+    w: np.ndarray
+    L: np.ndarray
+    S: np.ndarray
+    T: np.ndarray
+
+
+def _delay_margin(loop: SampledLoop, at: str, limit: int = 50) -> int:
+    """The most extra samples at the break point that keep ρ < 1 (up to ``limit``)."""
+    steps = loop.steps.broken[at]
+    if not loop.stable:
+        return -1
+    nx = steps[0][0].shape[0]
+    for extra in range(1, limit + 1):
+        # the break point's signal through a line of `extra` samples (reference: shifted at outer samples)
+        N = nx + extra
+        maps = []
+        for j, (A, B, C) in enumerate(steps):
+            M = np.zeros((N, N))
+            shifts = at == "current" or j == 0
+            M[:nx, :nx] = A
+            if shifts:
+                M[:nx, nx] = B  # the oldest entry drives the loop
+                for q in range(extra - 1):
+                    M[nx + q, nx + q + 1] = 1.0
+                M[N - 1, :nx] = C
+            else:
+                M[nx:, nx:] = np.eye(extra)
+            maps.append(M)
+        if _radius(_product(maps)) >= 1:
+            return extra - 1
+    return limit
+
+
+def loop_margins(loop: SampledLoop, at: str, points: int = 400) -> Margins:
+    """The margins and sensitivity of ``loop`` broken at ``at`` (module docstring)."""
+    f = lambda k: _radius(loop.with_gain(k, at))  # noqa: E731
+    grid_up = np.geomspace(1.0, 1e4, 161)
+    grid_down = np.geomspace(1.0, 1e-4, 161)
+    stable = loop.stable
+    gm = _first_crossing(f, grid_up) if stable else 1.0
+    gml = _first_crossing(f, grid_down) if stable else 1.0
+    gml = 0.0 if gml == float("inf") else gml
+    pm = _first_crossing(lambda p: f(np.exp(1j * np.radians(p))), np.linspace(0.0, 180.0, 181)) if stable else 0.0
+    sys = _lifted(loop, at)
+    w = np.geomspace(1e-2 / loop.period, np.pi / loop.period, points)
+    G = _frequency_response(sys, w, loop.period)
+    # the closed loop takes u = y: L = −G, S = (I − G)⁻¹, T = −G·(I − G)⁻¹
+    eye = np.eye(G.shape[1])
+    S = np.linalg.inv(eye[None] - G)
+    T = -G @ S
+    sv = lambda M: np.linalg.svd(M, compute_uv=False)[:, 0]  # noqa: E731
+    Ls = -G[:, 0, 0] if at == "reference" else sv(G)
+    crossover = delay_s = None
+    if at == "reference":
+        cross = _crossings(w, Ls)
+        if cross:
+            crossover = cross[0][0]
+            # a delay τ turns L by −ωτ: unstable once L(ω_c)·e^{−jω_c τ} = −1 at some crossover
+            delay_s = float(min(np.mod(np.angle(Lc) + np.pi, 2 * np.pi) / wc for wc, Lc in cross)) if stable else 0.0
+    return Margins(
+        at=at,
+        gain_margin=gm,
+        gain_margin_low=gml,
+        phase_margin=pm,
+        delay_margin=_delay_margin(loop, at),
+        delay_margin_s=delay_s,
+        crossover=crossover,
+        peak_sensitivity=float(np.max(sv(S))),
+        peak_complementary=float(np.max(sv(T))),
+        w=w,
+        L=Ls,
+        S=sv(S),
+        T=sv(T),
+    )
+
+
+# ---- a design's loop, and the retune readings over the payload range ---------------------
+
+
+@dataclass(frozen=True, eq=False)
+class LoopAnalysis:
+    """The nominal controller's whole sampled loop on the nominal arm, with its margins and
+    the bandwidths of the two loops.
+
+    Attributes
+    ----------
+    loop
+        The period map (:class:`SampledLoop`).
+    margins
+        Break point → :class:`Margins`.
+    inner_bandwidth
+        The inner loop's −3 dB bandwidth of θ_m/θ_mr (Fig. 3 with the motor (5), its delay), rad/s.
+    outer_bandwidth
+        The tip loop's: the largest |s| of the LQR poles (34), or of (27)'s loop, rad/s.
+    """
+
+    loop: SampledLoop
+    margins: dict
+    inner_bandwidth: float
+    outer_bandwidth: float
+
+    @property
+    def bandwidth_ratio(self) -> float:
+        """inner/outer bandwidth: a cascade wants it well above 1 (README: warned below 3)."""
+        return self.inner_bandwidth / self.outer_bandwidth if self.outer_bandwidth > 0 else float("inf")
+
+    def to_dict(self) -> dict:
+        L = self.loop
+        return {
+            "period": L.period,
+            "inner_period": L.inner_period,
+            "ratio": L.ratio,
+            "states": list(L.states),
+            "poles": L.poles,
+            "spectral_radius": L.spectral_radius,
+            "stable": L.stable,
+            "slowest_time_constant": L.slowest_time_constant,
+            "equivalent_s_poles": L.equivalent_s_poles,
+            "inner_bandwidth": self.inner_bandwidth,
+            "outer_bandwidth": self.outer_bandwidth,
+            "bandwidth_ratio": self.bandwidth_ratio,
+            "margins": {
+                k: {
+                    "gain_margin": m.gain_margin,
+                    "gain_margin_low": m.gain_margin_low,
+                    "phase_margin": m.phase_margin,
+                    "delay_margin": m.delay_margin,
+                    "delay_margin_s": m.delay_margin_s,
+                    "crossover": m.crossover,
+                    "peak_sensitivity": m.peak_sensitivity,
+                    "peak_complementary": m.peak_complementary,
+                }
+                for k, m in self.margins.items()
+            },
+        }
+
+
+def inner_bandwidth(inner: InnerLoop, motor) -> float:
+    """The −3 dB frequency of θ_m/θ_mr of Fig. 3 closed around the motor (5), rad/s (the
+    compensation (4) cancels the coupling; friction left out); inf when it does not fall to −3 dB."""
+    from workbench.plants.motor import motor_matrices, zoh
+
+    T = inner.period
+    Phi, Gam = zoh(*motor_matrices(motor.inertia, motor.viscous, motor.torque_constant), T)
+    w = np.geomspace(1e-2 / T, np.pi / T, 2000)
+    z = np.exp(1j * w * T)
+    G = np.array([(np.linalg.solve(zi * np.eye(2) - Phi, Gam))[0, 0] for zi in z])
+    Az = inner.A[0] + inner.A[1] / z
+    Bz = inner.B[0] + inner.B[1] / z
+    D = z ** (-inner.delay)
+    Tcl = np.abs(Az * D * G / (1 + Az * Bz * D * G))
+    below = np.nonzero(Tcl < Tcl[0] / np.sqrt(2))[0]
+    return float(w[below[0]]) if below.size else float("inf")
+
+
+def loop_analysis(result) -> LoopAnalysis | None:
+    """The nominal loop of a flexible arm's design ``result`` (None without an ``[inner]``)."""
+    from workbench.control.arm_controller import inner_loop, outer_controller
+
+    spec = result.spec
+    if spec.inner is None:
+        return None
+    il, ol = inner_loop(spec), outer_controller(result)
+    L = sampled_loop(spec, il, ol)
+    if result.pd is not None:  # the minimum-phase loop: its crossover at θ_mr
+        m = loop_margins(L, "reference")
+        outer_bw = m.crossover or 0.0
+        margins = {"reference": m, "current": loop_margins(L, "current")}
+    else:
+        margins = {b: loop_margins(L, b) for b in BREAK_POINTS}
+        outer_bw = float(np.max(np.abs(result.outer.closed_loop_poles)))
+    return LoopAnalysis(L, margins, inner_bandwidth(il, spec.motor), outer_bw)
+
+
+@dataclass(frozen=True, eq=False)
+class RetuneSurvey:
+    """Each retune reading over the payload range: the whole sampled loop at the true payload
+    with Λ retuned for it (a perfect estimate, ρ = m/m_n).
+
+    Attributes
+    ----------
+    payloads
+        The true tip masses (the file's unit).
+    radius
+        method → ρ (len(payloads),).
+    poles
+        method → z-plane poles (len(payloads), nx), for the migration plot.
+    period
+        The period map's, s.
+    """
+
+    payloads: np.ndarray
+    radius: dict
+    poles: dict
+    period: float
+
+    def unstable(self, method: str) -> list[list[float]]:
+        """The payload intervals (grid points, [first, last]) where ``method``'s loop is unstable."""
+        bad = self.radius[method] >= 1
+        out, start = [], None
+        for i, b in enumerate(bad):
+            if b and start is None:
+                start = i
+            if start is not None and (not b or i == bad.size - 1):
+                last = i if b else i - 1
+                out.append([float(self.payloads[start]), float(self.payloads[last])])
+                start = None
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "payloads": self.payloads,
+            "period": self.period,
+            "methods": {
+                k: {
+                    "spectral_radius": self.radius[k],
+                    "max_spectral_radius": float(np.max(self.radius[k])),
+                    "stable": bool(np.all(self.radius[k] < 1)),
+                    "unstable_payloads": self.unstable(k),
+                }
+                for k in self.radius
+            },
+        }
+
+
+def retune_survey(result, payloads: np.ndarray) -> RetuneSurvey:
+    """The sampled loop of every retune method (:data:`workbench.control.retune.RETUNE_METHODS`) at each payload."""
+    from workbench.control.arm_controller import inner_loop, outer_controller
+    from workbench.control.retune import RETUNE_METHODS
+
+    spec = result.spec
+    il, ol = inner_loop(spec), outer_controller(result)
+    m0 = float(spec.arm.masses[-1])
+    g0 = np.asarray(ol.gain, dtype=float)
+    radius, poles = {}, {}
+    for name, method in RETUNE_METHODS.items():
+        gains = method.gains(g0, np.asarray(payloads) / m0, spec.arm, result.outer.closed_loop_poles)
+        loops = [sampled_loop(spec, il, ol, tip_mass=float(m), gain=g) for m, g in zip(payloads, gains, strict=True)]
+        radius[name] = np.array([L.spectral_radius for L in loops])
+        poles[name] = np.array([L.poles for L in loops])
+    return RetuneSurvey(np.asarray(payloads, dtype=float), radius, poles, ol.period)
