@@ -205,3 +205,17 @@ def test_scenario_loop_figures_are_checkable(tmp_path):
     f.write_text(bad)
     with pytest.raises(DesignFileError, match="loop.spectral_radius"):
         workbench.load_design(f)
+
+
+def test_inner_optimum_at_the_papers_current_ratio(reports):
+    # Issue 17 item 7: beside the file's ±2 A, the optimum and the floor with the current the printed
+    # A(z) asks on the design step (a0 = 17.442 A/rad × 0.1 rad, Sec. 6.1.1). A tighter limit can be
+    # no faster, the optimum holds its limit, and no controller beats the floor.
+    i = _verify_json(reports, "feliu-single-mass")["inner"]
+    r = i["at_paper_ratio"]
+    assert r["current_per_rad"] == 17.442 and r["current_limit"] == pytest.approx(1.7442, abs=1e-12)
+    o = r["optimised"]
+    assert o["peak_current"] <= r["current_limit"] * (1 + 1e-9) and o["overshoot"] <= 1e-9
+    assert o["settling_time"] >= i["optimised"]["settling_time"] - i["solver"]["resolution"]
+    assert r["floor_settling_time"] >= i["floor_settling_time"]
+    assert r["floor_settling_time"] - i["solver"]["resolution"] <= o["settling_time"] <= i["settling_time"]

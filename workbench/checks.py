@@ -21,7 +21,7 @@ from workbench.spec.load import criterion_fits_figure
 from workbench.spec.reader import Table
 from workbench.spec.schema import CheckSpec
 
-__all__ = ["CheckResult", "evaluate_checks", "passes", "DISCRETE_POLES"]
+__all__ = ["CheckResult", "evaluate_checks", "ignored_criteria", "passes", "DISCRETE_POLES"]
 
 #: Pole lists that are z-domain, with the key of their sampling period in the result.
 DISCRETE_POLES = {
@@ -100,6 +100,22 @@ def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> No
 
 def _fmt(x) -> str:
     return f"{x:.6g}" if isinstance(x, float) else str(x)
+
+
+def ignored_criteria(ck: CheckSpec) -> list[str]:
+    """The keys of a check that its evaluation does not read: a pole region or ``values`` comes
+    first, then ``expect``, then the bounds; ``tolerance`` only serves ``values``."""
+    region = [k for k in ("min_decay", "min_damping", "max_frequency") if getattr(ck, k) is not None]
+    out = []
+    if region or ck.values is not None:
+        out = [k for k in ("expect", "max", "min") if getattr(ck, k) is not None]
+        why = "a pole region" if region else "values"
+    elif ck.expect is not None:
+        out = [k for k in ("max", "min") if getattr(ck, k) is not None]
+        why = "expect"
+    if ck.tolerance is not None and ck.values is None:
+        return ["tolerance (it serves only values)"] + [f"{k} ({why} takes precedence)" for k in out]
+    return [f"{k} ({why} takes precedence)" for k in out]
 
 
 def evaluate_checks(checks: tuple[CheckSpec, ...], d: dict) -> list[CheckResult]:

@@ -15,7 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from workbench.checks import CheckResult, evaluate_checks, validate_quantities
+from workbench.checks import CheckResult, evaluate_checks, ignored_criteria, validate_quantities
 from workbench.errors import collected_warnings
 from workbench.quantities import clean, design_quantities
 from workbench.sim.scenario import ScenarioRun, run_scenario
@@ -61,8 +61,11 @@ class VerifyResult:
         return self.design.spec.meta.name
 
 
-def _finish(spec, res, quantities: dict, runs, curves=None) -> VerifyResult:
-    """The checks on the run's quantities, and the result record."""
+def _finish(spec, res, quantities: dict, runs, curves=None, warnings=()) -> VerifyResult:
+    """The checks on the run's quantities, and the result record; ``warnings``: the run's own,
+    added to the design's, with every check key the evaluation ignores."""
+    ignored = [f"check '{ck.name}': {k} is ignored" for ck in spec.checks for k in ignored_criteria(ck)]
+    quantities = {**quantities, "warnings": [*quantities.get("warnings", []), *warnings, *ignored]}
     checks = tuple(evaluate_checks(spec.checks, quantities))
     return VerifyResult(design=res, quantities=MappingProxyType(quantities), checks=checks, runs=tuple(runs), curves=curves)
 
@@ -190,7 +193,14 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         scen.append(_scenario_dict(sc, run, _scenario_loop(res, sc, run) if res.loop is not None else None))
     from workbench.synthesis.curves import arm_curves
 
-    return _finish(spec, res, {**design_quantities(res), **adaptation, "scenarios": scen}, runs, arm_curves(res, survey))
+    limit = spec.motor.current_limit if spec.motor is not None else None
+    warns = [
+        f"scenario {x['name']}: the commanded current exceeds the ±{limit:g} A limit for {x['saturation_time']:.3g} s "
+        f"(peak {x['peak_current']:.4g} A): the loop ran saturated, not as analysed"
+        for x in scen
+        if x.get("saturation_time")
+    ]
+    return _finish(spec, res, {**design_quantities(res), **adaptation, "scenarios": scen}, runs, arm_curves(res, survey), warns)
 
 
 @dataclass(frozen=True, eq=False)

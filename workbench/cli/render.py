@@ -179,8 +179,67 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
 
     if "inner" in d:
         _inner_tables(console, d["inner"])
+    if "loop" in d:
+        loop_tables(console, d["loop"])
 
     _paper_table(console, d)
+
+
+def loop_tables(console: Console, loop: dict) -> None:
+    """The whole sampled loop (issue 17): |z|max of the period map, bandwidths, margins per break point."""
+    rows = [
+        ("|z|max (spectral radius)", fmt(loop["spectral_radius"], 6) + ("" if loop["stable"] else "  [red]unstable[/red]"), ""),
+        ("slowest mode's time constant", f"{fmt(loop['slowest_time_constant'], 4)} s", "−T/ln|z|"),
+        ("dominant pole, s = ln z / T", cpx(loop["equivalent_s_poles"][0], 5) if loop["equivalent_s_poles"] else "none", ""),
+        (
+            "bandwidths: inner (−3 dB), tip loop",
+            f"{fmt(loop['inner_bandwidth'], 4)} rad/s, {fmt(loop['outer_bandwidth'], 4)} rad/s: ratio {fmt(loop['bandwidth_ratio'], 3)}",
+            "",
+        ),
+    ]
+    names = {"reference": "at θ_mr", "current": "at the current"}
+    for at, m in loop["margins"].items():
+        unit = "outer" if at == "reference" else "inner"
+        dm = f"{m['delay_margin']} {unit} sample(s)" + (f", {fmt(m['delay_margin_s'], 3)} s" if m.get("delay_margin_s") else "")
+        rows.append(
+            (
+                f"margins {names[at]}",
+                f"gain ×{fmt(m['gain_margin'], 4)} / ×{fmt(m['gain_margin_low'], 3)}, phase {fmt(m['phase_margin'], 4)}°, "
+                f"delay {dm}; peak |S| {fmt(m['peak_sensitivity'], 4)}, |T| {fmt(m['peak_complementary'], 4)}",
+                "",
+            )
+        )
+    console.print(
+        _kv(
+            f"Whole sampled loop: period map over {loop['period'] * 1e3:g} ms ({loop['ratio']} inner periods; "
+            "Coulomb friction out, current limit inactive)",
+            rows,
+        )
+    )
+
+
+def retune_table(console: Console, adaptation: dict) -> None:
+    """Each retune reading's whole sampled loop over the payload range, and its pole deviation."""
+    if "loop" not in adaptation:
+        return
+    lo, hi = adaptation["payload_range"]
+    t = Table(
+        title=f"Retuning over the payload range {lo:g}–{hi:g} (sampled loop, perfect estimate)",
+        title_justify="left",
+        header_style="bold",
+    )
+    for c in ("retune", "max |z|", "unstable payloads", "max pole deviation (14)"):
+        t.add_column(c, overflow="fold")
+    for k, m in adaptation["loop"]["methods"].items():
+        bad = "; ".join(f"{fmt(a, 4)}–{fmt(b, 4)}" for a, b in m["unstable_payloads"]) or "none"
+        dev = adaptation["max_deviation"].get(k)
+        t.add_row(
+            k,
+            fmt(m["max_spectral_radius"], 5) if m["stable"] else f"[red]{fmt(m['max_spectral_radius'], 5)}[/red]",
+            bad,
+            "∞ (unstable)" if dev is None else f"{100 * dev:.3g} %",
+        )
+    console.print(t)
 
 
 def _manipulator_tables(console: Console, d: dict) -> None:
@@ -275,7 +334,10 @@ def _inner_tables(console: Console, inner: dict) -> None:
         )
         figs("  linear (friction compensated exactly)", r)
         if "friction" in r:
-            figs("  Coulomb friction, compensated by (4)", r["friction_compensated"])
+            for timing, f in r.get("friction_by_timing", {}).items():
+                when = "through the delay" if timing == "delayed" else "undelayed"
+                mark = " (the file's)" if timing == inner.get("compensation_timing", "delayed") else ""
+                figs(f"  Coulomb friction, compensated by (4) {when}{mark}", f)
             figs("  Coulomb friction, not compensated", r["friction"])
 
     from workbench.quantities import inner_label
@@ -288,6 +350,14 @@ def _inner_tables(console: Console, inner: dict) -> None:
         console.print(
             f"fastest settling any current sequence within ±{inner['current_limit']:g} A can reach "
             f"(delay {inner['delay']} sample(s), no overshoot): {inner['floor_settling_time']:.4g} s"
+        )
+    if "at_paper_ratio" in inner:
+        r = inner["at_paper_ratio"]
+        o = r["optimised"]
+        console.print(
+            f"at the paper's own ratio ({r['current_per_rad']:g} A/rad of the printed A(z): ±{r['current_limit']:.4g} A on the "
+            f"{inner['step']:g} rad step): optimum A(z) = {o['A'][0]:.5g} {o['A'][1]:+.5g} z⁻¹, B(z) = {o['B'][0]:.5g} "
+            f"{o['B'][1]:+.5g} z⁻¹ settles in {o['settling_time']:.4g} s; floor {r['floor_settling_time']:.4g} s"
         )
 
 
@@ -331,6 +401,41 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
                 fmt(s["peak_current"], 4),
             )
         console.print(t)
+        t = Table(
+            title="Scenarios: the sampled loop they ran (|z|max) and what is left swinging over the last window",
+            title_justify="left",
+            header_style="bold",
+        )
+        for c in (
+            "scenario",
+            "|z|max",
+            "window (s)",
+            "tip err (rad)",
+            "tip p-p (rad)",
+            "θ_m p-p (rad)",
+            "i p-p (A)",
+            "limit cycle",
+            "saturated (s)",
+        ):
+            t.add_column(c)
+        for s in d["scenarios"]:
+            rho = s.get("loop", {}).get("spectral_radius")
+            t.add_row(
+                s["name"],
+                "—" if rho is None else (fmt(rho, 5) if rho < 1 else f"[red]{fmt(rho, 5)}[/red]"),
+                fmt(s["residual_window"], 3),
+                fmt(s["residual_tip_error"], 3),
+                fmt(s["residual_tip_pp"], 3),
+                fmt(s["residual_motor_pp"], 3),
+                fmt(s["residual_current_pp"], 3),
+                "[yellow]yes[/yellow]" if s["limit_cycle"] else "no",
+                fmt(s["saturation_time"], 3) if s["saturation_time"] else "0",
+            )
+        console.print(t)
+    if "loop" in d:
+        loop_tables(console, d["loop"])
+    if "adaptation" in d:
+        retune_table(console, d["adaptation"])
 
 
 def _check_table(console: Console, d: dict) -> None:

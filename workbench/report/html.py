@@ -124,6 +124,118 @@ def _bode_figure(c) -> str:
     )
 
 
+def _loop_figures(c) -> str:
+    """The whole sampled loop: |L|, |S|, |T| at each break point; each retune reading over the payload range."""
+    a = getattr(c, "loop", None)
+    if a is None:
+        return ""
+    db = lambda h: 20 * np.log10(np.maximum(np.abs(h), 1e-300))  # noqa: E731
+    tr = []
+    names = {"reference": "at θ_mr (SISO, T_o)", "current": "at the current (lifted, σ_max)"}
+    for at, m in a.margins.items():
+        tr.append(_line(m.w, db(m.L), f"|L| {names[at]}"))
+        tr.append(_line(m.w, db(m.S), f"|S| {names[at]}"))
+        tr.append(_line(m.w, db(m.T), f"|T| {names[at]}"))
+    out = _fig(
+        "loop-sens",
+        "The whole sampled loop broken at θ_mr and at the current: |L|, |S|, |T|",
+        tr,
+        "ω (rad/s)",
+        "magnitude (dB)",
+        log_x=True,
+    )
+    m = a.margins.get("reference")
+    if m is not None and np.iscomplexobj(m.L):
+        out += _fig(
+            "loop-phase", "Phase of L broken at θ_mr (−180° is the critical line)",
+            [_line(m.w, np.degrees(np.unwrap(np.angle(m.L))), "∠L at θ_mr")], "ω (rad/s)", "phase (deg)", log_x=True,
+        )  # fmt: skip
+    z = a.loop.poles
+    th = np.linspace(0, 2 * np.pi, 361)
+    tr = [
+        _line(np.cos(th), np.sin(th), "|z| = 1", line={"dash": "dot", "width": 1}),
+        {
+            "type": "scatter",
+            "mode": "markers",
+            "x": z.real,
+            "y": z.imag,
+            "name": f"poles of the period map ({a.loop.period * 1e3:g} ms)",
+            "marker": {"symbol": "x", "size": 10},
+        },
+    ]
+    sv = getattr(c, "retune", None)
+    if sv is not None:
+        for k, P in sv.poles.items():
+            tr.append(
+                {
+                    "type": "scatter",
+                    "mode": "markers",
+                    "x": P.real.ravel(),
+                    "y": P.imag.ravel(),
+                    "name": f"{k}: over the payload range",
+                    "marker": {"size": 4},
+                }
+            )
+    out += _fig(
+        "loop-z",
+        "Whole sampled loop: z-plane poles (and their migration over the payload range per retune)",
+        tr,
+        "Re z",
+        "Im z",
+        extra={"yaxis": {"title": {"text": "Im z"}, "scaleanchor": "x"}},
+    )
+    if sv is not None:
+        tr = [_line(sv.payloads, r, k) for k, r in sv.radius.items()]
+        tr.append(_line(sv.payloads[[0, -1]], [1.0, 1.0], "|z| = 1 (stability limit)", line={"dash": "dot"}))
+        out += _fig(
+            "loop-retune",
+            "|z|max of the whole sampled loop against the true payload, per retune reading",
+            tr,
+            "payload (the file's mass unit)",
+            "|z|max",
+        )
+    return out
+
+
+def _loop_rows(d: dict) -> list[tuple[str, str, str]]:
+    loop = d.get("loop")
+    if loop is None:
+        return []
+    rows = [
+        (
+            "whole sampled loop: |z|max, slowest τ",
+            f"{_num(loop['spectral_radius'])} ({'stable' if loop['stable'] else 'UNSTABLE'}), {_num(loop['slowest_time_constant'])} s",
+            "period map",
+        ),
+        (
+            "bandwidths: inner (−3 dB), tip loop, ratio",
+            f"{_num(loop['inner_bandwidth'])} rad/s, {_num(loop['outer_bandwidth'])} rad/s, {_num(loop['bandwidth_ratio'])}",
+            "",
+        ),
+    ]
+    for at, m in loop["margins"].items():
+        rows.append(
+            (
+                f"margins broken at {'θ_mr' if at == 'reference' else 'the current'}",
+                f"gain ×{_num(m['gain_margin'])} / ×{_num(m['gain_margin_low'])}, phase {_num(m['phase_margin'])}°, "
+                f"delay {m['delay_margin']} sample(s){'' if m.get('delay_margin_s') is None else ', ' + _num(m['delay_margin_s']) + ' s'}, "
+                f"peak |S| {_num(m['peak_sensitivity'])}, |T| {_num(m['peak_complementary'])}",
+                "",
+            )
+        )
+    ad = d.get("adaptation", {})
+    for k, m in ad.get("loop", {}).get("methods", {}).items():
+        bad = "; ".join(f"{_num(a)}–{_num(b)}" for a, b in m["unstable_payloads"])
+        rows.append(
+            (
+                f"retune '{_e(k)}' over the payload range",
+                f"|z|max {_num(m['max_spectral_radius'])}" + (f": unstable at payloads {bad}" if bad else ": stable throughout"),
+                "Sec. 5.2.2",
+            )
+        )
+    return rows
+
+
 def _inner_figure(r) -> str:
     if r is None:
         return ""
@@ -327,11 +439,22 @@ def design_page(
                 )
             )
             mrow.append(("inner loop: floor (any current sequence)", f"{_num(i['floor_settling_time'])} s", "LP"))
+        if "at_paper_ratio" in i:
+            r = i["at_paper_ratio"]
+            mrow.append(
+                (
+                    f"inner loop at the paper's ratio ({_num(r['current_per_rad'])} A/rad: ±{_num(r['current_limit'])} A)",
+                    f"optimised A = {_num(r['optimised']['A'])}, B = {_num(r['optimised']['B'])}: "
+                    f"{_num(r['optimised']['settling_time'])} s; floor {_num(r['floor_settling_time'])} s",
+                    "Sec. 6.1.1",
+                )
+            )
     if "pd" in d["outer"]:
         pd = d["outer"]["pd"]
         mrow.append(
             ("G_c(z)", f"{pd['gain']:.6g}·(1 − {pd['zero']:.5g} z⁻¹)/(1 − {pd['pole']:.5g} z⁻¹); {_e(pd['description'])}", "(27)")
         )
+    mrow += _loop_rows(d)
     srow = [
         (
             _e(s["name"]),
@@ -339,15 +462,21 @@ def design_page(
             _e(s["controller"]),
             _num(s["estimated_payload"]),
             _num(s["stable"]),
+            _num(s.get("loop", {}).get("spectral_radius")),
             _num(s["max_tip_error"]),
             _num(s["final_tip_error"]),
+            _num(s["residual_tip_error"]),
+            _num(s["residual_motor_pp"]),
+            "yes" if s["limit_cycle"] else "no",
             _num(s["peak_current"]),
+            _num(s["saturation_time"]),
         )
         for s in d["scenarios"]
     ]
     figs = (
         _pz_figure(c)
         + _bode_figure(c)
+        + _loop_figures(c)
         + _inner_figure(c.inner)
         + _feedforward_figures(c.feedforward)
         + _scenario_figures(vr.runs, d)
@@ -359,7 +488,12 @@ def design_page(
 {_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
 {paper_section(d)}
 <h2>Scenarios</h2>
-{_table(["scenario", "payload", "controller", "estimate", "stable", "max tip error (rad)", "final tip error (rad)", "peak i commanded (A)"], srow) if srow else "<p>No scenarios declared.</p>"}
+{_table(["scenario", "payload", "controller", "estimate", "stable", "|z|max of the loop it ran", "max tip error (rad)", "final tip error (rad)", "tip error, last window (rad)", "θ_m peak-to-peak, last window (rad)", "limit cycle", "peak i commanded (A)", "time saturated (s)"], srow) if srow else "<p>No scenarios declared.</p>"}
+<p class="note">Residual oscillation (README, "Residual oscillation"): the window is each scenario's <code>residual_window</code>
+(default the last 0.5 s); "limit cycle" means the last window swings at least 80 % of the one before. A limit cycle with a
+stable |z|max is not linear: with Coulomb friction the compensation's CF·sgn ω̂_m term (4) acts as a relay through the
+computation delay, and the motor hunts (without friction it is gone); a slowly shrinking swing with |z|max near 1 is the
+lightly damped sampled mode (its time constant: −T_o/ln|z|max).</p>
 <h2>Figures</h2>
 {figs}
 {sweeps}

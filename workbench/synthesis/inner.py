@@ -55,6 +55,8 @@ __all__ = [
 
 SUBSTEPS = 10
 HORIZON = 0.3
+#: A(z) as Sec. 6.1.1 prints it: a0 = 17.442 A/rad is the current the paper's loop asks per rad of step.
+PAPER_A = (17.442, -2.442)
 #: The compensation (4)'s timings against the computation delay (``[inner] compensation_timing``).
 TIMINGS = ("delayed", "immediate")
 
@@ -112,11 +114,13 @@ class InnerDesign:
     optimised: InnerMetrics | None
     floor_settling_time: float | None
     solver: dict | None
+    at_paper_ratio: dict | None = None  # the optimum and the floor with the printed A(z)'s peak current on the step
 
     def to_dict(self) -> dict:
         d = {
             "period": self.spec.period,
             "delay": self.spec.delay,
+            "compensation_timing": self.spec.compensation_timing,
             "step": self.spec.step,
             "current_limit": self.motor.current_limit,
             "max_overshoot": self.spec.max_overshoot,
@@ -127,6 +131,14 @@ class InnerDesign:
             d["optimised"] = self.optimised.to_dict()
             d["floor_settling_time"] = self.floor_settling_time
             d["solver"] = self.solver
+        if self.at_paper_ratio is not None:
+            r = self.at_paper_ratio
+            d["at_paper_ratio"] = {
+                "current_per_rad": r["current_per_rad"],
+                "current_limit": r["current_limit"],
+                "optimised": r["optimised"].to_dict(),
+                "floor_settling_time": r["floor"],
+            }
         return d
 
 
@@ -481,11 +493,24 @@ def inner_loop_design(spec: DesignSpec, *, optimise: bool, progress=None) -> Inn
     """Analyse the file's A(z), B(z); optimise and compute the floor when asked."""
     ins, mot = spec.inner, spec.motor
     paper = analyse_inner(ins.A, ins.B, ins, mot)
-    opt = floor = facts = None
+    opt = floor = facts = ratio = None
     if optimise:
         try:
             floor = settling_floor(ins, mot)  # solved once: the bisection's lower end, and reported
             opt, facts = optimise_inner(ins, mot, paper, progress, floor=floor)
+            # the same problem with the current the printed A(z) asks on the design step (a0 = 17.442 A/rad,
+            # Sec. 6.1.1): the paper's own current-to-step ratio, beside the file's limit
+            per_rad = float(PAPER_A[0])
+            limit = per_rad * ins.step
+            if abs(limit - mot.current_limit) > 1e-12 * mot.current_limit:
+                from dataclasses import replace
+
+                m2 = replace(mot, current_limit=limit)
+                f2 = settling_floor(ins, m2)
+                o2, _ = optimise_inner(ins, m2, analyse_inner(ins.A, ins.B, ins, m2), None, floor=f2)
+                ratio = {"current_per_rad": per_rad, "current_limit": limit, "optimised": o2, "floor": f2}
         except (DesignError, SolverError) as exc:
             raise exc.with_file(spec.path) from None
-    return InnerDesign(spec=ins, motor=mot, paper=paper, optimised=opt, floor_settling_time=floor, solver=facts)
+    return InnerDesign(
+        spec=ins, motor=mot, paper=paper, optimised=opt, floor_settling_time=floor, solver=facts, at_paper_ratio=ratio
+    )
