@@ -219,3 +219,17 @@ def test_inner_optimum_at_the_papers_current_ratio(reports):
     assert o["settling_time"] >= i["optimised"]["settling_time"] - i["solver"]["resolution"]
     assert r["floor_settling_time"] >= i["floor_settling_time"]
     assert r["floor_settling_time"] - i["solver"]["resolution"] <= o["settling_time"] <= i["settling_time"]
+
+
+def test_checks_read_the_loop_poles_as_z_domain(reports):
+    # loop.poles are z-plane poles of period loop.period: a pole region maps them by s = ln z / T_o.
+    # The two-mass dominant pole has Re s = −2.34: decay 2 holds, decay 3 does not.
+    from workbench.checks import evaluate_checks
+    from workbench.spec.schema import CheckSpec
+
+    d = _verify_json(reports, "feliu-two-mass")
+    ok, bad = evaluate_checks(
+        (CheckSpec(name="a", quantity="loop.poles", min_decay=2.0), CheckSpec(name="b", quantity="loop.poles", min_decay=3.0)), d
+    )
+    assert ok.passed and not bad.passed
+    assert bad.value["max Re s"] == pytest.approx(-2.338, abs=1e-3)
