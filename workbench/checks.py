@@ -67,6 +67,7 @@ def _poles_s(value, quantity: str, d: dict) -> np.ndarray:
     z = np.array([complex(a, b) for a, b in value])
     if quantity in DISCRETE_POLES:
         T = _lookup(d, DISCRETE_POLES[quantity])
+        z = z[z != 0]  # z = 0 (a pure delay, deadbeat) lies in every region: s = −∞
         with np.errstate(divide="ignore"):
             return np.log(z) / T
     return z
