@@ -233,3 +233,12 @@ def test_checks_read_the_loop_poles_as_z_domain(reports):
     )
     assert ok.passed and not bad.passed
     assert bad.value["max Re s"] == pytest.approx(-2.338, abs=1e-3)
+
+
+def test_a_sweep_names_the_loop_checks_it_does_not_evaluate():
+    # The sampled-loop figures (scenarios.<name>.loop.*) come from verify's analysis, not from the
+    # engine's samples: a sweep says which checks it left out instead of failing or passing them.
+    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    s = workbench.sweep(spec, "adaptive-133g", [("payload", 0.25, 0.3)], 2, grid=True, jobs=1).summary()
+    assert s["checks_not_evaluated"] == ["133 g adaptive: the sampled loop it ran (Λ re-placed at the estimate) is stable"]
+    assert "133 g: estimate within 10 %" in s["checks"]

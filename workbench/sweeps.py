@@ -72,6 +72,7 @@ class SweepResult:
     passed: np.ndarray
     wall_s: float
     worst_key: str = "max_tip_error"  # the figure whose largest value is "the worst sample"
+    skipped: tuple = ()  # the scenario's checks on figures a sweep does not compute per sample (loop.*)
 
     def summary(self) -> dict:
         N = len(self.passed)
@@ -84,6 +85,7 @@ class SweepResult:
             "stable": int(np.sum(self.figures["stable"])),
             "passed": int(np.sum(self.passed)),
             "checks": {k: int(np.sum(v)) for k, v in self.checks.items()},
+            "checks_not_evaluated": list(self.skipped),
             "worst": {
                 "index": w,
                 "parameters": {n: float(self.params[w, j]) for j, n in enumerate(self.names)},
@@ -267,9 +269,13 @@ def sweep(
             workers.join()
     figures = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     checks = {}
+    skipped = []
     for ck in spec.checks:
-        parts = ck.quantity.split(".")
+        parts = ck.quantity.split(".", 2)
         if parts[0] == "scenarios" and parts[1] == scenario:
+            if parts[2] not in figures:  # the sampled-loop analysis (loop.*) runs in verify, not per sample
+                skipped.append(ck.name)
+                continue
             vals = figures[parts[2]]
             ok = passes(ck, vals)
             checks[ck.name] = ok if ok is not None else np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
@@ -284,6 +290,7 @@ def sweep(
         passed=passed,
         wall_s=time.perf_counter() - t0,
         worst_key=kind.worst_figure,
+        skipped=tuple(skipped),
     )
 
 

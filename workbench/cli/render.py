@@ -505,6 +505,8 @@ def sweep_summary(console: Console, s: dict) -> None:
     t.add_column("samples passing")
     for k, v in s["checks"].items():
         t.add_row(k, f"{v} / {s['samples']}")
+    for k in s.get("checks_not_evaluated", []):
+        t.add_row(k, "not evaluated: the sampled-loop analysis runs in verify, not per sample")
     console.print(t)
     w = s["worst"]
     params = ", ".join(f"{k} = {v:.5g}" for k, v in w["parameters"].items())
