@@ -14,7 +14,7 @@ import pytest
 from conftest import DESIGNS
 
 FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
-EXPORTED = {"feliu-two-mass": ("adaptive-54g", "nominal-133g", "adaptive-133g-rule"), "feliu-single-mass": None}
+EXPORTED = {"feliu-two-mass": ("adaptive-54g", "adaptive-133g", "nominal-133g", "adaptive-133g-rule"), "feliu-single-mass": None}
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc (on every machine here and in CI)")
 
@@ -160,7 +160,7 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
     spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
     arm, motor, n = spec.arm, spec.motor, spec.arm.n
     verified = json.loads((reports / "feliu-two-mass" / "verify.json").read_text())
-    for name in ("nominal-133g", "adaptive-133g-rule"):
+    for name in ("nominal-133g", "adaptive-133g", "adaptive-133g-rule"):  # kept, re-placed by Ackermann in C, (35)/(36)
         sc = next(s for s in spec.scenarios if s.name == name)
         masses = np.array([arm.masses], dtype=float)
         masses[0, -1] = sc.payload

@@ -10,9 +10,10 @@ the compiled engine (:func:`workbench.sim.kernels.run_members`), from the same n
 The feedforward references of (21)/(12) are tables per base tick (documented in the
 header). Each scenario is one ``const <prefix>_params`` in the library.
 
-Not exported yet (the scenario is left out and named, with the reason): the QP
-feedforward, which re-solves a QP online at the estimate, and the ``poles`` retuning
-(pole placement at the estimate).
+The retunings run at the tuning tick: (35)/(36) on every gain or on the tip's, or the
+pole re-placement by Ackermann's formula on (14) with the estimated tip mass (exact, not
+a table: it runs once per experiment). Not exported (the scenario is left out and named,
+with the reason): the QP feedforward, which re-solves a QP online at the estimate.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ typedef struct {{
     int four_phase;      /* 1: the four-phase experiment (Sec. 6.2.3), 0: a move */
     int minphase;        /* 1: the minimum-phase loop (7)/(27), 0: the general scheme */
     int adaptive;        /* 1: the estimate tunes the controller at k_est */
-    int retune;          /* 0: keep Lambda, 1: (35)/(36), 2: (35)/(36) on the tip's gains */
+    int retune;          /* 0: keep Lambda, 1: (35)/(36), 2: (35)/(36) on the tip's gains, 3: re-place the poles */
     int est_kind;        /* 0: acceleration (18), 1: velocity, 2: double integral (19) */
     int fit;             /* parabola points of the estimator */
     long L;              /* length of the reference tables (base ticks) */
@@ -65,6 +66,8 @@ typedef struct {{
     {prefix}_real current_limit;             /* A */
     {prefix}_real m_nom;      /* the nominal tip mass */
     {prefix}_real gain[2 * {PREFIX}_N];      /* Lambda (13): Theta gains, then Theta-dot gains */
+    {prefix}_real stiffness[{PREFIX}_N * {PREFIX}_N], input[{PREFIX}_N], masses[{PREFIX}_N];  /* EI.A, EI.B, m of (1), for retune 3 */
+    {prefix}_real charpoly[2 * {PREFIX}_N + 1];  /* retune 3: the nominal closed-loop poles' characteristic polynomial, monic */
     const {prefix}_real *ref_p, *ref_s;      /* (21): theta'_mr, theta''_mr per base tick, length L */
     const {prefix}_real *Th_p, *Th_s;        /* Theta'_r, Theta''_r per base tick, L x N row-major */
     const {prefix}_real *cmd1;               /* phase 1: the nominal feedforward command, length L */
@@ -173,6 +176,60 @@ static void pre({prefix}_state *s, const {prefix}_inputs *in) {{
 }}
 
 /* the tuning of Sec. 5.2 after the estimate at k_est (scenario.run_scenario) */
+/* Retune 3 (the last bullet of Sec. 5.2.2): re-place the 2n poles of (14) with the tip mass m at the
+   nominal ones, by Ackermann's formula Lambda = e_2n' C^-1 p(A), C = [B, AB, ..., A^(2n-1) B]
+   (agrees with python-control's place to ~1e-13 on the shipped arm). Once, at the tuning tick;
+   nothing changes if C is singular. */
+static void place_poles({prefix}_state *s, real m) {{
+    const {prefix}_params *p = s->p;
+    enum {{ D = 2 * N }};
+    real A[D][D], C[D][D], P[D][D], T[D][D], col[D], y[D];
+    int i, j, l;
+    for (i = 0; i < D; i++) for (j = 0; j < D; j++) A[i][j] = 0;
+    for (i = 0; i < N; i++) {{
+        real mi = i == N - 1 ? m : p->masses[i];
+        A[i][N + i] = 1;
+        for (j = 0; j < N; j++) A[N + i][j] = p->stiffness[i * N + j] / mi;
+        col[i] = 0;
+        col[N + i] = p->input[i] / mi;
+    }}
+    for (j = 0; j < D; j++) {{  /* the controllability matrix, column by column */
+        for (i = 0; i < D; i++) C[i][j] = col[i];
+        for (i = 0; i < D; i++) {{ y[i] = 0; for (l = 0; l < D; l++) y[i] += A[i][l] * col[l]; }}
+        for (i = 0; i < D; i++) col[i] = y[i];
+    }}
+    for (i = 0; i < D; i++) for (j = 0; j < D; j++) P[i][j] = i == j ? p->charpoly[0] : 0;  /* Horner: p(A) */
+    for (l = 1; l <= D; l++) {{
+        for (i = 0; i < D; i++) for (j = 0; j < D; j++) {{
+            real acc = 0; int q;
+            for (q = 0; q < D; q++) acc += A[i][q] * P[q][j];
+            T[i][j] = acc + (i == j ? p->charpoly[l] : 0);
+        }}
+        for (i = 0; i < D; i++) for (j = 0; j < D; j++) P[i][j] = T[i][j];
+    }}
+    /* y' C = e_D': solve C' y = e_D by Gaussian elimination with partial pivoting */
+    for (i = 0; i < D; i++) {{ for (j = 0; j < D; j++) T[i][j] = C[j][i]; y[i] = i == D - 1 ? 1 : 0; }}
+    for (j = 0; j < D; j++) {{
+        int best = j;
+        for (i = j + 1; i < D; i++) if (fabs((double)T[i][j]) > fabs((double)T[best][j])) best = i;
+        if (T[best][j] == 0) return;
+        if (best != j) {{
+            for (l = 0; l < D; l++) {{ real t = T[j][l]; T[j][l] = T[best][l]; T[best][l] = t; }}
+            {{ real t = y[j]; y[j] = y[best]; y[best] = t; }}
+        }}
+        for (i = j + 1; i < D; i++) {{
+            real f = T[i][j] / T[j][j];
+            for (l = j; l < D; l++) T[i][l] -= f * T[j][l];
+            y[i] -= f * y[j];
+        }}
+    }}
+    for (j = D - 1; j >= 0; j--) {{
+        for (l = j + 1; l < D; l++) y[j] -= T[j][l] * y[l];
+        y[j] /= T[j][j];
+    }}
+    for (j = 0; j < D; j++) {{ real acc = 0; for (i = 0; i < D; i++) acc += y[i] * P[i][j]; s->gain[j] = acc; }}
+}}
+
 static void tune({prefix}_state *s) {{
     const {prefix}_params *p = s->p;
     int j;
@@ -189,6 +246,7 @@ static void tune({prefix}_state *s) {{
         s->gain[N - 1] = r * (1 + p->gain[N - 1]) - 1;
         s->gain[2 * N - 1] = r * p->gain[2 * N - 1];
     }}
+    if (!p->minphase && p->retune == 3) place_poles(s, (m_hat / p->m_nom) * p->m_nom);
 }}
 
 /* the tip controller at an outer sample (kernels._outer) */
@@ -364,9 +422,9 @@ def _list(values, fmt=repr) -> str:
     return "{" + ", ".join(fmt(float(x)) for x in np.asarray(values, dtype=float).ravel()) + "}"
 
 
-#: The retune methods the C code runs online, by their code in the params (``poles`` re-places
-#: poles at the estimate, which the target does not: not exported).
-_RETUNE_CODES = {"none": 0, "rule": 1, "tip-rule": 2}
+#: The retune methods the C code runs at the tuning tick, by their code in the params (``poles``:
+#: Ackermann's formula on the model (14) with the estimated tip mass, in C).
+_RETUNE_CODES = {"none": 0, "rule": 1, "tip-rule": 2, "poles": 3}
 
 
 def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[str, str], tuple[str, ...], dict[str, str]]:
@@ -379,8 +437,6 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
     for r, sc in zip(vr.runs, spec.scenarios, strict=True):
         if sc.feedforward == "qp":
             skipped[sc.name] = "it re-solves the QP feedforward online at the estimate"
-        elif r.controller.adaptive and r.controller.retune == "poles" and not r.loop[0].minphase:
-            skipped[sc.name] = "it retunes Λ by pole placement at the estimate"
         else:
             runs.append(r)
     if not runs:
@@ -388,7 +444,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
             f"design '{spec.meta.name}' has no scenario whose controller can be exported"
             + (f" ({'; '.join(f'{k}: {v}' for k, v in skipped.items())})" if skipped else " (it declares none)"),
             key="export",
-            expected="a scenario with the analytic feedforward and retune = 'tip-rule', 'rule' or 'none'",
+            expected="a scenario with the analytic feedforward",
         )
     fit_max = max([r.loop[0].w2.size for r in runs] or [3])
     P = prefix.upper()
@@ -417,7 +473,10 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         }  # fmt: skip
         init += ", " + ", ".join(f".{k} = {float(v)!r}" for k, v in reals.items())
         for k, v in (("pd", cfg.pd), ("theta_gains", cfg.theta_gains), ("w2", w2), ("w1", w1), ("f_row", cfg.f_row),
-                     ("A", cfg.A_in), ("B", cfg.B_in), ("comp", cfg.compensation), ("gain", gain)):  # fmt: skip
+                     ("A", cfg.A_in), ("B", cfg.B_in), ("comp", cfg.compensation), ("gain", gain),
+                     ("stiffness", np.asarray(spec.arm.stiffness, dtype=float)), ("input", np.asarray(spec.arm.input, dtype=float)),
+                     ("masses", np.asarray(spec.arm.masses, dtype=float)),
+                     ("charpoly", np.real(np.poly(vr.design.outer.closed_loop_poles)))):  # fmt: skip
             init += f", .{k} = {_list(v)}"
         init += ", " + ", ".join(f".{t} = {prefix}_{cname}_{t}" for t, _ in tables)
         defs.append(f"const {prefix}_params {prefix}_scenario_{cname} = {{{init}}};\n")
