@@ -242,3 +242,26 @@ def test_a_sweep_names_the_loop_checks_it_does_not_evaluate():
     s = workbench.sweep(spec, "adaptive-133g", [("payload", 0.25, 0.3)], 2, grid=True, jobs=1).summary()
     assert s["checks_not_evaluated"] == ["133 g adaptive: the sampled loop it ran (Λ re-placed at the estimate) is stable"]
     assert "133 g: estimate within 10 %" in s["checks"]
+
+
+def test_no_controller_at_the_papers_ratio_is_reported_not_fatal(monkeypatch):
+    # The paper's 17.442 A/rad is a comparison: for another motor there may be no controller at that
+    # current; the design then says why instead of failing (the optimiser stubbed: this tests the wiring).
+    from workbench.errors import DesignError
+    from workbench.synthesis import inner as inner_mod
+
+    spec = workbench.load_design(DESIGNS / "feliu-single-mass.toml")
+    calls = []
+
+    def fake_optimise(ins, mot, paper, progress=None, floor=None):
+        calls.append(mot.current_limit)
+        if len(calls) == 2:
+            raise DesignError("no controller on the search grid meets it", key="inner.max_overshoot")
+        return paper, {"resolution": 3e-4, "converged": True}
+
+    monkeypatch.setattr(inner_mod, "optimise_inner", fake_optimise)
+    monkeypatch.setattr(inner_mod, "settling_floor", lambda ins, mot: 0.02)
+    d = inner_mod.inner_loop_design(spec, optimise=True).to_dict()
+    assert calls == [2.0, pytest.approx(1.7442)]
+    r = d["at_paper_ratio"]
+    assert r["optimised"] is None and "no controller" in r["why_none"] and r["floor_settling_time"] == 0.02

@@ -354,6 +354,11 @@ def _inner_tables(console: Console, inner: dict) -> None:
     if "at_paper_ratio" in inner:
         r = inner["at_paper_ratio"]
         o = r["optimised"]
+        if o is None:
+            console.print(
+                f"at the paper's own ratio ({r['current_per_rad']:g} A/rad: ±{r['current_limit']:.4g} A): {r['why_none']}"
+            )
+            return
         console.print(
             f"at the paper's own ratio ({r['current_per_rad']:g} A/rad of the printed A(z): ±{r['current_limit']:.4g} A on the "
             f"{inner['step']:g} rad step): optimum A(z) = {o['A'][0]:.5g} {o['A'][1]:+.5g} z⁻¹, B(z) = {o['B'][0]:.5g} "
@@ -370,6 +375,8 @@ def verify_tables(console: Console, d: dict) -> None:
 
     kinds.of(d).scenario_tables(console, d)
     _check_table(console, d)
+    for w in d.get("warnings", []):
+        console.print(f"[yellow]warning:[/yellow] {w}", highlight=False)
 
 
 def flexible_arm_scenarios(console: Console, d: dict) -> None:

@@ -439,7 +439,7 @@ def design_page(
                 )
             )
             mrow.append(("inner loop: floor (any current sequence)", f"{_num(i['floor_settling_time'])} s", "LP"))
-        if "at_paper_ratio" in i:
+        if "at_paper_ratio" in i and i["at_paper_ratio"]["optimised"] is not None:
             r = i["at_paper_ratio"]
             mrow.append(
                 (

@@ -136,8 +136,9 @@ class InnerDesign:
             d["at_paper_ratio"] = {
                 "current_per_rad": r["current_per_rad"],
                 "current_limit": r["current_limit"],
-                "optimised": r["optimised"].to_dict(),
+                "optimised": r["optimised"].to_dict() if r["optimised"] is not None else None,
                 "floor_settling_time": r["floor"],
+                "why_none": r["why"],
             }
         return d
 
@@ -506,9 +507,14 @@ def inner_loop_design(spec: DesignSpec, *, optimise: bool, progress=None) -> Inn
                 from dataclasses import replace
 
                 m2 = replace(mot, current_limit=limit)
-                f2 = settling_floor(ins, m2)
-                o2, _ = optimise_inner(ins, m2, analyse_inner(ins.A, ins.B, ins, m2), None, floor=f2)
-                ratio = {"current_per_rad": per_rad, "current_limit": limit, "optimised": o2, "floor": f2}
+                ratio = {"current_per_rad": per_rad, "current_limit": limit, "optimised": None, "floor": None, "why": None}
+                try:  # a comparison only: at this limit there may be no controller (another motor than the paper's)
+                    ratio["floor"] = settling_floor(ins, m2)
+                    ratio["optimised"], _ = optimise_inner(
+                        ins, m2, analyse_inner(ins.A, ins.B, ins, m2), None, floor=ratio["floor"]
+                    )
+                except (DesignError, SolverError) as exc:
+                    ratio["why"] = str(exc)
         except (DesignError, SolverError) as exc:
             raise exc.with_file(spec.path) from None
     return InnerDesign(
