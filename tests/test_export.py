@@ -1,6 +1,7 @@
-"""Issue 16 (part): `workbench export` writes a flexible arm's controllers as C99 that compiles
-warning-free under strict flags and, replayed on the scenario CSVs verify wrote, commands the
-engine's current at every tick to 1e-9 relative."""
+"""Issue 16: `workbench export` writes a flexible arm's controllers, and a manipulator's (casadi's
+code generation of the engine's own controller (19)), as C99 that compiles warning-free under strict
+flags and, replayed on the scenario CSVs verify wrote, commands the engine's current (torques) at
+every tick to 1e-9 relative; closed around the engine's plant, it gives verify's figures."""
 
 from __future__ import annotations
 
@@ -104,8 +105,7 @@ def test_bad_options_are_one_line(cli, tmp_path, args, line):
 
 
 def test_what_cannot_be_exported_says_so(cli, tmp_path):
-    for design, line in (("hwang-3dof", "a manipulator's controller (19) cannot be exported yet"),
-                         ("three-mass-arm", "it declares no [[scenario]]")):  # fmt: skip
+    for design, line in (("three-mass-arm", "it declares no [[scenario]]"),):
         r = cli("export", DESIGNS / f"{design}.toml", "--out", "c")
         assert r.code == 2 and r.err.count("\n") == 1 and line in r.err, r.err
     f = tmp_path / "failing.toml"
@@ -193,3 +193,120 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
             np.testing.assert_allclose(value, fig[key], rtol=1e-6, atol=1e-12, err_msg=f"{name} {key}")
             compared += 1
         assert compared >= 1
+
+
+HWANG_SHIM = r"""
+#include <stdlib.h>
+#include "PREFIX.h"
+void *shim_new(const char *name) {
+    PREFIX_state *s = malloc(sizeof *s);
+    PREFIX_init(s, PREFIX_scenario(name));
+    return s;
+}
+void shim_tick(void *s, const double *q, const double *dq, double *torque) {
+    PREFIX_inputs in;
+    PREFIX_outputs out;
+    int j;
+    for (j = 0; j < 3; j++) { in.q[j] = q[j]; in.dq[j] = dq[j]; }
+    PREFIX_step((PREFIX_state *)s, &in, &out);
+    for (j = 0; j < 3; j++) torque[j] = out.torque[j];
+}
+"""
+
+
+def _hwang_export(cli, tmp_path, *extra):
+    r = cli("export", DESIGNS / "hwang-3dof.toml", "--out", "c", "--json", *extra)
+    assert r.code == 0, r.err
+    m = json.loads(r.out)
+    folder, prefix = tmp_path / "c" / "hwang-3dof", m["prefix"]
+    assert sorted(p.name for p in folder.iterdir()) == sorted([*m["files"], "export.json"])
+    return m, folder, prefix
+
+
+def _hwang_build(folder, prefix, *extra):
+    exe = folder / f"replay{''.join(extra).replace('-', '_')}"
+    srcs = [f"{prefix}.c", f"{prefix}_law.c", f"{prefix}_replay.c"]
+    p = subprocess.run(["gcc", *FLAGS, *extra, *srcs, "-lm", "-o", str(exe)], cwd=folder, capture_output=True, text=True)
+    assert p.returncode == 0 and p.stderr == "", p.stderr  # warning-free, casadi's generated law included
+    return exe
+
+
+def _torque_deviation(rows) -> float:
+    ok = [r for r in rows if r["T1"]]
+    a = np.array([[float(r[f"T{j}"]) for j in "123"] for r in ok])
+    b = np.array([[float(r[f"T{j}_replay"]) for j in "123"] for r in ok])
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-9)))
+
+
+def test_the_exported_manipulator_controller_is_the_simulated_one(cli, reports, tmp_path):
+    # Hwang's controller (19) with the laws (32)/(47)/(38), the reference model and the moving frame of the
+    # path, by casadi's code generation of the engine's own expressions: replaying every scenario CSV
+    # gives the engine's torques at every period to 1e-9 relative (measured: equal).
+    m, folder, prefix = _hwang_export(cli, tmp_path)
+    assert m["scenarios"] == [
+        "free-simplified",
+        "free-full",
+        "free-fixed",
+        "loaded-3kg",
+        "loaded-3kg-unknown",
+        "loaded-3kg-unknown-fixed",
+    ]
+    double = _hwang_build(folder, prefix)
+    _hwang_build(folder, prefix, "-DNDEBUG")
+    for sc in m["scenarios"]:
+        rows = _replay(double, sc, reports / "hwang-3dof" / f"scenario-{sc}.csv")
+        assert len(rows) > 5000 and _torque_deviation(rows) <= 1e-9, (sc, _torque_deviation(rows))
+
+
+def test_the_manipulator_float_build(cli, reports, tmp_path):
+    # The float library compiles warning-free; its torques against the double engine's (measured, README).
+    m, folder, prefix = _hwang_export(cli, tmp_path, "--precision", "float")
+    rows = [
+        r
+        for r in _replay(_hwang_build(folder, prefix), "loaded-3kg", reports / "hwang-3dof" / "scenario-loaded-3kg.csv")
+        if r["T1"]
+    ]
+    a = np.array([[float(r[f"T{j}"]) for j in "123"] for r in rows])
+    b = np.array([[float(r[f"T{j}_replay"]) for j in "123"] for r in rows])
+    dev = np.max(np.abs(a - b)) / np.max(np.abs(a))  # measured: 1.1e-4 N·m at worst against a 15.7 N·m peak
+    assert 0 < dev < 1e-4, dev
+
+
+def test_the_c_manipulator_controller_closes_the_loop_on_the_engines_arm(cli, reports, tmp_path):
+    # The compiled controller (ctypes) drives the engine's own arm (the RK4 substeps with the true load)
+    # period by period: the hand follows verify's trace and verify's maximum deviation comes out the same.
+    import ctypes
+
+    import workbench
+    from workbench.sim.manipulator import UNITS, controller_functions, controller_references
+
+    m, folder, prefix = _hwang_export(cli, tmp_path)
+    (folder / "shim.c").write_text(HWANG_SHIM.replace("PREFIX", prefix))
+    subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", f"{prefix}_law.c", "shim.c", "-lm", "-o", "lib.so"],
+                   cwd=folder, check=True)  # fmt: skip
+    so = ctypes.CDLL(str(folder / "lib.so"))
+    so.shim_new.restype = ctypes.c_void_p
+    vec = ctypes.c_double * 3
+    spec = workbench.load_design(DESIGNS / "hwang-3dof.toml")
+    design = workbench.design(spec)
+    _, plant, _ = controller_functions(design)
+    refs = controller_references(design, any(s.law == "full" for s in spec.scenarios))
+    verified = json.loads((reports / "hwang-3dof" / "verify.json").read_text())
+    name = "loaded-3kg-unknown"  # the load put on the hand at load_time, unknown to g(q): the adaptive law copes
+    sc = next(s for s in spec.scenarios if s.name == name)
+    par = np.array([sc.load, UNITS[sc.length_unit], 1.0, 0.0, float(sc.load_in_gravity), sc.load_time])
+    rows = list(csv.DictReader(open(reports / "hwang-3dof" / f"scenario-{name}.csv")))
+    x = np.array([float(rows[0][k]) for k in ("q1", "q2", "q3", "dq1", "dq2", "dq3")])
+    ctl = ctypes.c_void_p(so.shim_new(name.encode()))
+    F = design.functions
+    dev = np.empty(len(rows))
+    for k in range(len(rows)):
+        T = vec()
+        so.shim_tick(ctl, vec(*x[:3]), vec(*x[3:]), T)
+        dev[k] = np.linalg.norm(np.asarray(F["r"](x[:3])).ravel() - design.reference.r[k])
+        x = np.asarray(plant(x, np.array(T[:]), par, refs[k])).ravel()
+        if k + 1 < len(rows):
+            recorded = np.array([float(rows[k + 1][c]) for c in ("q1", "q2", "q3", "dq1", "dq2", "dq3")])
+            np.testing.assert_allclose(x, recorded, rtol=1e-9, atol=1e-11, err_msg=f"period {k + 1}")
+    fig = next(s for s in verified["scenarios"] if s["name"] == name)
+    np.testing.assert_allclose(1e3 * np.max(dev), fig["max_error_mm"], rtol=1e-6)

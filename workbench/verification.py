@@ -218,6 +218,8 @@ class ManipulatorRun:
     k: np.ndarray
     Kp: np.ndarray
     Kv: np.ndarray
+    q: np.ndarray = None  # joint angles (rad) and rates (rad/s): the controller's measurements
+    dq: np.ndarray = None
 
 
 def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> VerifyResult:
@@ -257,6 +259,8 @@ def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> 
                     k=b.k[i],
                     Kp=b.Kp[i],
                     Kv=b.Kv[i],
+                    q=b.q[i],
+                    dq=b.dq[i],
                 )
             )
             scen.append(

@@ -288,7 +288,7 @@ def export(
     """
     from workbench import __version__ as version
     from workbench.cli import render
-    from workbench.export import check_exportable, check_prefix, interface_readme
+    from workbench.export import check_exportable, check_prefix
     from workbench.export import export as run_export
     from workbench.report.jsonout import dumps
     from workbench.spec.load import load_design
@@ -327,10 +327,9 @@ def export(
             folder = Path(out) / r.design
             for name, text in r.files.items():
                 tx.write_text(folder / name, text)
-            tx.write_text(folder / "README.md", interface_readme(r))
             manifest = {
                 "design": r.design, "prefix": r.prefix, "precision": r.precision, "folder": str(folder),
-                "files": sorted([*r.files, "README.md"]), "scenarios": list(r.scenarios), "not_exported": r.skipped,
+                "files": sorted(r.files), "scenarios": list(r.scenarios), "not_exported": r.skipped,
             }  # fmt: skip
             tx.write_text(folder / "export.json", dumps(manifest))
             made.append(manifest)

@@ -81,7 +81,10 @@ def export(vr, *, prefix: str | None = None, precision: str = "double", version:
             f"design '{vr.name}' does not verify (failed: {failed})", key="export", expected="a design whose checks pass"
         )
     files, done, skipped = kinds.of(vr).export_sources(vr, prefix, precision, version)
-    return ExportResult(vr.name, prefix, precision, files, done, skipped)
+    r = ExportResult(vr.name, prefix, precision, files, done, skipped)
+    if "README.md" in files:
+        return r
+    return ExportResult(vr.name, prefix, precision, {**files, "README.md": interface_readme(r)}, done, skipped)
 
 
 def interface_readme(r: ExportResult) -> str:

@@ -70,10 +70,12 @@ class Manipulator:
         return SweepPlan(design=res, runner=run_manipulator_chunk, extra=(base,))
 
     def export_refusal(self, spec) -> str | None:
-        return "a manipulator's controller (19) cannot be exported yet (its export, by casadi's code generation, is to come)"
+        return None if spec.scenarios else "it declares no [[scenario]]: there is no closed-loop controller to export"
 
     def export_sources(self, vr, prefix: str, precision: str, version: str):
-        raise NotImplementedError(self.export_refusal(vr.design.spec))
+        from workbench.export.c_manipulator import manipulator_c_sources
+
+        return manipulator_c_sources(vr, prefix, precision, version)
 
     def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
         from workbench.report.html_manipulator import manipulator_page

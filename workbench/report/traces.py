@@ -16,9 +16,11 @@ def trace_csv(run) -> str:
     input and output of the controller, so that a recorded run can be replayed through it
     (``workbench export``).
 
-    A manipulator run (Hwang 1985) gives one row per controller period instead: t, the
-    target r_d and the hand r (m), the deviation |r − r_d| (m), δr_s in (tangent,
-    normal, binormal) (m), the torques (N·m), v (controller unit) and k (N).
+    A manipulator run (Hwang 1985) gives one row per controller period instead: the period k,
+    t, the target r_d and the hand r (m), the deviation |r − r_d| (m), δr_s in (tangent,
+    normal, binormal) (m), the torques (N·m), v (controller unit) and k (N), and the joint
+    angles q (rad) and rates q̇ (rad/s) the controller measured: its inputs, with its outputs
+    T1..T3, so that the run can be replayed through the exported controller.
     """
     if not hasattr(run, "trace"):
         return _manipulator_csv(run)
@@ -34,10 +36,26 @@ def trace_csv(run) -> str:
 
 
 def _manipulator_csv(run) -> str:
-    cols = ["t", "xd", "yd", "zd", "x", "y", "z", "deviation", "dr_t", "dr_n", "dr_b", "T1", "T2", "T3"]
-    cols += ["v1", "v2", "v3", "k1", "k2", "k3"]
-    data = np.column_stack([run.t, run.target, run.hand, run.deviation, run.dr_s, run.torque, run.v, run.k])
-    return _rows(cols, data, lambda v: f"{v:.9g}")
+    cols = ["k", "t", "xd", "yd", "zd", "x", "y", "z", "deviation", "dr_t", "dr_n", "dr_b", "T1", "T2", "T3"]
+    cols += ["v1", "v2", "v3", "k1", "k2", "k3", "q1", "q2", "q3", "dq1", "dq2", "dq3"]
+    data = np.column_stack(
+        [np.arange(run.t.size), run.t, run.target, run.hand, run.deviation, run.dr_s, run.torque, run.v, run.k, run.q, run.dq]
+    )
+    # the controller's inputs and outputs exactly (17 digits, as the flexible arm's); the rest to 9
+    exact = {c for c in cols if c[0] in "qT" or c.startswith("dq") or c in ("k", "t")}
+    buf = io.StringIO()
+    buf.write(",".join(cols) + "\n")
+    for row in data:
+        buf.write(",".join(_cell(c, v, exact) for c, v in zip(cols, row, strict=True)) + "\n")
+    return buf.getvalue()
+
+
+def _cell(col: str, v, exact) -> str:
+    if not np.isfinite(v):
+        return ""
+    if col == "k":
+        return str(int(v))
+    return repr(float(v)) if col in exact else f"{v:.9g}"
 
 
 def _rows(cols, data, fmt=lambda v: repr(float(v))) -> str:

@@ -37,12 +37,20 @@ from scipy import linalg
 
 from workbench.spec.manipulator import LAWS, LENGTH_UNITS
 
-__all__ = ["LAWS", "UNITS", "ManipulatorBatch", "simulate_manipulator", "ap_along_path"]
+__all__ = [
+    "LAWS",
+    "UNITS",
+    "ManipulatorBatch",
+    "simulate_manipulator",
+    "ap_along_path",
+    "controller_functions",
+    "controller_references",
+]
 
 UNITS = LENGTH_UNITS  # declared once, with the file's keys
 #: A member whose hand strays this far (m) from C has diverged: its samples from then on are NaN.
 BLOWUP = 1.0
-NLOG = 25  # δr_s (3), |r − r_d|, T (3), v (3), k (3), diag K_p (3), diag K_v (3), r (3), q (3)
+NLOG = 28  # δr_s (3), |r − r_d|, T (3), v (3), k (3), diag K_p (3), diag K_v (3), r (3), q (3), q̇ (3)
 CHUNK = 250
 
 
@@ -59,6 +67,7 @@ class ManipulatorBatch:
     Kp: np.ndarray  # diagonal of K_p (kg/s²)
     Kv: np.ndarray  # diagonal of K_v (kg/s)
     q: np.ndarray  # joint angles (rad)
+    dq: np.ndarray  # joint rates (rad/s): with q, what the controller measures
     hand: np.ndarray  # r (m)
     blowup_time: np.ndarray  # first time the member diverged (NaN: never)
 
@@ -98,7 +107,23 @@ def _trajectory_state(ca, arm, q, dq, phi, dphi, traj, R):
 
 
 def _step_function(design, h: float, substeps: int, torque_limit):
-    """The casadi Function of one controller period for one member."""
+    """The casadi Function of one controller period for one member, and ``init`` (the model's start)."""
+    fn, init, _, _ = _step_parts(design, h, substeps, torque_limit)
+    return fn, init
+
+
+def controller_functions(design):
+    """The controller (19) alone and the arm alone, as casadi Functions from the engine's own expressions:
+    ``law(x, a, zm, ref, par) → (T, a⁺, zm⁺)`` (the torques after the limit, the integrals of (38)/(47)
+    and the reference model after one period), ``plant(x, T, par, ref) → x⁺`` (RK4 substeps with the
+    true load), and ``init(x, ref)`` (δr_s, δṙ_s: the model's start, in SI). ``workbench export``
+    writes ``law`` as C; the tests close it around ``plant``."""
+    c = design.spec.controller
+    _, init, law, plant = _step_parts(design, c.period, c.substeps, c.torque_limit)
+    return law, plant, init
+
+
+def _step_parts(design, h: float, substeps: int, torque_limit):
     import casadi as ca
 
     arm = design.expressions
@@ -168,10 +193,23 @@ def _step_function(design, h: float, substeps: int, torque_limit):
     a_next = a + adapt * h * ca.vertcat(ca.reshape((v @ d1.T).T, 9, 1), ca.reshape((v @ d2.T).T, 9, 1), v)
     Phi = linalg.expm(rm.A_M * h)
     zm_next = ca.DM(Phi) @ zm
-    log = ca.vertcat(dr_s, ca.norm_2(r_q - rd), T, v, u * kk, ca.diag(Kp), ca.diag(Kv), r_q, q)
+    log = ca.vertcat(dr_s, ca.norm_2(r_q - rd), T, v, u * kk, ca.diag(Kp), ca.diag(Kv), r_q, q, dq)
     fn = ca.Function("step", [x, a, zm, ref, par], [x_next, a_next, zm_next, log])
     init = ca.Function("init", [x, ref], [ca.vertcat(dr_s, ddr_s)])
-    return fn, init
+    law = ca.Function(
+        "law", [x, a, zm, ref, par], [T, a_next, zm_next], ["x", "a", "zm", "ref", "par"], ["T", "a_next", "zm_next"]
+    )
+    Tin = ca.SX.sym("T", 3)
+    xq, xd = q, dq
+    for _ in range(substeps):  # the same RK4 as above, on a torque input
+        k1q, k1d = xd, f_acc(xq, xd, m, Tin)
+        k2q, k2d = xd + 0.5 * hs * k1d, f_acc(xq + 0.5 * hs * k1q, xd + 0.5 * hs * k1d, m, Tin)
+        k3q, k3d = xd + 0.5 * hs * k2d, f_acc(xq + 0.5 * hs * k2q, xd + 0.5 * hs * k2d, m, Tin)
+        k4q, k4d = xd + hs * k3d, f_acc(xq + hs * k3q, xd + hs * k3d, m, Tin)
+        xq = xq + hs / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        xd = xd + hs / 6 * (k1d + 2 * k2d + 2 * k3d + k4d)
+    plant = ca.Function("plant", [x, Tin, par, ref], [ca.vertcat(xq, xd)])
+    return fn, init, law, plant
 
 
 def compiled(fn, flags: tuple[str, ...] = ("-O1",)):
@@ -257,6 +295,15 @@ def ap_along_path(design, path, ref) -> np.ndarray:
     return np.concatenate([A1, A2], axis=1)
 
 
+def controller_references(design, with_ap: bool) -> np.ndarray:
+    """What the controller reads per period along C: (samples, 21) = φ, φ̇, A_p1, A_p2 of (17)
+    (row-major; zeros without ``with_ap``: only the full law (38) reads them), t."""
+    ref = design.reference
+    t = ref.t
+    Ap = design.ap if with_ap else np.zeros((t.size, 18))
+    return np.concatenate([ref.phi[:, None], ref.dphi[:, None], Ap, t[:, None]], axis=1)
+
+
 def simulate_manipulator(
     design,
     *,
@@ -300,8 +347,7 @@ def simulate_manipulator(
     n = t.size
     path = design.path
     ref = design.reference
-    Ap = design.ap if np.any(full) else np.zeros((n, 18))
-    refs = np.concatenate([ref.phi[:, None], ref.dphi[:, None], Ap, t[:, None]], axis=1)
+    refs = controller_references(design, bool(np.any(full)))
     # start: on C (or off it by the initial offset), at rest
     offs = np.zeros((nm, 3)) if initial_offsets is None else np.asarray(initial_offsets, dtype=float).reshape(nm, 3)
     q0 = np.tile(path.q[0], (nm, 1))
@@ -362,11 +408,13 @@ def simulate_manipulator(
             Kv=empty,
             hand=empty,
             q=empty,
+            dq=empty,
             blowup_time=blow,
         )
     L = logs
     Q = logs[..., 22:25]
     return ManipulatorBatch(
+        dq=logs[..., 25:28],
         t=t,
         dr_s=L[..., 0:3],
         deviation=L[..., 3],
