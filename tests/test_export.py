@@ -214,6 +214,24 @@ void shim_tick(void *s, const double *q, const double *dq, double *torque) {
 """
 
 
+@pytest.fixture(scope="module")
+def hwang_verified():
+    """Hwang's design verified once for this module's exports (the library's verify, as the CLI runs it)."""
+    import workbench
+
+    return workbench.verify(workbench.load_design(DESIGNS / "hwang-3dof.toml"))
+
+
+def _hwang_files(vr, folder, precision="double"):
+    from workbench.export import export
+
+    r = export(vr, precision=precision)
+    folder.mkdir(parents=True)
+    for name, text in r.files.items():
+        (folder / name).write_text(text)
+    return r.prefix
+
+
 def _hwang_export(cli, tmp_path, *extra):
     r = cli("export", DESIGNS / "hwang-3dof.toml", "--out", "c", "--json", *extra)
     assert r.code == 0, r.err
@@ -258,9 +276,10 @@ def test_the_exported_manipulator_controller_is_the_simulated_one(cli, reports, 
         assert len(rows) > 5000 and _torque_deviation(rows) <= 1e-9, (sc, _torque_deviation(rows))
 
 
-def test_the_manipulator_float_build(cli, reports, tmp_path):
+def test_the_manipulator_float_build(hwang_verified, reports, tmp_path):
     # The float library compiles warning-free; its torques against the double engine's (measured, README).
-    m, folder, prefix = _hwang_export(cli, tmp_path, "--precision", "float")
+    folder = tmp_path / "f"
+    prefix = _hwang_files(hwang_verified, folder, "float")
     rows = [
         r
         for r in _replay(_hwang_build(folder, prefix), "loaded-3kg", reports / "hwang-3dof" / "scenario-loaded-3kg.csv")
@@ -272,23 +291,23 @@ def test_the_manipulator_float_build(cli, reports, tmp_path):
     assert 0 < dev < 1e-4, dev
 
 
-def test_the_c_manipulator_controller_closes_the_loop_on_the_engines_arm(cli, reports, tmp_path):
+def test_the_c_manipulator_controller_closes_the_loop_on_the_engines_arm(hwang_verified, reports, tmp_path):
     # The compiled controller (ctypes) drives the engine's own arm (the RK4 substeps with the true load)
     # period by period: the hand follows verify's trace and verify's maximum deviation comes out the same.
     import ctypes
 
-    import workbench
     from workbench.sim.manipulator import UNITS, controller_functions, controller_references
 
-    m, folder, prefix = _hwang_export(cli, tmp_path)
+    folder = tmp_path / "d"
+    prefix = _hwang_files(hwang_verified, folder)
     (folder / "shim.c").write_text(HWANG_SHIM.replace("PREFIX", prefix))
     subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", f"{prefix}_law.c", "shim.c", "-lm", "-o", "lib.so"],
                    cwd=folder, check=True)  # fmt: skip
     so = ctypes.CDLL(str(folder / "lib.so"))
     so.shim_new.restype = ctypes.c_void_p
     vec = ctypes.c_double * 3
-    spec = workbench.load_design(DESIGNS / "hwang-3dof.toml")
-    design = workbench.design(spec)
+    design = hwang_verified.design
+    spec = design.spec
     _, plant, _ = controller_functions(design)
     refs = controller_references(design, any(s.law == "full" for s in spec.scenarios))
     verified = json.loads((reports / "hwang-3dof" / "verify.json").read_text())
