@@ -269,6 +269,29 @@ def sweep(
 
 
 @app.command()
+def new(
+    kind: Annotated[str, typer.Argument(help="flexible-arm or manipulator.")],
+    masses: Annotated[int, typer.Option("--masses", help="Lumped masses of a flexible arm, 1 to 5.")] = 2,
+    geometry: Annotated[
+        bool, typer.Option("--geometry", help="Give the beam by lengths and EI instead of the matrices of (1), (3).")
+    ] = False,
+) -> None:
+    """Print a commented design file that designs and verifies as it stands: a start for your own.
+
+    A flexible arm in SI (the paper's motor and inner loop, an LQR tip loop, one move and its
+    checks), or Hwang's manipulator with the adaptive law (47) and fixed gains.
+
+    Example: workbench new flexible-arm --masses 3 > my-arm.toml && workbench verify my-arm.toml
+    """
+    from workbench.templates import KINDS, flexible_arm_template, manipulator_template
+
+    if kind not in KINDS:
+        raise OptionError(f"'{kind}' is not a kind of design", key="KIND", expected=" or ".join(KINDS))
+    text = flexible_arm_template(masses, geometry) if kind == "flexible-arm" else manipulator_template()
+    sys.stdout.write(text)
+
+
+@app.command()
 def export(
     files: FilesArg = None,
     out: Annotated[Path, typer.Option("--out", help="Where the libraries go: OUT/<design name>/.")] = Path("export"),

@@ -1,0 +1,137 @@
+"""``workbench new``: commented design files that design and verify as they stand.
+
+A flexible arm of 1 to 5 lumped masses on a massless cantilever (Feliu Fig. 1), in SI,
+with the paper's motor (Sec. 6.1, converted from lb·in) and inner loop (Sec. 6.1.1), the
+LQR of (13) at 6 ms, one nominal move and the checks a control engineer starts from.
+The numbers are chosen so that the whole sampled loop is stable for every count offered
+(tests/test_templates.py verifies each): EI puts the highest mode at 40 rad/s (the paper's
+two-mass arm has 6 and 40 rad/s; one mass sits at 6 rad/s), and the move lasts long enough
+for the slowest mode. A manipulator template is Hwang's arm of Table 1 with one scenario.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import numpy as np
+
+__all__ = ["flexible_arm_template", "manipulator_template", "MAX_TEMPLATE_MASSES", "KINDS"]
+
+#: The mass counts whose template is verified to pass its checks.
+MAX_TEMPLATE_MASSES = 5
+KINDS = ("flexible-arm", "manipulator")
+_LB_IN = 0.1129848290276167  # N·m per lb·in
+_LENGTH = 0.6  # m, hub to tip
+_MASS = 0.055  # kg per mass: the paper's 0.12136 lb
+
+
+def _fmt(x: float) -> str:
+    return f"{float(x):.6g}"
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(_fmt(x) for x in np.ravel(v)) + "]"
+
+
+def flexible_arm_template(masses: int = 2, geometry: bool = False) -> str:
+    """A commented flexible-arm design file of ``masses`` lumped masses.
+
+    Parameters
+    ----------
+    masses
+        1 … :data:`MAX_TEMPLATE_MASSES`.
+    geometry
+        Give the beam by its geometry (``lengths``, ``EI``) instead of the matrices of (1), (3).
+    """
+    from workbench.errors import OptionError
+    from workbench.plants.geometry import arm_matrices_from_geometry
+
+    if not 1 <= masses <= MAX_TEMPLATE_MASSES:
+        raise OptionError(f"{masses} masses", key="--masses", expected=f"1 to {MAX_TEMPLATE_MASSES} (the templates verified)")
+    n = masses
+    lengths = np.full(n, _LENGTH / n)
+    m = np.full(n, _MASS)
+    st1, _, _ = arm_matrices_from_geometry(lengths, 1.0)
+    modes1 = np.sqrt(np.abs(np.linalg.eigvals(st1 / m[:, None])))
+    top = 40.0 if n > 1 else 6.0
+    EI = float((top / np.max(modes1)) ** 2)
+    stiffness, inp, coupling = arm_matrices_from_geometry(lengths, EI)
+    w1 = float(np.sqrt(np.min(np.abs(np.linalg.eigvals(stiffness / m[:, None])))))
+    move_time = round(max(0.4, 0.4 * 6.0 / w1), 2)
+    duration = round(max(3.0, 3.0 * 6.0 / w1), 1)
+    modes = np.sort(np.sqrt(np.abs(np.linalg.eigvals(stiffness / m[:, None]))))
+    R1 = [1.0] * (n - 1) + [2.0] + [0.0] * n
+    if geometry:
+        arm = f"""masses = {_vec(m)}          # kg, hub to tip; the last is the tip payload the controller is tuned for
+lengths = {_vec(lengths)}         # m: hub→m1, m1→m2, …, equally spaced
+EI = {_fmt(EI)}                   # N·m²: chosen so that the highest mode is at {top:g} rad/s"""
+    else:
+        rows = ",\n             ".join(_vec(r) for r in stiffness)
+        arm = f"""masses = {_vec(m)}          # kg, hub to tip; the last is the tip payload the controller is tuned for
+# (1): M·Θ̈ = EI·A·Θ + EI·B·θ_m (the rows of [EI·A | EI·B] sum to zero: a rigid rotation strains
+# nothing); (3): the coupling torque on the motor C_t = h_1·Θ_1 + … + h_n·Θ_n + h_(n+1)·θ_m.
+# These are a massless cantilever's with lengths {_vec(lengths)} m and EI = {_fmt(EI)} N·m²
+# (`workbench new flexible-arm --geometry` gives them by geometry); replace them by your arm's.
+stiffness = [{rows}]   # EI·A, kg/s² (per rad)
+input = {_vec(inp)}     # EI·B, kg/s²
+coupling = {_vec(coupling)}   # h_1 … h_(n+1), N·m/rad"""
+    return f"""# A flexible arm of {n} lumped mass{"es" if n > 1 else ""} (Feliu, Rattan & Brown 1989), written by `workbench new`.
+# It designs and verifies as it stands: `workbench verify this.toml`. Then make it yours.
+# Units: SI (kg, m, s, rad, N·m, A). Natural frequencies of this beam: {", ".join(f"{w:.3g}" for w in modes)} rad/s.
+
+[design]
+name = "my-arm"                 # lower-case, digits, '-': names the output folder
+title = "My {n}-mass flexible arm"
+kind = "flexible-arm"
+units = "SI: kg, m, s, rad, N·m, A"
+
+[arm]
+{arm}
+
+[outer]                          # the tip loop: LQR (13) on x = (Θ_1 … Θ_n, Θ̇_1 … Θ̇_n), input θ_mr
+period = 0.006                  # s, a whole multiple of [inner] period (Sec. 6.2.2)
+R1 = {_vec(R1)}   # state weights, positions Θ first, then velocities Θ̇: the tip weighted twice
+R2 = 1.0                        # the weight on θ_mr
+
+[motor]                          # the D.C. motor (2): the paper's (Sec. 6.1), converted from lb·in
+inertia = {_fmt(0.005529 * _LB_IN)}            # J, kg·m²
+viscous = {_fmt(0.01216 * _LB_IN)}             # V, N·m·s/rad
+torque_constant = {_fmt(2.184 * _LB_IN)}       # K, N·m/A
+coulomb = {_fmt(0.2883 * _LB_IN)}              # CF, N·m (compensated by (4))
+current_limit = 2.0             # A, the amplifier's limit
+
+[inner]                          # the motor-position loop of Fig. 3 (Sec. 6.1.1)
+period = 0.003                  # s
+delay = 1                       # computation delay, samples
+A = [17.442, -2.442]            # A(z) = a0 + a1·z⁻¹, A/rad: the paper's
+B = [6.667, -5.667]             # B(z) = b0 + b1·z⁻¹, B(1) = 1 (θ_m follows θ_mr)
+step = 0.1                      # rad, the step the inner loop's figures use
+
+[[scenario]]                     # `verify` closes the loops in simulation (friction, limit, sampling, delays)
+name = "move"
+payload = {_fmt(m[-1])}                 # kg: the true tip mass (try another: a heavier payload)
+controller = "nominal"          # or "adaptive": estimate the payload and retune (Sec. 5)
+distance = 0.2                  # rad
+move_time = {move_time}                # s: long enough for the slowest mode ({w1:.3g} rad/s)
+duration = {duration}                 # s
+
+[[check]]
+name = "the whole sampled loop is stable"
+quantity = "loop.spectral_radius"
+max = 0.9999                    # |z|max of the period map (README, "The whole sampled loop")
+
+[[check]]
+name = "the move is stable"
+quantity = "scenarios.move.stable"
+expect = true
+
+[[check]]
+name = "the tip within 2 % of the goal over the last 0.5 s"
+quantity = "scenarios.move.residual_tip_error"
+max = 0.004                     # rad
+"""
+
+
+def manipulator_template() -> str:
+    """Hwang's 3-DOF arm (Table 1, SI) along the 10 cm circle with the simplified law (47): one scenario."""
+    return resources.files("workbench").joinpath("template_manipulator.toml").read_text(encoding="utf-8")
