@@ -30,7 +30,7 @@ R = dataclasses.replace
         (lambda: R(TWO.scenarios[0], fit=8), "scenario.adaptive-54g.fit: 8 is even"),
         (
             lambda: R(TWO.scenarios[0], retune="rulez"),
-            "scenario.adaptive-54g.retune: 'rulez' is not a valid choice (expected did you mean 'rule'?)",
+            "scenario.adaptive-54g.retune: 'rulez' is not a valid choice: did you mean 'rule'?",
         ),
         (lambda: R(TWO.scenarios[0], payload=float("nan")), "scenario.adaptive-54g.payload: is nan (expected a finite number)"),
         (lambda: R(TWO.feedforward, method="qp", motor_max=np.inf, rate_max=np.inf), "feedforward.method: 'qp' needs bounds"),
@@ -43,7 +43,7 @@ R = dataclasses.replace
         (lambda: R(TWO, scenarios=(*TWO.scenarios, TWO.scenarios[0])), "scenario[5].name: 'adaptive-54g' is used twice"),
         (
             lambda: R(TWO, feedforward=R(TWO.feedforward, method="analytic", motor_max=np.inf, rate_max=np.inf)),
-            "scenario[4].feedforward: asks for the QP feedforward without bounds",
+            "scenario.adaptive-54g-qp.feedforward: asks for the QP feedforward without bounds",
         ),
         (lambda: R(HWANG.trajectory, ramp=HWANG.trajectory.duration), "trajectory.ramp:"),
         (lambda: R(HWANG.scenarios[0], law="fast"), "is not a valid choice"),
@@ -87,3 +87,29 @@ def test_the_reader_takes_its_defaults_from_the_schema(cls):
     assert with_default  # every class here has some
     got = Table({}, "t", "f.toml").read(cls, skip=[n for n in rules_of(cls) if n not in with_default])
     assert got == {n: fields[n].default for n in with_default}
+
+
+def test_errors_name_things_as_the_file_does(tmp_path):
+    # Issue 20, item 5: an element of [[scenario]] / [[check]] by its name, a key's case named, and a
+    # suggestion shown as one ("did you mean …?"), not as "(expected did you mean …?)".
+    from workbench.errors import DesignFileError
+
+    text = (DESIGNS / "feliu-two-mass.toml").read_text()
+    cases = [
+        (text.replace('controller = "adaptive"', 'controller = "adaptiv"', 1),
+         "scenario.adaptive-54g.controller: 'adaptiv' is not a valid choice: did you mean 'adaptive'?"),
+        (text.replace('name = "LQR poles of (34) within 1 %"\nquantity = "outer.closed_loop_poles"',
+                      'name = "LQR poles of (34) within 1 %"\nquantity = "outer.closed_loop_pols"'),
+         'check["LQR poles of (34) within 1 %"].quantity: names an unknown quantity'),
+    ]  # fmt: skip
+    geo = (DESIGNS / "three-mass-arm.toml").read_text().replace("EI = 2.0", "ei = 2.0")
+    cases.append((geo, "arm.EI: is missing: found 'ei': keys are case-sensitive, write 'EI'"))
+    for i, (t, line) in enumerate(cases):
+        f = tmp_path / f"e{i}.toml"
+        f.write_text(t)
+        with pytest.raises(DesignFileError) as e:
+            import workbench
+
+            workbench.verify(workbench.load_design(f))
+        assert line in e.value.line(), e.value.line()
+        assert "(expected did you mean" not in e.value.line()

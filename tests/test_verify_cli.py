@@ -49,7 +49,7 @@ def test_unknown_quantity_is_exit_2_and_writes_nothing(cli, tmp_path):
     f = _variant(tmp_path, '[[check]]\nname = "typo"\nquantity = "outer.closed_loop_pols"\nmax = 1.0\n')
     r = cli("verify", f)
     assert r.code == 2
-    assert r.err.count("\n") == 1 and "check[" in r.err and "did you mean 'outer.closed_loop_poles'" in r.err
+    assert r.err.count("\n") == 1 and "check.typo.quantity" in r.err and "did you mean 'outer.closed_loop_poles'" in r.err
     assert not (tmp_path / "reports").exists()
 
 

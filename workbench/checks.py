@@ -18,7 +18,7 @@ from workbench.errors import DesignFileError
 from workbench.polynomials import match_roots
 from workbench.quantities import lookup as _lookup
 from workbench.spec.load import criterion_fits_figure
-from workbench.spec.reader import Table
+from workbench.spec.reader import Table, element_path
 from workbench.spec.schema import CheckSpec
 
 __all__ = ["CheckResult", "evaluate_checks", "ignored_criteria", "passes", "DISCRETE_POLES"]
@@ -85,7 +85,7 @@ def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> No
             raise DesignFileError(
                 f"names an unknown quantity '{ck.quantity}'",
                 file=file,
-                key=f"check[{i}].quantity",
+                key=f"{element_path('check', ck.name, i)}.quantity",
                 expected=f"did you mean '{near[0]}'?" if near else "a key of the design or scenario results",
             ) from None
         poles = isinstance(value, list) and bool(value) and all(isinstance(v, list) and len(v) == 2 for v in value)
@@ -93,10 +93,10 @@ def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> No
             raise DesignFileError(
                 f"'{ck.quantity}' is {'a table' if isinstance(value, dict) else 'a list'}, not a value a check can judge",
                 file=file,
-                key=f"check[{i}].quantity",
+                key=f"{element_path('check', ck.name, i)}.quantity",
                 expected="a number, a flag or a list of poles (an element: e.g. .0)",
             )
-        criterion_fits_figure(ck, isinstance(value, bool), Table({}, f"check[{i}]", file), poles=poles)
+        criterion_fits_figure(ck, isinstance(value, bool), Table({}, element_path("check", ck.name, i), file), poles=poles)
 
 
 def _fmt(x) -> str:

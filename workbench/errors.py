@@ -54,7 +54,9 @@ class WorkbenchError(Exception):
         """The one-line form: ``FILE: KEY: message (expected ...)``."""
         parts = [p for p in (self.file, self.key) if p]
         text = self.message
-        if self.expected:
+        if self.expected and self.expected.startswith(("did you mean", "found ")):
+            text += f": {self.expected}"  # a suggestion, not an expectation
+        elif self.expected:
             text += f" (expected {self.expected})"
         return ": ".join([*parts, text])
 

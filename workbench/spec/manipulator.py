@@ -66,7 +66,7 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
             raise DesignFileError(
                 f"names '{sc.baseline}', which is not another scenario",
                 file=file,
-                key=f"scenario[{i}].baseline",
+                key=f"scenario.{sc.name}.baseline",
                 expected="the name of another [[scenario]]: " + (", ".join(n for n in names if n != sc.name) or "none declared"),
             )
     checks = tuple(_check(t, set(names), SCENARIO_FIGURES) for t in root.tables("check"))

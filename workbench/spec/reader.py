@@ -9,7 +9,9 @@ that were never read and suggests the nearest valid one for a typo.
 from __future__ import annotations
 
 import difflib
+import json
 import math
+import re
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -50,6 +52,14 @@ def _type_name(v: Any) -> str:
     return type(v).__name__
 
 
+def element_path(array: str, name, index: int) -> str:
+    """How errors name an element of an array of tables: by its ``name`` as the file writes it
+    (``scenario.adaptive-54g``, ``check["LQR poles within 1 %"]``), by its index when it has none."""
+    if isinstance(name, str) and name:
+        return f"{array}.{name}" if re.fullmatch(r"[A-Za-z0-9_-]+", name) else f"{array}[{json.dumps(name, ensure_ascii=False)}]"
+    return f"{array}[{index}]"
+
+
 class Table:
     """One table of a design file, read key by key.
 
@@ -58,7 +68,7 @@ class Table:
     data
         The parsed TOML table.
     path
-        Its dotted path in the file (``"arm"``, ``"scenario[2]"``).
+        Its dotted path in the file (``"arm"``, ``"scenario.adaptive-54g"``).
     file
         The file's path, for messages.
     """
@@ -85,7 +95,11 @@ class Table:
         self._read.add(name)
         if name not in self.data:
             if required:
-                near = difflib.get_close_matches(name, [k for k in self.data if k not in self._read], n=1, cutoff=0.7)
+                others = [k for k in self.data if k not in self._read]
+                case = [k for k in others if k.lower() == name.lower()]
+                if case:
+                    raise self.error(name, "is missing", f"found '{case[0]}': keys are case-sensitive, write '{name}'")
+                near = difflib.get_close_matches(name, others, n=1, cutoff=0.7)
                 raise self.error(name, "is missing", f"found '{near[0]}': a typo for '{name}'?" if near else None)
             return None
         return self.data[name]
@@ -303,4 +317,4 @@ class Table:
             return []
         if not isinstance(v, list) or not all(isinstance(t, dict) for t in v):
             raise self.error(name, f"is {_type_name(v)}", f"an array of tables ([[{name}]])")
-        return [Table(t, f"{self.key(name)}[{i}]", self.file) for i, t in enumerate(v)]
+        return [Table(t, element_path(self.key(name), t.get("name"), i), self.file) for i, t in enumerate(v)]

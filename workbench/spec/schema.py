@@ -422,13 +422,13 @@ class DesignSpec:
             f = self.feedforward
             if sc.feedforward == "qp" and not np.isfinite(f.motor_max) and not np.isfinite(f.rate_max):
                 raise RuleError(
-                    f"scenario[{i}].feedforward",
+                    f"scenario.{sc.name}.feedforward",
                     "asks for the QP feedforward without bounds",
                     "[feedforward] motor_max and/or rate_max",
                 )
             if _experiment(sc.experiment).general_scheme_only and self.outer.pd is not None:
                 raise RuleError(
-                    f"scenario[{i}].experiment",
+                    f"scenario.{sc.name}.experiment",
                     "the four-phase experiment is for the general scheme",
                     "'move' for a minimum-phase design with [outer.pd]",
                 )
