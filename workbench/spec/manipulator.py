@@ -61,7 +61,7 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
     for i, nm in enumerate(names):
         if nm in names[:i]:
             raise DesignFileError(f"'{nm}' is used twice", file=file, key=f"scenario[{i}].name", expected="unique scenario names")
-    for i, sc in enumerate(scenarios):
+    for sc in scenarios:
         if sc.baseline is not None and (sc.baseline not in names or sc.baseline == sc.name):
             raise DesignFileError(
                 f"names '{sc.baseline}', which is not another scenario",
