@@ -54,7 +54,10 @@ def rational(r: Rational) -> dict:
 
 def _meta(spec: DesignSpec) -> dict:
     m = spec.meta
-    return {"name": m.name, "title": m.title, "kind": m.kind, "source": m.source, "units": m.units, "file": spec.path}
+    d = {"name": m.name, "title": m.title, "kind": m.kind, "source": m.source, "units": m.units, "file": spec.path}
+    if m.overrides:  # --set KEY=VALUE over the file: recorded with the result
+        d["overrides"] = {k: v for k, v in m.overrides}
+    return d
 
 
 def design_quantities(result: DesignResult) -> dict:

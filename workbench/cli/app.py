@@ -87,6 +87,28 @@ def _console(json_mode: bool):
     return _Console(stderr=json_mode, no_color=bool(os.environ.get("NO_COLOR")) or None, highlight=False)
 
 
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        help="KEY=VALUE over the file's value, validated as the file's (repeatable; recorded in the JSON and the page): "
+        "--set outer.R2=1 --set scenario.adaptive-54g.payload=0.2",
+        show_default=False,
+    ),
+]
+
+
+def _overrides(sets: list[str] | None) -> tuple:
+    """--set KEY=VALUE pairs, in order (a later one wins)."""
+    out = []
+    for item in sets or ():
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise OptionError(f"'{item}' is not KEY=VALUE", key="--set", expected="e.g. --set outer.R2=1")
+        out.append((key.strip(), value.strip()))
+    return tuple(out)
+
+
 @app.command()
 def design(
     files: FilesArg = None,
@@ -96,6 +118,7 @@ def design(
         bool | None,
         typer.Option("--optimise/--no-optimise", help="Run (or skip) the inner-loop optimisation; default: as the file says."),
     ] = None,
+    sets: SetOpt = None,
 ) -> None:
     """Compute models, gains, filters and controllers; print them beside the paper's numbers.
 
@@ -103,6 +126,8 @@ def design(
     validated before anything is computed or written.
 
     Example: workbench design designs/feliu-two-mass.toml --json
+
+    Example: workbench design designs/feliu-two-mass.toml --set outer.R2=2
     """
     from workbench.cli import render
     from workbench.report.jsonout import design_to_dict, dumps
@@ -114,7 +139,7 @@ def design(
         raise OptionError(f"--json takes exactly one design file (got {len(paths)})", key="--json")
     _writable(out)
     console = _console(json_out)
-    specs = [load_design(p) for p in paths]
+    specs = [load_design(p, _overrides(sets)) for p in paths]
     done = []
     with _outputs(Path(out)) as tx:
         for spec in specs:
@@ -140,6 +165,7 @@ def verify(
     out: OutOpt = Path("reports"),
     junit: Annotated[Path | None, typer.Option("--junit", help="Also write the checks as JUnit XML to this file.")] = None,
     no_report: Annotated[bool, typer.Option("--no-report", help="Do not write the HTML report.")] = False,
+    sets: SetOpt = None,
 ) -> None:
     """Close the loops in simulation, run every scenario and check; exit 1 if a check fails.
 
@@ -150,6 +176,8 @@ def verify(
     Example: workbench verify designs/feliu-two-mass.toml --junit checks.xml
 
     Example: workbench verify designs/hwang-3dof.toml --json
+
+    Example: workbench verify designs/feliu-two-mass.toml --set scenario.adaptive-54g.payload=0.2
     """
     from workbench import __version__ as version
     from workbench.cli import render
@@ -162,7 +190,7 @@ def verify(
     paths = _design_files(files)
     _writable(out, junit)
     console = _console(json_out)
-    specs = [load_design(p) for p in paths]
+    specs = [load_design(p, _overrides(sets)) for p in paths]
     results = []
     with _outputs(Path(out)) as tx:
         for spec in specs:
@@ -221,6 +249,7 @@ def sweep(
             "--jobs", help="Local worker processes for the chunks (default: one per core; 1: no workers).", show_default=False
         ),
     ] = None,
+    sets: SetOpt = None,
 ) -> None:
     """Map robustness: run one scenario over many parameter samples on the batched engine.
 
@@ -243,7 +272,7 @@ def sweep(
 
     varies = [parse_vary(v) for v in vary]
     _writable(out)
-    spec = load_design(file)
+    spec = load_design(file, _overrides(sets))
     console = _console(json_out)
     with render.progress(console, enabled=not json_out) as prog:
         res = run_sweep(
@@ -266,6 +295,34 @@ def sweep(
         sys.stdout.write(dumps(summary))
     else:
         render.sweep_summary(console, summary)
+
+
+@app.command()
+def compare(
+    a: Annotated[Path, typer.Argument(help="The first design file.")],
+    b: Annotated[Path, typer.Argument(help="The second design file (of the same kind).")],
+    json_out: JsonOpt = False,
+    sets: SetOpt = None,
+) -> None:
+    """Design two files and print their key figures side by side, with the largest relative change.
+
+    --set applies to the second file (A as it is, B with the change): what one change does.
+
+    Example: workbench compare designs/feliu-two-mass.toml designs/feliu-two-mass.toml --set outer.R2=2
+    """
+    from workbench.cli import render
+    from workbench.compare import compare as run_compare
+    from workbench.report.jsonout import dumps
+    from workbench.spec.load import load_design
+
+    spec_a, spec_b = load_design(a), load_design(b, _overrides(sets))
+    console = _console(json_out)
+    with render.progress(console, enabled=not json_out) as prog:
+        c = run_compare(spec_a, spec_b, progress=prog)
+    if json_out:
+        sys.stdout.write(dumps(c.to_dict()))
+        return
+    render.comparison(console, c.to_dict(), spec_b.meta.overrides)
 
 
 @app.command()

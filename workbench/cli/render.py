@@ -108,12 +108,23 @@ def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:
     return t
 
 
+def _overrides_line(console: Console, meta: dict) -> None:
+    if meta.get("overrides"):
+        import json
+
+        from rich.markup import escape
+
+        sets = ", ".join(f"--set {k}={json.dumps(v)}" for k, v in meta["overrides"].items())
+        console.print(f"[yellow]with values over the file's:[/yellow] {escape(sets)}", markup=True, highlight=False)
+
+
 def design_tables(console: Console, d: dict) -> None:
     """Print the design result as tables, the paper's values beside the computed ones."""
     from workbench import kinds
 
     meta = d["design"]
     console.print(f"[bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]", markup=True)
+    _overrides_line(console, meta)
     kinds.of(d).design_tables(console, d)
 
 
@@ -371,6 +382,7 @@ def verify_tables(console: Console, d: dict) -> None:
     meta = d["design"]
     status = "[green]PASS[/green]" if d["passed"] else "[red]FAIL[/red]"
     console.print(f"{status} [bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]")
+    _overrides_line(console, meta)
     from workbench import kinds
 
     kinds.of(d).scenario_tables(console, d)
@@ -526,3 +538,22 @@ def sweep_summary(console: Console, s: dict) -> None:
     what = "max deviation" if s.get("worst_key") == "max_error_mm" else "max tip error"
     console.print(f"worst sample (largest {what}): #{w['index']}: {params}: {figs}")
     console.print(f"[dim]wrote {s['csv']} and {s['report']}[/dim]")
+
+
+def comparison(console: Console, d: dict, overrides=()) -> None:
+    """Two designs' key figures side by side (``workbench compare``)."""
+    import json
+
+    b = d["b"] + (" with " + ", ".join(f"--set {k}={json.dumps(v)}" for k, v in overrides) if overrides else "")
+    t = Table(title="Key figures: A and B", title_justify="left", header_style="bold")
+    t.add_column("quantity", overflow="fold")
+    t.add_column("A", overflow="fold")
+    t.add_column("B", overflow="fold")
+    t.add_column("change", overflow="fold")
+    for r in d["rows"]:
+        show = lambda v: cpx_list(v, 5) if isinstance(v, list) and v and _is_pair(v[0]) else fmt(v, 5)  # noqa: E731
+        ch = r["relative_change"]
+        t.add_row(r["label"], show(r["a"]), show(r["b"]), "—" if ch is None else ("same" if ch == 0 else f"{100 * ch:.3g} %"))
+    console.print(f"A: {d['a']}", highlight=False, markup=False)
+    console.print(f"B: {b}", highlight=False, markup=False)
+    console.print(t)

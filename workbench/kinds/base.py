@@ -48,6 +48,8 @@ class DesignKind(Protocol):
         or are forked after it (and inherit it).
     worst_figure
         The figure whose largest value is a sweep's worst sample.
+    key_figures
+        What ``workbench compare`` puts side by side: (label with unit, dotted key of the design JSON).
     """
 
     name: str
@@ -57,6 +59,7 @@ class DesignKind(Protocol):
     sweep_distributable: bool
     sweep_prestart_workers: bool
     worst_figure: str
+    key_figures: tuple[tuple[str, str], ...]
 
     def parse(self, root, meta, file: str):
         """The validated spec from the file's tables (``root``: a reader Table; ``meta``: [design])."""

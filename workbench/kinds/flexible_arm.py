@@ -40,6 +40,24 @@ class FlexibleArm:
     sweep_distributable: bool = True
     sweep_prestart_workers: bool = True  # the workers start numba while the parent designs
     worst_figure: str = "max_tip_error"
+    key_figures: tuple[tuple[str, str], ...] = (
+        ("natural frequencies (rad/s)", "plant.natural_frequencies"),
+        ("tip zeros (1/s)", "plant.tip_zeros"),
+        ("Λ (rad/rad, rad·s/rad)", "outer.gain"),
+        ("LQR closed-loop poles (1/s)", "outer.closed_loop_poles"),
+        ("whole sampled loop |z|max", "loop.spectral_radius"),
+        ("slowest mode's time constant (s)", "loop.slowest_time_constant"),
+        ("bandwidth ratio inner/tip", "loop.bandwidth_ratio"),
+        ("gain margin at θ_mr (×)", "loop.margins.reference.gain_margin"),
+        ("phase margin at θ_mr (deg)", "loop.margins.reference.phase_margin"),
+        ("delay margin at θ_mr (s)", "loop.margins.reference.delay_margin_s"),
+        ("peak |S| at θ_mr", "loop.margins.reference.peak_sensitivity"),
+        ("gain margin at the current (×)", "loop.margins.current.gain_margin"),
+        ("phase margin at the current (deg)", "loop.margins.current.phase_margin"),
+        ("inner loop: settling (s)", "inner.settling_time"),
+        ("inner loop: overshoot (fraction)", "inner.overshoot"),
+        ("feedforward cost J (10)", "feedforward.cost"),
+    )
 
     def parse(self, root, meta, file: str):
         from workbench.spec.load import parse_flexible_arm

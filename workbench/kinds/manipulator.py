@@ -31,6 +31,16 @@ class Manipulator:
     sweep_distributable: bool = False  # the compiled casadi step cannot be pickled
     sweep_prestart_workers: bool = False  # forked after the design, they inherit it
     worst_figure: str = "max_error_mm"
+    key_figures: tuple[tuple[str, str], ...] = (
+        ("reference model eigenvalues (1/s)", "mrac.eigenvalues"),
+        ("time constants (45) (s)", "mrac.time_constants"),
+        ("Lyapunov residual (42)", "mrac.lyapunov_residual"),
+        ("cruise speed along C (m/s)", "trajectory.cruise_speed"),
+        ("peak acceleration (m/s²)", "trajectory.peak_acceleration"),
+        ("max condition number of J on C", "trajectory.max_condition_number"),
+        ("peak joint rates (rad/s)", "trajectory.peak_joint_rates"),
+        ("controller period (s)", "mrac.controller_period"),
+    )
 
     def parse(self, root, meta, file: str):
         from workbench.spec.manipulator import parse_manipulator

@@ -374,6 +374,14 @@ def page_head(d: dict, version: str, when: datetime, asset_prefix: str = "../") 
         for c in checks
     ]
     warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
+    sets = meta.get("overrides") or {}
+    if sets:
+        warn = (
+            '<p class="warn">run with values over the file\'s: '
+            + ", ".join(f"<code>--set {_e(k)}={_e(json.dumps(v))}</code>" for k, v in sets.items())
+            + "</p>"
+            + warn
+        )
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{_e(meta["title"])} — workbench report</title><style>{CSS}</style>

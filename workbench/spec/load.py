@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import dataclasses
 import tomllib
 from pathlib import Path
 
@@ -46,8 +47,8 @@ def read_name(t: Table) -> str:
     return name
 
 
-def load_design(path: str | Path) -> DesignSpec | ManipulatorDesignSpec:
-    """Read and validate a design file.
+def load_design(path: str | Path, overrides=None) -> DesignSpec | ManipulatorDesignSpec:
+    """Read and validate a design file, with optional ``--set`` overrides (:func:`apply_overrides`).
 
     Parameters
     ----------
@@ -75,11 +76,63 @@ def load_design(path: str | Path) -> DesignSpec | ManipulatorDesignSpec:
         raise DesignFileError("is a directory", file=str(path), expected="a .toml design file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise DesignFileError(f"cannot be read: {exc}", file=str(path)) from None
-    return parse_design(text, str(path))
+    return parse_design(text, str(path), overrides)
 
 
-def parse_design(text: str, file: str = "<string>") -> DesignSpec | ManipulatorDesignSpec:
-    """Validate the text of a design file (see :func:`load_design`)."""
+def parse_value(raw: str):
+    """A ``--set`` value as TOML reads it (``1``, ``0.2``, ``[1, 2, 0, 0]``, ``true``, ``"x"``); a bare
+    word that is not TOML (``adaptive``) is that string."""
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw
+
+
+def apply_overrides(data: dict, overrides, file: str) -> tuple:
+    """Set each dotted ``key`` of ``overrides`` (a mapping or (key, value) pairs) in the file's data.
+
+    ``scenario.NAME.key`` (and ``check.NAME.key``) address the ``[[scenario]]`` of that name; a
+    table the file does not have is created (its keys are then validated like the file's). Returns
+    the pairs applied, values as read."""
+    from workbench.errors import OptionError
+
+    pairs = tuple(overrides.items()) if hasattr(overrides, "items") else tuple(overrides)
+    out = []
+    for key, raw in pairs:
+        value = parse_value(raw) if isinstance(raw, str) else raw
+        parts = key.split(".")
+        if len(parts) < 2 or not all(parts):
+            raise OptionError(f"'{key}' is not a dotted key", key="--set", expected="TABLE.KEY=VALUE, e.g. outer.R2=1")
+        node = data
+        i = 0
+        while i < len(parts) - 1:
+            part = parts[i]
+            here = node.get(part)
+            if isinstance(here, list):  # an array of tables: the next part is an element's name
+                if i + 1 >= len(parts) - 1:
+                    raise OptionError(f"'{key}' names no [[{part}]]", key="--set", expected=f"{part}.NAME.KEY=VALUE")
+                name = parts[i + 1]
+                found = [t for t in here if isinstance(t, dict) and t.get("name") == name]
+                if not found:
+                    names = ", ".join(str(t.get("name")) for t in here if isinstance(t, dict))
+                    raise OptionError(f"'{key}': {file} has no [[{part}]] named '{name}'", key="--set", expected=names or None)
+                node = found[0]
+                i += 2
+                continue
+            if here is None:
+                here = node[part] = {}
+            elif not isinstance(here, dict):
+                raise OptionError(f"'{key}': {'.'.join(parts[: i + 1])} is not a table", key="--set")
+            node = here
+            i += 1
+        node[parts[-1]] = value
+        out.append((key, value))
+    return tuple(out)
+
+
+def parse_design(text: str, file: str = "<string>", overrides=None) -> DesignSpec | ManipulatorDesignSpec:
+    """Validate the text of a design file (see :func:`load_design`); ``overrides``: ``--set`` values
+    (:func:`apply_overrides`), validated exactly as the file's and recorded in ``meta.overrides``."""
     text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark, as some editors write
     try:
         data = tomllib.loads(text)
@@ -92,6 +145,7 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec | ManipulatorD
         ) from None
     from workbench import kinds
 
+    applied = apply_overrides(data, overrides, file) if overrides else ()
     root = Table(data, "", file)
     names = kinds.names()
     kind = Table(data.get("design", {}), "design", file).string("kind", choices=names) if "design" in data else names[0]
@@ -99,7 +153,10 @@ def parse_design(text: str, file: str = "<string>") -> DesignSpec | ManipulatorD
     root.finish(also_allowed=k.top_level)  # unknown tables first: a typo'd [armm] is not "arm is missing"
     root._read.clear()
     try:
-        return k.parse(root, _meta(root.table("design")), file)
+        meta = _meta(root.table("design"))
+        if applied:
+            meta = dataclasses.replace(meta, overrides=applied)
+        return k.parse(root, meta, file)
     except RuleError as exc:  # a rule checked where a spec is built, reported against the file
         raise exc.with_file(file) from None
 

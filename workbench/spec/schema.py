@@ -94,6 +94,7 @@ class Meta:
     kind: str
     source: str
     units: str
+    overrides: tuple = ()  # (key, value) pairs given by --set over the file's values
 
 
 @validated("arm")

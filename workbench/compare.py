@@ -1,0 +1,85 @@
+"""``workbench compare``: two designs' key figures side by side (each kind names its own)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Comparison", "compare"]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Rows (label, key, value of A, value of B, largest relative change) of two designs of one kind."""
+
+    a: str
+    b: str
+    rows: tuple
+
+    def to_dict(self) -> dict:
+        return {
+            "a": self.a,
+            "b": self.b,
+            "rows": [{"label": r[0], "key": r[1], "a": r[2], "b": r[3], "relative_change": r[4]} for r in self.rows],
+        }
+
+
+def _flat(v) -> np.ndarray | None:
+    try:
+        x = np.asarray(v, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return None
+    return x
+
+
+def _change(a, b) -> float | None:
+    """max |b − a| / max(|a|, tiny) over the entries (None when the shapes differ or a value is missing)."""
+    x, y = _flat(a), _flat(b)
+    if x is None or y is None or x.shape != y.shape or x.size == 0:
+        return None
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        return None
+    return float(np.max(np.abs(y - x)) / max(float(np.max(np.abs(x))), 1e-300))
+
+
+def compare(spec_a, spec_b, *, optimise: bool | None = False, progress=None) -> Comparison:
+    """Design both (without the inner-loop optimisation unless asked) and put their key figures side by side.
+
+    Parameters
+    ----------
+    spec_a, spec_b
+        Two validated designs of the same kind.
+    progress
+        Optional ``progress(stage, fraction)``.
+    """
+    from workbench import kinds
+    from workbench.errors import OptionError
+    from workbench.quantities import design_quantities, lookup
+    from workbench.synthesis.pipeline import design
+
+    ka, kb = kinds.of(spec_a), kinds.of(spec_b)
+    if ka.name != kb.name:
+        raise OptionError(
+            f"{spec_a.path} is a {ka.name}, {spec_b.path} a {kb.name}", key="compare", expected="two designs of one kind"
+        )
+    if progress:
+        progress("design A", 0.0)
+    da = design_quantities(design(spec_a, optimise=optimise))
+    if progress:
+        progress("design B", 0.5)
+    db = design_quantities(design(spec_b, optimise=optimise))
+    rows = []
+    for label, key in ka.key_figures:
+        try:
+            va = lookup(da, key)
+        except KeyError:
+            va = None
+        try:
+            vb = lookup(db, key)
+        except KeyError:
+            vb = None
+        if va is None and vb is None:
+            continue
+        rows.append((label, key, va, vb, _change(va, vb)))
+    return Comparison(spec_a.path, spec_b.path, tuple(rows))
