@@ -15,4 +15,8 @@ def test_the_library_example_runs_as_written(monkeypatch):
     exec(compile(block, "README.md", "exec"), names)  # noqa: S102 - the README's own code
     assert names["vr"].passed and names["run"].controller.inner.A == (17.442, -2.442)
     assert 0 < names["sw"].summary()["passed"] <= 8
+    resp = names["resp"]
+    assert resp.output_labels == ["tip", "theta_1", "theta_2", "theta_m"] and resp.outputs.shape[1] == resp.time.size
+    assert names["heavier"].meta.overrides == (("scenario.nominal-133g.payload", 0.25), ("outer.R2", 2.0))
+    assert names["res"].closed_loop.input_labels == ["v"]
     assert os.getcwd() == str(ROOT)

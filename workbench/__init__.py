@@ -18,11 +18,22 @@ from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_design", "parse_design", "design", "design_to_dict", "verify", "sweep", "WorkbenchError"]
+__all__ = [
+    "__version__",
+    "load_design",
+    "parse_design",
+    "design",
+    "design_to_dict",
+    "verify",
+    "sweep",
+    "simulate",
+    "WorkbenchError",
+]
 
 if TYPE_CHECKING:  # pragma: no cover
     from workbench.errors import WorkbenchError
     from workbench.report.jsonout import design_to_dict
+    from workbench.simulation import simulate
     from workbench.spec.load import load_design, parse_design
     from workbench.sweeps import sweep
     from workbench.synthesis.pipeline import design
@@ -35,6 +46,7 @@ _LAZY = {
     "design_to_dict": ("workbench.report.jsonout", "design_to_dict"),
     "verify": ("workbench.verification", "verify"),
     "sweep": ("workbench.sweeps", "sweep"),
+    "simulate": ("workbench.simulation", "simulate"),
     "WorkbenchError": ("workbench.errors", "WorkbenchError"),
 }
 

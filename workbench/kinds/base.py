@@ -61,6 +61,9 @@ class DesignKind(Protocol):
     worst_figure: str
     key_figures: tuple[tuple[str, str], ...]
 
+    def simulate(self, spec, scenario: str, optimise=False):
+        """One scenario's time series as python-control ``TimeResponseData`` (:func:`workbench.simulate`)."""
+
     def parse(self, root, meta, file: str):
         """The validated spec from the file's tables (``root``: a reader Table; ``meta``: [design])."""
 

@@ -59,6 +59,11 @@ class FlexibleArm:
         ("feedforward cost J (10)", "feedforward.cost"),
     )
 
+    def simulate(self, spec, scenario: str, optimise=False):
+        from workbench.simulation import flexible_arm_response
+
+        return flexible_arm_response(spec, scenario, optimise)
+
     def parse(self, root, meta, file: str):
         from workbench.spec.load import parse_flexible_arm
 

@@ -42,6 +42,11 @@ class Manipulator:
         ("controller period (s)", "mrac.controller_period"),
     )
 
+    def simulate(self, spec, scenario: str, optimise=False):
+        from workbench.simulation import manipulator_response
+
+        return manipulator_response(spec, scenario, optimise)
+
     def parse(self, root, meta, file: str):
         from workbench.spec.manipulator import parse_manipulator
 

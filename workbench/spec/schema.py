@@ -8,6 +8,7 @@ the motor submodel (2) only torques in one torque unit.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -385,9 +386,54 @@ class PaperValue:
     note: str = ""
 
 
+class _WithValues:
+    """``spec.with_values({"outer.R2": 1, "scenario.adaptive-54g.payload": 0.2})``: the spec with those
+    values, every rule checked again (as ``--set`` does on a file), recorded in ``meta.overrides``."""
+
+    def with_values(self, values):
+        """A copy of the design with the dotted ``values`` (file keys: ``outer.R2``, ``scenario.NAME.payload``)."""
+        spec = self
+        for key, value in dict(values).items():
+            spec = _replace_at(spec, key, key.split("."), value)
+        return dataclasses.replace(
+            spec, meta=dataclasses.replace(spec.meta, overrides=(*spec.meta.overrides, *dict(values).items()))
+        )
+
+
+#: File tables whose spec attribute has another name.
+_ATTRIBUTE = {"scenario": "scenarios", "check": "checks", "design": "meta"}
+
+
+def _replace_at(obj, key: str, parts: list[str], value):
+    from workbench.errors import OptionError
+
+    head = _ATTRIBUTE.get(parts[0], parts[0])
+    if not dataclasses.is_dataclass(obj) or head not in {f.name for f in dataclasses.fields(obj)}:
+        raise OptionError(f"'{key}': no '{parts[0]}' here", key="with_values", expected="a key as the design file writes it")
+    current = getattr(obj, head)
+    if len(parts) == 1:
+        new = (
+            np.asarray(value, dtype=float)
+            if isinstance(current, np.ndarray)
+            else (tuple(value) if isinstance(current, tuple) and isinstance(value, list) else value)
+        )
+        return dataclasses.replace(obj, **{head: new})
+    if isinstance(current, tuple) and head in ("scenarios", "checks"):
+        name, rest = parts[1], parts[2:]
+        items = list(current)
+        at = [i for i, x in enumerate(items) if x.name == name]
+        if not at or not rest:
+            raise OptionError(
+                f"'{key}': no [[{parts[0]}]] named '{name}'", key="with_values", expected=", ".join(x.name for x in items) or None
+            )
+        items[at[0]] = _replace_at(items[at[0]], key, rest, value)
+        return dataclasses.replace(obj, **{head: tuple(items)})
+    return dataclasses.replace(obj, **{head: _replace_at(current, key, parts[1:], value)})
+
+
 @validated("")
 @dataclass(frozen=True, eq=False)
-class DesignSpec:
+class DesignSpec(_WithValues):
     """A whole design file, validated."""
 
     path: str
@@ -611,7 +657,7 @@ class StudySpec:
 
 @validated("")
 @dataclass(frozen=True, eq=False)
-class ManipulatorDesignSpec:
+class ManipulatorDesignSpec(_WithValues):
     """A whole manipulator design file (Hwang 1985), validated."""
 
     path: str

@@ -44,10 +44,24 @@ class LQRResult:
     R2: float
 
     def feedback(self, model: BeamModel):
-        """The closed loop ẋ = (A − BΛ)x + Bv as a python-control ``StateSpace``."""
+        """The closed loop ẋ = (A − BΛ)x + Bv, θ_m = v − Λx, as a python-control ``StateSpace``
+        (input ``v``, outputs the state ``theta1 … dthetan``).
+
+        Notes
+        -----
+        At rest the beam is straight (Θ_j = θ_m, the rows of [EI·𝒜 | EI·ℬ] summing to zero), so
+        θ_m = v − (Σ_j Λ_θj)·θ_m: the DC gain from v to every Θ_j is 1/(1 + Σ_j Λ_θj) — 0.5 for Λ
+        of (34), whose position gains sum to 1. The general scheme does not drive v: the
+        feedforward (21) gives θ_mr and Λ acts on x_r − x̂ (13), (21).
+        """
         import control as ct
 
-        return ct.ss(model.A - model.B @ self.gain[None, :], model.B, np.eye(len(self.gain)), 0)
+        n = len(self.gain) // 2
+        states = [f"theta{i + 1}" for i in range(n)] + [f"dtheta{i + 1}" for i in range(n)]
+        return ct.ss(
+            model.A - model.B @ self.gain[None, :], model.B, np.eye(len(self.gain)), 0,
+            inputs=["v"], outputs=states, states=states, name="lqr_loop",
+        )  # fmt: skip
 
 
 def _sort_poles(p: np.ndarray) -> np.ndarray:

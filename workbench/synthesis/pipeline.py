@@ -69,7 +69,8 @@ class DesignResult:
 
     @property
     def closed_loop(self):
-        """The LQR closed loop ẋ = (A − BΛ)x + Bv as a python-control ``StateSpace``."""
+        """The LQR closed loop ẋ = (A − BΛ)x + Bv as a python-control ``StateSpace`` (input ``v``,
+        outputs the state; DC gain from v to Θ_j is 1/(1 + Σ Λ_θj): see :meth:`LQRResult.feedback`)."""
         return self.outer.feedback(self.plant)
 
     @property
