@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from xml.etree import ElementTree as ET
+
+import pytest
 
 from conftest import DESIGNS
 
@@ -67,3 +70,29 @@ def test_diverging_scenario_is_reported_not_crashed(reports):
     assert s["stable"] is False
     for v in s.values():
         assert not (isinstance(v, float) and not math.isfinite(v))
+
+
+@pytest.mark.parametrize("columns", [80, 120, 160])
+@pytest.mark.parametrize("name", ["feliu-two-mass", "feliu-single-mass", "three-mass-arm", "hwang-3dof"])
+def test_no_name_or_number_is_cut_at_any_width(name, columns):
+    # Issue 20, item 1: the tables choose a layout that fits (a stacked key/value layout when the columns
+    # cannot all fit): no "…", every scenario and check name whole, no line past the width. Rendered
+    # from the golden verify and design outputs (the same dicts the commands print).
+    import io
+
+    from rich.cells import cell_len
+    from rich.console import Console
+
+    from workbench.cli import render
+
+    golden = Path(__file__).resolve().parent / "golden"
+    out = io.StringIO()
+    console = Console(file=out, width=columns, no_color=True, highlight=False)
+    d = json.loads((golden / f"{name}.verify.json").read_text())
+    render.verify_tables(console, d)
+    render.design_tables(console, json.loads((golden / f"{name}.design.json").read_text()))
+    text = out.getvalue()
+    assert "…" not in text
+    for word in [s["name"] for s in d["scenarios"]] + [c["quantity"] for c in d["checks"]]:
+        assert word in text, word
+    assert max(cell_len(line) for line in text.splitlines()) <= columns  # combining dots (θ̇) take no cell

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import sys
 from collections.abc import Iterator
 from typing import Any
@@ -98,6 +99,43 @@ def _progress_lines():
     return update
 
 
+def _longest_word(cell: str) -> int:
+    from rich.text import Text
+
+    plain = Text.from_markup(cell).plain if "[" in cell else cell
+    return max((len(w) for w in plain.replace("\n", " ").split(" ")), default=0)
+
+
+def grid(console: Console, title: str, headers, rows, *, styles=None) -> None:
+    """Print a table that never cuts a name or a number (issue 20): every column at least as wide as
+    its longest word (text wraps only at spaces); when the columns cannot all fit the console's width,
+    each row becomes a block of "header  value" lines under its first cell (a stacked layout).
+    ``rows``: lists of strings (rich markup allowed); ``styles``: a style per row (or None)."""
+    headers = list(headers)
+    mins = [max([_longest_word(h) for h in [headers[j]]] + [_longest_word(r[j]) for r in rows]) for j in range(len(headers))]
+    need = sum(mins) + 3 * len(headers) + 1
+    styles = styles or [None] * len(rows)
+    if need <= console.width:
+        t = Table(title=title, title_justify="left", header_style="bold")
+        for h, w in zip(headers, mins, strict=True):
+            t.add_column(h, min_width=w, overflow="fold")
+        for r, st in zip(rows, styles, strict=True):
+            t.add_row(*r, style=st)
+        console.print(t)
+        return
+    key_w = max(len(h) for h in headers[1:]) + 2 if len(headers) > 1 else 4
+    key_w = min(max(key_w, max(_longest_word(r[0]) for r in rows)), max(12, console.width // 3))
+    value_w = max([_longest_word(v) for r in rows for v in r[1:]] + [1])
+    t = Table(title=title, title_justify="left", header_style="bold", show_header=False, expand=True)
+    t.add_column("", min_width=key_w, max_width=key_w, overflow="fold")  # a row's name wraps here, at spaces
+    t.add_column("", min_width=value_w, overflow="fold")
+    for r, st in zip(rows, styles, strict=True):
+        t.add_row(f"[bold]{r[0]}[/bold]", "", style=st)
+        for j, (h, v) in enumerate(zip(headers[1:], r[1:], strict=True)):
+            t.add_row(f"  {h}", v, style=st, end_section=j == len(headers) - 2)
+    console.print(t)
+
+
 def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:
     t = Table(title=title, title_justify="left", show_header=True, header_style="bold")
     t.add_column("quantity")
@@ -106,6 +144,15 @@ def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:
     for r in rows:
         t.add_row(*r)
     return t
+
+
+def _mass_unit(d: dict) -> str:
+    """The file's mass unit as its [design] units string names it (lb, g, kg), else "file's unit"."""
+    u = (d.get("design", {}).get("units") or "").lower()
+    for name in ("lb", "kg", "g"):
+        if re.search(rf"\b{name}\b", u):
+            return name
+    return "file's unit"
 
 
 def _overrides_line(console: Console, meta: dict) -> None:
@@ -234,23 +281,20 @@ def retune_table(console: Console, adaptation: dict) -> None:
     if "loop" not in adaptation:
         return
     lo, hi = adaptation["payload_range"]
-    t = Table(
-        title=f"Retuning over the payload range {lo:g}–{hi:g} (sampled loop, perfect estimate)",
-        title_justify="left",
-        header_style="bold",
-    )
-    for c in ("retune", "max |z|", "unstable payloads", "max pole deviation (14)"):
-        t.add_column(c, overflow="fold")
+    rows = []
     for k, m in adaptation["loop"]["methods"].items():
         bad = "; ".join(f"{fmt(a, 4)}–{fmt(b, 4)}" for a, b in m["unstable_payloads"]) or "none"
         dev = adaptation["max_deviation"].get(k)
-        t.add_row(
-            k,
-            fmt(m["max_spectral_radius"], 5) if m["stable"] else f"[red]{fmt(m['max_spectral_radius'], 5)}[/red]",
-            bad,
-            "∞ (unstable)" if dev is None else f"{100 * dev:.3g} %",
+        rows.append(
+            [
+                k,
+                fmt(m["max_spectral_radius"], 5) if m["stable"] else f"[red]{fmt(m['max_spectral_radius'], 5)}[/red]",
+                bad,
+                "∞ (unstable)" if dev is None else f"{100 * dev:.3g} %",
+            ]
         )
-    console.print(t)
+    heads = ["retune", "max |z|", "unstable payloads", "max pole deviation (14)"]
+    grid(console, f"Retuning over the payload range {lo:g}–{hi:g} (sampled loop, perfect estimate)", heads, rows)
 
 
 def _manipulator_tables(console: Console, d: dict) -> None:
@@ -302,9 +346,7 @@ def _manipulator_tables(console: Console, d: dict) -> None:
 
 def _paper_table(console: Console, d: dict) -> None:
     if d["paper"]:
-        t = Table(title="Paper vs computed", title_justify="left", header_style="bold")
-        for c in ("quantity", "eq.", "paper", "computed", "rel. diff"):
-            t.add_column(c, overflow="fold")
+        rows, styles = [], []
         notes = []
         for r in d["paper"]:
             rel = r.get("rel_diff")
@@ -312,10 +354,10 @@ def _paper_table(console: Console, d: dict) -> None:
             note = r.get("note") or r.get("error", "")
             if note:
                 notes.append(note)
-                rel_s += f" [{len(notes)}]"
-            style = "" if rel is not None and rel < 1e-3 else "yellow"
-            t.add_row(r["key"], r["where"], fmt(r["paper"], 6), fmt(r["computed"], 6), rel_s, style=style)
-        console.print(t)
+                rel_s += f" \\[{len(notes)}]"
+            styles.append("" if rel is not None and rel < 1e-3 else "yellow")
+            rows.append([r["key"], r["where"], fmt(r["paper"], 6), fmt(r["computed"], 6), rel_s])
+        grid(console, "Paper vs computed", ["quantity", "eq.", "paper", "computed", "rel. diff"], rows, styles=styles)
         for i, note in enumerate(notes, 1):
             console.print(f"  [{i}] {note}", markup=False)
     for w in d.get("warnings", []):
@@ -392,23 +434,11 @@ def verify_tables(console: Console, d: dict) -> None:
 
 
 def flexible_arm_scenarios(console: Console, d: dict) -> None:
-    """A flexible arm's scenario figures."""
+    """A flexible arm's scenario figures (payloads in the file's mass unit)."""
     if d["scenarios"]:
-        t = Table(title="Scenarios", title_justify="left", header_style="bold")
-        for c in (
-            "scenario",
-            "payload",
-            "controller",
-            "estimate",
-            "stable",
-            "max tip err (rad)",
-            "final tip err (rad)",
-            "settling (s)",
-            "peak i (A)",
-        ):
-            t.add_column(c)
-        for s in d["scenarios"]:
-            t.add_row(
+        unit = _mass_unit(d)
+        rows = [
+            [
                 s["name"],
                 fmt(s["payload"], 5),
                 s["controller"] + (f" ({s['retune']})" if s.get("retune") else ""),
@@ -417,40 +447,33 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
                 fmt(s["max_tip_error"], 4),
                 fmt(s["final_tip_error"], 3),
                 "never" if s["tip_settling_time"] is None else fmt(s["tip_settling_time"], 4),
-                fmt(s["peak_current"], 4),
-            )
-        console.print(t)
-        t = Table(
-            title="Scenarios: the sampled loop they ran (|z|max) and what is left swinging over the last window",
-            title_justify="left",
-            header_style="bold",
-        )
-        for c in (
-            "scenario",
-            "|z|max",
-            "window (s)",
-            "tip err (rad)",
-            "tip p-p (rad)",
-            "θ_m p-p (rad)",
-            "i p-p (A)",
-            "limit cycle",
-            "saturated (s)",
-        ):
-            t.add_column(c)
+                "—" if s["tip_overshoot"] is None else f"{100 * s['tip_overshoot']:.3g} %",
+                fmt(s["peak_current"], 4) + (" [yellow]saturated[/yellow]" if s.get("saturation_time") else ""),
+            ]
+            for s in d["scenarios"]
+        ]
+        heads = ["scenario", f"payload ({unit})", "controller", f"estimate ({unit})", "stable", "max tip err (rad)",
+                 "final tip err (rad)", "settling (s)", "overshoot", "peak i (A)"]  # fmt: skip
+        grid(console, "Scenarios", heads, rows)
+        rows = []
         for s in d["scenarios"]:
             rho = s.get("loop", {}).get("spectral_radius")
-            t.add_row(
-                s["name"],
-                "—" if rho is None else (fmt(rho, 5) if rho < 1 else f"[red]{fmt(rho, 5)}[/red]"),
-                fmt(s["residual_window"], 3),
-                fmt(s["residual_tip_error"], 3),
-                fmt(s["residual_tip_pp"], 3),
-                fmt(s["residual_motor_pp"], 3),
-                fmt(s["residual_current_pp"], 3),
-                "[yellow]yes[/yellow]" if s["limit_cycle"] else "no",
-                fmt(s["saturation_time"], 3) if s["saturation_time"] else "0",
+            rows.append(
+                [
+                    s["name"],
+                    "—" if rho is None else (fmt(rho, 5) if rho < 1 else f"[red]{fmt(rho, 5)}[/red]"),
+                    fmt(s["residual_window"], 3),
+                    fmt(s["residual_tip_error"], 3),
+                    fmt(s["residual_tip_pp"], 3),
+                    fmt(s["residual_motor_pp"], 3),
+                    fmt(s["residual_current_pp"], 3),
+                    "[yellow]yes[/yellow]" if s["limit_cycle"] else "no",
+                    fmt(s["saturation_time"], 3) if s["saturation_time"] else "0",
+                ]
             )
-        console.print(t)
+        heads = ["scenario", "|z|max", "window (s)", "tip err (rad)", "tip p-p (rad)", "θ_m p-p (rad)", "i p-p (A)",
+                 "limit cycle", "saturated (s)"]  # fmt: skip
+        grid(console, "Scenarios: the sampled loop they ran (|z|max) and what is left swinging over the last window", heads, rows)
     if "loop" in d:
         loop_tables(console, d["loop"])
     if "adaptation" in d:
@@ -459,36 +482,26 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
 
 def _check_table(console: Console, d: dict) -> None:
     if d["checks"]:
-        t = Table(title="Checks", title_justify="left", header_style="bold")
-        for c in ("check", "quantity", "value", "limit", "result"):
-            t.add_column(c, overflow="fold")
+        rows = []
         for c in sorted(d["checks"], key=lambda c: c["passed"]):
             v = c["value"]
             vs = ", ".join(f"{k} {fmt(x, 4)}" for k, x in v.items()) if isinstance(v, dict) else fmt(v, 5)
-            t.add_row(c["name"], c["quantity"], vs, c["limit"], "[green]pass[/green]" if c["passed"] else "[red]FAIL[/red]")
-        console.print(t)
+            rows.append([c["name"], c["quantity"], vs, c["limit"], "[green]pass[/green]" if c["passed"] else "[red]FAIL[/red]"])
+        grid(console, "Checks", ["check", "quantity", "value", "limit", "result"], rows)
 
 
 def manipulator_scenarios(console: Console, d: dict) -> None:
     if d["scenarios"]:
-        t = Table(title="Scenarios along C", title_justify="left", header_style="bold")
-        for c in ("scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"):
-            t.add_column(c)
+        rows = []
         for s in d["scenarios"]:
             load = fmt(s["load"], 3) + (" (in g)" if s["load"] and s["load_in_gravity"] else "")
             vs = "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {s['baseline']}"
-            t.add_row(
-                s["name"],
-                s["law"],
-                load,
-                s["length_unit"],
-                "yes" if s["stable"] else "[red]no[/red]",
-                fmt(s["max_error_mm"], 4),
-                fmt(s["rms_error_mm"], 4),
-                vs,
-                fmt(s["peak_torque"], 4),
-            )
-        console.print(t)
+            rows.append(
+                [s["name"], s["law"], load, s["length_unit"], "yes" if s["stable"] else "[red]no[/red]", fmt(s["max_error_mm"], 4),
+                 fmt(s["rms_error_mm"], 4), vs, fmt(s["peak_torque"], 4)]
+            )  # fmt: skip
+        heads = ["scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"]
+        grid(console, "Scenarios along C", heads, rows)
     if d.get("study"):
         st = d["study"]
         t = Table(
