@@ -45,6 +45,32 @@ def cpx_list(pairs: list, digits: int = 6) -> str:
     return ", ".join(cpx(p, digits) for p in pairs) if pairs else "none"
 
 
+def poles_text(pairs: list, digits: int = 5) -> str:
+    """s-plane poles as a control engineer reads them: a conjugate pair once, "a ± bj" with its damping ζ
+    and natural frequency ω_n (rad/s); a real pole with its time constant; "none" for none."""
+    import math
+
+    out = []
+    for a, b in pairs or []:
+        if b < 0 and any(abs(a - a2) < 1e-12 * max(1.0, abs(a)) and abs(b + b2) < 1e-9 * max(1.0, abs(b)) for a2, b2 in pairs):
+            continue  # the lower half of a pair already shown
+        if b:
+            wn = math.hypot(a, b)
+            out.append(f"{a:.{digits}g} ± {abs(b):.{digits}g}j (ζ {-a / wn:.3g}, ω_n {wn:.4g} rad/s)")
+        else:
+            out.append(f"{a:.{digits}g}" + (f" (τ {1 / abs(a):.3g} s)" if a else ""))
+    return "; ".join(out) if out else "none"
+
+
+def frequencies(w: list, digits: int = 4) -> str:
+    """Frequencies in rad/s and Hz."""
+    import math
+
+    if not w:
+        return "none"
+    return ", ".join(f"{x:.{digits}g}" for x in w) + " rad/s (" + ", ".join(f"{x / (2 * math.pi):.{digits}g}" for x in w) + " Hz)"
+
+
 def poly(c: list, digits: int = 6) -> str:
     """Coefficients (descending) as a polynomial in s."""
     n = len(c) - 1
@@ -185,8 +211,8 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
     """A flexible arm's tables (Feliu et al. 1989): plant, outer loop, feedforward, inner loop, paper."""
     p = d["plant"]
     rows = [
-        ("natural frequencies (rad/s)", fmt(p["natural_frequencies"]), "(1), (6)"),
-        ("tip zeros", cpx_list(p["tip_zeros"]), "(6)"),
+        ("natural frequencies", frequencies(p["natural_frequencies"]), "(1), (6)"),
+        ("tip zeros (1/s)", cpx_list(p["tip_zeros"]), "(6)"),
         ("minimum phase", fmt(p["minimum_phase"]), "Sec. 4"),
     ]
     for g in p["transfer_functions"]:
@@ -196,7 +222,7 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
     o = d["outer"]
     rows = [
         ("Λ", fmt(o["gain"], 4), "(13), (34)"),
-        ("closed-loop poles", cpx_list(o["closed_loop_poles"], 5), "(34)"),
+        ("closed-loop poles (1/s)", poles_text(o["closed_loop_poles"]), "(34)"),
         ("Riccati residual", fmt(o["riccati_residual"], 3), "(13)"),
     ]
     if "pd" in o:
@@ -248,7 +274,7 @@ def loop_tables(console: Console, loop: dict) -> None:
     rows = [
         ("|z|max (spectral radius)", fmt(loop["spectral_radius"], 6) + ("" if loop["stable"] else "  [red]unstable[/red]"), ""),
         ("slowest mode's time constant", f"{fmt(loop['slowest_time_constant'], 4)} s", "−T/ln|z|"),
-        ("dominant pole, s = ln z / T", cpx(loop["equivalent_s_poles"][0], 5) if loop["equivalent_s_poles"] else "none", ""),
+        ("dominant poles, s = ln z / T", poles_text(loop["equivalent_s_poles"][:2]), ""),
         (
             "bandwidths: inner (−3 dB), tip loop",
             f"{fmt(loop['inner_bandwidth'], 4)} rad/s, {fmt(loop['outer_bandwidth'], 4)} rad/s: ratio {fmt(loop['bandwidth_ratio'], 3)}",
@@ -330,7 +356,7 @@ def _manipulator_tables(console: Console, d: dict) -> None:
     g = m["gains"]
     rows = [
         ("A_1, A_2, Γ_1, Γ_2 (diagonals)", f"{fmt(m['A1'])}, {fmt(m['A2'])}, {fmt(m['Gamma1'])}, {fmt(m['Gamma2'])}", "(50)"),
-        ("reference-model eigenvalues", cpx_list(m["eigenvalues"], 5), "(50)"),
+        ("reference-model eigenvalues (1/s)", poles_text(m["eigenvalues"]), "(50)"),
         ("P", fmt(m["P"], 5), "(40)"),
         ("‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", fmt(m["lyapunov_residual"], 3), "(42)"),
         ("decay time constants on v = 0 (s)", fmt(m["time_constants"], 5), "(45)"),
