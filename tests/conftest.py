@@ -41,10 +41,24 @@ def reports(tmp_path_factory):
     import sys
 
     out = tmp_path_factory.mktemp("reports")
-    p = subprocess.run(
-        [sys.executable, "-m", "workbench", "verify", *SHIPPED, "--out", out], capture_output=True, text=True, cwd=DESIGNS.parent
-    )
-    assert p.returncode == 0, p.stderr
+    # two processes on two cores: the design with the inner-loop optimisations alone, the others together
+    # (both commit into one folder, one after the other, and its index lists all of them)
+    slow = [p for p in SHIPPED if p.stem == "feliu-single-mass"]
+    groups = [slow, [p for p in SHIPPED if p not in slow]]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "workbench", "verify", *g, "--out", out],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=DESIGNS.parent,
+        )  # fmt: skip
+        for g in groups
+        if g
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
     return out
 
 

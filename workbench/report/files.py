@@ -64,6 +64,7 @@ class Transaction:
         self._cleaned: set[Path] = set()
         self._owned: list[tuple[Path, str]] = []
         self._lock = Path(lock) if lock is not None else None
+        self._hooks: dict = {}
         self.committed = False
 
     def __enter__(self) -> Transaction:
@@ -121,6 +122,12 @@ class Transaction:
         stale CSV)."""
         self._owned.append((Path(folder), pattern))
 
+    def before_commit(self, key, fn) -> None:
+        """Call ``fn(self)`` at commit, under the folder's lock, before the renames (once per ``key``): what
+        it stages is renamed with the rest. The index of a reports folder is made there, from the folder
+        as it is then, so that two runs committing one after the other both appear in it."""
+        self._hooks.setdefault(key, fn)
+
     def commit(self) -> None:
         """Rename every staged file into place, with Ctrl-C held back until all are."""
         blocked = threading.current_thread() is threading.main_thread()
@@ -135,6 +142,12 @@ class Transaction:
                 self._lock.mkdir(parents=True, exist_ok=True)
                 lock = open(self._lock / ".workbench.lock", "w")  # noqa: SIM115 - held until the renames end
                 fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                for fn in list(self._hooks.values()):
+                    fn(self)
+            except BaseException:
+                self.rollback()
+                raise
             for path, tmp in self._staged.items():
                 os.replace(tmp, path)
             for folder, pattern in self._owned:

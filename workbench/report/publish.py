@@ -56,7 +56,7 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
             "version": version,
         }
         tx.write_text(folder / "run.json", json.dumps(run, indent=2) + "\n")
-        rebuild_index(tx, out)
+        tx.before_commit(("index", out), lambda t, out=out: rebuild_index(t, out))
     return d
 
 
