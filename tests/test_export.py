@@ -232,15 +232,6 @@ def _hwang_files(vr, folder, precision="double"):
     return r.prefix
 
 
-def _hwang_export(cli, tmp_path, *extra):
-    r = cli("export", DESIGNS / "hwang-3dof.toml", "--out", "c", "--json", *extra)
-    assert r.code == 0, r.err
-    m = json.loads(r.out)
-    folder, prefix = tmp_path / "c" / "hwang-3dof", m["prefix"]
-    assert sorted(p.name for p in folder.iterdir()) == sorted([*m["files"], "export.json"])
-    return m, folder, prefix
-
-
 def _hwang_build(folder, prefix, *extra):
     exe = folder / f"replay{''.join(extra).replace('-', '_')}"
     srcs = [f"{prefix}.c", f"{prefix}_law.c", f"{prefix}_replay.c"]
@@ -256,19 +247,21 @@ def _torque_deviation(rows) -> float:
     return float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-9)))
 
 
-def test_the_exported_manipulator_controller_is_the_simulated_one(cli, reports, tmp_path):
+def test_the_exported_manipulator_controller_is_the_simulated_one(hwang_verified, reports, tmp_path):
     # Hwang's controller (19) with the laws (32)/(47)/(38), the reference model and the moving frame of the
     # path, by casadi's code generation of the engine's own expressions: replaying every scenario CSV
-    # gives the engine's torques at every period to 1e-9 relative (measured: equal).
-    m, folder, prefix = _hwang_export(cli, tmp_path)
-    assert m["scenarios"] == [
-        "free-simplified",
-        "free-full",
-        "free-fixed",
-        "loaded-3kg",
-        "loaded-3kg-unknown",
-        "loaded-3kg-unknown-fixed",
-    ]
+    # gives the engine's torques at every period to 1e-9 relative (measured: equal). (The CLI's export
+    # path is the kinds' one, exercised by the flexible arm's tests.)
+    from workbench.export import export
+
+    folder = tmp_path / "c"
+    prefix = _hwang_files(hwang_verified, folder)
+    m = {"scenarios": list(export(hwang_verified).scenarios)}
+    names = ["free-simplified", "free-full", "free-fixed", "loaded-3kg", "loaded-3kg-unknown", "loaded-3kg-unknown-fixed"]
+    assert m["scenarios"] == names
+    assert sorted(p.name for p in folder.iterdir()) == sorted(
+        ["README.md", f"{prefix}.h", f"{prefix}.c", f"{prefix}_law.c", f"{prefix}_replay.c"]
+    )
     double = _hwang_build(folder, prefix)
     _hwang_build(folder, prefix, "-DNDEBUG")
     for sc in m["scenarios"]:
