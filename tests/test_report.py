@@ -42,9 +42,14 @@ def test_every_check_and_figure_is_on_the_page(reports):
             assert f'id="{fid}"' in page
         if d.get("inner"):
             assert 'id="inner-step"' in page and 'id="inner-current"' in page
-        for k, _ in enumerate(d["scenarios"]):
-            for part in ("tip", "motor", "est"):
+        for k, s in enumerate(d["scenarios"]):
+            for part in ("tip", "motor", "cur"):
                 assert f'id="s{k}-{part}"' in page
+            # the estimate is drawn where one tunes the controller (a nominal row shows "—")
+            assert (f'id="s{k}-est"' in page) == (s["controller"] == "adaptive")
+        if d.get("loop"):
+            for fid in ("loop-sens", "loop-z"):
+                assert f'id="{fid}"' in page
     two = (reports / "feliu-two-mass" / "index.html").read_text()
     assert 'id="fig15"' in two and 'id="fig16"' in two
     index = (reports / "index.html").read_text()
@@ -121,3 +126,61 @@ def test_page_renders_in_headless_chromium(reports, tmp_path, name):
     small = img.resize((120, 160))
     colours = len(set(small.get_flattened_data() if hasattr(small, "get_flattened_data") else small.getdata()))
     assert colours > 10
+
+
+CLIP_CHECK = r"""<script>
+window.addEventListener('load', function () { setTimeout(function () {
+  var bad = [];
+  document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {
+    var box = gd.getBoundingClientRect(), fl = gd._fullLayout;
+    var flat = gd.data.every(function (t) { return !/3d$/.test(t.type); });
+    Object.keys(fl).forEach(function (k) {
+      var ax = fl[k];
+      if (flat && /^[xy]axis\d*$/.test(k) && ax && ax.visible !== false) {
+        var t = (ax.title && ax.title.text) || '';
+        if (!/\(.+\)/.test(t)) bad.push(gd.id + ' ' + k + ' has no unit: "' + t + '"');
+      }
+    });
+    if (!flat) ['xaxis', 'yaxis', 'zaxis'].forEach(function (k) {
+      var t = fl.scene[k].title.text || '';
+      if (!/\(.+\)/.test(t)) bad.push(gd.id + ' scene.' + k + ' has no unit');
+    });
+    gd.querySelectorAll('.xtick text, .ytick text, .y2tick text, .g-xtitle text, .g-ytitle text, .g-y2title text, .gtitle')
+      .forEach(function (el) {
+        var r = el.getBoundingClientRect();
+        if (!r.width) return;
+        if (r.left < box.left - 1 || r.right > box.right + 1 || r.top < box.top - 1 || r.bottom > box.bottom + 1)
+          bad.push(gd.id + ' clips "' + el.textContent + '"');
+      });
+  });
+  document.title = 'CHECK:' + JSON.stringify(bad);
+}, 1000); });
+</script>"""
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here: .ci/run installs Debian's chromium; install it to run this test")
+def test_every_figure_fits_and_names_its_units_at_1280_px(reports, tmp_path):
+    # Issue 20, item 9: at 1280 px no tick label or axis title falls outside its figure (plotly's
+    # automargin) and every axis title carries its unit. The check runs in the page, in Chromium.
+    import json
+
+    shutil.copytree(reports / "assets", tmp_path / "assets")
+    problems = {}
+    for path in SHIPPED:
+        folder = tmp_path / path.stem
+        folder.mkdir()
+        page = (reports / path.stem / "index.html").read_text().replace("</body>", CLIP_CHECK + "</body>")
+        (folder / "index.html").write_text(page)
+        p = subprocess.run(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,1600", "--virtual-time-budget=20000",
+             "--dump-dom", (folder / "index.html").as_uri()],
+            capture_output=True, text=True, timeout=180, env=dict(os.environ, HOME=str(tmp_path)),
+        )  # fmt: skip
+        m = re.search(r"<title>CHECK:(.*?)</title>", p.stdout, re.S)
+        assert m, (path.stem, p.stderr[-2000:])
+        found = json.loads(m.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+        if found:
+            problems[path.stem] = found
+    assert problems == {}

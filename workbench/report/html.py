@@ -41,20 +41,30 @@ def _thin(t: np.ndarray, *ys, n: int = 1500):
 def _fig(
     fid: str, title: str, traces: list[dict], xlabel: str, ylabel: str, log_x: bool = False, extra: dict | None = None
 ) -> str:
+    """One plotly figure. Every axis sizes its margin to its tick labels and title (``automargin``:
+    nothing is clipped), the title sits at the left and the toolbar, vertical, at the right (they do
+    not overlap), and the title is the figure's only caption."""
     layout = {
-        "title": {"text": _e(title)},
-        "xaxis": {"title": {"text": _e(xlabel)}, **({"type": "log"} if log_x else {})},
-        "yaxis": {"title": {"text": _e(ylabel)}},
-        "margin": {"l": 70, "r": 20, "t": 50, "b": 55},
+        "title": {"text": _e(title), "x": 0.01, "xanchor": "left", "font": {"size": 14}},
+        "xaxis": {"title": {"text": _e(xlabel)}, "automargin": True, **({"type": "log"} if log_x else {})},
+        "yaxis": {"title": {"text": _e(ylabel)}, "automargin": True},
+        "margin": {"l": 70, "r": 40, "t": 60, "b": 55},
         "height": 380,
         "legend": {"orientation": "h", "y": -0.25},
-        **(extra or {}),
+        "modebar": {"orientation": "v"},
     }
+    for k, v in (extra or {}).items():  # an axis given in extra keeps its automargin
+        if isinstance(v, dict) and isinstance(layout.get(k), dict):
+            layout[k] = {**layout[k], **v}
+        else:
+            layout[k] = v
+        if (k.startswith("xaxis") or k.startswith("yaxis")) and isinstance(layout[k], dict):
+            layout[k].setdefault("automargin", True)
     payload = json.dumps({"data": traces, "layout": layout}, allow_nan=False, default=_jsonable).replace("</", "<\\/")
     return (
         f'<figure class="fig" id="{fid}"><div class="plot" id="{fid}-plot"></div>'
         f"<script>(function(){{var f={payload};Plotly.newPlot('{fid}-plot',f.data,f.layout,{{responsive:true,displaylogo:false}});}})();</script>"
-        f"<figcaption>{_e(title)}</figcaption></figure>"
+        "</figure>"
     )
 
 
@@ -180,9 +190,9 @@ def _loop_figures(c) -> str:
         "loop-z",
         "Whole sampled loop: z-plane poles (and their migration over the payload range per retune)",
         tr,
-        "Re z",
-        "Im z",
-        extra={"yaxis": {"title": {"text": "Im z"}, "scaleanchor": "x"}},
+        "Re z (dimensionless)",
+        "Im z (dimensionless)",
+        extra={"yaxis": {"scaleanchor": "x"}},
     )
     if sv is not None:
         tr = [_line(sv.payloads, r, k) for k, r in sv.radius.items()]
@@ -192,7 +202,7 @@ def _loop_figures(c) -> str:
             "|z|max of the whole sampled loop against the true payload, per retune reading",
             tr,
             "payload (the file's mass unit)",
-            "|z|max",
+            "|z|max (dimensionless)",
         )
     return out
 
@@ -253,9 +263,20 @@ def _inner_figure(r) -> str:
         }
         for k, lab in enumerate(r.labels)
     ]
-    tr.append(_line([0, r.t[-1]], [r.current_limit] * 2, "current limit", line={"dash": "dash"}))
-    tr.append(_line([0, r.t[-1]], [-r.current_limit] * 2, "−limit", line={"dash": "dash"}, showlegend=False))
+    tr += _limit_lines([0, r.t[-1]], r.current_limit)
     return out + _fig("inner-current", "Inner loop: motor current against the amplifier limit", tr, "t (s)", "i (A)")
+
+
+#: The amplifier's limit drawn the same way on every page.
+LIMIT_LINE = {"dash": "dash", "color": "#7b1fa2", "width": 1}
+
+
+def _limit_lines(x, limit: float) -> list[dict]:
+    """±limit: one colour and one legend entry for both lines."""
+    return [
+        _line(x, [limit] * 2, f"±{limit:g} A current limit", line=LIMIT_LINE, legendgroup="limit"),
+        _line(x, [-limit] * 2, f"±{limit:g} A current limit", line=LIMIT_LINE, legendgroup="limit", showlegend=False),
+    ]
 
 
 def _feedforward_figures(f) -> str:
@@ -266,7 +287,7 @@ def _feedforward_figures(f) -> str:
         "Reference θ_nr = g_n·ĝ_n·P_p against P_p (the paper's Fig. 15/16; captions swapped in the text)",
         [_line(f.t, f.profile, "P_p"), _line(f.t, f.tip_reference, "θ_nr (12)")],
         "t (s)",
-        "rad",
+        "angle (rad)",
     )
     return out + _fig(
         "fig16",
@@ -296,6 +317,11 @@ def _scenario_figures(runs, d: dict) -> str:
             }
             for p in sd["phases"][1:]
         ]
+        notes = [  # the four-phase experiment's phases, named where they start
+            {"x": p["start"], "y": 1, "yref": "paper", "text": _e(p["name"]), "showarrow": False, "xanchor": "left", "yanchor": "bottom",
+             "font": {"size": 10}}
+            for p in sd["phases"]
+        ] if len(sd["phases"]) > 1 else []  # fmt: skip
         title = f"Scenario {run.name}: tip against its reference (payload {sd['payload']:g}, {sd['controller']})"
         out.append(
             _fig(
@@ -303,8 +329,8 @@ def _scenario_figures(runs, d: dict) -> str:
                 title,
                 [_line(t, ref, "tip reference"), _line(t, tip, "θ_n (tip)")],
                 "t (s)",
-                "rad",
-                extra={"shapes": shapes},
+                "tip angle (rad)",
+                extra={"shapes": shapes, "annotations": notes},
             )
         )
         out.append(
@@ -313,21 +339,45 @@ def _scenario_figures(runs, d: dict) -> str:
                 f"Scenario {run.name}: motor reference θ_mr and motor angle θ_m (Fig. 18)",
                 [_line(t, mref, "θ_mr"), _line(t, mot, "θ_m")],
                 "t (s)",
-                "rad",
+                "motor angle (rad)",
+                extra={"shapes": shapes},
             )
         )
+        if sd["controller"] != "adaptive":  # a nominal controller uses no estimate (the table shows "—")
+            out.append(
+                _fig(
+                    f"s{k}-cur",
+                    f"Scenario {run.name}: motor current",
+                    [_line(t, cur, "i (commanded, after the limit)"), *_limit_lines([t[0], t[-1]], _current_limit(d))],
+                    "t (s)",
+                    "current (A)",
+                )
+            )
+            continue
         out.append(
             _fig(
                 f"s{k}-est",
                 f"Scenario {run.name}: payload estimate over time (Sec. 5.1)",
                 [_line(t, est, "estimate"), _line([t[0], t[-1]], [sd["payload"]] * 2, "true payload", line={"dash": "dash"})],
                 "t (s)",
-                "tip mass (file's mass unit)",
-                extra={"yaxis": {"title": {"text": "tip mass"}, "range": [0, 2.5 * sd["payload"]]}},
+                "tip mass (the file's mass unit)",
+                extra={"yaxis": {"range": [0, 2.5 * sd["payload"]]}},
             )
         )
-        out.append(_fig(f"s{k}-cur", f"Scenario {run.name}: motor current", [_line(t, cur, "i")], "t (s)", "A"))
+        out.append(
+            _fig(
+                f"s{k}-cur",
+                f"Scenario {run.name}: motor current",
+                [_line(t, cur, "i (commanded, after the limit)"), *_limit_lines([t[0], t[-1]], _current_limit(d))],
+                "t (s)",
+                "current (A)",
+            )
+        )
     return "".join(out)
+
+
+def _current_limit(d: dict) -> float:
+    return float(d.get("inner", {}).get("current_limit") or 0.0)
 
 
 def _table(headers, rows) -> str:
@@ -529,6 +579,20 @@ def index_page(entries: list[dict]) -> str:
 """
 
 
+#: The unit of each --vary variable on a sweep's axes.
+SWEEP_UNITS = {
+    "payload": "the file's mass unit",
+    "coulomb": "the file's torque unit",
+    "motor.coulomb": "the file's torque unit",
+    "stiffness_scale": "× EI",
+    "arm.stiffness_scale": "× EI",
+    "noise": "rad",
+    "sensors.noise": "rad",
+    "load": "kg",
+    "load_time": "s",
+}
+
+
 def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) -> str:
     """``reports/<name>/sweep-<scenario>.html``: figures of a sweep.
 
@@ -565,20 +629,26 @@ def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) ->
         "max_error_mm": ("Max deviation from C", "max |r − r_d| (mm)"),
     }
     title, unit = label.get(sw.worst_key, (sw.worst_key, sw.worst_key))
+    axis = {k: f"{k} ({u})" for k, u in SWEEP_UNITS.items()}
     for j, name in enumerate(sw.names):
         x = sw.params[:, j]
-        figs.append(_fig(f"sw-err-{j}", f"{title} against {name}", split(x, sw.figures[sw.worst_key]), name, unit))
+        figs.append(
+            _fig(f"sw-err-{j}", f"{title} against {name}", split(x, sw.figures[sw.worst_key]), axis.get(name, name), unit)
+        )
         pe = sw.figures.get("payload_error")
         if pe is not None and np.any(np.isfinite(pe)):
-            figs.append(_fig(f"sw-est-{j}", f"Payload-estimate error against {name}", split(x, pe), name, "|m̂ − m|/m"))
+            figs.append(
+                _fig(f"sw-est-{j}", f"Payload-estimate error against {name}", split(x, pe), axis.get(name, name),
+                     "estimate error |m̂ − m|/m (fraction)")
+            )  # fmt: skip
     if len(sw.names) >= 2:
         figs.append(
             _fig(
                 "sw-region",
                 f"Pass/fail region over {sw.names[0]} and {sw.names[1]}",
                 split(sw.params[:, 0], sw.params[:, 1]),
-                sw.names[0],
-                sw.names[1],
+                axis.get(sw.names[0], sw.names[0]),
+                axis.get(sw.names[1], sw.names[1]),
             )
         )
     w = summary["worst"]

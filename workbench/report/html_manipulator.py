@@ -45,13 +45,19 @@ def _deviation_figures(runs, d: dict) -> str:
                 "Deviation |r − r_d| along C, free arm: laws (38), (47) and fixed gains (Fig. 5)",
                 traces(free),
                 "t (s)",
-                "mm",
+                "|r − r_d| (mm)",
             )
         )
     if loaded:
         base = [r for r in free if r.name in {sc[x.name]["baseline"] for x in loaded}]
         out.append(
-            _fig("dev-load", "Deviation |r − r_d|, free and with the 3 kg load (Fig. 9)", traces(base + loaded), "t (s)", "mm")
+            _fig(
+                "dev-load",
+                "Deviation |r − r_d|, free and with the 3 kg load (Fig. 9)",
+                traces(base + loaded),
+                "t (s)",
+                "|r − r_d| (mm)",
+            )
         )
     return "".join(out)
 
@@ -85,7 +91,8 @@ def _trajectory_figures(runs, d: dict) -> str:
             "zaxis": {"title": {"text": "z (cm)"}},
             "aspectmode": "data",
         },
-        "height": 520,
+        "height": 560,
+        "margin": {"l": 10, "r": 10, "t": 60, "b": 10},
     }
     out.append(_fig("traj3d", "Target and actual trajectories (Fig. 6)", tr3, "", "", extra=scene))
     t, dr = _thin(r0.t, r0.dr_s)
@@ -95,7 +102,7 @@ def _trajectory_figures(runs, d: dict) -> str:
             f"Scenario {r0.name}: deviation in the moving frame δr_s = J_s(r − r_d) (49)",
             [_line(t, 1e3 * dr[:, i], f"δr_s {_AXES[i]}") for i in range(3)],
             "t (s)",
-            "mm",
+            "δr_s (mm)",
         )
     )
     return "".join(out)
@@ -114,7 +121,7 @@ def _adaptation_figures(runs, d: dict) -> str:
                     f"Scenario {r.name}: v of (25)/(43) ({s['length_unit']}) (Fig. 7)",
                     [_line(t, v[:, i], f"v {_AXES[i]}") for i in range(3)],
                     "t (s)",
-                    s["length_unit"],
+                    f"v ({s['length_unit']})",
                 )
             )
             out.append(
@@ -124,8 +131,8 @@ def _adaptation_figures(runs, d: dict) -> str:
                     [_line(t, kk[:, i], f"k {_AXES[i]} (N)") for i in range(3)]
                     + [_line(t, Kp[:, i], f"K_p,{i + 1}{i + 1} (kg/s²)", yaxis="y2", line={"dash": "dot"}) for i in range(3)],
                     "t (s)",
-                    "N",
-                    extra={"yaxis2": {"title": {"text": "K_p (kg/s²)"}, "overlaying": "y", "side": "right"}},
+                    "k (N)",
+                    extra={"yaxis2": {"title": {"text": "K_p (kg/s²)"}, "overlaying": "y", "side": "right"}, "margin": {"r": 90}},
                 )
             )
         out.append(
@@ -134,7 +141,7 @@ def _adaptation_figures(runs, d: dict) -> str:
                 f"Scenario {r.name}: joint torques (Fig. 8)",
                 [_line(t, T[:, i], f"T_{i + 1}") for i in range(3)],
                 "t (s)",
-                "N·m",
+                "joint torque (N·m)",
             )
         )
     return "".join(out)
