@@ -7,6 +7,8 @@ import json
 import numpy as np
 from conftest import DESIGNS
 
+import workbench
+
 TWO = DESIGNS / "feliu-two-mass.toml"
 ARGS = ["sweep", TWO, "--scenario", "adaptive-54g", "--vary", "payload=0.07:0.35", "--vary", "coulomb=0.1:0.4"]
 
@@ -84,7 +86,7 @@ def test_sweep_figures_in_the_design_report(cli, tmp_path):
     r = cli(*ARGS, "--samples", "4", "--grid", "--json")
     assert r.code == 0, r.err
     page = (tmp_path / "reports" / "feliu-two-mass" / "sweep-adaptive-54g.html").read_text()
-    for fid in ("sw-err-0", "sw-err-1", "sw-est-0", "sw-region"):
+    for fid in ("sw-err-0", "sw-err-1", "sw-est-0", "sw-map-passed", "sw-map-stable"):
         assert f'id="{fid}"' in page
     assert "https://" not in page and 'src="../assets/plotly.min.js"' in page
     v = cli("verify", TWO)
@@ -164,3 +166,19 @@ def test_vectorised_checks_agree_with_one_by_one():
         want = np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
         np.testing.assert_array_equal(passes(ck, vals), want)
         assert 0 < want.sum() < want.size or ck.max == 0.5  # both outcomes occur (the flag bound never holds)
+
+
+def test_a_two_axis_sweep_maps_its_region_and_boundary():
+    # Issue 20, item 10: with two axes the summary holds the pass and stability maps and their
+    # boundaries. Nominal-133g over payload × Coulomb friction: Λ kept, the loop is unstable below
+    # ~35 g (0.077 lb, the whole sampled loop's reading "none", README "Retuning"), so the stability
+    # edge lies between the grid's first two payload columns, at every friction level.
+    from workbench.sweeps import sweep
+
+    spec = workbench.load_design(TWO)
+    s = sweep(spec, "nominal-133g", [("payload", 0.07, 0.35), ("coulomb", 0.1, 0.5)], 25, grid=True, jobs=1).summary()
+    r = s["region"]
+    assert r["axes"] == ["payload", "coulomb"] and len(r["x"]) == 5 and len(r["y"]) == 5
+    edge = np.array(r["stability_boundary"])
+    assert len(edge) == 5 and np.allclose(edge[:, 0], (r["x"][0] + r["x"][1]) / 2)
+    assert [row[0] for row in r["stable"]] == [0.0] * 5 and all(v == 1.0 for row in r["stable"] for v in row[1:])

@@ -25,6 +25,7 @@ import numpy as np
 from workbench import kinds
 from workbench.checks import _evaluate, passes
 from workbench.errors import OptionError
+from workbench.quantities import clean
 from workbench.sim.scenario import run_scenario
 from workbench.spec.rules import RuleError
 from workbench.spec.schema import DesignSpec
@@ -74,6 +75,10 @@ class SweepResult:
     worst_key: str = "max_tip_error"  # the figure whose largest value is "the worst sample"
     skipped: tuple = ()  # the scenario's checks on figures a sweep does not compute per sample (loop.*)
 
+    def region(self) -> dict | None:
+        """With two varied axes, the pass/fail and stability map and its boundaries (:func:`region_map`)."""
+        return region_map(self.params, self.passed, self.figures["stable"], self.names)
+
     def summary(self) -> dict:
         N = len(self.passed)
         err = np.where(np.isfinite(self.figures[self.worst_key]), self.figures[self.worst_key], np.inf)
@@ -86,6 +91,7 @@ class SweepResult:
             "passed": int(np.sum(self.passed)),
             "checks": {k: int(np.sum(v)) for k, v in self.checks.items()},
             "checks_not_evaluated": list(self.skipped),
+            **({"region": clean(r)} if (r := self.region()) is not None else {}),
             "worst": {
                 "index": w,
                 "parameters": {n: float(self.params[w, j]) for j, n in enumerate(self.names)},
@@ -136,6 +142,54 @@ def samples(varies: list[tuple[str, float, float]], n: int, grid: bool, seed: in
     lo = np.array([v[1] for v in varies])
     hi = np.array([v[2] for v in varies])
     return lo + (hi - lo) * rng.random((n, k))
+
+
+def region_map(params: np.ndarray, passed: np.ndarray, stable: np.ndarray, names, bins: int = 24) -> dict | None:
+    """A two-axis sweep as a map: the fraction of samples that pass (and that are stable) per cell —
+    the grid's own points for a ``--grid`` sweep, ``bins`` × ``bins`` cells for random samples — and
+    the boundaries between passing and failing (stable and unstable) cells: the midpoints between
+    neighbouring cells on either side of 1/2, along both axes. None unless two axes vary."""
+    if params.ndim != 2 or params.shape[1] != 2 or len(params) == 0:
+        return None
+    x, y = params[:, 0], params[:, 1]
+    ux, uy = np.unique(x), np.unique(y)
+    if ux.size > 1 and uy.size > 1 and ux.size * uy.size == len(x):  # a full grid
+        xs, ys = ux, uy
+        ix, iy = np.searchsorted(ux, x), np.searchsorted(uy, y)
+    else:
+        ex = np.linspace(x.min(), x.max(), bins + 1)
+        ey = np.linspace(y.min(), y.max(), bins + 1)
+        xs, ys = 0.5 * (ex[1:] + ex[:-1]), 0.5 * (ey[1:] + ey[:-1])
+        ix = np.clip(np.searchsorted(ex, x, side="right") - 1, 0, bins - 1)
+        iy = np.clip(np.searchsorted(ey, y, side="right") - 1, 0, bins - 1)
+
+    def cells(flag):
+        total = np.zeros((ys.size, xs.size))
+        count = np.zeros((ys.size, xs.size))
+        np.add.at(total, (iy, ix), np.asarray(flag, dtype=float))
+        np.add.at(count, (iy, ix), 1.0)
+        with np.errstate(invalid="ignore"):
+            return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+    def edges(frac):
+        good = frac >= 0.5
+        known = np.isfinite(frac)
+        pts = []
+        for j in range(ys.size):
+            for i in range(xs.size - 1):
+                if known[j, i] and known[j, i + 1] and good[j, i] != good[j, i + 1]:
+                    pts.append([0.5 * (xs[i] + xs[i + 1]), float(ys[j])])
+        for i in range(xs.size):
+            for j in range(ys.size - 1):
+                if known[j, i] and known[j + 1, i] and good[j, i] != good[j + 1, i]:
+                    pts.append([float(xs[i]), 0.5 * (ys[j] + ys[j + 1])])
+        return pts
+
+    P, S = cells(passed), cells(stable)
+    return {
+        "axes": list(names), "x": xs, "y": ys, "passed": P, "stable": S,
+        "boundary": edges(P), "stability_boundary": edges(S),
+    }  # fmt: skip
 
 
 def run_flexible_arm_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:

@@ -641,16 +641,28 @@ def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) ->
                 _fig(f"sw-est-{j}", f"Payload-estimate error against {name}", split(x, pe), axis.get(name, name),
                      "estimate error |m̂ − m|/m (fraction)")
             )  # fmt: skip
-    if len(sw.names) >= 2:
-        figs.append(
-            _fig(
-                "sw-region",
-                f"Pass/fail region over {sw.names[0]} and {sw.names[1]}",
-                split(sw.params[:, 0], sw.params[:, 1]),
-                axis.get(sw.names[0], sw.names[0]),
-                axis.get(sw.names[1], sw.names[1]),
+    region = summary.get("region")
+    if region is not None:  # two axes: the pass and stability maps with their boundaries
+        ax = [axis.get(n, n) for n in region["axes"]]
+        for key, edge, what in (("passed", "boundary", "passes every check"), ("stable", "stability_boundary", "stable")):
+            z = np.array([[np.nan if v is None else v for v in row] for row in region[key]], dtype=float)
+            e = np.asarray(region[edge], dtype=float).reshape(-1, 2)
+            tr = [
+                {"type": "heatmap", "x": region["x"], "y": region["y"], "z": z, "zmin": 0, "zmax": 1,
+                 "colorscale": [[0, "#c62828"], [1, "#2e7d32"]], "colorbar": {"title": {"text": f"fraction {what}"}},
+                 "name": what},
+                {"type": "scatter", "mode": "markers", "x": e[:, 0], "y": e[:, 1], "name": "boundary",
+                 "marker": {"symbol": "x", "size": 7, "color": "#000"}},
+            ]  # fmt: skip
+            figs.append(
+                _fig(
+                    f"sw-map-{key}",
+                    f"Where the scenario {what}, over {region['axes'][0]} and {region['axes'][1]}",
+                    tr,
+                    ax[0],
+                    ax[1],
+                )
             )
-        )
     w = summary["worst"]
     rows = [(_e(k), f"{v} / {summary['samples']}") for k, v in summary["checks"].items()]
     return f"""<!doctype html>
