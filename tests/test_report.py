@@ -108,7 +108,7 @@ def test_page_renders_in_headless_chromium(reports, tmp_path, name):
             f"--user-data-dir={tmp_path / 'profile'}",
             "--enable-logging=stderr",
             "--v=0",
-            "--window-size=1200,1600",
+            "--window-size=1280,1600",
             "--virtual-time-budget=15000",
             f"--screenshot={shot}",
             (reports / name / "index.html").as_uri(),

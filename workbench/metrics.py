@@ -8,6 +8,9 @@ is still outside the band at the end of the record.
 
 Overshoot: max(0, max_t (y − y_target)/(y_target − y_0)), a fraction.
 
+Rise time: from the first time y reaches 10 % of the step to the first time it reaches 90 %
+(MATLAB's ``stepinfo`` default), interpolated linearly; ``inf`` when it never reaches 90 %.
+
 All functions work on a batch: ``y`` is (..., n_t) and the figures are (...).
 """
 
@@ -15,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["settling_time", "overshoot", "tracking_figures", "baseline_comparison"]
+__all__ = ["settling_time", "overshoot", "rise_time", "tracking_figures", "baseline_comparison"]
 
 
 def settling_time(t: np.ndarray, y: np.ndarray, target, y0=0.0, band: float = 0.01) -> np.ndarray:
@@ -42,6 +45,30 @@ def settling_time(t: np.ndarray, y: np.ndarray, target, y0=0.0, band: float = 0.
         tc = t[li] + np.clip(frac, 0.0, 1.0) * (t[li + 1] - t[li])
         res = np.where(inside_after, tc, res)
     return res
+
+
+def _first_crossing(t: np.ndarray, frac: np.ndarray, level: float) -> np.ndarray:
+    """The first time ``frac`` (..., n_t) reaches ``level``, interpolated; inf if never."""
+    above = np.where(np.isfinite(frac), frac, -np.inf) >= level
+    first = np.argmax(above, axis=-1)
+    ok = above.any(axis=-1)
+    i0 = np.maximum(first - 1, 0)
+    f0 = np.take_along_axis(frac, i0[..., None], axis=-1)[..., 0]
+    f1 = np.take_along_axis(frac, first[..., None], axis=-1)[..., 0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.where((first > 0) & (f1 != f0), (level - f0) / (f1 - f0), 1.0)
+    tc = t[i0] + np.clip(w, 0.0, 1.0) * (t[first] - t[i0])
+    return np.where(ok, np.where(first > 0, tc, t[0]), np.inf)
+
+
+def rise_time(t: np.ndarray, y: np.ndarray, target, y0=0.0, low: float = 0.1, high: float = 0.9) -> np.ndarray:
+    """10–90 % rise time of ``y(t)`` towards ``target`` (see module doc)."""
+    y = np.asarray(y, dtype=float)
+    t = np.asarray(t, dtype=float)
+    target = np.asarray(target, dtype=float)[..., None]
+    y0 = np.asarray(y0, dtype=float)[..., None]
+    frac = (y - y0) / (target - y0)
+    return _first_crossing(t, frac, high) - _first_crossing(t, frac, low)
 
 
 def overshoot(y: np.ndarray, target, y0=0.0) -> np.ndarray:

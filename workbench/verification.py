@@ -109,6 +109,7 @@ def _scenario_dict(sc, run: ScenarioRun, loop: dict | None = None) -> dict:
             "final_tip_error": f["final_tip_error"],
             "tip_settling_time": f["tip_settling_time"],
             "tip_overshoot": f["tip_overshoot"],
+            "tip_rise_time": f["tip_rise_time"],
             "peak_current": f["peak_current"],
             "saturation_time": f["saturation_time"],
             "residual_window": sc.residual_window,

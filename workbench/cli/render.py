@@ -472,6 +472,7 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
                 "yes" if s["stable"] else "[red]no[/red]",
                 fmt(s["max_tip_error"], 4),
                 fmt(s["final_tip_error"], 3),
+                "never" if s["tip_rise_time"] is None else fmt(s["tip_rise_time"], 4),
                 "never" if s["tip_settling_time"] is None else fmt(s["tip_settling_time"], 4),
                 "—" if s["tip_overshoot"] is None else f"{100 * s['tip_overshoot']:.3g} %",
                 fmt(s["peak_current"], 4) + (" [yellow]saturated[/yellow]" if s.get("saturation_time") else ""),
@@ -479,7 +480,7 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
             for s in d["scenarios"]
         ]
         heads = ["scenario", f"payload ({unit})", "controller", f"estimate ({unit})", "stable", "max tip err (rad)",
-                 "final tip err (rad)", "settling (s)", "overshoot", "peak i (A)"]  # fmt: skip
+                 "final tip err (rad)", "rise 10-90 % (s)", "settling 1 % (s)", "overshoot", "peak i (A)"]  # fmt: skip
         grid(console, "Scenarios", heads, rows)
         rows = []
         for s in d["scenarios"]:

@@ -40,7 +40,7 @@ from workbench.control.arm_controller import ArmController, arm_controller
 from workbench.control.experiment import EXPERIMENTS, FOUR_PHASE
 from workbench.control.outer import MinimumPhaseLoop
 from workbench.errors import DesignError
-from workbench.metrics import overshoot, settling_time
+from workbench.metrics import overshoot, rise_time, settling_time
 from workbench.sim.arm import MAX_EVENTS, arm_batch
 from workbench.sim.closed_loop import (
     LoopConfig,
@@ -346,6 +346,7 @@ def run_scenario(
         t0 = t_axis[k_eval]
         ts = settling_time(t_axis[ev] - t0, tip[:, ev], np.full(B, D), y0=0.0, band=0.01)
         os_ = overshoot(tip[:, ev], np.full(B, D), 0.0)
+        tr_ = rise_time(t_axis[ev] - t0, tip[:, ev], np.full(B, D), y0=0.0)
     est_used = est_at if adaptive else np.full(B, np.nan)
     # residual oscillation: peak-to-peak over the last window W and the one before it
     res = state.residual
@@ -366,6 +367,7 @@ def run_scenario(
         "payload_error": np.abs(est_used - payload) / payload,
         "tip_settling_time": np.where(blown, np.nan, ts),
         "tip_overshoot": np.where(blown, np.nan, os_),
+        "tip_rise_time": np.where(blown, np.nan, tr_),
         "peak_current": peak_cmd,
         "saturation_time": state.saturated * Ti,
         "residual_tip_pp": np.where(blown, np.nan, tip_pp),

@@ -213,6 +213,7 @@ SCENARIO_FIGURES = (
     "payload_error",
     "tip_settling_time",
     "tip_overshoot",
+    "tip_rise_time",
     "peak_current",
     "saturation_time",
     "residual_tip_pp",
