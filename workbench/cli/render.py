@@ -277,7 +277,7 @@ def loop_tables(console: Console, loop: dict) -> None:
         ("dominant poles, s = ln z / T", poles_text(loop["equivalent_s_poles"][:2]), ""),
         (
             "bandwidths: inner (−3 dB), tip loop",
-            f"{fmt(loop['inner_bandwidth'], 4)} rad/s, {fmt(loop['outer_bandwidth'], 4)} rad/s: ratio {fmt(loop['bandwidth_ratio'], 3)}",
+            f"{frequencies([loop['inner_bandwidth']])}, {frequencies([loop['outer_bandwidth']])}: ratio {fmt(loop['bandwidth_ratio'], 3)}",
             "",
         ),
     ]
