@@ -91,33 +91,25 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 @pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here: .ci/run installs Debian's chromium; install it to run this test")
 @pytest.mark.parametrize("name", [p.stem for p in SHIPPED])
 def test_page_renders_in_headless_chromium(reports, tmp_path, name):
+    # Every shipped page in Chromium at 1280 px: no console error, a screenshot that is not blank, and
+    # (issue 20, item 9) in the page itself: no tick label or axis title outside its figure (plotly's
+    # automargin) and every axis title with its unit (CLIP_CHECK, run after the figures are drawn).
+    import json
+
     from PIL import Image
 
+    shutil.copytree(reports / "assets", tmp_path / "assets")
+    folder = tmp_path / name
+    folder.mkdir()
+    (folder / "index.html").write_text((reports / name / "index.html").read_text().replace("</body>", CLIP_CHECK + "</body>"))
     shot = tmp_path / "shot.png"
     p = subprocess.run(
-        [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            f"--user-data-dir={tmp_path / 'profile'}",
-            "--enable-logging=stderr",
-            "--v=0",
-            "--window-size=1280,1600",
-            "--virtual-time-budget=15000",
-            f"--screenshot={shot}",
-            (reports / name / "index.html").as_uri(),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=180,
-        env=dict(os.environ, HOME=str(tmp_path)),
-    )
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0", "--window-size=1280,1600",
+         "--virtual-time-budget=20000", f"--screenshot={shot}", "--dump-dom", (folder / "index.html").as_uri()],
+        capture_output=True, text=True, timeout=180, env=dict(os.environ, HOME=str(tmp_path)),
+    )  # fmt: skip
     console_errors = [ln for ln in p.stderr.splitlines() if "CONSOLE" in ln and ("Uncaught" in ln or "Error" in ln)]
     assert console_errors == [], console_errors
     img = Image.open(shot).convert("L")
@@ -126,6 +118,9 @@ def test_page_renders_in_headless_chromium(reports, tmp_path, name):
     small = img.resize((120, 160))
     colours = len(set(small.get_flattened_data() if hasattr(small, "get_flattened_data") else small.getdata()))
     assert colours > 10
+    m = re.search(r"<title>CHECK:(.*?)</title>", p.stdout, re.S)
+    assert m, p.stderr[-2000:]
+    assert json.loads(m.group(1).replace("&quot;", '"').replace("&amp;", "&")) == []
 
 
 CLIP_CHECK = r"""<script>
@@ -156,31 +151,3 @@ window.addEventListener('load', function () { setTimeout(function () {
   document.title = 'CHECK:' + JSON.stringify(bad);
 }, 1000); });
 </script>"""
-
-
-@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here: .ci/run installs Debian's chromium; install it to run this test")
-def test_every_figure_fits_and_names_its_units_at_1280_px(reports, tmp_path):
-    # Issue 20, item 9: at 1280 px no tick label or axis title falls outside its figure (plotly's
-    # automargin) and every axis title carries its unit. The check runs in the page, in Chromium.
-    import json
-
-    shutil.copytree(reports / "assets", tmp_path / "assets")
-    problems = {}
-    for path in SHIPPED:
-        folder = tmp_path / path.stem
-        folder.mkdir()
-        page = (reports / path.stem / "index.html").read_text().replace("</body>", CLIP_CHECK + "</body>")
-        (folder / "index.html").write_text(page)
-        p = subprocess.run(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,1600", "--virtual-time-budget=20000",
-             "--dump-dom", (folder / "index.html").as_uri()],
-            capture_output=True, text=True, timeout=180, env=dict(os.environ, HOME=str(tmp_path)),
-        )  # fmt: skip
-        m = re.search(r"<title>CHECK:(.*?)</title>", p.stdout, re.S)
-        assert m, (path.stem, p.stderr[-2000:])
-        found = json.loads(m.group(1).replace("&quot;", '"').replace("&amp;", "&"))
-        if found:
-            problems[path.stem] = found
-    assert problems == {}
