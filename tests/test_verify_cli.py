@@ -95,3 +95,21 @@ def test_no_name_or_number_is_cut_at_any_width(name, columns):
     for word in [s["name"] for s in d["scenarios"]] + [c["quantity"] for c in d["checks"]]:
         assert word in text, word
     assert max(cell_len(line) for line in text.splitlines()) <= columns  # combining dots (θ̇) take no cell
+
+
+def test_names_with_brackets_are_printed_as_written():
+    # A design file's own text is not rich markup: "[red]" in a check's name is shown, not obeyed.
+    import io
+
+    from rich.console import Console
+
+    from workbench.cli import render
+
+    d = json.loads((Path(__file__).resolve().parent / "golden" / "feliu-two-mass.verify.json").read_text())
+    d["checks"][0]["name"] = "poles [red] within [1]"
+    d["scenarios"][0]["name"] = "x[bold]y"
+    for width in (80, 200):
+        out = io.StringIO()
+        render.verify_tables(Console(file=out, width=width, no_color=True), d)
+        text = " ".join(out.getvalue().split())
+        assert "[red]" in text and "x[bold]y" in text

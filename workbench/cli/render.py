@@ -125,6 +125,13 @@ def _progress_lines():
     return update
 
 
+def _x(text) -> str:
+    """A design file's own text in a table: printed as written (rich markup escaped)."""
+    from rich.markup import escape
+
+    return escape(str(text))
+
+
 def _longest_word(cell: str) -> int:
     from rich.text import Text
 
@@ -382,7 +389,7 @@ def _paper_table(console: Console, d: dict) -> None:
                 notes.append(note)
                 rel_s += f" \\[{len(notes)}]"
             styles.append("" if rel is not None and rel < 1e-3 else "yellow")
-            rows.append([r["key"], r["where"], fmt(r["paper"], 6), fmt(r["computed"], 6), rel_s])
+            rows.append([_x(r["key"]), _x(r["where"]), fmt(r["paper"], 6), fmt(r["computed"], 6), rel_s])
         grid(console, "Paper vs computed", ["quantity", "eq.", "paper", "computed", "rel. diff"], rows, styles=styles)
         for i, note in enumerate(notes, 1):
             console.print(f"  [{i}] {note}", markup=False)
@@ -465,7 +472,7 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
         unit = _mass_unit(d)
         rows = [
             [
-                s["name"],
+                _x(s["name"]),
                 fmt(s["payload"], 5),
                 s["controller"] + (f" ({s['retune']})" if s.get("retune") else ""),
                 fmt(s["estimated_payload"], 5),
@@ -487,7 +494,7 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
             rho = s.get("loop", {}).get("spectral_radius")
             rows.append(
                 [
-                    s["name"],
+                    _x(s["name"]),
                     "—" if rho is None else (fmt(rho, 5) if rho < 1 else f"[red]{fmt(rho, 5)}[/red]"),
                     fmt(s["residual_window"], 3),
                     fmt(s["residual_tip_error"], 3),
@@ -513,7 +520,15 @@ def _check_table(console: Console, d: dict) -> None:
         for c in sorted(d["checks"], key=lambda c: c["passed"]):
             v = c["value"]
             vs = ", ".join(f"{k} {fmt(x, 4)}" for k, x in v.items()) if isinstance(v, dict) else fmt(v, 5)
-            rows.append([c["name"], c["quantity"], vs, c["limit"], "[green]pass[/green]" if c["passed"] else "[red]FAIL[/red]"])
+            rows.append(
+                [
+                    _x(c["name"]),
+                    _x(c["quantity"]),
+                    _x(vs),
+                    _x(c["limit"]),
+                    "[green]pass[/green]" if c["passed"] else "[red]FAIL[/red]",
+                ]
+            )
         grid(console, "Checks", ["check", "quantity", "value", "limit", "result"], rows)
 
 
@@ -522,9 +537,9 @@ def manipulator_scenarios(console: Console, d: dict) -> None:
         rows = []
         for s in d["scenarios"]:
             load = fmt(s["load"], 3) + (" (in g)" if s["load"] and s["load_in_gravity"] else "")
-            vs = "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {s['baseline']}"
+            vs = "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {_x(s['baseline'])}"
             rows.append(
-                [s["name"], s["law"], load, s["length_unit"], "yes" if s["stable"] else "[red]no[/red]", fmt(s["max_error_mm"], 4),
+                [_x(s["name"]), s["law"], load, s["length_unit"], "yes" if s["stable"] else "[red]no[/red]", fmt(s["max_error_mm"], 4),
                  fmt(s["rms_error_mm"], 4), vs, fmt(s["peak_torque"], 4)]
             )  # fmt: skip
         heads = ["scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"]
