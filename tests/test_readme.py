@@ -18,5 +18,7 @@ def test_the_library_example_runs_as_written(monkeypatch):
     resp = names["resp"]
     assert resp.output_labels == ["tip", "theta_1", "theta_2", "theta_m"] and resp.outputs.shape[1] == resp.time.size
     assert names["heavier"].meta.overrides == (("scenario.nominal-133g.payload", 0.25), ("outer.R2", 2.0))
-    assert names["res"].closed_loop.input_labels == ["v"]
+    res = names["res"]
+    assert res.closed_loop.input_labels == ["v"] and res.plant_ss.input_labels == ["theta_m"]
+    assert res.filter_tf.input_labels == ["P_p"] and res.filter_tf.output_labels == ["theta_nr"]
     assert os.getcwd() == str(ROOT)

@@ -75,8 +75,12 @@ class DesignResult:
 
     @property
     def filter_tf(self):
-        """g_n·ĝ_n (12) as a python-control ``TransferFunction``."""
-        return self.feedforward.filter.tf()
+        """g_n·ĝ_n (12) as a python-control ``TransferFunction``: the tip reference θ_nr per unit of the
+        profile P_p (input ``P_p``, output ``theta_nr``)."""
+        import control as ct
+
+        f = self.feedforward.filter
+        return ct.tf(f.num, f.den, inputs="P_p", outputs="theta_nr", name="feedforward")
 
 
 def _warnings(spec: DesignSpec, plant: BeamModel, outer: LQRResult) -> tuple[str, ...]:
