@@ -154,7 +154,8 @@ def main() -> None:
 
     res = workbench.design(workbench.load_design(ROOT / "designs/feliu-two-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
-    print("two-mass adaptive scenario (four-phase, 2.6 s, 867 inner steps)")
+    steps = int(round(sc.duration / res.spec.inner.period))
+    print(f"two-mass adaptive scenario (four-phase, {sc.duration:g} s, {steps} inner steps)")
     first = engine(res, sc, 1)  # loads the compiled arm kernel (numba's on-disk cache; compiles it the first time)
     print(f"  first simulation of the process (loads the compiled kernel): {first * 1e3:9.1f} ms")
     per = {B: engine(res, sc, B) for B in (1, 100, 10_000)}
