@@ -437,6 +437,8 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
     for r, sc in zip(vr.runs, spec.scenarios, strict=True):
         if sc.feedforward == "qp":
             skipped[sc.name] = "it re-solves the QP feedforward online at the estimate"
+        elif r.controller.adaptive and not r.loop[0].minphase and r.controller.retune not in _RETUNE_CODES:
+            skipped[sc.name] = f"the C code has no retune '{r.controller.retune}'"  # never exported as another method
         else:
             runs.append(r)
     if not runs:
@@ -464,7 +466,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         decls.append(f"extern const {prefix}_params {prefix}_scenario_{cname};  /* scenario '{r.name}' */")
         fields = {
             "ko": cfg.ko, "lead": cfg.lead, "k_est": cfg.k_est, "k2": cfg.k2, "k3": cfg.k3, "four_phase": int(cfg.experiment == 1),
-            "minphase": int(cfg.minphase), "adaptive": int(c.adaptive), "retune": _RETUNE_CODES.get(c.retune, 0), "est_kind": cfg.est_kind,
+            "minphase": int(cfg.minphase), "adaptive": int(c.adaptive), "retune": _RETUNE_CODES[c.retune] if c.adaptive and not cfg.minphase else 0, "est_kind": cfg.est_kind,
             "fit": int(cfg.w2.size), "L": int(refs.ref_p.size),
         }  # fmt: skip
         init = ", ".join(f".{k} = {v}" for k, v in fields.items())
