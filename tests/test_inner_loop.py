@@ -100,12 +100,16 @@ def test_floor_of_a_double_integrator_against_bang_bang():
 
 
 @pytest.fixture(scope="module")
-def optimised():
-    from workbench.synthesis.inner import optimise_inner
+def optimised(reports):
+    """The optimum `workbench verify` found for the single-mass design (the shared reports, made once),
+    re-analysed here from its A(z), B(z) — the optimiser's own run is not repeated."""
+    import json
 
+    d = json.loads((reports / "feliu-single-mass" / "verify.json").read_text())["inner"]
     paper = analyse_inner(SPEC.A, SPEC.B, SPEC, MOTOR)
-    opt, facts = optimise_inner(SPEC, MOTOR, paper)
-    return paper, opt, facts
+    opt = analyse_inner(d["optimised"]["A"], d["optimised"]["B"], SPEC, MOTOR)
+    assert opt.settling_time == pytest.approx(d["optimised"]["settling_time"], abs=1e-12)  # the same controller
+    return paper, opt, d["solver"]
 
 
 def test_optimum_meets_spec_and_beats_the_paper(optimised):
