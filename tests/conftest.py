@@ -154,3 +154,12 @@ def start_until(args, cwd, event: str, env=None, timeout: float = 240) -> Starte
                 return Started(p, lines, stdout)
     finally:
         guard.cancel()
+
+
+@pytest.fixture(scope="session")
+def hwang_verified():
+    """Hwang's shipped design verified once in this process (the library's verify, as the CLI runs it),
+    shared by the tests that read its runs."""
+    import workbench
+
+    return workbench.verify(workbench.load_design(DESIGNS / "hwang-3dof.toml"))

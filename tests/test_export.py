@@ -214,14 +214,6 @@ void shim_tick(void *s, const double *q, const double *dq, double *torque) {
 """
 
 
-@pytest.fixture(scope="module")
-def hwang_verified():
-    """Hwang's design verified once for this module's exports (the library's verify, as the CLI runs it)."""
-    import workbench
-
-    return workbench.verify(workbench.load_design(DESIGNS / "hwang-3dof.toml"))
-
-
 def _hwang_files(vr, folder, precision="double"):
     from workbench.export import export
 

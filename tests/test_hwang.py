@@ -200,10 +200,8 @@ def test_a_diverging_run_is_a_failed_check_not_a_crash(cli, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    from workbench.verification import verify
-
-    return verify(SPEC)
+def shipped(hwang_verified):
+    return hwang_verified  # verify(SPEC) of the shipped file, shared with the export tests
 
 
 def test_scenario_figures(shipped):
