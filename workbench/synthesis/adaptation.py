@@ -8,9 +8,11 @@
       λ'_i = ρ·(1 + λ_i) − 1  (position gains),   λ'_j = ρ·λ_j  (velocity gains),
       ρ = m̂_n/m_n,
 
-  or by re-placing the closed-loop poles of (14) with the new tip mass at the
-  nominal ones (the last bullet of 5.2.2: "resolving a system of linear
-  equations"; all 2n poles, which also fixes the dominant pair).
+  on every gain as printed (``rule``) or on the tip's gains only (``tip-rule``, the default:
+  the whole sampled loop shows the literal reading unstable from about 80 g on the two-mass
+  arm, :mod:`workbench.analysis.loop`), or by re-placing the closed-loop poles of (14) with
+  the new tip mass at the nominal ones (the last bullet of 5.2.2: "resolving a system of
+  linear equations"; all 2n poles, which also fixes the dominant pair).
 """
 
 from __future__ import annotations
