@@ -30,18 +30,9 @@ def simulate(spec, scenario: str, *, optimise: bool | None = False):
         ``figures`` (as ``verify`` reports them).
     """
     from workbench import kinds
-    from workbench.errors import OptionError
+    from workbench.spec.load import require_scenario
 
-    names = [s.name for s in spec.scenarios]
-    if scenario not in names:
-        import difflib
-
-        near = difflib.get_close_matches(scenario, names, n=1)
-        raise OptionError(
-            f"no scenario '{scenario}' in {spec.path}",
-            key="scenario",
-            expected=f"did you mean '{near[0]}'?" if near else ", ".join(names),
-        )
+    require_scenario(spec, scenario, "scenario")
     return kinds.of(spec).simulate(spec, scenario, optimise=optimise)
 
 

@@ -27,6 +27,7 @@ from workbench.checks import _evaluate, passes
 from workbench.errors import OptionError
 from workbench.quantities import clean
 from workbench.sim.scenario import run_scenario
+from workbench.spec.load import require_scenario
 from workbench.spec.rules import RuleError
 from workbench.spec.schema import DesignSpec
 
@@ -250,14 +251,7 @@ def sweep(
     are identical to a local run: the chunks and every member's noise stream are
     the same.
     """
-    names = [sc.name for sc in spec.scenarios]
-    if scenario not in names:
-        near = difflib.get_close_matches(scenario, names, n=1)
-        raise OptionError(
-            f"no scenario '{scenario}' in {spec.path}",
-            key="--scenario",
-            expected=f"did you mean '{near[0]}'?" if near else "one of " + ", ".join(names),
-        )
+    require_scenario(spec, scenario, "--scenario")
     if n < 1:
         raise OptionError(f"{n} samples", key="--samples", expected="at least 1")
     if chunk is not None and chunk < 1:
@@ -274,7 +268,7 @@ def sweep(
         raise OptionError(f"{seed} is negative", key="--seed", expected="a seed >= 0")
     if len({v[0] for v in varies}) != len(varies):
         raise OptionError("the same quantity is varied twice", key="--vary")
-    sc = spec.scenarios[names.index(scenario)]
+    sc = next(s for s in spec.scenarios if s.name == scenario)
     kind = kinds.of(spec)
     for var, _, _ in varies:
         if var not in set(kind.sweep_variables.values()):

@@ -343,27 +343,17 @@ def _scenario_figures(runs, d: dict) -> str:
                 extra={"shapes": shapes},
             )
         )
-        if sd["controller"] != "adaptive":  # a nominal controller uses no estimate (the table shows "—")
+        if sd["controller"] == "adaptive":  # a nominal controller uses no estimate (the table shows "—")
             out.append(
                 _fig(
-                    f"s{k}-cur",
-                    f"Scenario {run.name}: motor current",
-                    [_line(t, cur, "i (commanded, after the limit)"), *_limit_lines([t[0], t[-1]], _current_limit(d))],
+                    f"s{k}-est",
+                    f"Scenario {run.name}: payload estimate over time (Sec. 5.1)",
+                    [_line(t, est, "estimate"), _line([t[0], t[-1]], [sd["payload"]] * 2, "true payload", line={"dash": "dash"})],
                     "t (s)",
-                    "current (A)",
+                    "tip mass (the file's mass unit)",
+                    extra={"yaxis": {"range": [0, 2.5 * sd["payload"]]}},
                 )
             )
-            continue
-        out.append(
-            _fig(
-                f"s{k}-est",
-                f"Scenario {run.name}: payload estimate over time (Sec. 5.1)",
-                [_line(t, est, "estimate"), _line([t[0], t[-1]], [sd["payload"]] * 2, "true payload", line={"dash": "dash"})],
-                "t (s)",
-                "tip mass (the file's mass unit)",
-                extra={"yaxis": {"range": [0, 2.5 * sd["payload"]]}},
-            )
-        )
         out.append(
             _fig(
                 f"s{k}-cur",

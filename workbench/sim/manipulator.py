@@ -181,15 +181,20 @@ def _step_parts(design, h: float, substeps: int, torque_limit):
     Tsym = ca.SX.sym("Tin", 3)
     f_acc = ca.Function("acc", [rq, rdq, rload, Tsym], [ca.solve(I_expr, Tsym - bias)])
     hs = h / substeps
-    xq, xd = q, dq
-    for _ in range(substeps):
-        k1q, k1d = xd, f_acc(xq, xd, m, T)
-        k2q, k2d = xd + 0.5 * hs * k1d, f_acc(xq + 0.5 * hs * k1q, xd + 0.5 * hs * k1d, m, T)
-        k3q, k3d = xd + 0.5 * hs * k2d, f_acc(xq + 0.5 * hs * k2q, xd + 0.5 * hs * k2d, m, T)
-        k4q, k4d = xd + hs * k3d, f_acc(xq + hs * k3q, xd + hs * k3d, m, T)
-        xq = xq + hs / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        xd = xd + hs / 6 * (k1d + 2 * k2d + 2 * k3d + k4d)
-    x_next = ca.vertcat(xq, xd)
+
+    def rk4(torque):
+        """The arm over one period under the held ``torque``: RK4 substeps (x⁺)."""
+        xq, xd = q, dq
+        for _ in range(substeps):
+            k1q, k1d = xd, f_acc(xq, xd, m, torque)
+            k2q, k2d = xd + 0.5 * hs * k1d, f_acc(xq + 0.5 * hs * k1q, xd + 0.5 * hs * k1d, m, torque)
+            k3q, k3d = xd + 0.5 * hs * k2d, f_acc(xq + 0.5 * hs * k2q, xd + 0.5 * hs * k2d, m, torque)
+            k4q, k4d = xd + hs * k3d, f_acc(xq + hs * k3q, xd + hs * k3d, m, torque)
+            xq = xq + hs / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+            xd = xd + hs / 6 * (k1d + 2 * k2d + 2 * k3d + k4d)
+        return ca.vertcat(xq, xd)
+
+    x_next = rk4(T)
     a_next = a + adapt * h * ca.vertcat(ca.reshape((v @ d1.T).T, 9, 1), ca.reshape((v @ d2.T).T, 9, 1), v)
     Phi = linalg.expm(rm.A_M * h)
     zm_next = ca.DM(Phi) @ zm
@@ -200,15 +205,7 @@ def _step_parts(design, h: float, substeps: int, torque_limit):
         "law", [x, a, zm, ref, par], [T, a_next, zm_next], ["x", "a", "zm", "ref", "par"], ["T", "a_next", "zm_next"]
     )
     Tin = ca.SX.sym("T", 3)
-    xq, xd = q, dq
-    for _ in range(substeps):  # the same RK4 as above, on a torque input
-        k1q, k1d = xd, f_acc(xq, xd, m, Tin)
-        k2q, k2d = xd + 0.5 * hs * k1d, f_acc(xq + 0.5 * hs * k1q, xd + 0.5 * hs * k1d, m, Tin)
-        k3q, k3d = xd + 0.5 * hs * k2d, f_acc(xq + 0.5 * hs * k2q, xd + 0.5 * hs * k2d, m, Tin)
-        k4q, k4d = xd + hs * k3d, f_acc(xq + hs * k3q, xd + hs * k3d, m, Tin)
-        xq = xq + hs / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        xd = xd + hs / 6 * (k1d + 2 * k2d + 2 * k3d + k4d)
-    plant = ca.Function("plant", [x, Tin, par, ref], [ca.vertcat(xq, xd)])
+    plant = ca.Function("plant", [x, Tin, par, ref], [rk4(Tin)])  # the same arm, on a torque input
     return fn, init, law, plant
 
 

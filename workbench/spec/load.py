@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import re
 import tomllib
 from pathlib import Path
@@ -77,6 +78,20 @@ def load_design(path: str | Path, overrides=None) -> DesignSpec | ManipulatorDes
     except (OSError, UnicodeDecodeError) as exc:
         raise DesignFileError(f"cannot be read: {exc}", file=str(path)) from None
     return parse_design(text, str(path), overrides)
+
+
+def require_scenario(spec, name: str, key: str) -> None:
+    """``name`` must be one of ``spec``'s scenarios: else one line naming the nearest (exit 2)."""
+    from workbench.errors import OptionError
+
+    names = [sc.name for sc in spec.scenarios]
+    if name not in names:
+        near = difflib.get_close_matches(name, names, n=1)
+        raise OptionError(
+            f"no scenario '{name}' in {spec.path}",
+            key=key,
+            expected=f"did you mean '{near[0]}'?" if near else "one of " + (", ".join(names) or "none declared"),
+        )
 
 
 def parse_value(raw: str):
