@@ -17,7 +17,7 @@ import numpy as np
 from workbench.errors import DesignFileError
 from workbench.polynomials import match_roots
 from workbench.quantities import lookup as _lookup
-from workbench.spec.load import criterion_fits_figure
+from workbench.spec.load import NAMED_LISTS, criterion_fits_figure
 from workbench.spec.reader import Table, element_path
 from workbench.spec.schema import CheckSpec
 
@@ -58,7 +58,7 @@ def _known_keys(d, prefix=""):
         for k, v in d.items():
             p = f"{prefix}.{k}" if prefix else k
             out.append(p)
-            if isinstance(v, dict) and k != "scenarios":
+            if isinstance(v, dict) and k not in ("scenarios", "identification"):
                 out.extend(_known_keys(v, p))
     return out
 
@@ -76,7 +76,7 @@ def _poles_s(value, quantity: str, d: dict) -> np.ndarray:
 def validate_quantities(checks: tuple[CheckSpec, ...], d: dict, file: str) -> None:
     """Every check's quantity must exist in the result (scenarios are checked at load)."""
     for i, ck in enumerate(checks):
-        if ck.quantity.startswith("scenarios."):
+        if ck.quantity.startswith(NAMED_LISTS):
             continue
         try:
             value = _lookup(d, ck.quantity)
@@ -123,9 +123,9 @@ def evaluate_checks(checks: tuple[CheckSpec, ...], d: dict) -> list[CheckResult]
     """Evaluate every check on the verify result ``d`` (its JSON form)."""
     out = []
     for ck in checks:
-        if ck.quantity.startswith("scenarios."):
-            _, sname, fig = ck.quantity.split(".", 2)
-            sc = next(s for s in d["scenarios"] if s["name"] == sname)
+        if ck.quantity.startswith(NAMED_LISTS):
+            head, sname, fig = ck.quantity.split(".", 2)
+            sc = next(s for s in d[head] if s["name"] == sname)
             try:
                 value = _lookup(sc, fig)
             except KeyError:

@@ -7,7 +7,7 @@ and exit code 2.
 
 from __future__ import annotations
 
-__all__ = ["WorkbenchError", "DesignFileError", "DesignError", "OptionError", "SolverError", "collected_warnings"]
+__all__ = ["WorkbenchError", "DesignFileError", "DesignError", "OptionError", "SolverError", "DataError", "collected_warnings"]
 
 import contextlib
 import warnings as _warnings
@@ -75,6 +75,11 @@ class DesignError(WorkbenchError):
 
 class OptionError(WorkbenchError):
     """A command-line option is invalid."""
+
+
+class DataError(WorkbenchError):
+    """A data file (a recorded experiment) cannot be used: a missing or non-numeric column,
+    irregular time, too short a record, too little excitation; ``key`` names the column."""
 
 
 class SolverError(WorkbenchError):

@@ -42,6 +42,8 @@ class VerifyResult:
         Every ``[[check]]``'s result.
     runs
         The scenarios' time series (for the CSVs and the page).
+    excitations
+        The identification experiments' records (their CSVs are what ``workbench identify`` reads).
     curves
         What a flexible arm's page draws besides the runs (:class:`workbench.synthesis.curves.ArmCurves`).
     """
@@ -51,6 +53,7 @@ class VerifyResult:
     checks: tuple[CheckResult, ...]
     runs: tuple
     curves: object = None
+    excitations: tuple = ()  # identification experiments' records (:class:`workbench.sim.excitation.ExcitationRun`)
 
     @property
     def passed(self) -> bool:
@@ -61,13 +64,16 @@ class VerifyResult:
         return self.design.spec.meta.name
 
 
-def _finish(spec, res, quantities: dict, runs, curves=None, warnings=()) -> VerifyResult:
+def _finish(spec, res, quantities: dict, runs, curves=None, warnings=(), excitations=()) -> VerifyResult:
     """The checks on the run's quantities, and the result record; ``warnings``: the run's own,
     added to the design's, with every check key the evaluation ignores."""
     ignored = [f"check '{ck.name}': {k} is ignored" for ck in spec.checks for k in ignored_criteria(ck)]
     quantities = {**quantities, "warnings": [*quantities.get("warnings", []), *warnings, *ignored]}
     checks = tuple(evaluate_checks(spec.checks, quantities))
-    return VerifyResult(design=res, quantities=MappingProxyType(quantities), checks=checks, runs=tuple(runs), curves=curves)
+    return VerifyResult(
+        design=res, quantities=MappingProxyType(quantities), checks=checks, runs=tuple(runs), curves=curves,
+        excitations=tuple(excitations),
+    )  # fmt: skip
 
 
 def _scenario_loop(res, sc, run: ScenarioRun) -> dict:
@@ -120,6 +126,29 @@ def _scenario_dict(sc, run: ScenarioRun, loop: dict | None = None) -> dict:
             "limit_cycle": bool(f["limit_cycle"]),
             "phases": [{"name": nm, "start": t0} for nm, t0 in run.phases],
             **({"loop": loop} if loop is not None else {}),
+        }
+    )
+
+
+def _excitation_dict(sc, ex) -> dict:
+    p = ex.plan
+    return clean(
+        {
+            "name": sc.name,
+            "experiment": "identification",
+            "signal": p.signal,
+            "amplitude": p.amplitude,
+            "band": list(p.band),
+            "duration": p.duration,
+            "derived": list(p.derived),
+            "modes": {"clamped": list(p.clamped), "free": list(p.free)},
+            "payload": sc.payload,
+            "coulomb": sc.coulomb,
+            "stiffness_scale": sc.stiffness_scale,
+            "noise": sc.noise,
+            "strain_noise": sc.strain_noise,
+            "csv": f"scenario-{sc.name}.csv",
+            **ex.figures,
         }
     )
 
@@ -192,6 +221,15 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
             progress(f"scenario {sc.name}", 1.0)
         runs.append(run)
         scen.append(_scenario_dict(sc, run, _scenario_loop(res, sc, run) if res.loop is not None else None))
+    excitations, idents = [], []
+    for sc in spec.excitations:
+        from workbench.sim.excitation import run_excitation
+
+        ex = run_excitation(
+            res, sc, progress=(lambda f, name=sc.name: progress(f"identification {name}", f)) if progress else None
+        )
+        excitations.append(ex)
+        idents.append(_excitation_dict(sc, ex))
     from workbench.synthesis.curves import arm_curves
 
     limit = spec.motor.current_limit if spec.motor is not None else None
@@ -201,7 +239,16 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         for x in scen
         if x.get("saturation_time")
     ]
-    return _finish(spec, res, {**design_quantities(res), **adaptation, "scenarios": scen}, runs, arm_curves(res, survey), warns)
+    warns += [
+        f"identification {x['name']}: the commanded current exceeds the ±{limit:g} A limit for {x['saturation_time']:.3g} s: "
+        "the record holds saturated stretches"
+        for x in idents
+        if x.get("saturation_time")
+    ]
+    return _finish(
+        spec, res, {**design_quantities(res), **adaptation, "scenarios": scen, **({"identification": idents} if idents else {})},
+        runs, arm_curves(res, survey), warns, excitations,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)

@@ -427,6 +427,75 @@ def export(
         console.print(f"[yellow]not exported[/yellow]: {escape(line)}")
 
 
+@app.command()
+def identify(
+    data: Annotated[Path, typer.Argument(help="A recorded experiment (CSV).", show_default=False)],
+    spec: Annotated[
+        Path | None, typer.Option("--spec", help="ID.toml: the CSV's columns and units, the structure, the design it completes.")
+    ] = None,
+    design: Annotated[
+        Path | None, typer.Option("--design", help="Without --spec: the design it completes (default: the CSV's).")
+    ] = None,
+    masses: Annotated[
+        int | None, typer.Option("--masses", help="Without --spec: the model's masses (the design's count).")
+    ] = None,
+    out: Annotated[Path, typer.Option("--out", help="Results go to OUT/<design name>-identified/.")] = Path("identified"),
+    resample: Annotated[
+        bool, typer.Option("--resample", help="Interpolate a non-uniform time column onto its median step.")
+    ] = False,
+    json_out: JsonOpt = False,
+) -> None:
+    """Estimate the arm and motor of a design from a recorded experiment; write the identified design.
+
+    Fits the grey-box model of (1)-(3) (masses, stiffness, motor inertia, viscous and Coulomb
+    friction) by a frequency-domain start and a prediction-error refinement; writes
+    OUT/<name>-identified/<name>-identified.toml (the design with [arm] and [motor] identified: verify it),
+    arm-motor.toml (the fragment, standard errors in comments), identify.json and identify.html.
+    A CSV that verify wrote for an identification scenario needs no --spec.
+
+    Example: workbench identify reports/feliu-two-mass/scenario-identification.csv
+
+    Example: workbench identify lab-run.csv --spec lab-run.toml --out identified
+    """
+    from workbench import __version__ as version
+    from workbench.cli import render
+    from workbench.identification import identify as run_identify
+    from workbench.identification.data import read_table, record
+    from workbench.report.jsonout import dumps
+    from workbench.report.publish import publish_identify
+    from workbench.spec.identification import from_verify_csv, load_identification
+    from workbench.spec.load import load_design
+
+    if spec is not None and (design is not None or masses is not None):
+        raise OptionError(
+            "--design and --masses are for a CSV without --spec", key="--spec", expected="the design and structure in ID.toml"
+        )
+    _writable(out)
+    console = _console(json_out)
+    tab = read_table(data)
+    ident = (
+        load_identification(spec, resample=resample or None)
+        if spec is not None
+        else from_verify_csv(tab, masses=masses, design=str(design) if design else None, resample=resample)
+    )
+    base = load_design(ident.design)
+    if getattr(base, "arm", None) is None or getattr(base.arm, "stiffness", None) is None:
+        raise OptionError(
+            f"design '{base.meta.name}' is not a flexible arm", key="--design", expected="a flexible-arm design file"
+        )
+    if masses is not None and masses != base.arm.n:
+        raise OptionError(f"--masses {masses}: the design has {base.arm.n} masses", key="--masses", expected=f"{base.arm.n}")
+    rec = record(tab, ident.columns, resample=ident.resample, stuck_tolerance=ident.stuck_tolerance)
+    with render.progress(console, enabled=not json_out) as prog:
+        result = run_identify(rec, base, ident, progress=prog)
+    with _outputs(Path(out)) as tx:
+        d = publish_identify(tx, Path(out), result, Path(ident.design).read_text(encoding="utf-8"), version)
+    if json_out:
+        sys.stdout.write(dumps(d))
+        return
+    render.identify_tables(console, d)
+
+
 def _design_files(files: list[Path] | None) -> list[Path]:
     """The files given, or every designs/*.toml below the working folder."""
     if files:

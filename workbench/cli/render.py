@@ -9,6 +9,7 @@ import sys
 from collections.abc import Iterator
 from typing import Any
 
+import numpy as np
 from rich.console import Console
 from rich.table import Table
 
@@ -612,3 +613,33 @@ def comparison(console: Console, d: dict, overrides=()) -> None:
     console.print(f"A: {d['a']}", highlight=False, markup=False)
     console.print(f"B: {b}", highlight=False, markup=False)
     console.print(t)
+
+
+def identify_tables(console: Console, d: dict) -> None:
+    """What ``workbench identify`` found: the estimates ± 1σ beside the design's, the fit, the files."""
+    from rich.markup import escape
+
+    se, dv = d["standard_errors"], d["design_values"]
+    rows = []
+    for head in ("arm", "motor", "plant"):
+        for k, v in d[head].items():
+            s = se[head][k]
+            flat = np.ravel(np.asarray(v, dtype=float))
+            sf = np.ravel(np.asarray(s, dtype=float))
+            rows.append(
+                (f"{head}.{k}", ", ".join(f"{a:.6g} ± {b:.2g}" for a, b in zip(flat, sf, strict=True)),
+                 ", ".join(f"{x:.6g}" for x in np.ravel(np.asarray(dv[head][k], dtype=float))))
+            )  # fmt: skip
+    grid(console, "identified (± 1σ) beside the design's", ["quantity", "identified", "the design's"], rows)
+    frows = [
+        (part, kind, f"{v['fit_percent']:.2f} %", f"{v['residual_rms']:.3g}", f"{v['whiteness_outside']:.0%}")
+        for part, f in d["fit"].items()
+        for kind, v in f["outputs"].items()
+    ]
+    grid(console, "fit", ["part", "output", "fit", "residual rms", "lags outside ±1.96/√N"], frows)
+    sol = d["solver"]
+    console.print(f"solver: {'converged' if sol['converged'] else '[red]NOT converged[/red]'} ({escape(sol['message'])})")
+    for w in d["warnings"]:
+        console.print(f"[yellow]warning[/yellow]: {escape(w)}")
+    f = d["files"]
+    console.print(f"wrote {escape(f['design'])} (verify it), {escape(f['fragment'])}, {escape(f['page'])}")

@@ -15,9 +15,9 @@ from pathlib import Path
 from workbench import kinds
 from workbench.report.files import Transaction
 from workbench.report.jsonout import dumps, verify_to_dict
-from workbench.report.traces import trace_csv
+from workbench.report.traces import excitation_csv, trace_csv
 
-__all__ = ["publish_verify", "publish_sweep", "rebuild_index"]
+__all__ = ["publish_verify", "publish_sweep", "publish_identify", "rebuild_index"]
 
 
 def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = True) -> dict:
@@ -36,6 +36,8 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
     tx.owns(folder, "scenario-*.csv")  # the CSVs of this run's scenarios, no other
     for run in vr.runs:
         tx.write_text(folder / f"scenario-{run.name}.csv", trace_csv(run))
+    for run in vr.excitations:  # identification experiments: the record identify reads
+        tx.write_text(folder / f"scenario-{run.name}.csv", excitation_csv(run))
     tx.write_text(folder / "verify.json", dumps(d))
     if report:
         asset = out / html.ASSET
@@ -88,3 +90,29 @@ def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str) -
         tx.write_text(asset, html.plotly_js())
     tx.write_text(page, html.sweep_page(sw, summary, version))
     return csv_path, page
+
+
+def publish_identify(tx: Transaction, out: Path, ident, design_source: str, version: str) -> dict:
+    """Write OUT/<name>-identified/: the identified design, the [arm]/[motor] fragment, identify.json and
+    identify.html. Returns the JSON object written (with the paths of the files)."""
+    from workbench.identification.design_file import design_text, fragment, identified_name
+    from workbench.report import html
+    from workbench.report.identify import identify_page, identify_to_dict
+
+    name = identified_name(ident)
+    folder = Path(out) / name
+    d = identify_to_dict(ident)
+    d["files"] = {
+        "design": str(folder / f"{name}.toml"),
+        "fragment": str(folder / "arm-motor.toml"),
+        "json": str(folder / "identify.json"),
+        "page": str(folder / "identify.html"),
+    }
+    tx.write_text(folder / f"{name}.toml", design_text(ident, design_source))
+    tx.write_text(folder / "arm-motor.toml", fragment(ident))
+    tx.write_text(folder / "identify.json", dumps(d))
+    asset = Path(out) / html.ASSET
+    if not asset.is_file() and tx.staged_text(asset) is None:
+        tx.write_text(asset, html.plotly_js())
+    tx.write_text(folder / "identify.html", identify_page(ident, d, version, datetime.now(UTC)))
+    return d

@@ -6,7 +6,7 @@ import io
 
 import numpy as np
 
-__all__ = ["trace_csv"]
+__all__ = ["trace_csv", "excitation_csv"]
 
 
 def trace_csv(run) -> str:
@@ -66,3 +66,23 @@ def _rows(cols, data, fmt=lambda v: repr(float(v))) -> str:
     for row in data:
         buf.write(",".join(fmt(v) if np.isfinite(v) else "" for v in row) + "\n")
     return buf.getvalue()
+
+
+def excitation_csv(run) -> str:
+    """An identification experiment's record (README, "Identification"): a first comment line naming
+    its design (``# design: PATH``), then one row per inner sample with the unit of every column in
+    its header: what ``workbench identify`` reads without an identification file. ``moment`` is the
+    root bending moment C_t of (3) (what a calibrated root strain gauge reads), in the design's torque
+    unit; ``*_measured`` carry the sensor noise of the scenario."""
+    tr = run.trace
+    n = tr["masses"].shape[1]
+    cols = ["k", "t [s]", "motor [rad]", "motor_ref [rad]", "current [A]", "command [A]"]
+    cols += [f"theta_{j + 1} [rad]" for j in range(n)] + [f"theta_{j + 1}_measured [rad]" for j in range(n)]
+    cols += ["moment [torque]", "moment_measured [torque]"]
+    data = np.column_stack(
+        [np.arange(tr["t"].size), tr["t"], tr["motor"], tr["motor_ref"], tr["current"], tr["command"], tr["masses"],
+         tr["measured"], tr["moment"], tr["moment_measured"]]
+    )  # fmt: skip
+    head = f"# design: {run.design}\n# experiment: identification '{run.name}' ({run.plan.signal}, {run.plan.amplitude:g} rad, "
+    head += f"{run.plan.band[0]:.4g}-{run.plan.band[1]:.4g} Hz)\n"
+    return head + _rows(cols, data, fmt=lambda v: repr(float(v)))

@@ -17,6 +17,7 @@ from workbench.spec.schema import (
     ArmSpec,
     CheckSpec,
     DesignSpec,
+    ExcitationSpec,
     FeedforwardSpec,
     InnerSpec,
     ManipulatorDesignSpec,
@@ -197,9 +198,11 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
         adapt_t.finish()
     ff_t = root.table("feedforward", required=False)
     feedforward = _feedforward(ff_t) if ff_t is not None else FeedforwardSpec()
-    scenarios = tuple(_scenario(t, arm, motor, sensors) for t in root.tables("scenario"))
+    read = [_scenario(t, arm, motor, sensors) for t in root.tables("scenario")]
+    scenarios = tuple(sc for sc in read if isinstance(sc, ScenarioSpec))
+    excitations = tuple(sc for sc in read if isinstance(sc, ExcitationSpec))
     names = [sc.name for sc in scenarios]
-    checks = tuple(_check(t, set(names)) for t in root.tables("check"))
+    checks = tuple(_check(t, set(names), excitations={x.name for x in excitations}) for t in root.tables("check"))
     no_duplicate_names(checks, file)
     root.finish()
     return root.build(
@@ -216,6 +219,7 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
         checks=checks,
         payload_range=payload_range,
         feedforward=feedforward,
+        excitations=excitations,
     )
 
 
@@ -253,7 +257,13 @@ def _sensors(t: Table) -> SensorSpec:
     return t.whole(SensorSpec)
 
 
-def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSpec) -> ScenarioSpec:
+#: Figures an identification experiment produces (the keys a check may name under identification.<name>.)
+EXCITATION_FIGURES = ("stable", "peak_current", "saturation_time", "motor_rms", "current_rms", "blowup_time")
+#: The quantity heads whose second part names an element of a list by its ``name``.
+NAMED_LISTS = ("scenarios.", "identification.")
+
+
+def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSpec) -> ScenarioSpec | ExcitationSpec:
     name = read_name(t)
     inherited = {  # a scenario's defaults that are the design's own values
         "coulomb": motor.coulomb if motor else 0.0,
@@ -261,15 +271,27 @@ def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSp
         "lowpass": sensors.lowpass,
         "fit": sensors.fit,
     }
+    if t.raw("experiment") == "identification":
+        inherited = {"coulomb": inherited["coulomb"], "noise": sensors.noise, "payload": float(arm.masses[-1])}
+        band = t.vector("band", length=2, required=False, nonnegative=True)
+        band = (0.0, 0.0) if band is None else (float(band[0]), float(band[1]))
+        sc = t.build(ExcitationSpec, name=name, band=band, **t.read(ExcitationSpec, defaults=inherited))
+        t.finish()
+        return sc
     sc = t.build(ScenarioSpec, name=name, **t.read(ScenarioSpec, defaults=inherited))
     t.finish()
     return sc
 
 
-def _check(t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENARIO_FIGURES) -> CheckSpec:
+def _check(
+    t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENARIO_FIGURES, excitations: frozenset | set = frozenset()
+) -> CheckSpec:
     name = t.string("name")
     quantity = t.string("quantity")
     parts = quantity.split(".")
+    if parts[0] == "identification":  # an identification experiment's figures, as a scenario's
+        scenario_names, figures = set(excitations), EXCITATION_FIGURES
+        parts = ["scenarios", *parts[1:]]
     if parts[0] == "scenarios":
         figure = ".".join(parts[2:])
         if len(parts) < 3:

@@ -283,7 +283,8 @@ class ScenarioSpec:
     name: str
     payload: float = rule("number", positive=True, doc="the true tip mass, the file's mass unit")
     controller: str = rule("string", choices=("nominal", "adaptive"))
-    experiment: str = rule("string", "move", choices=_EXPERIMENTS)
+    # "identification" is read as an ExcitationSpec by the loader; it is a choice here for the message
+    experiment: str = rule("string", "move", choices=lambda: (*_EXPERIMENTS(), "identification"))
     profile: str = rule("string", "quasi-parabolic", choices=PROFILES)
     distance: float = rule("number", doc="the move, rad")
     move_time: float = rule("number", positive=True, doc="s")
@@ -310,6 +311,10 @@ class ScenarioSpec:
     )
 
     def _check(self) -> None:
+        if self.experiment == "identification":
+            raise RuleError(
+                "experiment", "'identification' is not a closed-loop experiment", "an ExcitationSpec", f"scenario.{self.name}"
+            )
         _odd_fit(self.fit, f"scenario.{self.name}")
         if 2 * self.residual_window > self.duration:
             raise RuleError(
@@ -328,6 +333,45 @@ class ScenarioSpec:
                 "move_time", f"{self.move_time:g} s is not shorter than duration = {self.duration:g} s",
                 "a move that ends inside the run", f"scenario.{self.name}",
             )  # fmt: skip
+
+
+#: The excitation signals of an identification experiment.
+SIGNALS = ("chirp", "prbs")
+
+
+@validated(lambda sc: f"scenario.{sc.name}")
+@dataclass(frozen=True, kw_only=True)
+class ExcitationSpec:
+    """``[[scenario]]`` with ``experiment = "identification"``: the arm driven for identification.
+
+    The inner loop of Fig. 3 with the compensation (4) from the nominal model stays closed and
+    its reference θ_mr is a logarithmic chirp or a PRBS of ``amplitude`` over ``band``; the
+    outer loop is open (README, "Identification"). ``payload``, ``coulomb``, ``stiffness_scale``
+    and the sensor noise are the true arm's, as in any scenario. 0 for ``amplitude`` or ``band``
+    means "derived from the design" (:func:`workbench.sim.excitation.excitation_plan`).
+    """
+
+    name: str
+    experiment: str = rule("string", "identification", choices=("identification",))
+    payload: float = rule("number", positive=True, doc="the true tip mass, the file's mass unit (default: the design's)")
+    signal: str = rule("string", "chirp", choices=SIGNALS)
+    amplitude: float = rule("number", 0.0, nonnegative=True, doc="of θ_mr, rad (0: 0.3·i_max/A(1))")
+    band: tuple[float, float] = (0.0, 0.0)  # Hz; (0, 0): from the design's natural frequencies
+    duration: float = rule("number", 30.0, positive=True, doc="the record, s")
+    coulomb: float = rule("number", 0.0, nonnegative=True, doc="the true Coulomb friction (default: the motor's)")
+    stiffness_scale: float = rule("number", 1.0, positive=True, doc="a scale on EI")
+    noise: float = rule("number", 0.0, nonnegative=True, doc="std of the Θ noise, rad (default: [sensors])")
+    strain_noise: float = rule(
+        "number", 0.0, nonnegative=True, doc="std of the root-moment (strain-gauge) noise, the file's torque unit"
+    )
+    seed: int = rule("integer", 0, minimum=0, doc="the noise stream")
+
+    def _check(self) -> None:
+        lo, hi = self.band
+        if (lo, hi) != (0.0, 0.0) and not 0 < lo < hi:
+            raise RuleError(
+                "band", f"[{lo:g}, {hi:g}] Hz is empty", "[low, high] Hz with 0 < low < high", f"scenario.{self.name}"
+            )
 
 
 @validated("check")
@@ -420,6 +464,8 @@ def _replace_at(obj, key: str, parts: list[str], value):
         return dataclasses.replace(obj, **{head: new})
     if isinstance(current, tuple) and head in ("scenarios", "checks"):
         name, rest = parts[1], parts[2:]
+        if head == "scenarios" and not any(x.name == name for x in current) and any(x.name == name for x in obj.excitations):
+            head, current = "excitations", obj.excitations  # an identification experiment, by its scenario name
         items = list(current)
         at = [i for i, x in enumerate(items) if x.name == name]
         if not at or not rest:
@@ -448,6 +494,8 @@ class DesignSpec(_WithValues):
     checks: tuple[CheckSpec, ...] = field(default_factory=tuple)
     payload_range: tuple[float, float] | None = None
     feedforward: FeedforwardSpec = field(default_factory=FeedforwardSpec)
+    #: ``[[scenario]]`` tables with ``experiment = "identification"`` (:class:`ExcitationSpec`)
+    excitations: tuple[ExcitationSpec, ...] = field(default_factory=tuple)
 
     def _check(self) -> None:
         if self.inner is not None and self.motor is None:
@@ -460,9 +508,12 @@ class DesignSpec(_WithValues):
                     f"{self.outer.period:g} s is not a whole multiple of inner.period = {self.inner.period:g} s",
                     "outer.period = k * inner.period for a whole k",
                 )
-        if self.scenarios and (self.motor is None or self.inner is None):
+        if (self.scenarios or self.excitations) and (self.motor is None or self.inner is None):
             raise RuleError("scenario", "scenarios need the motor and the inner loop", "[motor] and [inner] tables")
-        names = [sc.name for sc in self.scenarios]
+        names = [sc.name for sc in (*self.scenarios, *self.excitations)]
+        for i, name in enumerate(names):
+            if name in names[:i]:
+                raise RuleError(f"scenario[{i}].name", f"'{name}' is used twice", "unique scenario names")
         for i, sc in enumerate(self.scenarios):
             if sc.name in names[:i]:
                 raise RuleError(f"scenario[{i}].name", f"'{sc.name}' is used twice", "unique scenario names")
@@ -479,7 +530,7 @@ class DesignSpec(_WithValues):
                     "the four-phase experiment is for the general scheme",
                     "'move' for a minimum-phase design with [outer.pd]",
                 )
-        for sc in self.scenarios:
+        for sc in (*self.scenarios, *self.excitations):
             steps = sc.duration / self.inner.period
             if steps > MAX_STEPS:
                 raise RuleError(

@@ -1,0 +1,261 @@
+"""``workbench identify``: from a recorded experiment to the ``[arm]`` and ``[motor]`` of a design file.
+
+:func:`identify` takes a record (:mod:`~workbench.identification.data`) and the design it completes,
+fits the grey-box model of (1)–(3) (:mod:`~workbench.identification.model`) by a frequency-domain
+start and a prediction-error refinement (:mod:`~workbench.identification.fit`), validates it on the
+held-out end of the record and returns an :class:`Identification` record; the design-file text is
+:func:`~workbench.identification.design_file.design_text`. Nothing here prints or writes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import DataError, OptionError
+from workbench.identification import fit as F
+from workbench.identification.model import Physical, levers, structure_of
+
+__all__ = ["Identification", "identify", "ModeExcitation"]
+
+#: A mode counts as excited when the current's density within ±15 % of it is at least this fraction of
+#: its peak over the record, and the best output's coherence there at least COHERENCE.
+EXCITED_POWER = 1e-4
+COHERENCE = 0.5
+
+
+@dataclass(frozen=True)
+class ModeExcitation:
+    """How well the record excites one mode of the start model (``kind``: clamped / free)."""
+
+    kind: str
+    index: int
+    frequency: float  # rad/s
+    relative_power: float
+    coherence: float
+    excited: bool
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """What ``identify`` found (README, "Identification"): the estimates in the design contract's keys
+    with their standard errors, the fit, the validation and the curves of the page."""
+
+    design: object  # the DesignSpec it completes
+    spec: object  # the IdentifySpec
+    record: object  # the Record
+    structure: object
+    start: Physical
+    start_from: str
+    fit: F.Fit
+    estimates: dict
+    standard_errors: dict
+    design_values: dict
+    modes: tuple[ModeExcitation, ...]
+    figures: dict  # per output: fit %, residual rms, whiteness, on estimation and validation
+    curves: dict  # what the page draws (computed here: a report draws, it does not compute)
+    segments: tuple[int, int]  # (estimation, validation) segments
+    warnings: tuple[str, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return self.structure.estimate
+
+    def correlation(self) -> np.ndarray:
+        s = np.sqrt(np.diag(self.fit.cov))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.fit.cov / np.outer(s, s)
+
+
+def _whiteness(r: np.ndarray, lags: int = 40) -> tuple[np.ndarray, float]:
+    r = r - r.mean()
+    den = float(np.dot(r, r)) or 1.0
+    ac = np.array([np.dot(r[: r.size - k], r[k:]) / den for k in range(lags + 1)])
+    band = 1.96 / np.sqrt(r.size)
+    return ac, float(np.mean(np.abs(ac[1:]) > band))
+
+
+def _mode_excitation(rec, e: F.Etfe, ph: Physical) -> tuple[ModeExcitation, ...]:
+    from workbench.identification.fit import derived
+
+    clamped = derived(ph)["plant.natural_frequencies"]
+    M = ph.generator()
+    d = M.shape[0] - 2
+    ev = np.linalg.eigvals(M[:d, :d])
+    free = np.sort(np.unique(np.round(np.abs(ev.imag[ev.imag > 1e-9]), 9)))
+    peak = float(np.max(e.input_psd[1:]))
+    out = []
+    beam = [j for j, k in enumerate(rec.kinds) if k != "motor"] or [0]
+    for kind, freqs in (("clamped", clamped), ("free", free)):
+        for i, w in enumerate(freqs):
+            f = w / (2 * np.pi)
+            near = (e.freq >= 0.85 * f) & (e.freq <= 1.15 * f)
+            if not np.any(near):
+                near = np.abs(e.freq - f) == np.min(np.abs(e.freq - f))
+            rel = float(np.mean(e.input_psd[near]) / peak)
+            coh = float(np.max(np.mean(e.coherence[beam][:, near], axis=1)))
+            nyq = f < 0.5 / rec.period
+            out.append(ModeExcitation(kind, i + 1, float(w), rel, coh, bool(nyq and rel >= EXCITED_POWER and coh >= COHERENCE)))
+    return tuple(out)
+
+
+def identify(rec, design, ident, *, progress=None) -> Identification:
+    """Estimate the arm and motor of ``design`` (a flexible arm's DesignSpec) from the record ``rec``.
+
+    Parameters
+    ----------
+    rec
+        The :class:`~workbench.identification.data.Record`.
+    design
+        The design it completes: where the masses sit (the levers ρ), the start values, the torque
+        constant (unless ``[known]`` gives it) and the controllers of the design file written.
+    ident
+        The :class:`~workbench.spec.identification.IdentifySpec`: structure, known values, bounds.
+
+    Raises
+    ------
+    DataError
+        Too short a record, a current saturated throughout, a mode of the structure not excited.
+    """
+    step = (lambda what, f: progress(what, f)) if progress else (lambda what, f: None)
+    arm, motor = design.arm, design.motor
+    n = arm.n
+    masses_measured = sum(k.startswith("mass_") for k in rec.kinds)
+    if masses_measured > n:
+        raise DataError(f"names {masses_measured} mass angles; the design has {n} masses", file=ident.file, key="columns.masses")
+    if ident.stiffness == "free" and masses_measured < n:
+        raise OptionError(
+            "the free stiffness needs every mass angle measured", key="identify.stiffness",
+            expected=f"stiffness = 'scale', or {n} columns in masses",
+        )  # fmt: skip
+    rho, Q0 = levers(design)
+    kn = ident.known
+    K = float(kn.get("torque_constant", motor.torque_constant))
+    m0 = np.asarray(kn.get("masses", arm.masses), dtype=float)
+    if m0.size != n:
+        raise OptionError(f"known.masses has {m0.size} entries; the design has {n} masses", key="known.masses")
+    start = Physical(
+        masses=m0, Q=Q0 * float(kn.get("stiffness_scale", 1.0)), rho=rho, inertia=float(kn.get("inertia", motor.inertia)),
+        viscous=float(kn.get("viscous", motor.viscous)), coulomb=float(kn.get("coulomb", motor.coulomb)), torque_constant=K,
+    )  # fmt: skip
+    known = {k for k in kn if k != "torque_constant"} | ({"stiffness"} if "stiffness_scale" in kn else set())
+    st = structure_of(start, stiffness=ident.stiffness, known=known)
+    Ti, N = rec.period, rec.t.size
+    slowest = 2 * np.pi / float(np.min(F.derived(start)["plant.natural_frequencies"]))
+    n_est = int(round((1.0 - ident.validation) * N))
+    if n_est * Ti < 5 * slowest or n_est < 200:
+        raise DataError(
+            f"the record is too short: {n_est * Ti:.3g} s to fit ({N * Ti:.3g} s in all, {ident.validation:.0%} held out)",
+            file=rec.file, expected=f"at least {5 * slowest:.3g} s to fit: 5 periods of the slowest mode (2π/{2 * np.pi / slowest:.4g} rad/s)",
+        )  # fmt: skip
+    imax = float(np.max(np.abs(rec.current)))
+    at_limit = float(np.mean(np.abs(rec.current) >= 0.999 * imax)) if imax > 0 else 1.0
+    if at_limit > 0.5:
+        raise DataError(
+            f"the current is at ±{imax:g} A in {at_limit:.0%} of the samples: saturated throughout",
+            file=rec.file, key=f"column '{rec.columns[0] if rec.columns else 'current'}'",
+            expected="a record in which the amplifier mostly follows the loop (lower the excitation)",
+        )  # fmt: skip
+    # 1. the frequency-domain start
+    step("frequency-domain start", 0.0)
+    band_lo = 0.5 / (n_est * Ti) * 8
+    band = (band_lo, 0.45 / Ti)
+    e = F.etfe(rec.current[:n_est], rec.outputs[:n_est], Ti)
+    modes = _mode_excitation(rec, e, start)
+    missing = [m for m in modes if m.kind == "clamped" and not m.excited]
+    if missing:
+        m = missing[0]
+        raise DataError(
+            f"mode {m.index} of the structure ({m.frequency:.4g} rad/s, {m.frequency / (2 * np.pi):.3g} Hz) is not excited: "
+            f"the current's density there is {m.relative_power:.2g} of its peak, coherence {m.coherence:.2f}",
+            file=rec.file, expected=f"an excitation up to at least {1.5 * m.frequency / (2 * np.pi):.3g} Hz "
+            f"(density ≥ {EXCITED_POWER:g} of the peak, coherence ≥ {COHERENCE})",
+        )  # fmt: skip
+    code, sigma = rec.modes
+    d = 2 + 2 * n
+    longest = max(int(round(ident.segment / Ti)), 4 * d)
+    seg_est = F.segments(code, sigma, 0, n_est, longest, 2 * d)
+    seg_val = F.segments(code, sigma, n_est, N, longest, 2 * d) if n_est < N - 4 * d else None
+    if seg_est.start.size == 0:
+        raise DataError("the motor never moves one way long enough to fit", file=rec.file, expected="a record with motion")
+    try:
+        fstart, _ = F.frequency_start(st, e, band, Ti, rec.kinds)
+    except (np.linalg.LinAlgError, ValueError):
+        fstart = start
+    step("frequency-domain start", 1.0)
+
+    # the refinement starts from the better of the frequency-domain start and the design's values
+    def cost(ph):
+        w = 1.0 / np.maximum(np.std(rec.outputs, axis=0), 1e-12)
+        r, _, mk = F.segment_fit(F.sampled(ph, Ti, rec.kinds), ph.coulomb, rec.outputs, w, seg_est, rec.current, code, sigma)
+        return float(np.sum(r[mk] ** 2))
+
+    ph_f = Physical(fstart.masses, fstart.Q, rho, fstart.inertia, start.viscous, start.coulomb, K)
+    c_f, c_d = cost(ph_f), cost(start)
+    begin, start_from = (ph_f, "frequency-domain fit") if c_f <= c_d else (start, "the design's values")
+    st = st.with_start(begin)
+    lo = st.lower()
+    hi = np.full(lo.size, np.inf)
+    for k, (a, b) in ident.bounds.items():
+        if k in st.estimate:
+            j = st.estimate.index(k)
+            ref = {"inertia": begin.inertia, "stiffness_scale": 1.0}.get(k)
+            if k in ("inertia", "stiffness_scale"):
+                lo[j], hi[j] = np.log(max(a, 1e-300) / ref), np.log(b / ref)
+            else:
+                s0, sc = (begin.viscous, st.friction_scale[0]) if k == "viscous" else (begin.coulomb, st.friction_scale[1])
+                lo[j], hi[j] = (a - s0) / sc, (b - s0) / sc
+    if np.any(lo >= hi) or np.any(lo > 0) or np.any(hi < 0):  # the start outside the bounds: start at their middle
+        raise OptionError("the bounds exclude the start values", key="bounds", expected="bounds around the design's values")
+    step("prediction-error fit", 0.0)
+    fit = F.refine(st, rec, seg_est, rec.kinds, bounds=(lo, hi))
+    step("prediction-error fit", 1.0)
+    est = F.derived(fit.physical)
+    se = F.standard_errors(st, fit.p, fit.cov)
+    design_values = F.derived(Physical(np.asarray(arm.masses, float), Q0, rho, motor.inertia, motor.viscous, motor.coulomb, K))
+
+    # fit figures and the page's curves
+    sm = F.sampled(fit.physical, Ti, rec.kinds)
+    figures, curves = {}, {"kinds": rec.kinds}
+    for label, seg in (("estimation", seg_est), ("validation", seg_val)):
+        if seg is None or seg.start.size == 0:
+            continue
+        r, fitted, mask = F.segment_fit(sm, fit.physical.coulomb, rec.outputs, fit.weights, seg, rec.current, code, sigma)
+        idx = seg.start[:, None] + np.arange(seg.L)[None, :]
+        y = rec.outputs[np.minimum(idx, N - 1)]
+        per = {}
+        for j, kind in enumerate(rec.kinds):
+            yy, ff = y[..., j][mask], fitted[..., j][mask]
+            res = yy - ff
+            ac, outside = _whiteness(res)
+            per[kind] = {
+                "fit_percent": float(100 * (1 - np.linalg.norm(res) / max(np.linalg.norm(yy - yy.mean()), 1e-300))),
+                "residual_rms": float(np.sqrt(np.mean(res**2))),
+                "whiteness_outside": outside,
+            }
+            curves.setdefault("autocorrelation", {})[f"{label}.{kind}"] = ac
+        figures[label] = {"segments": int(seg.start.size), "samples": int(seg.samples), "outputs": per}
+        if label == "validation":  # the held-out record, measured and predicted (NaN outside the segments)
+            pred = np.full((N - n_est, len(rec.kinds)), np.nan)
+            for s in range(seg.start.size):
+                k0, L = seg.start[s] - n_est, seg.length[s]
+                pred[k0 : k0 + L] = fitted[s, :L]
+            curves["validation"] = {"t": rec.t[n_est:], "measured": rec.outputs[n_est:], "predicted": pred}
+    Gm = F.model_frf(sm, e.freq[1:], Ti)
+    curves["frequency"] = {"freq": e.freq[1:], "measured": e.G[:, 1:], "coherence": e.coherence[:, 1:], "model": Gm}
+    warnings = []
+    if not fit.converged:
+        warnings.append(f"the prediction-error fit did not converge ({fit.message}): the estimates are the last iterate")
+    for lab, f in figures.items():
+        for kind, v in f["outputs"].items():
+            if v["whiteness_outside"] > 0.2:
+                warnings.append(
+                    f"{lab} residuals of {kind} are not white ({v['whiteness_outside']:.0%} of 40 lags outside ±1.96/√N): "
+                    "the standard errors are optimistic"
+                )
+    return Identification(
+        design=design, spec=ident, record=rec, structure=st, start=begin, start_from=start_from, fit=fit, estimates=est,
+        standard_errors=se, design_values=design_values, modes=modes, figures=figures, curves=curves,
+        segments=(int(seg_est.start.size), int(seg_val.start.size) if seg_val is not None else 0), warnings=tuple(warnings),
+    )  # fmt: skip

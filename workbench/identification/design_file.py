@@ -1,0 +1,87 @@
+"""The design-file text of an identification: the ``[arm]`` and ``[motor]`` fragment, and the whole
+design (the design it completes with those two tables replaced), each number with its standard error."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["fragment", "design_text", "identified_name"]
+
+
+def _num(x: float) -> str:
+    return repr(float(f"{float(x):.10g}"))
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(_num(x) for x in np.ravel(v)) + "]"
+
+
+def _se(v) -> str:
+    items = [f"{float(x):.3g}" for x in np.ravel(v)]
+    return items[0] if np.ndim(v) == 0 else "[" + ", ".join(items) + "]"
+
+
+def identified_name(ident) -> str:
+    name = ident.design.meta.name
+    return name[: 64 - len("-identified")] + "-identified"
+
+
+def fragment(ident) -> str:
+    """``[arm]`` and ``[motor]`` as TOML: every estimated number with its standard error in a comment."""
+    e, s = ident.estimates, ident.standard_errors
+    rec, motor = ident.record, ident.design.motor
+    held = set(ident.spec.known)
+    est = lambda key: "held (known)" if key in held else "± " + _se(s[f"motor.{key}"])  # noqa: E731
+    K = ident.fit.physical.torque_constant
+    rows = [
+        f"# Identified by workbench identify from {Path(rec.file).name} ({rec.t.size} samples at {rec.period:g} s;",
+        f"# outputs {', '.join(rec.kinds)}); standard errors (1σ) in the comments, white residuals assumed.",
+        "[arm]",
+        f"masses = {_vec(e['arm.masses'])}      # ± {_se(s['arm.masses'])}",
+        "stiffness = ["
+        + ",\n             ".join(_vec(r) for r in e["arm.stiffness"])
+        + "]"
+        + f"   # EI·A, ± {_se(s['arm.stiffness'])}",
+        f"input = {_vec(e['arm.input'])}      # EI·B, ± {_se(s['arm.input'])}",
+        f"coupling = {_vec(e['arm.coupling'])}      # h_1..h_n+1, ± {_se(s['arm.coupling'])}",
+        "",
+        "[motor]",
+        f"inertia = {_num(e['motor.inertia'])}      # {est('inertia')}",
+        f"viscous = {_num(e['motor.viscous'])}      # {est('viscous')}",
+        f"torque_constant = {_num(K)}      # held (known)",
+        f"coulomb = {_num(e['motor.coulomb'])}      # {est('coulomb')}",
+        f"current_limit = {_num(motor.current_limit)}      # the design's (not identified)",
+    ]
+    return "\n".join(rows) + "\n"
+
+
+_TABLE = re.compile(r"^\s*\[(?P<name>[^\[\]]+)\]\s*(#.*)?$")
+
+
+def design_text(ident, source_text: str) -> str:
+    """The design it completes (``source_text``) with ``[arm]`` and ``[motor]`` replaced by :func:`fragment`
+    and its name made ``<name>-identified``; every other table (controllers, scenarios, checks) kept."""
+    lines = source_text.splitlines()
+    out, skip, placed = [], False, False
+    for line in lines:
+        m = _TABLE.match(line)
+        if m or line.lstrip().startswith("[["):
+            name = m["name"].strip() if m else ""
+            skip = name in ("arm", "motor")
+            if skip and not placed:
+                out.append(fragment(ident).rstrip("\n"))
+                out.append("")
+                placed = True
+        if not skip:
+            out.append(line)
+    text = "\n".join(out) + "\n"
+    new = identified_name(ident)
+    text, k = re.subn(r'(?m)^(\s*name\s*=\s*)"' + re.escape(ident.design.meta.name) + '"', rf'\g<1>"{new}"', text, count=1)
+    head = (
+        f"# {new}: the design {Path(ident.design.path).name} with its [arm] and [motor] identified from\n"
+        f"# {Path(ident.record.file).name} (workbench identify). Its controllers are redesigned from the identified model.\n"
+    )
+    return head + text

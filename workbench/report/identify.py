@@ -1,0 +1,172 @@
+"""An identification's JSON (the design contract's keys, with ``standard_errors`` in the same shape) and
+its HTML page: measured vs model, residuals and their autocorrelation, the empirical frequency
+response against the model's, the validation on the held-out record. The page draws what
+:func:`workbench.identification.identify` computed."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+import numpy as np
+
+from workbench.quantities import clean
+from workbench.report.html import ASSET, CSS, _e, _fig, _line, _num, _table, _thin
+
+__all__ = ["identify_to_dict", "identify_page"]
+
+_UNITS = {"motor": "rad", "moment": "torque (file's unit)"}
+
+
+def _unit(kind: str) -> str:
+    return _UNITS.get(kind, "rad")
+
+
+def identify_to_dict(ident) -> dict:
+    rec, fit = ident.record, ident.fit
+    names = list(ident.names)
+    est = {k: v.tolist() if isinstance(v, np.ndarray) else float(v) for k, v in ident.estimates.items()}
+    se = {k: v.tolist() if isinstance(v, np.ndarray) else float(v) for k, v in ident.standard_errors.items()}
+    nested = lambda flat: {  # noqa: E731
+        head: {k.split(".", 1)[1]: v for k, v in flat.items() if k.startswith(head + ".")} for head in ("arm", "motor", "plant")
+    }
+    return clean(
+        {
+            "data": {
+                "file": rec.file, "samples": int(rec.t.size), "period": rec.period, "duration": float(rec.t[-1] - rec.t[0]),
+                "outputs": list(rec.kinds), "columns": list(rec.columns), "resampled": rec.resampled,
+                "stuck_steps": int(np.sum(rec.modes[0] == 0)),
+            },
+            "design": {"file": ident.design.path, "name": ident.design.meta.name},
+            "structure": {
+                "stiffness": ident.structure.stiffness, "estimated": names,
+                "known": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in ident.spec.known.items()},
+                "torque_constant": fit.physical.torque_constant, "levers": ident.start.rho.tolist(),
+                "validation": ident.spec.validation, "segment": ident.spec.segment,
+            },
+            **nested(est),
+            "standard_errors": nested(se),
+            "design_values": nested({k: v.tolist() if isinstance(v, np.ndarray) else float(v) for k, v in ident.design_values.items()}),
+            "correlation": {"parameters": names, "matrix": ident.correlation().tolist()},
+            "start": {"from": ident.start_from, "masses": ident.start.masses.tolist(), "inertia": ident.start.inertia},
+            "solver": {
+                "method": "scipy.optimize.least_squares (trf), segmented prediction error", "converged": fit.converged,
+                "status": fit.status, "message": fit.message, "evaluations": fit.nfev, "residual_variance": fit.sigma2,
+                "degrees_of_freedom": fit.dof,
+            },
+            "excitation": [
+                {"mode": m.kind, "index": m.index, "frequency": m.frequency, "relative_power": m.relative_power,
+                 "coherence": m.coherence, "excited": m.excited}
+                for m in ident.modes
+            ],
+            "fit": ident.figures,
+            "warnings": list(ident.warnings),
+        }
+    )  # fmt: skip
+
+
+def _pm(v, s) -> str:
+    v, s = np.ravel(v), np.ravel(s)
+    return ", ".join(f"{a:.6g} ± {b:.2g}" for a, b in zip(v, s, strict=True))
+
+
+def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: str = "../") -> str:
+    rec = ident.record
+    e, s, dv = ident.estimates, ident.standard_errors, ident.design_values
+    rows = []
+    for key in e:
+        held = key.startswith("motor.") and key.split(".")[1] in ident.spec.known
+        rows.append(
+            (_e(key), _pm(e[key], s[key]) if not held else _num(float(e[key])) + " (held)", _num(np.ravel(dv[key]).tolist()))
+        )
+    est_table = _table(["quantity", "identified ± 1σ", "the design's"], rows)
+    fig_rows = []
+    for lab, f in ident.figures.items():
+        for kind, v in f["outputs"].items():
+            fig_rows.append(
+                (
+                    _e(lab),
+                    _e(kind),
+                    f"{v['fit_percent']:.2f}",
+                    f"{v['residual_rms']:.3g} {_e(_unit(kind))}",
+                    f"{v['whiteness_outside']:.0%}",
+                )
+            )
+    fit_table = _table(["part", "output", "fit (%)", "residual rms", "autocorrelation lags outside ±1.96/√N"], fig_rows)
+    mode_rows = [
+        (_e(m.kind), str(m.index), f"{m.frequency:.4g} rad/s ({m.frequency / (2 * np.pi):.3g} Hz)", f"{m.relative_power:.2g}",
+         f"{m.coherence:.2f}", "yes" if m.excited else "no")
+        for m in ident.modes
+    ]  # fmt: skip
+    corr = ident.correlation()
+    corr_rows = [(_e(a), *(f"{c:+.2f}" for c in row)) for a, row in zip(ident.names, corr, strict=True)]
+    figs = []
+    fr = ident.curves["frequency"]
+    zeros = e["plant.tip_zeros"]
+    wn = e["plant.natural_frequencies"]
+    for j, kind in enumerate(rec.kinds):
+        f = fr["freq"]
+        tr = [
+            _line(f, 20 * np.log10(np.abs(fr["measured"][j])), "empirical (Welch)"),
+            _line(f, 20 * np.log10(np.abs(fr["model"][j])), "identified model"),
+        ]
+        shapes = [
+            {"type": "line", "xref": "x", "yref": "paper", "x0": w / (2 * np.pi), "x1": w / (2 * np.pi), "y0": 0, "y1": 1,
+             "line": {"dash": "dot", "color": "#888"}}
+            for w in wn
+        ]  # fmt: skip
+        figs.append(
+            _fig(
+                f"frf-{j}", f"current → {kind}: |G| (dotted: identified natural frequencies {', '.join(f'{w:.4g}' for w in wn)} rad/s)",
+                tr, "frequency (Hz)", f"|G| (dB, {_unit(kind)}/A)", log_x=True, extra={"shapes": shapes},
+            )
+        )  # fmt: skip
+    val = ident.curves.get("validation")
+    if val is not None:
+        for j, kind in enumerate(rec.kinds):
+            t, y, p = _thin(val["t"], val["measured"][:, j], val["predicted"][:, j], n=3000)
+            figs.append(
+                _fig(
+                    f"val-{j}", f"validation (held-out record): {kind}, measured and predicted per segment",
+                    [_line(t, y, "measured"), _line(t, p, "model (each segment from its fitted initial state)"),
+                     _line(t, y - p, "residual")],
+                    "time (s)", f"{kind} ({_unit(kind)})",
+                )
+            )  # fmt: skip
+    ac = ident.curves.get("autocorrelation", {})
+    if ac:
+        N = max(1, int(ident.figures.get("estimation", {}).get("samples", 1)))
+        band = 1.96 / np.sqrt(N)
+        tr = [_line(np.arange(v.size), v, k) for k, v in ac.items()]
+        tr.append(_line([0, 40], [band, band], "±1.96/√N", line={"dash": "dash", "color": "#888"}, legendgroup="band"))
+        tr.append(
+            _line(
+                [0, 40], [-band, -band], "−1.96/√N", line={"dash": "dash", "color": "#888"}, legendgroup="band", showlegend=False
+            )
+        )
+        figs.append(_fig("acf", "residual autocorrelation", tr, "lag (samples)", "autocorrelation (1)"))
+    warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in ident.warnings)
+    sol = d["solver"]
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
+<title>Identification of {_e(ident.design.meta.name)} — workbench</title><style>{CSS}</style>
+<script src="{asset_prefix}{ASSET}"></script></head><body>
+<h1>Identification: {_e(ident.design.meta.name)}</h1>
+<p class="meta">data <code>{_e(rec.file)}</code>: {rec.t.size} samples at {rec.period:g} s, outputs {_e(", ".join(rec.kinds))} ·
+design completed <code>{_e(ident.design.path)}</code> · run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
+{warn}
+<p>Structure: stiffness <code>{_e(ident.structure.stiffness)}</code>, estimated {_e(", ".join(ident.names))}; the start from {_e(ident.start_from)};
+{_e(sol["method"])}: {"converged" if sol["converged"] else "NOT converged"} ({_e(sol["message"])}, {sol["evaluations"]} evaluations),
+residual variance {sol["residual_variance"]:.3g} on {sol["degrees_of_freedom"]} degrees of freedom. Standard errors assume white residuals.</p>
+<h2>Estimates</h2>
+{est_table}
+<p>Tip zeros (1/s): {_e(", ".join(f"{a:.6g}{b:+.3g}j" for a, b in zeros))}.</p>
+<h2>Fit and validation</h2>
+{fit_table}
+<h2>Excitation of the modes</h2>
+{_table(["mode", "#", "frequency", "current density / peak", "coherence", "excited"], mode_rows)}
+<h2>Correlation of the estimates</h2>
+{_table(["", *ident.names], corr_rows)}
+<h2>Figures</h2>
+{"".join(figs)}
+</body></html>
+"""

@@ -1,0 +1,183 @@
+"""The identification experiment: the arm driven the way one would on hardware, for ``workbench identify``.
+
+The inner loop of Fig. 3 with the compensation (4) from the nominal model stays closed (the
+controller object :class:`~workbench.control.inner.InnerLoop`, as the engine runs it) and its
+reference θ_mr is the excitation: a logarithmic chirp
+
+    θ_mr(t) = A·w(t)·sin(2π·f_0·T/ln(f_1/f_0)·(e^{t·ln(f_1/f_0)/T} − 1))
+
+(w a 0.5 s raised-cosine taper at both ends) or a maximum-length PRBS of ±A whose clock is
+1/(2.5·f_1). The outer loop is open. The true arm (payload, friction, EI scale) is integrated
+exactly by :mod:`workbench.sim.arm`; the sensors add Gaussian noise to Θ and to the root bending
+moment C_t = ℋ·Θ + h_{n+1}·θ_m of (3), what a strain gauge at the root reads once calibrated to torque.
+
+The defaults come from the design (:func:`excitation_plan`): the band from 0.3× the lowest
+natural frequency to 1.5× the highest mode of the arm (clamped or free) and at most a tenth of the
+sampling rate, and an amplitude of 0.3·i_max/A(1) rad (a step of it asks A(1)·A = 0.3·i_max of
+the loop's gain).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.control.arm_controller import inner_loop
+from workbench.plants.arm import arm_generator
+from workbench.sim.arm import arm_batch
+from workbench.sim.scenario import BLOWUP
+
+__all__ = ["ExcitationPlan", "ExcitationRun", "excitation_plan", "excitation_signal", "run_excitation"]
+
+
+@dataclass(frozen=True)
+class ExcitationPlan:
+    """What the experiment drives: ``signal`` of ``amplitude`` rad over ``band`` Hz for ``duration`` s,
+    and the arm's modes it is meant to excite (rad/s): ``clamped`` (hub held: the natural frequencies
+    of (1)) and ``free`` (the motor free: the resonances of i → θ_m)."""
+
+    signal: str
+    amplitude: float
+    band: tuple[float, float]
+    duration: float
+    period: float
+    clamped: tuple[float, ...]
+    free: tuple[float, ...]
+    derived: tuple[str, ...]  # the keys taken from the design (not the file)
+
+
+def _modes(spec) -> tuple[np.ndarray, np.ndarray]:
+    """(clamped, free) mode frequencies of the nominal arm, rad/s, ascending."""
+    arm, motor = spec.arm, spec.motor
+    M = arm_generator(
+        arm.masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant, 1.0
+    )
+    d = 2 + 2 * arm.n
+    ev = np.linalg.eigvals(M[0, :d, :d])
+    free = np.sort(np.unique(np.round(np.abs(ev.imag[ev.imag > 1e-9]), 9)))
+    W = np.asarray(arm.stiffness, dtype=float) / np.asarray(arm.masses, dtype=float)[:, None]
+    clamped = np.sort(np.sqrt(np.abs(np.linalg.eigvals(W).real)))
+    return clamped, free
+
+
+def excitation_plan(spec, sc) -> ExcitationPlan:
+    """The excitation of scenario ``sc`` with the design's defaults filled in (module docstring)."""
+    clamped, free = _modes(spec)
+    Ti = spec.inner.period
+    derived = []
+    lo, hi = sc.band
+    if (lo, hi) == (0.0, 0.0):
+        top = max(float(np.max(clamped)), float(np.max(free)) if free.size else 0.0)
+        lo = 0.3 * float(np.min(clamped)) / (2 * np.pi)
+        hi = min(1.5 * top / (2 * np.pi), 0.1 / Ti)
+        derived.append("band")
+    A = sc.amplitude
+    if A == 0.0:
+        A = 0.3 * spec.motor.current_limit / abs(float(spec.inner.A[0] + spec.inner.A[1]))
+        derived.append("amplitude")
+    return ExcitationPlan(
+        signal=sc.signal, amplitude=float(A), band=(float(lo), float(hi)), duration=float(sc.duration), period=Ti,
+        clamped=tuple(float(x) for x in clamped), free=tuple(float(x) for x in free), derived=tuple(derived),
+    )  # fmt: skip
+
+
+def excitation_signal(plan: ExcitationPlan, N: int) -> np.ndarray:
+    """θ_mr over N inner samples (module docstring)."""
+    Ti = plan.period
+    t = np.arange(N) * Ti
+    T = N * Ti
+    f0, f1 = plan.band
+    if plan.signal == "chirp":
+        r = np.log(f1 / f0)
+        u = np.sin(2 * np.pi * f0 * T / r * (np.exp(t * r / T) - 1.0))
+        taper = np.clip(np.minimum(t, T - t) / 0.5, 0.0, 1.0)
+        return plan.amplitude * u * 0.5 * (1 - np.cos(np.pi * taper))
+    # PRBS: a maximum-length sequence (x^n + x^(n-1) + 1 taps for these n) held for its clock
+    clock = max(1, int(round(1.0 / (2.5 * f1) / Ti)))
+    taps = {5: (5, 3), 6: (6, 5), 7: (7, 6), 8: (8, 6, 5, 4), 9: (9, 5), 10: (10, 7), 11: (11, 9), 12: (12, 11, 10, 4)}
+    need = 1.0 / (f0 * clock * Ti)  # the sequence's period covers the band's low edge
+    nb = next((b for b in sorted(taps) if 2**b - 1 >= need), 12)
+    reg = [1] * nb
+    bits = []
+    while len(bits) * clock < N:
+        bit = 0
+        for tp in taps[nb]:
+            bit ^= reg[tp - 1]
+        bits.append(reg[-1])
+        reg = [bit] + reg[:-1]
+    seq = np.repeat(2.0 * np.asarray(bits) - 1.0, clock)[:N]
+    seq[: int(round(0.25 / Ti))] = 0.0  # at rest for the first 0.25 s
+    return plan.amplitude * seq
+
+
+@dataclass(frozen=True, eq=False)
+class ExcitationRun:
+    """An identification experiment's record (member 0) and figures.
+
+    ``trace``: t, motor (θ_m, the encoder), motor_ref (θ_mr), current (after the limit), command
+    (before it), masses (Θ true), measured (Θ with noise), moment (C_t true) and moment_measured.
+    """
+
+    name: str
+    plan: ExcitationPlan
+    trace: dict
+    figures: dict
+    design: str = ""  # the design file it ran (the CSV's header names it for identify)
+
+
+def run_excitation(result, sc, *, progress=None) -> ExcitationRun:
+    """Drive the true arm of scenario ``sc`` (:class:`~workbench.spec.schema.ExcitationSpec`) with its excitation.
+
+    A run whose state leaves 1e3 rad is stopped there: ``stable`` false, its record NaN after.
+    """
+    spec = result.spec
+    arm, motor = spec.arm, spec.motor
+    plan = excitation_plan(spec, sc)
+    il = inner_loop(spec)
+    Ti, n = il.period, arm.n
+    N = int(round(sc.duration / Ti))
+    masses = np.asarray(arm.masses, dtype=float).copy()
+    masses[-1] = sc.payload
+    plant = arm_batch(
+        masses[None, :], arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant,
+        np.array([sc.coulomb]), np.array([sc.stiffness_scale]), Ti,
+    )  # fmt: skip
+    ref = excitation_signal(plan, N)
+    rng = np.random.default_rng([sc.seed, 0])
+    draws = rng.standard_normal((N, n + 1))
+    out = {k: np.full(N, np.nan) for k in ("motor", "current", "command", "moment")}
+    Th = np.full((N, n), np.nan)
+    st, ist = plant.initial(), il.initial_state()
+    blow_t = np.nan
+    for k in range(N):
+        z = st.z[0]
+        Th[k] = z[2 : 2 + n]
+        meas = Th[k] + sc.noise * draws[k, :n]
+        ist, cmd, cur = il.step(ist, ref[k : k + 1], z[0:1], meas[None, :])
+        out["motor"][k], out["command"][k], out["current"][k] = z[0], cmd[0], cur[0]
+        out["moment"][k] = plant.coupling(st.z)[0]
+        st = plant.step(st, cur)
+        if not st.size[0] <= BLOWUP:
+            blow_t = (k + 1) * Ti
+            break
+        if progress and k % 1000 == 999:
+            progress((k + 1) / N)
+    t = np.arange(N) * Ti
+    trace = {
+        "t": t, "motor": out["motor"], "motor_ref": ref, "current": out["current"], "command": out["command"], "masses": Th,
+        "measured": Th + sc.noise * draws[:, :n], "moment": out["moment"], "moment_measured": out["moment"] + sc.strain_noise * draws[:, n],
+    }  # fmt: skip
+    limit = il.current_limit
+    with np.errstate(invalid="ignore"):
+        figures = {
+            "stable": bool(np.isnan(blow_t)),
+            "peak_current": float(np.nanmax(np.abs(out["command"]))),
+            "saturation_time": float(np.sum(np.abs(out["command"]) > limit) * Ti),
+            "motor_rms": float(np.sqrt(np.nanmean((out["motor"] - np.nanmean(out["motor"])) ** 2))),
+            "current_rms": float(np.sqrt(np.nanmean(out["current"] ** 2))),
+            "blowup_time": None if np.isnan(blow_t) else float(blow_t),
+        }
+    if progress:
+        progress(1.0)
+    return ExcitationRun(name=sc.name, plan=plan, trace=trace, figures=figures, design=spec.path)
