@@ -509,6 +509,14 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
         heads = ["scenario", "|z|max", "window (s)", "tip err (rad)", "tip p-p (rad)", "θ_m p-p (rad)", "i p-p (A)",
                  "limit cycle", "saturated (s)"]  # fmt: skip
         grid(console, "Scenarios: the sampled loop they ran (|z|max) and what is left swinging over the last window", heads, rows)
+    if d.get("identification"):
+        rows = [
+            [_x(x["name"]), x["signal"], fmt(x["amplitude"], 4), f"{fmt(x['band'][0], 3)}-{fmt(x['band'][1], 3)}", fmt(x["duration"], 4),
+             fmt(x["peak_current"], 4) + (" [yellow]saturated[/yellow]" if x.get("saturation_time") else ""), _x(x["csv"])]
+            for x in d["identification"]
+        ]  # fmt: skip
+        heads = ["experiment", "signal", "amplitude (rad)", "band (Hz)", "duration (s)", "peak i (A)", "record"]
+        grid(console, "Identification experiments (the records workbench identify reads)", heads, rows)
     if "loop" in d:
         loop_tables(console, d["loop"])
     if "adaptation" in d:

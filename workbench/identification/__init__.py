@@ -20,9 +20,11 @@ from workbench.identification.model import Physical, levers, structure_of
 __all__ = ["Identification", "identify", "ModeExcitation"]
 
 #: A mode counts as excited when the current's density within ±15 % of it is at least this fraction of
-#: its peak over the record, and the best output's coherence there at least COHERENCE.
+#: its peak over the record (the coherence there is reported, not judged: with a short record its
+#: estimate is too noisy to decide on); after the fit, a natural frequency known to worse than
+#: MODE_PRECISION (relative standard error) is a mode the record does not determine.
 EXCITED_POWER = 1e-4
-COHERENCE = 0.5
+MODE_PRECISION = 0.01
 
 
 @dataclass(frozen=True)
@@ -96,7 +98,7 @@ def _mode_excitation(rec, e: F.Etfe, ph: Physical) -> tuple[ModeExcitation, ...]
             rel = float(np.mean(e.input_psd[near]) / peak)
             coh = float(np.max(np.mean(e.coherence[beam][:, near], axis=1)))
             nyq = f < 0.5 / rec.period
-            out.append(ModeExcitation(kind, i + 1, float(w), rel, coh, bool(nyq and rel >= EXCITED_POWER and coh >= COHERENCE)))
+            out.append(ModeExcitation(kind, i + 1, float(w), rel, coh, bool(nyq and rel >= EXCITED_POWER)))
     return tuple(out)
 
 
@@ -170,7 +172,7 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
             f"mode {m.index} of the structure ({m.frequency:.4g} rad/s, {m.frequency / (2 * np.pi):.3g} Hz) is not excited: "
             f"the current's density there is {m.relative_power:.2g} of its peak, coherence {m.coherence:.2f}",
             file=rec.file, expected=f"an excitation up to at least {1.5 * m.frequency / (2 * np.pi):.3g} Hz "
-            f"(density ≥ {EXCITED_POWER:g} of the peak, coherence ≥ {COHERENCE})",
+            f"(density ≥ {EXCITED_POWER:g} of the peak)",
         )  # fmt: skip
     code, sigma = rec.modes
     d = 2 + 2 * n
@@ -213,6 +215,14 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     step("prediction-error fit", 1.0)
     est = F.derived(fit.physical)
     se = F.standard_errors(st, fit.p, fit.cov)
+    wn, wse = est["plant.natural_frequencies"], se["plant.natural_frequencies"]
+    for i in range(wn.size):
+        if not wse[i] <= MODE_PRECISION * wn[i]:
+            raise DataError(
+                f"mode {i + 1} of the structure ({wn[i]:.4g} rad/s) is not excited enough: the fit determines it to "
+                f"±{wse[i] / wn[i]:.1%}", file=rec.file,
+                expected=f"a record that determines every natural frequency to {MODE_PRECISION:.0%} (a longer or richer excitation)",
+            )  # fmt: skip
     design_values = F.derived(Physical(np.asarray(arm.masses, float), Q0, rho, motor.inertia, motor.viscous, motor.coulomb, K))
 
     # fit figures and the page's curves

@@ -32,6 +32,9 @@ from scipy.linalg import expm
 
 from workbench.identification.model import Physical, Structure
 
+#: Steps left out at each end of a run of one friction mode (an event happens somewhere near them).
+MARGIN = 3
+
 __all__ = [
     "SampledModel",
     "sampled",
@@ -128,7 +131,7 @@ def segments(code: np.ndarray, sigma: np.ndarray, k0: int, k1: int, longest: int
     b_s = np.concatenate([change, [k1 - k0]]) + k0 - 1  # the run's last step
     starts, lengths = [], []
     for a, b in zip(a_s, b_s, strict=True):
-        first, n = a + 1, b - a  # samples a+1 .. b: the steps a+1 .. b−1 between them
+        first, n = a + MARGIN, b - a - 2 * (MARGIN - 1)  # samples a+M .. b−M+1: the steps a+M .. b−M between them
         while n >= shortest:
             m = min(n, longest)
             if n - m and n - m < shortest:  # do not leave a stub: split the rest evenly

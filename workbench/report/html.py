@@ -531,6 +531,7 @@ def design_page(
     )
     links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
     sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
+    idents = _identification_section(vr.excitations, d)
     return f"""{page_head(d, version, when, asset_prefix)}
 <h2>Model and design</h2>
 {_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
@@ -544,9 +545,45 @@ computation delay, and the motor hunts (without friction it is gone); a slowly s
 lightly damped sampled mode (its time constant: −T_o/ln|z|max).</p>
 <h2>Figures</h2>
 {figs}
+{idents}
 {sweeps}
 </body></html>
 """
+
+
+def _identification_section(runs, d: dict) -> str:
+    """The identification experiments: what drove the arm, and its record (the CSV identify reads)."""
+    if not runs:
+        return ""
+    by = {x["name"]: x for x in d.get("identification", [])}
+    rows = [
+        (
+            _e(r.name), _e(r.plan.signal), f"{r.plan.amplitude:.4g}", f"{r.plan.band[0]:.3g}–{r.plan.band[1]:.3g}",
+            f"{r.plan.duration:.4g}", _e(", ".join(r.plan.derived) or "none"), _num(by[r.name]["peak_current"]),
+            _num(by[r.name]["saturation_time"]), f'<a href="scenario-{_e(r.name)}.csv">scenario-{_e(r.name)}.csv</a>',
+        )
+        for r in runs
+    ]  # fmt: skip
+    figs = []
+    for r in runs:
+        tr = r.trace
+        t, ref, th, i = _thin(tr["t"], tr["motor_ref"], tr["motor"], tr["current"], n=4000)
+        figs.append(
+            _fig(
+                f"ident-{r.name}", f"identification {r.name}: θ_mr and θ_m (rad), current (A)",
+                [_line(t, ref, "θ_mr"), _line(t, th, "θ_m"), _line(t, i, "current", yaxis="y2")],
+                "time (s)", "angle (rad)",
+                extra={"yaxis2": {"title": {"text": "current (A)"}, "overlaying": "y", "side": "right", "automargin": True}},
+            )
+        )  # fmt: skip
+    heads = ["experiment", "signal", "amplitude (rad)", "band (Hz)", "duration (s)", "from the design", "peak i commanded (A)",
+             "time saturated (s)", "record"]  # fmt: skip
+    return (
+        "<h2>Identification experiments</h2>"
+        + _table(heads, rows)
+        + '<p class="note">The inner loop closed, the outer loop open; the record is what <code>workbench identify</code> reads '
+        '(README, "Identification").</p>' + "".join(figs)
+    )
 
 
 def index_page(entries: list[dict]) -> str:
