@@ -163,3 +163,72 @@ def hwang_verified():
     import workbench
 
     return workbench.verify(workbench.load_design(DESIGNS / "hwang-3dof.toml"))
+
+
+CHROMIUM = __import__("shutil").which("chromium") or __import__("shutil").which("chromium-browser")
+
+
+def page_problems(page: Path, assets: Path, tmp_path: Path) -> list[str]:
+    """Render ``page`` (its plotly beside it in ``assets``) in headless Chromium at 1280 px: the console's
+    errors, a blank screenshot, and what CLIP_CHECK finds in the page (a clipped tick or title, an
+    axis title without its unit), as a list of problems (empty: none)."""
+    import json
+    import re
+    import shutil
+    import subprocess
+
+    from PIL import Image
+
+    shutil.copytree(assets, tmp_path / "assets")
+    folder = tmp_path / "page"
+    folder.mkdir()
+    (folder / "index.html").write_text(page.read_text().replace("</body>", CLIP_CHECK + "</body>"))
+    shot = tmp_path / "shot.png"
+    p = subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0", "--window-size=1280,1600",
+         "--virtual-time-budget=20000", f"--screenshot={shot}", "--dump-dom", (folder / "index.html").as_uri()],
+        capture_output=True, text=True, timeout=180, env=dict(os.environ, HOME=str(tmp_path)),
+    )  # fmt: skip
+    problems = [ln for ln in p.stderr.splitlines() if "CONSOLE" in ln and ("Uncaught" in ln or "Error" in ln)]
+    img = Image.open(shot).convert("L")
+    lo, hi = img.getextrema()
+    small = img.resize((120, 160))
+    colours = len(set(small.get_flattened_data() if hasattr(small, "get_flattened_data") else small.getdata()))
+    if hi - lo <= 50 or colours <= 10:
+        problems.append("the screenshot is blank")
+    m = re.search(r"<title>CHECK:(.*?)</title>", p.stdout, re.S)
+    if not m:
+        return [*problems, "the page's check did not run: " + p.stderr[-500:]]
+    return problems + json.loads(m.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+
+
+CLIP_CHECK = r"""<script>
+window.addEventListener('load', function () { setTimeout(function () {
+  var bad = [];
+  document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {
+    var box = gd.getBoundingClientRect(), fl = gd._fullLayout;
+    var flat = gd.data.every(function (t) { return !/3d$/.test(t.type); });
+    Object.keys(fl).forEach(function (k) {
+      var ax = fl[k];
+      if (flat && /^[xy]axis\d*$/.test(k) && ax && ax.visible !== false) {
+        var t = (ax.title && ax.title.text) || '';
+        if (!/\(.+\)/.test(t)) bad.push(gd.id + ' ' + k + ' has no unit: "' + t + '"');
+      }
+    });
+    if (!flat) ['xaxis', 'yaxis', 'zaxis'].forEach(function (k) {
+      var t = fl.scene[k].title.text || '';
+      if (!/\(.+\)/.test(t)) bad.push(gd.id + ' scene.' + k + ' has no unit');
+    });
+    gd.querySelectorAll('.xtick text, .ytick text, .y2tick text, .g-xtitle text, .g-ytitle text, .g-y2title text, .gtitle')
+      .forEach(function (el) {
+        var r = el.getBoundingClientRect();
+        if (!r.width) return;
+        if (r.left < box.left - 1 || r.right > box.right + 1 || r.top < box.top - 1 || r.bottom > box.bottom + 1)
+          bad.push(gd.id + ' clips "' + el.textContent + '"');
+      });
+  });
+  document.title = 'CHECK:' + JSON.stringify(bad);
+}, 1000); });
+</script>"""

@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
-import subprocess
 
 import pytest
-from conftest import DESIGNS, SHIPPED
+from conftest import CHROMIUM, DESIGNS, SHIPPED, page_problems
 
 
 def test_every_check_and_figure_is_on_the_page(reports):
@@ -85,69 +82,10 @@ def test_no_report(cli, tmp_path):
     assert not (tmp_path / "reports" / "three-mass-arm" / "index.html").exists()
 
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-
-
 @pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here: .ci/run installs Debian's chromium; install it to run this test")
 @pytest.mark.parametrize("name", [p.stem for p in SHIPPED])
 def test_page_renders_in_headless_chromium(reports, tmp_path, name):
     # Every shipped page in Chromium at 1280 px: no console error, a screenshot that is not blank, and
     # (issue 20, item 9) in the page itself: no tick label or axis title outside its figure (plotly's
     # automargin) and every axis title with its unit (CLIP_CHECK, run after the figures are drawn).
-    import json
-
-    from PIL import Image
-
-    shutil.copytree(reports / "assets", tmp_path / "assets")
-    folder = tmp_path / name
-    folder.mkdir()
-    (folder / "index.html").write_text((reports / name / "index.html").read_text().replace("</body>", CLIP_CHECK + "</body>"))
-    shot = tmp_path / "shot.png"
-    p = subprocess.run(
-        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0", "--window-size=1280,1600",
-         "--virtual-time-budget=20000", f"--screenshot={shot}", "--dump-dom", (folder / "index.html").as_uri()],
-        capture_output=True, text=True, timeout=180, env=dict(os.environ, HOME=str(tmp_path)),
-    )  # fmt: skip
-    console_errors = [ln for ln in p.stderr.splitlines() if "CONSOLE" in ln and ("Uncaught" in ln or "Error" in ln)]
-    assert console_errors == [], console_errors
-    img = Image.open(shot).convert("L")
-    lo, hi = img.getextrema()
-    assert hi - lo > 50  # not blank: text and plots
-    small = img.resize((120, 160))
-    colours = len(set(small.get_flattened_data() if hasattr(small, "get_flattened_data") else small.getdata()))
-    assert colours > 10
-    m = re.search(r"<title>CHECK:(.*?)</title>", p.stdout, re.S)
-    assert m, p.stderr[-2000:]
-    assert json.loads(m.group(1).replace("&quot;", '"').replace("&amp;", "&")) == []
-
-
-CLIP_CHECK = r"""<script>
-window.addEventListener('load', function () { setTimeout(function () {
-  var bad = [];
-  document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {
-    var box = gd.getBoundingClientRect(), fl = gd._fullLayout;
-    var flat = gd.data.every(function (t) { return !/3d$/.test(t.type); });
-    Object.keys(fl).forEach(function (k) {
-      var ax = fl[k];
-      if (flat && /^[xy]axis\d*$/.test(k) && ax && ax.visible !== false) {
-        var t = (ax.title && ax.title.text) || '';
-        if (!/\(.+\)/.test(t)) bad.push(gd.id + ' ' + k + ' has no unit: "' + t + '"');
-      }
-    });
-    if (!flat) ['xaxis', 'yaxis', 'zaxis'].forEach(function (k) {
-      var t = fl.scene[k].title.text || '';
-      if (!/\(.+\)/.test(t)) bad.push(gd.id + ' scene.' + k + ' has no unit');
-    });
-    gd.querySelectorAll('.xtick text, .ytick text, .y2tick text, .g-xtitle text, .g-ytitle text, .g-y2title text, .gtitle')
-      .forEach(function (el) {
-        var r = el.getBoundingClientRect();
-        if (!r.width) return;
-        if (r.left < box.left - 1 || r.right > box.right + 1 || r.top < box.top - 1 || r.bottom > box.bottom + 1)
-          bad.push(gd.id + ' clips "' + el.textContent + '"');
-      });
-  });
-  document.title = 'CHECK:' + JSON.stringify(bad);
-}, 1000); });
-</script>"""
+    assert page_problems(reports / name / "index.html", reports / "assets", tmp_path) == []

@@ -3,7 +3,7 @@
 :func:`identify` takes a record (:mod:`~workbench.identification.data`) and the design it completes,
 fits the grey-box model of (1)–(3) (:mod:`~workbench.identification.model`) by a frequency-domain
 start and a prediction-error refinement (:mod:`~workbench.identification.fit`), validates it on the
-held-out end of the record and returns an :class:`Identification` record; the design-file text is
+held-out blocks of the record and returns an :class:`Identification` record; the design-file text is
 :func:`~workbench.identification.design_file.design_text`. Nothing here prints or writes.
 """
 
@@ -70,11 +70,15 @@ class Identification:
             return self.fit.cov / np.outer(s, s)
 
 
-def _whiteness(r: np.ndarray, lags: int = 40) -> tuple[np.ndarray, float]:
-    r = r - r.mean()
-    den = float(np.dot(r, r)) or 1.0
-    ac = np.array([np.dot(r[: r.size - k], r[k:]) / den for k in range(lags + 1)])
-    band = 1.96 / np.sqrt(r.size)
+def _whiteness(pieces: list[np.ndarray], lags: int = 40) -> tuple[np.ndarray, float]:
+    """The residual's autocorrelation within segments (pairs across a segment's end are not neighbours)
+    and the fraction of lags 1..``lags`` outside ±1.96/√N."""
+    pieces = [p - np.mean(p) for p in pieces if p.size > lags]
+    if not pieces:
+        return np.full(lags + 1, np.nan), float("nan")
+    den = sum(float(np.dot(p, p)) for p in pieces) or 1.0
+    ac = np.array([sum(float(np.dot(p[: p.size - k], p[k:])) for p in pieces) / den for k in range(lags + 1)])
+    band = 1.96 / np.sqrt(sum(p.size for p in pieces))
     return ac, float(np.mean(np.abs(ac[1:]) > band))
 
 
@@ -100,6 +104,30 @@ def _mode_excitation(rec, e: F.Etfe, ph: Physical) -> tuple[ModeExcitation, ...]
             nyq = f < 0.5 / rec.period
             out.append(ModeExcitation(kind, i + 1, float(w), rel, coh, bool(nyq and rel >= EXCITED_POWER)))
     return tuple(out)
+
+
+#: The record is cut into this many blocks; the validation holds out every few (spread over the record,
+#: so that for a chirp it covers the whole band, not only the end of the sweep).
+BLOCKS = 10
+
+
+def held_out_blocks(N: int, fraction: float) -> list[tuple[int, int]]:
+    """The validation's sample ranges: round(fraction·BLOCKS) of BLOCKS equal blocks, spread evenly."""
+    k = int(round(fraction * BLOCKS))
+    edges = np.linspace(0, N, BLOCKS + 1).astype(int)
+    picks = sorted({int((j + 0.5) * BLOCKS / k) for j in range(k)}) if k else []
+    return [(int(edges[i]), int(edges[i + 1])) for i in picks]
+
+
+def _complement(blocks, N: int) -> list[tuple[int, int]]:
+    out, at = [], 0
+    for a, b in blocks:
+        if a > at:
+            out.append((at, a))
+        at = b
+    if at < N:
+        out.append((at, N))
+    return out
 
 
 def identify(rec, design, ident, *, progress=None) -> Identification:
@@ -145,7 +173,8 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     st = structure_of(start, stiffness=ident.stiffness, known=known)
     Ti, N = rec.period, rec.t.size
     slowest = 2 * np.pi / float(np.min(F.derived(start)["plant.natural_frequencies"]))
-    n_est = int(round((1.0 - ident.validation) * N))
+    held = held_out_blocks(N, ident.validation)
+    n_est = N - int(sum(b1 - b0 for b0, b1 in held))
     if n_est * Ti < 5 * slowest or n_est < 200:
         raise DataError(
             f"the record is too short: {n_est * Ti:.3g} s to fit ({N * Ti:.3g} s in all, {ident.validation:.0%} held out)",
@@ -161,9 +190,9 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
         )  # fmt: skip
     # 1. the frequency-domain start
     step("frequency-domain start", 0.0)
-    band_lo = 0.5 / (n_est * Ti) * 8
+    band_lo = 0.5 / (N * Ti) * 8
     band = (band_lo, 0.45 / Ti)
-    e = F.etfe(rec.current[:n_est], rec.outputs[:n_est], Ti)
+    e = F.etfe(rec.current, rec.outputs, Ti)  # the start and the excitation check see the whole record; the fit does not
     modes = _mode_excitation(rec, e, start)
     missing = [m for m in modes if m.kind == "clamped" and not m.excited]
     if missing:
@@ -177,8 +206,9 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     code, sigma = rec.modes
     d = 2 + 2 * n
     longest = max(int(round(ident.segment / Ti)), 4 * d)
-    seg_est = F.segments(code, sigma, 0, n_est, longest, 2 * d)
-    seg_val = F.segments(code, sigma, n_est, N, longest, 2 * d) if n_est < N - 4 * d else None
+    fitted_blocks = [(a, b) for a, b in _complement(held, N)]
+    seg_est = F.join([F.segments(code, sigma, a, b, longest, 2 * d) for a, b in fitted_blocks])
+    seg_val = F.join([F.segments(code, sigma, a, b, longest, 2 * d) for a, b in held]) if held else None
     if seg_est.start.size == 0:
         raise DataError("the motor never moves one way long enough to fit", file=rec.file, expected="a record with motion")
     try:
@@ -238,28 +268,47 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
         for j, kind in enumerate(rec.kinds):
             yy, ff = y[..., j][mask], fitted[..., j][mask]
             res = yy - ff
-            ac, outside = _whiteness(res)
+            # whiteness on segments long enough that fitting their initial state (d numbers) leaves the rest free
+            long = [
+                y[s, : seg.length[s], j] - fitted[s, : seg.length[s], j] for s in range(seg.start.size) if seg.length[s] >= 8 * d
+            ]
+            ac, outside = _whiteness(long)
             per[kind] = {
                 "fit_percent": float(100 * (1 - np.linalg.norm(res) / max(np.linalg.norm(yy - yy.mean()), 1e-300))),
                 "residual_rms": float(np.sqrt(np.mean(res**2))),
+                "output_rms": float(np.std(yy)),
                 "whiteness_outside": outside,
             }
             curves.setdefault("autocorrelation", {})[f"{label}.{kind}"] = ac
         figures[label] = {"segments": int(seg.start.size), "samples": int(seg.samples), "outputs": per}
         if label == "validation":  # the held-out record, measured and predicted (NaN outside the segments)
-            pred = np.full((N - n_est, len(rec.kinds)), np.nan)
+            pred = np.full((N, len(rec.kinds)), np.nan)
+            meas = np.full((N, len(rec.kinds)), np.nan)
             for s in range(seg.start.size):
-                k0, L = seg.start[s] - n_est, seg.length[s]
+                k0, L = seg.start[s], seg.length[s]
                 pred[k0 : k0 + L] = fitted[s, :L]
-            curves["validation"] = {"t": rec.t[n_est:], "measured": rec.outputs[n_est:], "predicted": pred}
+            for a, b in held:
+                meas[a:b] = rec.outputs[a:b]
+            curves["validation"] = {
+                "t": rec.t,
+                "measured": meas,
+                "predicted": pred,
+                "blocks": [(rec.t[a], rec.t[b - 1]) for a, b in held],
+            }
     Gm = F.model_frf(sm, e.freq[1:], Ti)
-    curves["frequency"] = {"freq": e.freq[1:], "measured": e.G[:, 1:], "coherence": e.coherence[:, 1:], "model": Gm}
+    # the record's current less the identified Coulomb torque (σ·CF/K: what the linear model's input is
+    # while the motor moves): its empirical response is the one to set beside the linear model's
+    net = F.etfe(rec.current - sigma * fit.physical.coulomb / K, rec.outputs, Ti)
+    curves["frequency"] = {
+        "freq": e.freq[1:], "measured": e.G[:, 1:], "net": net.G[:, 1:], "coherence": net.coherence[:, 1:], "model": Gm,
+    }  # fmt: skip
     warnings = []
     if not fit.converged:
         warnings.append(f"the prediction-error fit did not converge ({fit.message}): the estimates are the last iterate")
     for lab, f in figures.items():
         for kind, v in f["outputs"].items():
-            if v["whiteness_outside"] > 0.2:
+            # a residual at the fit's numerical floor (a noise-free encoder) is not noise: its correlation says nothing
+            if v["whiteness_outside"] > 0.2 and v["residual_rms"] > 1e-4 * v["output_rms"]:
                 warnings.append(
                     f"{lab} residuals of {kind} are not white ({v['whiteness_outside']:.0%} of 40 lags outside ±1.96/√N): "
                     "the standard errors are optimistic"

@@ -106,7 +106,7 @@ def friction_modes(motor: np.ndarray, tolerance: float = 0.0) -> tuple[np.ndarra
 @dataclass(frozen=True, eq=False)
 class Segments:
     """Where the model is simulated: segment s covers samples ``start[s]`` .. ``start[s] + length[s] − 1``
-    (its steps all of one friction mode), ``L`` the longest."""
+    (its steps all of one friction mode), ``L`` the longest; the segments come longest first."""
 
     start: np.ndarray
     length: np.ndarray
@@ -139,7 +139,16 @@ def segments(code: np.ndarray, sigma: np.ndarray, k0: int, k1: int, longest: int
             starts.append(first)
             lengths.append(m)
             first, n = first + m, n - m
-    return Segments(np.asarray(starts, dtype=np.intp), np.asarray(lengths, dtype=np.intp))
+    order = np.argsort(-np.asarray(lengths, dtype=np.intp), kind="stable")  # longest first: see _responses
+    return Segments(np.asarray(starts, dtype=np.intp)[order], np.asarray(lengths, dtype=np.intp)[order])
+
+
+def join(parts: list[Segments]) -> Segments:
+    """The segments of several stretches of a record as one set (longest first)."""
+    start = np.concatenate([p.start for p in parts]) if parts else np.zeros(0, dtype=np.intp)
+    length = np.concatenate([p.length for p in parts]) if parts else np.zeros(0, dtype=np.intp)
+    order = np.argsort(-length, kind="stable")
+    return Segments(start[order], length[order])
 
 
 def _responses(sm: SampledModel, coulomb: float, seg: Segments, current, code, sigma) -> np.ndarray:
@@ -152,12 +161,14 @@ def _responses(sm: SampledModel, coulomb: float, seg: Segments, current, code, s
     p = sm.C.shape[0]
     X = np.zeros((S, d, d + 1))
     X[:, :, :d] = np.eye(d)
-    Y = np.empty((S, L, p, d + 1))
+    Y = np.zeros((S, L, p, d + 1))
+    active = np.searchsorted(-seg.length, -np.arange(L), side="left")  # segments longer than j (longest first)
     for j in range(L):
-        k = np.minimum(starts + j, last)
-        Y[:, j] = sm.C @ X
+        a = int(active[j]) if j else S
+        k = np.minimum(starts[:a] + j, last)
+        Y[:a, j] = sm.C @ X[:a]
         c = code[k]
-        X = sm.Phi[c] @ X
+        X = sm.Phi[c] @ X[:a]
         X[:, :, d] += sm.gi[c] * current[k][:, None] + sm.gf[c] * (sigma[k] * coulomb)[:, None]
     return Y
 
@@ -277,7 +288,7 @@ class Fit:
     converged: bool
 
 
-def refine(st: Structure, rec, seg: Segments, kinds, *, strain_gain: float = 1.0, bounds=None, passes: int = 2) -> Fit:
+def refine(st: Structure, rec, seg: Segments, kinds, *, strain_gain: float = 1.0, bounds=None, passes: int = 1) -> Fit:
     """Prediction-error refinement from ``st.start`` on the segments ``seg`` of ``rec`` (module docstring)."""
     from scipy.optimize import least_squares
 

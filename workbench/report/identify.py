@@ -106,8 +106,9 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
     for j, kind in enumerate(rec.kinds):
         f = fr["freq"]
         tr = [
-            _line(f, 20 * np.log10(np.abs(fr["measured"][j])), "empirical (Welch)"),
-            _line(f, 20 * np.log10(np.abs(fr["model"][j])), "identified model"),
+            _line(f, 20 * np.log10(np.abs(fr["net"][j])), "empirical (Welch), current less σ·CF/K"),
+            _line(f, 20 * np.log10(np.abs(fr["model"][j])), "identified model (friction out)"),
+            _line(f, 20 * np.log10(np.abs(fr["measured"][j])), "empirical, the current as recorded", line={"color": "#bbb"}),
         ]
         shapes = [
             {"type": "line", "xref": "x", "yref": "paper", "x0": w / (2 * np.pi), "x1": w / (2 * np.pi), "y0": 0, "y1": 1,
@@ -126,7 +127,7 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
             t, y, p = _thin(val["t"], val["measured"][:, j], val["predicted"][:, j], n=3000)
             figs.append(
                 _fig(
-                    f"val-{j}", f"validation (held-out record): {kind}, measured and predicted per segment",
+                    f"val-{j}", f"validation (held-out blocks): {kind}, measured and predicted per segment",
                     [_line(t, y, "measured"), _line(t, p, "model (each segment from its fitted initial state)"),
                      _line(t, y - p, "residual")],
                     "time (s)", f"{kind} ({_unit(kind)})",
@@ -167,6 +168,10 @@ residual variance {sol["residual_variance"]:.3g} on {sol["degrees_of_freedom"]} 
 <h2>Correlation of the estimates</h2>
 {_table(["", *ident.names], corr_rows)}
 <h2>Figures</h2>
+<p class="note">The empirical responses (Welch, the whole record) are of a loop with friction: where the motor sticks
+({d["data"]["stuck_steps"]} of {rec.t.size} steps here) the current does not reach θ_m, and near the free resonances the closed
+inner loop leaves little current, so they depart from the linear model there even when the model is right; the fit
+and the validation on held-out blocks (below) are the test of the model, these curves show where its modes lie.</p>
 {"".join(figs)}
 </body></html>
 """

@@ -5,7 +5,7 @@
     [identify]
     design = "../designs/feliu-two-mass.toml"   # the design it completes (relative to this file)
     stiffness = "scale"        # "scale": EI·(the design's beam shape), "free": every entry of Q
-    validation = 0.3           # the last 30 % of the record is held out
+    validation = 0.3           # 3 of 10 blocks of the record, spread over it, are held out
     segment = 2.0              # s, the longest segment of the prediction-error fit
     resample = false           # true: a non-uniform time column is interpolated onto its median step
 

@@ -86,6 +86,11 @@ def require_scenario(spec, name: str, key: str) -> None:
     from workbench.errors import OptionError
 
     names = [sc.name for sc in spec.scenarios]
+    if name in [x.name for x in getattr(spec, "excitations", ())]:
+        raise OptionError(
+            f"'{name}' is an identification experiment (no closed-loop controller to run)", key=key,
+            expected="one of " + (", ".join(names) or "none declared") + "; its record is verify's scenario CSV",
+        )  # fmt: skip
     if name not in names:
         near = difflib.get_close_matches(name, names, n=1)
         raise OptionError(
