@@ -302,6 +302,19 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     curves["frequency"] = {
         "freq": e.freq[1:], "measured": e.G[:, 1:], "net": net.G[:, 1:], "coherence": net.coherence[:, 1:], "model": Gm,
     }  # fmt: skip
+    tip = f"mass_{n}"
+    if tip in rec.kinds:  # θ_n/θ_m of (6): empirical (θ_m as its input) against the identified g_n(s)
+        from workbench.plants.beam import beam_model
+        from workbench.spec.schema import ArmSpec
+
+        ph = fit.physical
+        g = beam_model(ArmSpec(masses=ph.masses, stiffness=ph.stiffness, input=ph.input, coupling=ph.coupling)).tip
+        et = F.etfe(rec.motor, rec.outputs[:, [rec.kinds.index(tip)]], Ti)
+        s_ = 2j * np.pi * et.freq[1:]
+        curves["tip"] = {
+            "freq": et.freq[1:], "measured": et.G[0, 1:], "coherence": et.coherence[0, 1:],
+            "model": np.polyval(g.num, s_) / np.polyval(g.den, s_),
+        }  # fmt: skip
     warnings = []
     if not fit.converged:
         warnings.append(f"the prediction-error fit did not converge ({fit.message}): the estimates are the last iterate")

@@ -121,6 +121,23 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
                 tr, "frequency (Hz)", f"|G| (dB, {_unit(kind)}/A)", log_x=True, extra={"shapes": shapes},
             )
         )  # fmt: skip
+    tp = ident.curves.get("tip")
+    if tp is not None:  # (6): the tip's response to θ_m, its zeros marked (a NMP arm's b_j of (11))
+        f = tp["freq"]
+        zs = [z for z in zeros if abs(z[1]) < 1e-9 * max(1.0, abs(z[0])) and z[0] > 0] or [z for z in zeros if z[0] >= 0]
+        shapes = [
+            {"type": "line", "xref": "x", "yref": "paper", "x0": abs(complex(*z)) / (2 * np.pi), "x1": abs(complex(*z)) / (2 * np.pi),
+             "y0": 0, "y1": 1, "line": {"dash": "dash", "color": "#c62828"}}
+            for z in zs
+        ]  # fmt: skip
+        figs.append(
+            _fig(
+                "tip-tf", f"θ_n/θ_m (6): empirical and identified (dashed: |tip zero| {', '.join(f'{abs(complex(*z)):.5g}' for z in zs)} 1/s)",
+                [_line(f, 20 * np.log10(np.abs(tp["measured"])), "empirical (Welch, θ_m as input)"),
+                 _line(f, 20 * np.log10(np.abs(tp["model"])), "identified g_n(s)")],
+                "frequency (Hz)", "|θ_n/θ_m| (dB, rad/rad)", log_x=True, extra={"shapes": shapes},
+            )
+        )  # fmt: skip
     val = ident.curves.get("validation")
     if val is not None:
         for j, kind in enumerate(rec.kinds):
