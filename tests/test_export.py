@@ -72,6 +72,21 @@ def test_the_exported_controller_is_the_simulated_one(cli, reports, tmp_path, na
         )
     saturated = [x for x in rows if abs(float(x["current"])) >= 2.0]  # the amplifier's limit is exercised
     assert saturated or name == "feliu-single-mass"
+    # measured here (issue 16, items 5 and 6): the step's cost over the first scenario, the sizes, and the
+    # design's report page lists the export
+    t = m["measured"]
+    assert t["measured"] is True and t["scenario"] == m["scenarios"][0] and t["ticks"] > 500, t
+    assert (
+        0 < t["step_ns_median"] <= t["step_ns_worst"] < 1e9 * t["base_period_s"] and t["state_bytes"] > 0 and t["text_bytes"] > 0
+    )
+    timing = subprocess.run(
+        [str(double), m["scenarios"][0], "--time"], stdin=open(reports / name / f"scenario-{m['scenarios'][0]}.csv"),
+        capture_output=True, text=True, check=True,
+    ).stdout.split()  # fmt: skip
+    assert int(timing[0]) == t["ticks"] and int(timing[3]) == t["state_bytes"]
+    page = (tmp_path / "reports" / name / "index.html").read_text()
+    assert "Export (C99)" in page and f"{prefix}_step(state*, const inputs*, outputs*)" in page
+    assert json.loads((tmp_path / "reports" / name / "verify.json").read_text())["export"]["measured"] == t
 
 
 def test_a_float_build_and_its_deviation(cli, reports, tmp_path):

@@ -356,13 +356,21 @@ def export(
     prefix: Annotated[
         str | None, typer.Option("--prefix", help="Names of the C functions and types (default: the design's name).")
     ] = None,
+    reports: Annotated[
+        Path, typer.Option("--reports", help="The reports folder: the verify results and page, with the export listed.")
+    ] = Path("reports"),
+    measure: Annotated[
+        bool, typer.Option("--measure/--no-measure", help="Compile the library here and time its step over a scenario.")
+    ] = True,
     json_out: JsonOpt = False,
 ) -> None:
     """Write the designed controllers as C99 for the real-time target, from what verify simulated.
 
     Verifies the design (its checks must pass), then writes OUT/<name>/<prefix>.h, <prefix>.c,
-    <prefix>_replay.c (replays a scenario CSV of verify through the C controller), README.md and
-    export.json. No FILE: every designs/*.toml that can be exported (the others are named).
+    <prefix>_replay.c (replays a scenario CSV of verify through the C controller; --time times the
+    step), README.md and export.json (with the code and state sizes and the step's cost measured
+    here), and the design's verify results and page into REPORTS/<name>/ with the export listed.
+    No FILE: every designs/*.toml that can be exported (the others are named).
 
     Example: workbench export designs/feliu-two-mass.toml --out build --precision float
     """
@@ -371,6 +379,7 @@ def export(
     from workbench.export import check_exportable, check_prefix
     from workbench.export import export as run_export
     from workbench.report.jsonout import dumps
+    from workbench.report.publish import publish_verify
     from workbench.spec.load import load_design
     from workbench.verification import verify as run_verify
 
@@ -382,6 +391,7 @@ def export(
     if json_out and len(paths) != 1:
         raise OptionError(f"--json takes exactly one design file (got {len(paths)})", key="--json")
     _writable(out)
+    _writable(reports)
     console = _console(json_out)
     specs = [load_design(p) for p in paths]
     made, left_out = [], []
@@ -411,7 +421,16 @@ def export(
                 "design": r.design, "prefix": r.prefix, "precision": r.precision, "folder": str(folder),
                 "files": sorted(r.files), "scenarios": list(r.scenarios), "not_exported": r.skipped,
             }  # fmt: skip
+            if measure:
+                from workbench import kinds
+                from workbench.export.measure import measure as measure_library
+                from workbench.report.traces import trace_csv
+
+                run = next(x for x in vr.runs if x.name == r.scenarios[0])
+                period = kinds.of(spec).base_period(spec)
+                manifest["measured"] = measure_library(r.files, r.prefix, r.scenarios[0], trace_csv(run), period)
             tx.write_text(folder / "export.json", dumps(manifest))
+            publish_verify(tx, Path(reports), vr, version, export=manifest)
             made.append(manifest)
     if json_out:
         sys.stdout.write(dumps(made[0]))
@@ -421,6 +440,15 @@ def export(
     for m in made:
         console.print(f"[bold]{m['design']}[/bold]: {escape(m['folder'])}/{m['prefix']}.h, .c, _replay.c ({m['precision']})")
         console.print(f"  scenarios: {', '.join(m['scenarios'])}")
+        ms = m.get("measured") or {}
+        if ms.get("measured"):
+            console.print(
+                f"  step {ms['step_ns_median']:.0f} ns median, {ms['step_ns_worst']:.0f} ns worst over {ms['ticks']} ticks of "
+                f"{ms['scenario']} ({ms['worst_fraction_of_period']:.2g} of the {ms['base_period_s'] * 1e3:g} ms period, this machine); "
+                f"code and const tables {ms['text_bytes']} B, state {ms['state_bytes']} B"
+            )
+        elif ms:
+            console.print(f"  [yellow]not measured[/yellow]: {escape(ms['why'])}")
         for k, v in m["not_exported"].items():
             console.print(f"  [yellow]not exported yet[/yellow]: {k} ({escape(v)})")
     for line in left_out:

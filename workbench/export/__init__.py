@@ -87,6 +87,55 @@ def export(vr, *, prefix: str | None = None, precision: str = "double", version:
     return ExportResult(vr.name, prefix, precision, {**files, "README.md": interface_readme(r)}, done, skipped)
 
 
+#: Repetitions of the whole record in the replay harness's timing mode (the best repetition's median and worst tick).
+TIMING_REPS = 200
+
+
+def timing_c(prefix: str, sink: str) -> str:
+    """The replay harness's timing mode, the same C for every kind: ``replay SCENARIO --time < CSV`` keeps
+    every row's inputs, then runs init and every step over them TIMING_REPS times, timing each step with
+    CLOCK_MONOTONIC, and prints ``ticks median_ns worst_ns sizeof(state)`` of the best repetition.
+    ``sink``: an output summed so that the compiler keeps the steps."""
+    return f"""
+#define MAXROWS 200000
+static {prefix}_inputs rows[MAXROWS];
+static double ticks[MAXROWS];
+
+static double now(void) {{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
+}}
+
+static int by_value(const void *a, const void *b) {{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}}
+
+static int time_steps(const {prefix}_params *p, int n) {{
+    static {prefix}_state s;
+    double best_median = 1e300, best_worst = 1e300, sink = 0.0;
+    int rep, j;
+    if (n == 0) return 2;
+    for (rep = 0; rep < {TIMING_REPS}; rep++) {{
+        {prefix}_outputs out;
+        {prefix}_init(&s, p);
+        for (j = 0; j < n; j++) {{
+            double a = now();
+            {prefix}_step(&s, &rows[j], &out);
+            ticks[j] = now() - a;
+            sink += (double)out.{sink};
+        }}
+        qsort(ticks, (size_t)n, sizeof ticks[0], by_value);
+        if (ticks[n / 2] < best_median) best_median = ticks[n / 2];
+        if (ticks[n - 1] < best_worst) best_worst = ticks[n - 1];
+    }}
+    printf("%d %.0f %.0f %lu %g\\n", n, best_median, best_worst, (unsigned long)sizeof({prefix}_state), sink);
+    return 0;
+}}
+"""
+
+
 def interface_readme(r: ExportResult) -> str:
     """The README written beside the library: its interface, how to build and replay it."""
     p = r.prefix
@@ -126,6 +175,7 @@ def interface_readme(r: ExportResult) -> str:
         "```sh",
         f"gcc -std=c99 -Wall -Wextra -Werror -pedantic -O2 {p}.c {p}_replay.c -lm -o replay",
         f"./replay {r.scenarios[0]} < reports/{r.design}/scenario-{r.scenarios[0]}.csv > replayed.csv",
+        f"./replay {r.scenarios[0]} --time < reports/{r.design}/scenario-{r.scenarios[0]}.csv   # ticks, median and worst step (ns), sizeof(state)",
         "```",
         "",
     ]

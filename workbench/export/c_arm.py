@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.errors import OptionError
+from workbench.export import timing_c
 
 __all__ = ["arm_c_sources", "REPLAY"]
 
@@ -354,12 +355,15 @@ void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_output
 #: ``current_replay``, ``command_replay``, ``theta_mr_replay`` and ``estimate_replay`` added.
 REPLAY = r"""/* {prefix}_replay.c: replay a scenario CSV through the exported controller.
  * usage: {prefix}_replay SCENARIO < scenario-SCENARIO.csv > replayed.csv
+ *        {prefix}_replay SCENARIO --time < scenario-SCENARIO.csv   (ticks, median and worst step in ns, sizeof(state))
  * Build: gcc -std=c99 -O2 the .c files of this folder -lm -o replay */
+#define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include "{prefix}.h"
-
+{timing}
 #define MAXLINE 65536
 #define MAXCOLS 256
 
@@ -383,10 +387,11 @@ int main(int argc, char **argv) {{
     static char line[MAXLINE], head[MAXLINE], copy[MAXLINE];
     char *names[MAXCOLS], *cols[MAXCOLS];
     const {prefix}_params *p = argc > 1 ? {prefix}_scenario(argv[1]) : NULL;
-    if (!p) {{ fprintf(stderr, "usage: %s SCENARIO < scenario.csv (a scenario of the design)\n", argv[0]); return 2; }}
+    int timing = argc > 2 && strcmp(argv[2], "--time") == 0, nrows = 0;
+    if (!p) {{ fprintf(stderr, "usage: %s SCENARIO [--time] < scenario.csv (a scenario of the design)\n", argv[0]); return 2; }}
     if (!fgets(head, sizeof head, stdin)) return 2;
     head[strcspn(head, "\r\n")] = 0;
-    printf("%s,current_replay,command_replay,theta_mr_replay,estimate_replay\n", head);
+    if (!timing) printf("%s,current_replay,command_replay,theta_mr_replay,estimate_replay\n", head);
     int n = split(head, names), j, motor = find(names, n, "motor"), th[{PREFIX}_N];
     for (j = 0; j < {PREFIX}_N; j++) {{
         char name[64];
@@ -403,11 +408,15 @@ int main(int argc, char **argv) {{
         {prefix}_outputs out;
         in.theta_m = strtod(cols[motor], NULL);
         for (j = 0; j < {PREFIX}_N; j++) in.Theta[j] = strtod(cols[th[j]], NULL);
+        if (timing) {{
+            if (nrows < MAXROWS) rows[nrows++] = in;
+            continue;
+        }}
         {prefix}_step(&s, &in, &out);
         printf("%s,%.17g,%.17g,%.17g,%.17g\n", line, (double)out.current, (double)out.command, (double)out.theta_mr,
                (double)out.estimate);
     }}
-    return 0;
+    return timing ? time_steps(p, nrows) : 0;
 }}
 """
 
@@ -493,5 +502,9 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
     }  # fmt: skip
     h = _HEADER.format(**fmt, scenario_decls="\n".join(decls))
     csrc = _SOURCE.format(**fmt, scenario_defs="".join(defs))
-    files = {f"{prefix}.h": h, f"{prefix}.c": csrc, f"{prefix}_replay.c": REPLAY.format(**fmt)}
+    files = {
+        f"{prefix}.h": h,
+        f"{prefix}.c": csrc,
+        f"{prefix}_replay.c": REPLAY.format(**fmt, timing=timing_c(prefix, "current")),
+    }
     return files, tuple(r.name for r in runs), skipped

@@ -21,6 +21,8 @@ import tempfile
 
 import numpy as np
 
+from workbench.export import timing_c
+
 __all__ = ["manipulator_c_sources"]
 
 _HEADER = """/* {prefix}.h: the controller (19) of design '{design}' (Hwang 1985), as workbench {version} simulated it.
@@ -107,12 +109,15 @@ void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_output
 
 _REPLAY = r"""/* {prefix}_replay.c: replay a scenario CSV of `workbench verify` through the exported controller.
  * usage: {prefix}_replay SCENARIO < scenario-SCENARIO.csv > replayed.csv   (adds T1_replay, T2_replay, T3_replay)
+ *        {prefix}_replay SCENARIO --time < scenario-SCENARIO.csv   (ticks, median and worst step in ns, sizeof(state))
  * Build: gcc -std=c99 -O2 the .c files of this folder -lm -o replay */
+#define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include "{prefix}.h"
-
+{timing}
 #define MAXLINE 65536
 #define MAXCOLS 256
 
@@ -134,13 +139,16 @@ static int find(char **names, int n, const char *name) {{
 int main(int argc, char **argv) {{
     static char line[MAXLINE], head[MAXLINE], copy[MAXLINE];
     char *names[MAXCOLS], *cols[MAXCOLS];
-    int nc, iq[3], idq[3], j;
+    int nc, iq[3], idq[3], j, timing = argc == 3 && strcmp(argv[2], "--time") == 0, nrows = 0;
     const {prefix}_params *p;
     static {prefix}_state s;
-    if (argc != 2 || !(p = {prefix}_scenario(argv[1]))) {{ fprintf(stderr, "usage: %s SCENARIO < scenario.csv\n", argv[0]); return 2; }}
+    if ((argc != 2 && !timing) || !(p = {prefix}_scenario(argv[1]))) {{
+        fprintf(stderr, "usage: %s SCENARIO [--time] < scenario.csv\n", argv[0]);
+        return 2;
+    }}
     if (!fgets(head, sizeof head, stdin)) return 2;
     head[strcspn(head, "\r\n")] = 0;
-    printf("%s,T1_replay,T2_replay,T3_replay\n", head);
+    if (!timing) printf("%s,T1_replay,T2_replay,T3_replay\n", head);
     strcpy(copy, head);
     nc = split(copy, names);
     for (j = 0; j < 3; j++) {{
@@ -156,10 +164,14 @@ int main(int argc, char **argv) {{
         strcpy(copy, line);
         if (split(copy, cols) < nc || !*cols[iq[0]]) {{ printf("%s,,,\n", line); continue; }}  /* after a blow-up */
         for (j = 0; j < 3; j++) {{ in.q[j] = ({real})strtod(cols[iq[j]], 0); in.dq[j] = ({real})strtod(cols[idq[j]], 0); }}
+        if (timing) {{
+            if (nrows < MAXROWS) rows[nrows++] = in;
+            continue;
+        }}
         {prefix}_step(&s, &in, &out);
         printf("%s,%.17g,%.17g,%.17g\n", line, (double)out.torque[0], (double)out.torque[1], (double)out.torque[2]);
     }}
-    return 0;
+    return timing ? time_steps(p, nrows) : 0;
 }}
 """
 
@@ -266,7 +278,7 @@ def manipulator_c_sources(vr, prefix: str, precision: str, version: str):
         f"{prefix}.h": _HEADER.format(**fmt, scenario_decls="\n".join(decls)),
         f"{prefix}.c": _SOURCE.format(**fmt, scenario_defs="".join(defs)),
         f"{prefix}_law.c": law_c,
-        f"{prefix}_replay.c": _REPLAY.format(**fmt),
+        f"{prefix}_replay.c": _REPLAY.format(**fmt, timing=timing_c(prefix, "torque[0]")),
     }
     return files, tuple(s.name for s in scs), {}
 

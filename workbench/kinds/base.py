@@ -83,6 +83,9 @@ class DesignKind(Protocol):
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         """Design for a sweep of ``scenario`` and name its chunk runner."""
 
+    def base_period(self, spec) -> float:
+        """The period (s) an exported controller's ``step`` is called at: what its measured cost is set against."""
+
     def export_refusal(self, spec) -> str | None:
         """Why this design's controllers cannot be exported at all (checked before verifying), or None."""
 

@@ -99,6 +99,10 @@ class FlexibleArm:
             spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
         return SweepPlan(design=self.design(spec, optimise=False), runner=run_flexible_arm_chunk)
 
+    def base_period(self, spec) -> float:
+        """The period the exported ``step`` is called at (s)."""
+        return float(spec.inner.period)
+
     def export_refusal(self, spec) -> str | None:
         return None if spec.scenarios else "it declares no [[scenario]]: there is no closed-loop controller to export"
 

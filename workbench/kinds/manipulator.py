@@ -84,6 +84,10 @@ class Manipulator:
             base = float(run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
         return SweepPlan(design=res, runner=run_manipulator_chunk, extra=(base,))
 
+    def base_period(self, spec) -> float:
+        """The period the exported ``step`` is called at (s)."""
+        return float(spec.controller.period)
+
     def export_refusal(self, spec) -> str | None:
         return None if spec.scenarios else "it declares no [[scenario]]: there is no closed-loop controller to export"
 

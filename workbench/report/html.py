@@ -17,7 +17,7 @@ import numpy as np
 
 from workbench.quantities import inner_label
 
-__all__ = ["design_page", "index_page", "sweep_page", "plotly_js", "ASSET"]
+__all__ = ["design_page", "index_page", "sweep_page", "plotly_js", "export_section", "ASSET"]
 
 ASSET = "assets/plotly.min.js"
 
@@ -546,9 +546,46 @@ lightly damped sampled mode (its time constant: −T_o/ln|z|max).</p>
 <h2>Figures</h2>
 {figs}
 {idents}
+{export_section(d)}
 {sweeps}
 </body></html>
 """
+
+
+def export_section(d: dict) -> str:
+    """The design's export when this run made one (``workbench export``): its interface, its files and what
+    the library measured here (``workbench/export/measure.py``)."""
+    x = d.get("export")
+    if not x:
+        return ""
+    m = x.get("measured") or {}
+    files = ", ".join(f"<code>{_e(f)}</code>" for f in x["files"])
+    rows = [
+        ("folder", f"<code>{_e(x['folder'])}</code>"),
+        ("files", files),
+        ("prefix, precision", f"<code>{_e(x['prefix'])}</code>, {_e(x['precision'])}"),
+        (
+            "interface",
+            f"<code>{_e(x['prefix'])}_init(state*, const params*)</code>, <code>{_e(x['prefix'])}_step(state*, const inputs*, outputs*)</code> every base period; one fixed-size state struct, no malloc, no globals",
+        ),
+        ("scenarios exported", _e(", ".join(x["scenarios"]))),
+        ("not exported", _e("; ".join(f"{k}: {v}" for k, v in x.get("not_exported", {}).items()) or "none")),
+    ]
+    if m.get("measured"):
+        rows += [
+            ("measured on", _e(f"{m['compiler']}, scenario {m['scenario']} ({m['ticks']} ticks)")),
+            (
+                "step (ns)",
+                f"median {m['step_ns_median']:.0f}, worst {m['step_ns_worst']:.0f} of a {m['base_period_s'] * 1e9:,.0f} ns base period ({m['worst_fraction_of_period']:.2g} of it at the worst tick)",
+            ),
+            (
+                "sizes (bytes)",
+                f"code and const tables {_num(m['text_bytes'])}, data {_num(m['data_bytes'])}, state {m['state_bytes']}",
+            ),
+        ]
+    elif m:
+        rows.append(("measured", _e(f"not measured: {m.get('why', '')}")))
+    return "<h2>Export (C99)</h2>" + _table(["", ""], rows)
 
 
 def _identification_section(runs, d: dict) -> str:

@@ -11,7 +11,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from workbench.report.html import _e, _fig, _line, _num, _table, page_head, paper_section
+from workbench.report.html import _e, _fig, _line, _num, _table, export_section, page_head, paper_section
 from workbench.report.html import _thin as _thin_n
 
 __all__ = ["manipulator_page"]
@@ -264,6 +264,7 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
 {study}
 <h2>Figures</h2>
 {figs}
+{export_section(d)}
 {sweeps}
 </body></html>
 """

@@ -20,11 +20,12 @@ from workbench.report.traces import excitation_csv, trace_csv
 __all__ = ["publish_verify", "publish_sweep", "publish_identify", "rebuild_index"]
 
 
-def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = True) -> dict:
+def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = True, export: dict | None = None) -> dict:
     """Write OUT/<name>/verify.json, scenario CSVs and (with ``report``) the HTML page.
 
     Returns the JSON object written (its ``report`` key names the page, or is null).
-    Nothing is written into ``vr``: the JSON is :func:`verify_to_dict` of it.
+    Nothing is written into ``vr``: the JSON is :func:`verify_to_dict` of it, with ``export`` (the
+    manifest of ``workbench export``, when this run made one) under its key ``export``.
     """
     from workbench.report import html
 
@@ -33,6 +34,8 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
     folder = out / name
     page = folder / "index.html" if report else None
     d = verify_to_dict(vr, report=str(page) if page else None)
+    if export is not None:
+        d["export"] = export
     tx.owns(folder, "scenario-*.csv")  # the CSVs of this run's scenarios, no other
     for run in vr.runs:
         tx.write_text(folder / f"scenario-{run.name}.csv", trace_csv(run))

@@ -1,0 +1,62 @@
+"""The exported library measured on this machine: its code and state size and the cost of ``step``.
+
+``workbench export`` compiles what it wrote with gcc -std=c99 -O2 and runs the replay harness's timing
+mode (:func:`workbench.export.timing_c`) over the first exported scenario's record: every tick's
+recorded inputs, TIMING_REPS repetitions, the best repetition's median and worst tick. The code size
+is ``size``'s text (code and const tables) of the library's objects (the harness not counted), the state ``sizeof`` of the
+state struct. This machine is not the target: the figures say what the step costs against its base
+period here, and a real-time engineer re-measures on the target with the same ``--time`` mode.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+__all__ = ["measure"]
+
+
+def measure(files: dict[str, str], prefix: str, scenario: str, csv_text: str, base_period: float) -> dict:
+    """Compile ``files`` and time ``step`` over ``csv_text`` (module docstring); ``{"measured": false,
+    "why": …}`` when gcc is not here or the build fails."""
+    gcc, size = shutil.which("gcc"), shutil.which("size")
+    if gcc is None:
+        return {"measured": False, "why": "no gcc on this machine"}
+    srcs = sorted(f for f in files if f.endswith(".c"))
+    lib = [f for f in srcs if not f.endswith("_replay.c")]
+    with tempfile.TemporaryDirectory(prefix="workbench-export-") as tmp:
+        d = Path(tmp)
+        for name, text in files.items():
+            (d / name).write_text(text)
+        p = subprocess.run([gcc, "-std=c99", "-O2", *srcs, "-lm", "-o", "replay"], cwd=d, capture_output=True, text=True)
+        if p.returncode != 0:
+            first = next((ln for ln in p.stderr.splitlines() if "error" in ln), p.stderr.strip()[:200] or "failed")
+            return {"measured": False, "why": f"gcc: {first}"}
+        code = data = None
+        if size is not None:
+            objs = []
+            for f in lib:
+                subprocess.run([gcc, "-std=c99", "-O2", "-c", f, "-o", f + ".o"], cwd=d, check=True, capture_output=True)
+                objs.append(f + ".o")
+            rows = subprocess.run([size, *objs], cwd=d, check=True, capture_output=True, text=True).stdout.splitlines()[1:]
+            code = sum(int(r.split()[0]) for r in rows)
+            data = sum(int(r.split()[1]) + int(r.split()[2]) for r in rows)
+        r = subprocess.run([str(d / "replay"), scenario, "--time"], input=csv_text, cwd=d, capture_output=True, text=True)
+        if r.returncode != 0:
+            return {"measured": False, "why": f"the timing run failed: {r.stderr.strip()[:200]}"}
+        n, med, worst, state, _ = r.stdout.split()
+    return {
+        "measured": True,
+        "compiler": "gcc -std=c99 -O2 (the machine that exported it, not the target)",
+        "scenario": scenario,
+        "ticks": int(n),
+        "step_ns_median": float(med),
+        "step_ns_worst": float(worst),
+        "state_bytes": int(state),
+        "text_bytes": code,  # code and const tables (the scenarios' references)
+        "data_bytes": data,
+        "base_period_s": base_period,
+        "worst_fraction_of_period": float(worst) * 1e-9 / base_period,
+    }
