@@ -44,13 +44,30 @@ def truth_of(spec, masses=None, stiffness_scale=1.0, coulomb=None):
     return derived(Physical(ms, Q0 * stiffness_scale, rho, m.inertia, m.viscous, cf, m.torque_constant))
 
 
-def assert_recovered(ident, truth):
+def from_json(d: dict) -> tuple[dict, dict]:
+    """(estimates, standard errors) by the design contract's dotted keys, from identify's JSON."""
+    flat = lambda x: {f"{h}.{k}": np.asarray(v) for h in ("arm", "motor", "plant") for k, v in x[h].items()}  # noqa: E731
+    return flat(d), flat(d["standard_errors"])
+
+
+def assert_recovered(estimates: dict, standard_errors: dict, truth: dict):
     for key, tol in TOL.items():
-        est, true, se = (np.ravel(x) for x in (ident.estimates[key], truth[key], ident.standard_errors[key]))
+        est, true, se = (np.ravel(x) for x in (estimates[key], truth[key], standard_errors[key]))
         scale = np.maximum(np.abs(true), 1e-9 * np.max(np.abs(true)))
         nz = np.abs(true) > 1e-9 * np.max(np.abs(true))  # the tip zeros' zero imaginary parts
         assert np.all(np.abs(est - true)[nz] / scale[nz] <= tol), (key, est, true)
         assert np.all(np.abs(est - true) <= 5 * se + 1e-9 * np.abs(true) + 1e-12), (key, est, true, se)
+
+
+def test_the_recovery_check_sees_an_error():
+    truth = truth_of(load_design(TWO_MASS))
+    se = {k: np.full(np.shape(v), 1e-12) for k, v in truth.items()}
+    assert_recovered(truth, se, truth)
+    for key, factor in (("arm.masses", 1.06), ("motor.coulomb", 1.11), ("plant.natural_frequencies", 1.011)):
+        with pytest.raises(AssertionError):  # beyond the issue's tolerance
+            assert_recovered({**truth, key: truth[key] * factor}, {k: np.ones(np.shape(v)) for k, v in truth.items()}, truth)
+        with pytest.raises(AssertionError):  # within it, but beyond 5 standard errors
+            assert_recovered({**truth, key: truth[key] * (1 + 1e-4)}, se, truth)
 
 
 def write_csv(path: Path, header: list[str], rows, comment: str = "") -> Path:
@@ -130,9 +147,7 @@ def test_identify_recovers_the_two_mass_arm(identified):
     for head in ("arm", "motor", "plant"):
         for k, v in d[head].items():
             assert np.shape(v) == np.shape(d["standard_errors"][head][k]), (head, k)
-    est = {f"{h}.{k}": np.asarray(v) for h in ("arm", "motor", "plant") for k, v in d[h].items()}
-    se = {f"{h}.{k}": np.asarray(v) for h in ("arm", "motor", "plant") for k, v in d["standard_errors"][h].items()}
-    assert_recovered(type("I", (), {"estimates": est, "standard_errors": se})(), truth)
+    assert_recovered(*from_json(d), truth)
     assert d["solver"]["converged"] is True
     C = np.asarray(d["correlation"]["matrix"])
     np.testing.assert_allclose(np.diag(C), 1.0, rtol=1e-12)
@@ -169,7 +184,7 @@ def test_identify_from_the_motor_angle_and_one_strain_gauge(two_mass_csv):
     rec = record(tab, ident.columns)
     assert rec.kinds == ("motor", "moment")
     result = identify(rec, spec, ident)
-    assert_recovered(result, truth_of(spec))
+    assert_recovered(result.estimates, result.standard_errors, truth_of(spec))
 
 
 def test_identify_an_arm_other_than_the_design(tmp_path):
@@ -189,7 +204,9 @@ def test_identify_an_arm_other_than_the_design(tmp_path):
     tab = read_table(csv)
     ident = from_verify_csv(tab, masses=None, design=None)
     result = identify(record(tab, ident.columns), base, ident)
-    assert_recovered(result, truth_of(base, masses=[0.15, 0.09], stiffness_scale=1.3, coulomb=0.35))
+    assert_recovered(
+        result.estimates, result.standard_errors, truth_of(base, masses=[0.15, 0.09], stiffness_scale=1.3, coulomb=0.35)
+    )
 
 
 # -- bad data: one line, exit 2, nothing written -------------------------------------------------------
@@ -330,3 +347,26 @@ def test_an_identification_experiment_is_not_swept(cli):
 def test_the_identification_page_renders_in_headless_chromium(identified, tmp_path):
     out, d = identified
     assert page_problems(Path(d["files"]["page"]), out / "assets", tmp_path) == []
+
+
+def test_the_free_stiffness_from_an_identification_file(cli, two_mass_csv, tmp_path):
+    # every entry of the symmetric Q estimated (needs every Θ measured); the design path relative to ID.toml
+    import os
+
+    short = tmp_path / "short.csv"
+    lines = two_mass_csv.read_text().splitlines()
+    short.write_text("\n".join(lines[:3] + lines[3:5003]) + "\n")  # the comments, the header, the first 15 s
+    idt = tmp_path / "id.toml"
+    rel = os.path.relpath(TWO_MASS, tmp_path)
+    idt.write_text(
+        f'[identify]\ndesign = "{rel}"\nstiffness = "free"\n\n[columns]\nmasses = ["theta_1_measured", "theta_2_measured"]\n'
+    )
+    r = cli("identify", short, "--spec", idt, "--out", tmp_path / "out", "--json")
+    assert r.code == 0, r.err
+    d = json.loads(r.out)
+    assert d["structure"]["estimated"] == ["mass_1", "mass_2", "Q_11", "Q_12", "Q_22", "inertia", "viscous", "coulomb"]
+    assert_recovered(*from_json(d), truth_of(load_design(TWO_MASS)))
+    # the strain-gauge-only record cannot give the free structure: one line, exit 2
+    idt.write_text(f'[identify]\ndesign = "{rel}"\nstiffness = "free"\n\n[columns]\nstrain = "moment_measured"\n')
+    r = cli("identify", short, "--spec", idt, "--out", tmp_path / "out2")
+    assert r.code == 2 and "the free stiffness needs every mass angle measured" in r.err, r.err
