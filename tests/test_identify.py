@@ -53,6 +53,9 @@ def from_json(d: dict) -> tuple[dict, dict]:
 def assert_recovered(estimates: dict, standard_errors: dict, truth: dict):
     for key, tol in TOL.items():
         est, true, se = (np.ravel(x) for x in (estimates[key], truth[key], standard_errors[key]))
+        assert est.shape == true.shape, (key, est, true)
+        if not true.size:  # a single mass has no tip zero
+            continue
         scale = np.maximum(np.abs(true), 1e-9 * np.max(np.abs(true)))
         nz = np.abs(true) > 1e-9 * np.max(np.abs(true))  # the tip zeros' zero imaginary parts
         assert np.all(np.abs(est - true)[nz] / scale[nz] <= tol), (key, est, true)
@@ -370,3 +373,44 @@ def test_the_free_stiffness_from_an_identification_file(cli, two_mass_csv, tmp_p
     idt.write_text(f'[identify]\ndesign = "{rel}"\nstiffness = "free"\n\n[columns]\nstrain = "moment_measured"\n')
     r = cli("identify", short, "--spec", idt, "--out", tmp_path / "out2")
     assert r.code == 2 and "the free stiffness needs every mass angle measured" in r.err, r.err
+
+
+def _record_of(design_path: Path, tmp_path: Path, duration: float, **truth) -> Path:
+    """An identification record of ``design_path``'s arm (the engine, the design's controllers), as verify writes it."""
+    from workbench.report.traces import excitation_csv
+    from workbench.sim.excitation import run_excitation
+    from workbench.spec.schema import ExcitationSpec
+    from workbench.synthesis.pipeline import design
+
+    spec = load_design(design_path)
+    sc = ExcitationSpec(name="ident", payload=float(spec.arm.masses[-1]), coulomb=spec.motor.coulomb, duration=duration, **truth)
+    run = run_excitation(design(spec, optimise=False), sc)
+    csv = tmp_path / f"{spec.meta.name}.csv"
+    csv.write_text(excitation_csv(dataclasses.replace(run, design=str(design_path))))
+    return csv
+
+
+def test_identify_the_single_mass_arm(tmp_path):
+    # n = 1 (Sec. 6.1: 54 g, EI·𝒜 = −2362.5 in g-units): the lever and the motor from one mass angle
+    base = load_design(DESIGNS / "feliu-single-mass.toml")
+    tab = read_table(_record_of(DESIGNS / "feliu-single-mass.toml", tmp_path, 12.0, noise=1e-4))
+    ident = from_verify_csv(tab, masses=None, design=None)
+    result = identify(record(tab, ident.columns), base, ident)
+    truth = truth_of(base)
+    assert_recovered(result.estimates, result.standard_errors, truth)
+
+
+def test_bounds_and_a_design_without_a_motor(cli, two_mass_csv, tmp_path):
+    short = tmp_path / "short.csv"
+    lines = two_mass_csv.read_text().splitlines()
+    short.write_text("\n".join(lines[:5003]) + "\n")
+    idt = _id_toml(tmp_path)
+    idt.write_text(idt.read_text() + "\n[bounds]\ninertia = [0.001, 0.002]\n")
+    r = cli("identify", short, "--spec", idt, "--out", tmp_path / "out")
+    assert r.code == 2 and "bounds.inertia: [0.001, 0.002] excludes the start value 0.005529" in r.err, r.err
+    idt.write_text(idt.read_text().replace("[0.001, 0.002]", "[0.0055, 0.0056]"))
+    r = cli("identify", short, "--spec", idt, "--out", tmp_path / "out", "--json")
+    assert r.code == 0, r.err
+    assert 0.0055 <= json.loads(r.out)["motor"]["inertia"] <= 0.0056
+    r = cli("identify", short, "--design", DESIGNS / "three-mass-arm.toml", "--out", tmp_path / "out3")
+    assert r.code == 2 and "three-mass-arm.toml: motor: is missing" in r.err, r.err

@@ -130,6 +130,33 @@ def _complement(blocks, N: int) -> list[tuple[int, int]]:
     return out
 
 
+def _bounds(st, begin: Physical, Q0: np.ndarray, ident) -> tuple[np.ndarray, np.ndarray]:
+    """The fit's bounds on p: V, CF ≥ 0 and ``[bounds]`` of the identification file (in the design's
+    units), which must hold the start (the fit starts there)."""
+    from workbench.errors import DesignFileError
+
+    lo, hi = st.lower(), np.full(len(st.estimate), np.inf)
+    value = {
+        "inertia": begin.inertia, "viscous": begin.viscous, "coulomb": begin.coulomb,
+        "stiffness_scale": float(begin.Q[0, 0] / Q0[0, 0]),
+    }  # fmt: skip
+    for k, (a, b) in ident.bounds.items():
+        if k not in st.estimate:
+            continue  # held (known): its bound has nothing to bound
+        v, j = value[k], st.estimate.index(k)
+        if not a <= v <= b:
+            raise DesignFileError(
+                f"[{a:g}, {b:g}] excludes the start value {v:.6g}", file=ident.file, key=f"bounds.{k}",
+                expected="bounds around the design's value (the fit starts there)",
+            )  # fmt: skip
+        if k in ("inertia", "stiffness_scale"):  # log-ratios to the start
+            lo[j], hi[j] = np.log(max(a, 1e-300) / v), np.log(b / v)
+        else:
+            sc = st.friction_scale[0 if k == "viscous" else 1]
+            lo[j], hi[j] = max(lo[j], (a - v) / sc), (b - v) / sc
+    return lo, hi
+
+
 def identify(rec, design, ident, *, progress=None) -> Identification:
     """Estimate the arm and motor of ``design`` (a flexible arm's DesignSpec) from the record ``rec``.
 
@@ -149,6 +176,12 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
         Too short a record, a current saturated throughout, a mode of the structure not excited.
     """
     step = (lambda what, f: progress(what, f)) if progress else (lambda what, f: None)
+    if design.motor is None:
+        from workbench.errors import DesignFileError
+
+        raise DesignFileError(
+            "is missing", file=design.path, key="motor", expected="a [motor] table: identify estimates the motor with the arm"
+        )
     arm, motor = design.arm, design.motor
     n = arm.n
     masses_measured = sum(k.startswith("mass_") for k in rec.kinds)
@@ -190,8 +223,7 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
         )  # fmt: skip
     # 1. the frequency-domain start
     step("frequency-domain start", 0.0)
-    band_lo = 0.5 / (N * Ti) * 8
-    band = (band_lo, 0.45 / Ti)
+    band = (4.0 / (N * Ti), 0.45 / Ti)  # from four cycles over the record to just below Nyquist
     e = F.etfe(rec.current, rec.outputs, Ti)  # the start and the excitation check see the whole record; the fit does not
     modes = _mode_excitation(rec, e, start)
     missing = [m for m in modes if m.kind == "clamped" and not m.excited]
@@ -227,19 +259,7 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     c_f, c_d = cost(ph_f), cost(start)
     begin, start_from = (ph_f, "frequency-domain fit") if c_f <= c_d else (start, "the design's values")
     st = st.with_start(begin)
-    lo = st.lower()
-    hi = np.full(lo.size, np.inf)
-    for k, (a, b) in ident.bounds.items():
-        if k in st.estimate:
-            j = st.estimate.index(k)
-            ref = {"inertia": begin.inertia, "stiffness_scale": 1.0}.get(k)
-            if k in ("inertia", "stiffness_scale"):
-                lo[j], hi[j] = np.log(max(a, 1e-300) / ref), np.log(b / ref)
-            else:
-                s0, sc = (begin.viscous, st.friction_scale[0]) if k == "viscous" else (begin.coulomb, st.friction_scale[1])
-                lo[j], hi[j] = (a - s0) / sc, (b - s0) / sc
-    if np.any(lo >= hi) or np.any(lo > 0) or np.any(hi < 0):  # the start outside the bounds: start at their middle
-        raise OptionError("the bounds exclude the start values", key="bounds", expected="bounds around the design's values")
+    lo, hi = _bounds(st, begin, Q0, ident)
     step("prediction-error fit", 0.0)
     fit = F.refine(st, rec, seg_est, rec.kinds, bounds=(lo, hi))
     step("prediction-error fit", 1.0)
