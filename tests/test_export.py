@@ -94,7 +94,7 @@ def test_a_float_build_and_its_deviation(cli, reports, tmp_path):
     # the engine's by ~1e-6 A (median) and under 1e-4 A at 99 % of the ticks; where the motor is
     # nearly at rest, float can read the sign of ω̂_m differently, and (4)'s friction term then
     # differs by exactly CF/K (0.132 A) for that tick. Both are asserted.
-    r = cli("export", DESIGNS / "feliu-two-mass.toml", "--out", "f", "--precision", "float", "--json")
+    r = cli("export", DESIGNS / "feliu-two-mass.toml", "--out", "f", "--precision", "float", "--no-measure", "--json")
     assert r.code == 0, r.err
     m = json.loads(r.out)
     exe = _build(tmp_path / "f" / "feliu-two-mass", m["prefix"])
@@ -129,7 +129,7 @@ def test_what_cannot_be_exported_says_so(cli, tmp_path):
     )
     r = cli("export", f, "--out", "c")
     assert r.code == 2 and "does not verify (failed: impossible)" in r.err, r.err
-    assert not (tmp_path / "c").exists()
+    assert not (tmp_path / "c").exists() and not (tmp_path / "reports").exists()
 
 
 SHIM = r"""
@@ -161,7 +161,7 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
     from workbench.metrics import overshoot, settling_time
     from workbench.sim.arm import arm_batch
 
-    r = cli("export", DESIGNS / "feliu-two-mass.toml", "--out", "c", "--json")
+    r = cli("export", DESIGNS / "feliu-two-mass.toml", "--out", "c", "--no-measure", "--json")
     m = json.loads(r.out)
     lib = tmp_path / "c" / "feliu-two-mass"
     (lib / "shim.c").write_text(SHIM.replace("UPPER", m["prefix"].upper()).replace("PREFIX", m["prefix"]))

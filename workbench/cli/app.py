@@ -376,7 +376,7 @@ def export(
     """
     from workbench import __version__ as version
     from workbench.cli import render
-    from workbench.export import check_exportable, check_prefix
+    from workbench.export import PRECISIONS, check_exportable, check_prefix
     from workbench.export import export as run_export
     from workbench.report.jsonout import dumps
     from workbench.report.publish import publish_verify
@@ -384,6 +384,8 @@ def export(
     from workbench.verification import verify as run_verify
 
     paths = _design_files(files)
+    if precision not in PRECISIONS:  # bad input before any work
+        raise OptionError(f"'{precision}' is not a precision", key="--precision", expected="double or float")
     if prefix is not None:
         check_prefix(prefix)
         if len(paths) > 1:

@@ -30,17 +30,17 @@ def measure(files: dict[str, str], prefix: str, scenario: str, csv_text: str, ba
         d = Path(tmp)
         for name, text in files.items():
             (d / name).write_text(text)
-        p = subprocess.run([gcc, "-std=c99", "-O2", *srcs, "-lm", "-o", "replay"], cwd=d, capture_output=True, text=True)
-        if p.returncode != 0:
-            first = next((ln for ln in p.stderr.splitlines() if "error" in ln), p.stderr.strip()[:200] or "failed")
-            return {"measured": False, "why": f"gcc: {first}"}
+        for f in srcs:  # each source compiled once: its object is both measured and linked
+            p = subprocess.run([gcc, "-std=c99", "-O2", "-c", f, "-o", f + ".o"], cwd=d, capture_output=True, text=True)
+            if p.returncode != 0:
+                first = next((ln for ln in p.stderr.splitlines() if "error" in ln), p.stderr.strip()[:200] or "failed")
+                return {"measured": False, "why": f"gcc: {first}"}
+        subprocess.run([gcc, *(f + ".o" for f in srcs), "-lm", "-o", "replay"], cwd=d, check=True, capture_output=True)
         code = data = None
         if size is not None:
-            objs = []
-            for f in lib:
-                subprocess.run([gcc, "-std=c99", "-O2", "-c", f, "-o", f + ".o"], cwd=d, check=True, capture_output=True)
-                objs.append(f + ".o")
-            rows = subprocess.run([size, *objs], cwd=d, check=True, capture_output=True, text=True).stdout.splitlines()[1:]
+            rows = subprocess.run(
+                [size, *(f + ".o" for f in lib)], cwd=d, check=True, capture_output=True, text=True
+            ).stdout.splitlines()[1:]
             code = sum(int(r.split()[0]) for r in rows)
             data = sum(int(r.split()[1]) + int(r.split()[2]) for r in rows)
         r = subprocess.run([str(d / "replay"), scenario, "--time"], input=csv_text, cwd=d, capture_output=True, text=True)
