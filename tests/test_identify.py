@@ -323,6 +323,11 @@ def test_the_excitation_signals():
     prbs = excitation_signal(dataclasses.replace(plan, signal="prbs"), 10000)
     assert set(np.unique(prbs)) == {-plan.amplitude, 0.0, plan.amplitude}
     assert abs(np.mean(prbs[100:])) < 0.05 * plan.amplitude  # a maximum-length sequence is balanced to one bit
+    # its period is 2^b − 1 clocks (a maximum-length sequence) and covers the band's low edge
+    clock = max(1, int(round(1.0 / (2.5 * plan.band[1]) / plan.period)))
+    bits = prbs[int(round(0.25 / plan.period)) :: clock]  # one value per clock, after the 0.25 s at rest
+    period = next(k for k in range(1, bits.size - 64) if np.array_equal(bits[k : k + 64], bits[:64]))
+    assert (period + 1) & period == 0 and period * clock * plan.period >= 1.0 / plan.band[0], period
 
 
 @pytest.mark.parametrize(

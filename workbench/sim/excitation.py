@@ -93,7 +93,7 @@ def excitation_signal(plan: ExcitationPlan, N: int) -> np.ndarray:
         u = np.sin(2 * np.pi * f0 * T / r * (np.exp(t * r / T) - 1.0))
         taper = np.clip(np.minimum(t, T - t) / 0.5, 0.0, 1.0)
         return plan.amplitude * u * 0.5 * (1 - np.cos(np.pi * taper))
-    # PRBS: a maximum-length sequence (x^n + x^(n-1) + 1 taps for these n) held for its clock
+    # PRBS: a maximum-length sequence (Fibonacci LFSR of n bits with these taps: period 2^n − 1, tested) held for its clock
     clock = max(1, int(round(1.0 / (2.5 * f1) / Ti)))
     taps = {5: (5, 3), 6: (6, 5), 7: (7, 6), 8: (8, 6, 5, 4), 9: (9, 5), 10: (10, 7), 11: (11, 9), 12: (12, 11, 10, 4)}
     need = 1.0 / (f0 * clock * Ti)  # the sequence's period covers the band's low edge
