@@ -514,7 +514,7 @@ def identify(
             f"design '{base.meta.name}' is not a flexible arm", key="--design", expected="a flexible-arm design file"
         )
     if masses is not None and masses != base.arm.n:
-        raise OptionError(f"--masses {masses}: the design has {base.arm.n} masses", key="--masses", expected=f"{base.arm.n}")
+        raise OptionError(f"{masses}: the design has {base.arm.n} masses", key="--masses", expected=f"{base.arm.n}")
     rec = record(tab, ident.columns, resample=ident.resample, stuck_tolerance=ident.stuck_tolerance)
     with render.progress(console, enabled=not json_out) as prog:
         result = run_identify(rec, base, ident, progress=prog)

@@ -10,6 +10,7 @@ naming the file, the column and the row.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,14 +32,16 @@ _HEADER = re.compile(r"^\s*(?P<name>[^\[\]]*?)\s*(\[(?P<unit>[^\]]*)\])?\s*$")
 
 @dataclass(frozen=True, eq=False)
 class CsvTable:
-    """The CSV as read: ``columns`` by name (without a unit), their ``units`` (or ""), the comment
-    lines' ``meta`` (``key: value``)."""
+    """The CSV as read: ``columns`` by name (without a unit; NaN where a cell is not a number), their
+    ``units`` (or ""), the comment lines' ``meta`` (``key: value``), and ``bad``: per column, its first
+    cell that is not a number (row, text) — an error only when the column is used."""
 
     file: str
     columns: dict
     units: dict
     meta: dict
     rows: int
+    bad: dict = dataclasses.field(default_factory=dict)
 
 
 def read_table(path: str | Path) -> CsvTable:
@@ -65,6 +68,7 @@ def read_table(path: str | Path) -> CsvTable:
         units[m["name"]] = (m["unit"] or "").strip()
     body = [r for r in rows[1:] if r]
     cols = {nm: np.empty(len(body)) for nm in names}
+    bad: dict = {}
     for i, r in enumerate(body):
         if len(r) != len(names):
             raise DataError(f"row {i + 2} has {len(r)} fields", file=file, expected=f"{len(names)}, as the header")
@@ -72,9 +76,9 @@ def read_table(path: str | Path) -> CsvTable:
             try:
                 cols[nm][i] = float(cell)
             except ValueError:
-                what = "is empty (a diverged run? a gap?)" if not cell.strip() else f"'{cell}' is not a number"
-                raise DataError(f"row {i + 2}: {what}", file=file, key=f"column '{nm}'") from None
-    return CsvTable(file=file, columns=cols, units=units, meta=meta, rows=len(body))
+                cols[nm][i] = np.nan
+                bad.setdefault(nm, (i + 2, cell))
+    return CsvTable(file=file, columns=cols, units=units, meta=meta, rows=len(body), bad=bad)
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +109,10 @@ def _column(tab: CsvTable, name: str, what: str) -> np.ndarray:
             file=tab.file,
             expected=f"did you mean '{near[0]}'?" if near else f"one of: {', '.join(tab.columns)}",
         )
+    if name in tab.bad:
+        row, cell = tab.bad[name]
+        what = "is empty (a diverged run? a gap?)" if not cell.strip() else f"'{cell}' is not a number"
+        raise DataError(f"row {row}: {what}", file=tab.file, key=f"column '{name}'")
     v = tab.columns[name]
     bad = np.flatnonzero(~np.isfinite(v))
     if bad.size:
