@@ -12,7 +12,8 @@ Two stages (README, "Identification"):
    output, weighted by the inverse of its noise level (estimated from a first pass), are minimised by
    scipy's trust-region least squares. The friction mode of each step is read from the encoder: a step
    over which θ_m does not change is *stuck* (the motor held, ω set to 0: the engine's stuck mode),
-   else moving with σ = sgn Δθ_m. The eliminated initial states handle the rigid-body mode
+   else moving with σ = sgn Δθ_m; the segments are the runs of one mode less MARGIN steps at each end.
+   The eliminated initial states handle the rigid-body mode
    (an output-error simulation of the whole record would drift); scipy rather than casadi/IPOPT
    because the problem is small (≤ 12 parameters), unconstrained but for optional bounds, and
    its Jacobian at the optimum gives the covariance directly.
@@ -121,8 +122,8 @@ class Segments:
 
 
 def segments(code: np.ndarray, sigma: np.ndarray, k0: int, k1: int, longest: int, shortest: int) -> Segments:
-    """The runs of one friction mode inside steps [k0, k1), without their first and last steps (a
-    reversal, a stick or a breakaway happens somewhere inside those), cut to at most ``longest``
+    """The runs of one friction mode inside steps [k0, k1), without MARGIN steps at each end (a
+    reversal, a stick or a breakaway happens somewhere near those), cut to at most ``longest``
     samples; a run of fewer than ``shortest`` samples is dropped. Inside a segment the sampled model
     is exact: linear with its inputs held, in one friction mode."""
     key = code[k0:k1] * 3 + (sigma[k0:k1] + 1).astype(np.intp)
