@@ -13,10 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MOVE", "FOUR_PHASE", "Schedule", "Experiment", "EXPERIMENTS"]
+__all__ = ["MOVE", "FOUR_PHASE", "IDENTIFICATION", "Schedule", "Experiment", "EXPERIMENTS", "identification_schedule"]
 
-#: The experiments' numbers in the compiled engine (this file is one of its sources).
-MOVE, FOUR_PHASE = 0, 1
+#: The experiments' numbers in the compiled engine (this file is one of its sources). IDENTIFICATION:
+#: the outer loop open, θ_mr the excitation (:mod:`workbench.sim.excitation`; not a closed-loop scenario).
+MOVE, FOUR_PHASE, IDENTIFICATION = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -82,3 +83,8 @@ class Experiment:
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e for e in (Experiment("move", MOVE, False), Experiment("four-phase", FOUR_PHASE, True))
 }
+
+
+def identification_schedule(N: int) -> Schedule:
+    """The identification experiment over N inner steps: one phase, nothing tuned (k_est = N)."""
+    return Schedule("identification", IDENTIFICATION, N, -1, -1, 0, (("identification: inner loop closed, outer open", 0),))

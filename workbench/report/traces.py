@@ -76,12 +76,12 @@ def excitation_csv(run) -> str:
     unit; ``*_measured`` carry the sensor noise of the scenario."""
     tr = run.trace
     n = tr["masses"].shape[1]
-    cols = ["k", "t [s]", "motor [rad]", "motor_ref [rad]", "current [A]", "command [A]"]
+    cols = ["k", "t [s]", "motor [rad]", "motor_ref [rad]", "current [A]"]
     cols += [f"theta_{j + 1} [rad]" for j in range(n)] + [f"theta_{j + 1}_measured [rad]" for j in range(n)]
     cols += ["moment [torque]", "moment_measured [torque]"]
     data = np.column_stack(
-        [np.arange(tr["t"].size), tr["t"], tr["motor"], tr["motor_ref"], tr["current"], tr["command"], tr["masses"],
-         tr["measured"], tr["moment"], tr["moment_measured"]]
+        [np.arange(tr["t"].size), tr["t"], tr["motor"], tr["motor_ref"], tr["current"], tr["masses"], tr["measured"],
+         tr["moment"], tr["moment_measured"]]
     )  # fmt: skip
     head = f"# design: {run.design}\n# experiment: identification '{run.name}' ({run.plan.signal}, {run.plan.amplitude:g} rad, "
     head += f"{run.plan.band[0]:.4g}-{run.plan.band[1]:.4g} Hz)\n"

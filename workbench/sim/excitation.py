@@ -1,8 +1,8 @@
 """The identification experiment: the arm driven the way one would on hardware, for ``workbench identify``.
 
 The inner loop of Fig. 3 with the compensation (4) from the nominal model stays closed (the
-controller object :class:`~workbench.control.inner.InnerLoop`, as the engine runs it) and its
-reference θ_mr is the excitation: a logarithmic chirp
+compiled loop every scenario runs, :func:`run_excitation`) and its reference θ_mr is the
+excitation: a logarithmic chirp
 
     θ_mr(t) = A·w(t)·sin(2π·f_0·T/ln(f_1/f_0)·(e^{t·ln(f_1/f_0)/T} − 1))
 
@@ -23,10 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.control.arm_controller import inner_loop
 from workbench.plants.arm import arm_generator
 from workbench.sim.arm import arm_batch
-from workbench.sim.scenario import BLOWUP
 
 __all__ = ["ExcitationPlan", "ExcitationRun", "excitation_plan", "excitation_signal", "run_excitation"]
 
@@ -115,8 +113,8 @@ def excitation_signal(plan: ExcitationPlan, N: int) -> np.ndarray:
 class ExcitationRun:
     """An identification experiment's record (member 0) and figures.
 
-    ``trace``: t, motor (θ_m, the encoder), motor_ref (θ_mr), current (after the limit), command
-    (before it), masses (Θ true), measured (Θ with noise), moment (C_t true) and moment_measured.
+    ``trace``: t, motor (θ_m, the encoder), motor_ref (θ_mr as the inner loop held it), current (after
+    the limit), masses (Θ true), measured (Θ with noise), moment (C_t true) and moment_measured.
     """
 
     name: str
@@ -129,13 +127,23 @@ class ExcitationRun:
 def run_excitation(result, sc, *, progress=None) -> ExcitationRun:
     """Drive the true arm of scenario ``sc`` (:class:`~workbench.spec.schema.ExcitationSpec`) with its excitation.
 
-    A run whose state leaves 1e3 rad is stopped there: ``stable`` false, its record NaN after.
+    The compiled closed loop of every scenario (:func:`~workbench.sim.kernels.run_members`) with the
+    experiment ``IDENTIFICATION``: the tip controller's task at each outer sample is to hand the
+    excitation to the inner loop (through the outer computation delay, the reference advanced by it
+    as for every scenario), so θ_mr is the excitation held over each outer period. A run whose state
+    leaves 1e3 rad is stopped there: ``stable`` false, its record NaN after.
     """
+    from workbench.control.arm_controller import ArmController, inner_loop, outer_controller
+    from workbench.control.estimator import PayloadEstimator
+    from workbench.control.experiment import identification_schedule
+    from workbench.sim.closed_loop import LoopMembers, LoopRefs, run_members, work_array
+    from workbench.sim.scenario import loop_config, loop_out, loop_state
+
     spec = result.spec
     arm, motor = spec.arm, spec.motor
     plan = excitation_plan(spec, sc)
-    il = inner_loop(spec)
-    Ti, n = il.period, arm.n
+    Ti, n = spec.inner.period, arm.n
+    ko = int(round(spec.outer.period / Ti))
     N = int(round(sc.duration / Ti))
     masses = np.asarray(arm.masses, dtype=float).copy()
     masses[-1] = sc.payload
@@ -143,41 +151,46 @@ def run_excitation(result, sc, *, progress=None) -> ExcitationRun:
         masses[None, :], arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant,
         np.array([sc.coulomb]), np.array([sc.stiffness_scale]), Ti,
     )  # fmt: skip
-    ref = excitation_signal(plan, N)
-    rng = np.random.default_rng([sc.seed, 0])
-    draws = rng.standard_normal((N, n + 1))
-    out = {k: np.full(N, np.nan) for k in ("motor", "current", "command", "moment")}
-    Th = np.full((N, n), np.nan)
-    st, ist = plant.initial(), il.initial_state()
-    blow_t = np.nan
-    for k in range(N):
-        z = st.z[0]
-        Th[k] = z[2 : 2 + n]
-        meas = Th[k] + sc.noise * draws[k, :n]
-        ist, cmd, cur = il.step(ist, ref[k : k + 1], z[0:1], meas[None, :])
-        out["motor"][k], out["command"][k], out["current"][k] = z[0], cmd[0], cur[0]
-        out["moment"][k] = plant.coupling(st.z)[0]
-        st = plant.step(st, cur)
-        if not st.size[0] <= BLOWUP:
-            blow_t = (k + 1) * Ti
-            break
-        if progress and k % 1000 == 999:
-            progress((k + 1) / N)
-    t = np.arange(N) * Ti
+    est = PayloadEstimator(  # it runs, as in every scenario; nothing is tuned by it (k_est = N)
+        method="acceleration", period=Ti, fit=spec.sensors.fit, lowpass=0.0,
+        force_row=(*(float(x) for x in arm.stiffness[-1]), float(arm.input[-1])), frozen_at=N,
+    )  # fmt: skip
+    ctrl = ArmController(
+        inner_loop(spec), outer_controller(result), est, identification_schedule(N), adaptive=False, retune="none"
+    )
+    cfg = loop_config(ctrl, n, 0.0, K=float(plant.K), N=N, window=0)
+    L = N + 2 * ko * (spec.outer.delay + 1)
+    zeros = np.zeros(L)
+    ref = np.concatenate([excitation_signal(plan, N), np.zeros(L - N)])
+    refs = LoopRefs(zeros, zeros, np.zeros((L, n)), np.zeros((L, n)), ref, zeros, zeros)
+    draws = np.random.default_rng([sc.seed, 0]).standard_normal((1, N, n))
+    mem = LoopMembers(
+        np.array([float(arm.masses[-1])]), np.zeros((1, 2 * n)), np.zeros((1, 0)), np.array([sc.noise]), draws,
+        plant.coulomb, plant.coupling_row, plant.E_move, plant.E_stuck, plant.pow_move, plant.pow_stuck, plant.M_move,
+        plant.M_stuck,
+    )  # fmt: skip
+    state, out, work = loop_state(plant, ctrl, spec.sensors.fit), loop_out(1, N, n, True), work_array(plant.d)
+    chunk = 2500
+    for k0 in range(0, N, chunk):
+        run_members(0, 1, k0, min(N, k0 + chunk), True, False, cfg, refs, mem, state, out, work)
+        if progress:
+            progress(min(N, k0 + chunk) / N)
+    motor_t, Th = out.motor[0], out.masses[0]
+    row = plant.coupling_row[0]
+    moment = row[0] * motor_t + Th @ row[2 : 2 + n]
     trace = {
-        "t": t, "motor": out["motor"], "motor_ref": ref, "current": out["current"], "command": out["command"], "masses": Th,
-        "measured": Th + sc.noise * draws[:, :n], "moment": out["moment"], "moment_measured": out["moment"] + sc.strain_noise * draws[:, n],
+        "t": np.arange(N) * Ti, "motor": motor_t, "motor_ref": out.motor_ref[0], "current": out.current[0], "masses": Th,
+        "measured": Th + sc.noise * draws[0], "moment": moment,
+        "moment_measured": moment + sc.strain_noise * np.random.default_rng([sc.seed, 1]).standard_normal(N),
     }  # fmt: skip
-    limit = il.current_limit
+    blown = bool(state.blown[0])
     with np.errstate(invalid="ignore"):
         figures = {
-            "stable": bool(np.isnan(blow_t)),
-            "peak_current": float(np.nanmax(np.abs(out["command"]))),
-            "saturation_time": float(np.sum(np.abs(out["command"]) > limit) * Ti),
-            "motor_rms": float(np.sqrt(np.nanmean((out["motor"] - np.nanmean(out["motor"])) ** 2))),
-            "current_rms": float(np.sqrt(np.nanmean(out["current"] ** 2))),
-            "blowup_time": None if np.isnan(blow_t) else float(blow_t),
+            "stable": not blown,
+            "peak_current": float(state.peak_cmd[0]),
+            "saturation_time": float(state.saturated[0] * Ti),
+            "motor_rms": float(np.sqrt(np.nanmean((motor_t - np.nanmean(motor_t)) ** 2))),
+            "current_rms": float(np.sqrt(np.nanmean(out.current[0] ** 2))),
+            "blowup_time": float(state.blow_t[0]) if blown else None,
         }
-    if progress:
-        progress(1.0)
     return ExcitationRun(name=sc.name, plan=plan, trace=trace, figures=figures, design=spec.path)

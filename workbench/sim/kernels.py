@@ -91,6 +91,7 @@ __all__ = [
     "member_estimate",
     "MOVE",
     "FOUR_PHASE",
+    "IDENTIFICATION",
     "run_members",
     "work_array",
     "warm",
@@ -427,7 +428,7 @@ def member_estimate(s, b):
 
 # ---- the closed loop (Sec. 6) -----------------------------------------------------------
 
-MOVE, FOUR_PHASE = experiment.MOVE, experiment.FOUR_PHASE
+MOVE, FOUR_PHASE, IDENTIFICATION = experiment.MOVE, experiment.FOUR_PHASE, experiment.IDENTIFICATION
 _fig3_error = hot_inline(laws.fig3_error)
 _fig3_current = hot_inline(laws.fig3_current)
 _gc27 = hot_inline(laws.gc27)
@@ -479,6 +480,8 @@ def _outer(b, k, cfg, refs, mem, s, Th_f, vel):
         vel[j] = (Th_f[j] - s.Th_prev[b, j]) / cfg.To if k > 0 else 0.0
     for j in range(n):
         s.Th_prev[b, j] = Th_f[j]
+    if cfg.experiment == IDENTIFICATION:  # the outer loop open: θ_mr is the excitation
+        return refs.cmd1[kl]
     if cfg.minphase:  # Fig. 4/10: G_c(z) (27), the gain block m_n, the linearising loop (7)
         K, z0, zp, eta_gain = cfg.pd[0], cfg.pd[1], cfg.pd[2], cfg.pd[3]
         e = refs.p0[k] - Th_f[n - 1]

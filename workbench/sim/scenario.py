@@ -54,7 +54,7 @@ from workbench.sim.closed_loop import (
 from workbench.sim.profiles import filter_profile, make_profile
 from workbench.synthesis.adaptation import retune_gain
 
-__all__ = ["ScenarioRun", "run_scenario", "BLOWUP"]
+__all__ = ["ScenarioRun", "run_scenario", "BLOWUP", "loop_state", "loop_out", "loop_config"]
 
 BLOWUP = 1e3  # rad: a state beyond this has diverged
 #: Members per call of the compiled loop (a progress report after each).
@@ -88,7 +88,7 @@ def _per_outer_step(u: np.ndarray, L: int, ko: int, D: float) -> np.ndarray:
     return np.where(i[None, :] < M, u[:, np.minimum(i, M - 1)], D)
 
 
-def _loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0) -> LoopConfig:
+def loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0) -> LoopConfig:
     """The compiled loop's scalars and rows, read from the controller (and the true arm's K)."""
     il, outer, est, sched = ctrl.inner, ctrl.outer, ctrl.estimator, ctrl.schedule
     minphase = isinstance(outer, MinimumPhaseLoop)
@@ -124,6 +124,46 @@ def _loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, wi
         h=il.period,
         max_events=MAX_EVENTS,
         blowup=BLOWUP,
+    )
+
+
+def loop_state(plant, ctrl: ArmController, fit: int) -> LoopState:
+    """The compiled loop's state at rest for every member of ``plant`` under controller ``ctrl``."""
+    B, n = plant.coulomb.shape[0], plant.n
+    return LoopState(
+        z=np.ascontiguousarray(plant.initial().z),
+        mode=np.zeros(B),
+        Th_e=np.zeros((B, n)),
+        th_e=np.zeros(B),
+        tip_hist=np.zeros((B, fit)),
+        force_hist=np.zeros((B, fit)),
+        sums=np.zeros((B, 5)),
+        Th_prev=np.zeros((B, n)),
+        th_m_prev=np.zeros(B),
+        outer_line=np.zeros((B, ctrl.outer.delay)),
+        theta_mr=np.zeros(B),
+        ctl=np.zeros((B, 2)),
+        inner_line=np.zeros((B, ctrl.inner.delay)),
+        pd=np.zeros((B, 2)),
+        blown=np.zeros(B, dtype=bool),
+        blow_t=np.full(B, np.nan),
+        est_at=np.full(B, np.nan),
+        peak_cmd=np.zeros(B),
+        saturated=np.zeros(B),
+        residual=np.tile([np.inf, -np.inf], (B, 4)),
+    )
+
+
+def loop_out(B: int, N: int, n: int, trace: bool) -> LoopOut:
+    """The compiled loop's records: the tip always, the rest when ``trace``."""
+    T = N if trace else 0
+    return LoopOut(
+        tip=np.full((B, N), np.nan),
+        motor=np.full((B, T), np.nan),
+        motor_ref=np.full((B, T), np.nan),
+        current=np.full((B, T), np.nan),
+        estimate=np.full((B, T), np.nan),
+        masses=np.full((B, T, n), np.nan),
     )
 
 
@@ -235,7 +275,7 @@ def run_scenario(
     # the tip's reference for the error figures
     tip_ref = sched.tip_reference(ref_tip, N, D)
     W = min(int(round(sc.residual_window / Ti)), N // 2)  # the residual's window, steps
-    cfg = _loop_config(ctrl, n, float(D), K=float(plant.K), N=N, window=W)
+    cfg = loop_config(ctrl, n, float(D), K=float(plant.K), N=N, window=W)
     draws = np.zeros((B, 0, n))
     if np.any(noise > 0):  # member b's stream is (seed, first_member + b), whatever the chunking
         draws = np.stack([np.random.default_rng([sc.seed, first_member + b]).standard_normal((N, n)) for b in range(B)])
@@ -246,38 +286,8 @@ def run_scenario(
             plant.pow_move, plant.pow_stuck, plant.M_move, plant.M_stuck,
         )  # fmt: skip
 
-    fit = sc.fit
-    state = LoopState(
-        z=np.ascontiguousarray(plant.initial().z),
-        mode=np.zeros(B),
-        Th_e=np.zeros((B, n)),
-        th_e=np.zeros(B),
-        tip_hist=np.zeros((B, fit)),
-        force_hist=np.zeros((B, fit)),
-        sums=np.zeros((B, 5)),
-        Th_prev=np.zeros((B, n)),
-        th_m_prev=np.zeros(B),
-        outer_line=np.zeros((B, ctrl.outer.delay)),
-        theta_mr=np.zeros(B),
-        ctl=np.zeros((B, 2)),
-        inner_line=np.zeros((B, ctrl.inner.delay)),
-        pd=np.zeros((B, 2)),
-        blown=np.zeros(B, dtype=bool),
-        blow_t=np.full(B, np.nan),
-        est_at=np.full(B, np.nan),
-        peak_cmd=np.zeros(B),
-        saturated=np.zeros(B),
-        residual=np.tile([np.inf, -np.inf], (B, 4)),
-    )
-    T = N if trace else 0
-    out = LoopOut(
-        tip=np.full((B, N), np.nan),
-        motor=np.full((B, T), np.nan),
-        motor_ref=np.full((B, T), np.nan),
-        current=np.full((B, T), np.nan),
-        estimate=np.full((B, T), np.nan),
-        masses=np.full((B, T, n), np.nan),
-    )
+    state = loop_state(plant, ctrl, sc.fit)
+    out = loop_out(B, N, n, trace)
     nominal = members(np.full(B, m_nom), np.tile(gain, (B, 1)), np.zeros((B, 0)))
     tuned = (nominal.gain, nominal.use_m)
     # two segments: up to step k_est's estimate, then (after the tuning of Sec. 5.2) the rest
