@@ -442,3 +442,18 @@ def test_the_identification_record_is_the_controller_objects_own(two_mass_csv):
         ist, _, cur = il.step(ist, ref[k : k + 1], st.z[0, 0:1], meas[k][None, :])
         assert cur[0] == pytest.approx(tab.columns["current"][k], rel=1e-12, abs=1e-15), k
         st = plant.step(st, cur)
+
+
+def test_a_new_design_identified_from_its_own_record(cli, tmp_path):
+    # README "Your first design": the template's identification experiment, identified, verifies as the template does
+    r = cli("new", "flexible-arm", "--masses", "1")
+    assert r.code == 0
+    (tmp_path / "my-arm.toml").write_text(r.out)
+    r = cli("verify", "my-arm.toml", "--json")
+    assert r.code == 0, r.err
+    then = json.loads(r.out)
+    r = cli("identify", "reports/my-arm/scenario-identification.csv", "--json")
+    assert r.code == 0, r.err
+    r = cli("verify", "identified/my-arm-identified/my-arm-identified.toml", "--json")
+    assert r.code == 0, r.err
+    assert [(c["name"], c["passed"]) for c in json.loads(r.out)["checks"]] == [(c["name"], c["passed"]) for c in then["checks"]]

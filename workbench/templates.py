@@ -115,6 +115,11 @@ distance = 0.2                  # rad
 move_time = {move_time}                # s: long enough for the slowest mode ({w1:.3g} rad/s)
 duration = {duration}                 # s
 
+[[scenario]]                     # the arm driven for `workbench identify` (README, "Identification")
+name = "identification"
+experiment = "identification"   # the inner loop closed, a chirp on θ_mr (band, amplitude from the design), the outer loop open
+noise = 0.0001                  # rad on the measured Θ
+
 [[check]]
 name = "the whole sampled loop is stable"
 quantity = "loop.spectral_radius"

@@ -28,7 +28,11 @@ import numpy as np
 from workbench.errors import DesignError
 from workbench.plants.arm import arm_generator
 
-__all__ = ["Structure", "levers", "structure_of", "Physical"]
+__all__ = ["Structure", "levers", "structure_of", "Physical", "SYMMETRY"]
+
+#: How far from symmetric Q = −diag(ρ)·EI·𝒜 of a design may be (relative to its largest entry) and still
+#: be read as a cantilever's: design files print their matrices to five or six digits.
+SYMMETRY = 1e-3
 
 
 def levers(spec) -> tuple[np.ndarray, np.ndarray]:
@@ -43,9 +47,11 @@ def levers(spec) -> tuple[np.ndarray, np.ndarray]:
     H = np.asarray(arm.coupling[: arm.n], dtype=float)
     rho = np.linalg.solve(A.T, H)
     Q0 = -rho[:, None] * A
-    if not np.all(rho > 0) or np.max(np.abs(Q0 - Q0.T)) > 1e-6 * np.max(np.abs(Q0)):
+    asym = float(np.max(np.abs(Q0 - Q0.T)) / np.max(np.abs(Q0)))
+    if not np.all(rho > 0) or asym > SYMMETRY:  # a file prints its matrices to a few digits: not to the last bit
         raise DesignError(
-            "its beam is not a clamped beam's (the coupling (3) is not the root moment of (1))",
+            f"its beam is not a clamped beam's: the coupling (3) is not the root moment of (1) "
+            f"(levers ρ = {np.array2string(rho, precision=4)}, X·EI·𝒜·X⁻¹ asymmetric by {asym:.2g})",
             file=spec.path, key="arm", expected="EI·𝒜, EI·ℬ and ℋ of one cantilever (README, 'Identification')",
         )  # fmt: skip
     return rho, 0.5 * (Q0 + Q0.T)
