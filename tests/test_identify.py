@@ -457,3 +457,25 @@ def test_a_new_design_identified_from_its_own_record(cli, tmp_path):
     r = cli("verify", "identified/my-arm-identified/my-arm-identified.toml", "--json")
     assert r.code == 0, r.err
     assert [(c["name"], c["passed"]) for c in json.loads(r.out)["checks"]] == [(c["name"], c["passed"]) for c in then["checks"]]
+
+
+def test_a_torque_column_instead_of_the_current(cli, columns, tmp_path):
+    # the record's input as the motor torque K·i (the design's torque unit), K from the design
+    tab = columns
+    n = 5000
+    names = ["t", "motor", "theta_1_measured", "theta_2_measured"]
+    tau = 2.184 * np.asarray(tab.columns["current"][:n])
+    rows = zip(*(tab.columns[k][:n] for k in names), tau, strict=True)
+    csv = write_csv(
+        tmp_path / "tau.csv", ["t [s]", "motor [rad]", "theta_1_measured [rad]", "theta_2_measured [rad]", "tau"], rows
+    )
+    idt = tmp_path / "id.toml"
+    idt.write_text(
+        f'[identify]\ndesign = "{TWO_MASS}"\n\n[columns]\ntorque = "tau"\nmasses = ["theta_1_measured", "theta_2_measured"]\n'
+    )
+    r = cli("identify", csv, "--spec", idt, "--out", tmp_path / "out", "--json")
+    assert r.code == 0, r.err
+    assert_recovered(*from_json(json.loads(r.out)), truth_of(load_design(TWO_MASS)))
+    idt.write_text(idt.read_text().replace('torque = "tau"', 'torque = "tau"\ncurrent = "current"'))
+    r = cli("identify", csv, "--spec", idt, "--out", tmp_path / "out2")
+    assert r.code == 2 and "columns.torque: is given together with current" in r.err, r.err

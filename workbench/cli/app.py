@@ -515,7 +515,8 @@ def identify(
         )
     if masses is not None and masses != base.arm.n:
         raise OptionError(f"{masses}: the design has {base.arm.n} masses", key="--masses", expected=f"{base.arm.n}")
-    rec = record(tab, ident.columns, resample=ident.resample, stuck_tolerance=ident.stuck_tolerance)
+    K = float(ident.known.get("torque_constant", base.motor.torque_constant)) if base.motor is not None else 1.0
+    rec = record(tab, ident.columns, resample=ident.resample, stuck_tolerance=ident.stuck_tolerance, torque_constant=K)
     with render.progress(console, enabled=not json_out) as prog:
         result = run_identify(rec, base, ident, progress=prog)
     with _outputs(Path(out)) as tx:

@@ -130,8 +130,9 @@ def _factor(tab: CsvTable, name: str, quantity: str, given: str | None) -> float
     return table[unit]
 
 
-def record(tab: CsvTable, cols, *, resample: bool = False, stuck_tolerance: float = 0.0) -> Record:
-    """The record ``cols`` (:class:`~workbench.spec.identification.Columns`) names, in s, rad and A.
+def record(tab: CsvTable, cols, *, resample: bool = False, stuck_tolerance: float = 0.0, torque_constant: float = 1.0) -> Record:
+    """The record ``cols`` (:class:`~workbench.spec.identification.Columns`) names, in s, rad and A (a
+    torque column is divided by ``torque_constant``).
 
     Raises :class:`DataError` for a missing or non-finite column, time that does not increase or is
     not uniform (unless ``resample``: then linear interpolation onto the median step).
@@ -149,7 +150,8 @@ def record(tab: CsvTable, cols, *, resample: bool = False, stuck_tolerance: floa
         )
     h = float(np.median(dt))
     irregular = np.abs(dt - h) > 1e-6 * h + 1e-9
-    names = [cols.current, cols.motor, *cols.masses, *([cols.strain] if cols.strain else [])]
+    source = cols.torque or cols.current
+    names = [source, cols.motor, *cols.masses, *([cols.strain] if cols.strain else [])]
     kinds = ("motor", *(f"mass_{j + 1}" for j in range(len(cols.masses))), *(("moment",) if cols.strain else ()))
     raw = {nm: _column(tab, nm, "data") for nm in names}
     if np.any(irregular):
@@ -163,7 +165,10 @@ def record(tab: CsvTable, cols, *, resample: bool = False, stuck_tolerance: floa
         raw = {nm: np.interp(grid, t, v) for nm, v in raw.items()}
         t = grid
     ang = lambda nm: raw[nm] * _factor(tab, nm, "angle", cols.angle_unit)  # noqa: E731
-    current = raw[cols.current] * _factor(tab, cols.current, "current", cols.current_unit)
+    if cols.torque:
+        current = raw[cols.torque] / torque_constant
+    else:
+        current = raw[cols.current] * _factor(tab, cols.current, "current", cols.current_unit)
     motor = ang(cols.motor)
     outs = [motor, *(ang(nm) for nm in cols.masses)]
     if cols.strain:

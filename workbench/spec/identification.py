@@ -11,7 +11,8 @@
 
     [columns]                  # the CSV's column names (the header's, without a "[unit]")
     time = "t"
-    current = "current"        # the current the amplifier delivered, held over each sample
+    current = "current"        # the current the amplifier delivered, held over each sample ...
+    # torque = "tau"           # ... or the motor torque K·i instead (the design's torque unit)
     motor = "motor"            # θ_m, the encoder
     masses = ["theta_1_measured", "theta_2_measured"]   # Θ (optional)
     strain = "moment_measured" # a root strain gauge (optional) ...
@@ -54,6 +55,7 @@ class Columns:
 
     time: str = "t"
     current: str = "current"
+    torque: str | None = None  # instead of the current: the motor torque K·i, the design's torque unit
     motor: str = "motor"
     masses: tuple[str, ...] = ()
     strain: str | None = None
@@ -110,9 +112,13 @@ def load_identification(path: str | Path, *, resample: bool | None = None) -> Id
     if masses is not None and (not isinstance(masses, list) or not all(isinstance(m, str) for m in masses)):
         raise c.error("masses", "is not a list of column names", '["theta_1", "theta_2"]')
     u = root.table("units", required=False) or Table({}, "units", file)
+    torque = c.string("torque", required=False)
+    if torque is not None and c.has("current"):
+        raise c.error("torque", "is given together with current", "one input column: current (A) or torque (K·i)")
     cols = Columns(
         time=c.string("time", default="t"),
         current=c.string("current", default="current"),
+        torque=torque,
         motor=c.string("motor", default="motor"),
         masses=tuple(masses or ()),
         strain=c.string("strain", required=False),
