@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.errors import DataError, OptionError
+from workbench.errors import DataError, DesignFileError
 from workbench.identification import fit as F
 from workbench.identification.model import Physical, levers, structure_of
 
@@ -133,8 +133,6 @@ def _complement(blocks, N: int) -> list[tuple[int, int]]:
 def _bounds(st, begin: Physical, Q0: np.ndarray, ident) -> tuple[np.ndarray, np.ndarray]:
     """The fit's bounds on p: V, CF ≥ 0 and ``[bounds]`` of the identification file (in the design's
     units), which must hold the start (the fit starts there)."""
-    from workbench.errors import DesignFileError
-
     lo, hi = st.lower(), np.full(len(st.estimate), np.inf)
     value = {
         "inertia": begin.inertia, "viscous": begin.viscous, "coulomb": begin.coulomb,
@@ -173,12 +171,15 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     Raises
     ------
     DataError
-        Too short a record, a current saturated throughout, a mode of the structure not excited.
+        Too short a record, a current saturated throughout, a mode of the structure not excited
+        or not determined.
+    DesignFileError
+        The design has no ``[motor]``, its beam is not a cantilever's, or the identification file
+        asks for what the record cannot give (the free stiffness without every Θ, bounds that
+        exclude the start).
     """
     step = (lambda what, f: progress(what, f)) if progress else (lambda what, f: None)
     if design.motor is None:
-        from workbench.errors import DesignFileError
-
         raise DesignFileError(
             "is missing", file=design.path, key="motor", expected="a [motor] table: identify estimates the motor with the arm"
         )
@@ -188,8 +189,8 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     if masses_measured > n:
         raise DataError(f"names {masses_measured} mass angles; the design has {n} masses", file=ident.file, key="columns.masses")
     if ident.stiffness == "free" and masses_measured < n:
-        raise OptionError(
-            "the free stiffness needs every mass angle measured", key="identify.stiffness",
+        raise DesignFileError(
+            "the free stiffness needs every mass angle measured", file=ident.file, key="identify.stiffness",
             expected=f"stiffness = 'scale', or {n} columns in masses",
         )  # fmt: skip
     rho, Q0 = levers(design)
@@ -197,7 +198,7 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     K = float(kn.get("torque_constant", motor.torque_constant))
     m0 = np.asarray(kn.get("masses", arm.masses), dtype=float)
     if m0.size != n:
-        raise OptionError(f"known.masses has {m0.size} entries; the design has {n} masses", key="known.masses")
+        raise DesignFileError(f"has {m0.size} entries; the design has {n} masses", file=ident.file, key="known.masses")
     start = Physical(
         masses=m0, Q=Q0 * float(kn.get("stiffness_scale", 1.0)), rho=rho, inertia=float(kn.get("inertia", motor.inertia)),
         viscous=float(kn.get("viscous", motor.viscous)), coulomb=float(kn.get("coulomb", motor.coulomb)), torque_constant=K,
@@ -238,15 +239,14 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     code, sigma = rec.modes
     d = 2 + 2 * n
     longest = max(int(round(ident.segment / Ti)), 4 * d)
-    fitted_blocks = [(a, b) for a, b in _complement(held, N)]
-    seg_est = F.join([F.segments(code, sigma, a, b, longest, 2 * d) for a, b in fitted_blocks])
+    seg_est = F.join([F.segments(code, sigma, a, b, longest, 2 * d) for a, b in _complement(held, N)])
     seg_val = F.join([F.segments(code, sigma, a, b, longest, 2 * d) for a, b in held]) if held else None
     if seg_est.start.size == 0:
         raise DataError("the motor never moves one way long enough to fit", file=rec.file, expected="a record with motion")
     try:
         fstart, _ = F.frequency_start(st, e, band, Ti, rec.kinds)
-    except (np.linalg.LinAlgError, ValueError):
-        fstart = start
+    except (np.linalg.LinAlgError, ValueError):  # no start from the spectra: the design's values alone
+        fstart = None
     step("frequency-domain start", 1.0)
 
     # the refinement starts from the better of the frequency-domain start and the design's values
@@ -255,9 +255,11 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
         r, _, mk = F.segment_fit(F.sampled(ph, Ti, rec.kinds), ph.coulomb, rec.outputs, w, seg_est, rec.current, code, sigma)
         return float(np.sum(r[mk] ** 2))
 
-    ph_f = Physical(fstart.masses, fstart.Q, rho, fstart.inertia, start.viscous, start.coulomb, K)
-    c_f, c_d = cost(ph_f), cost(start)
-    begin, start_from = (ph_f, "frequency-domain fit") if c_f <= c_d else (start, "the design's values")
+    begin, start_from = start, "the design's values"
+    if fstart is not None:
+        ph_f = Physical(fstart.masses, fstart.Q, rho, fstart.inertia, start.viscous, start.coulomb, K)
+        if cost(ph_f) <= cost(start):
+            begin, start_from = ph_f, "frequency-domain fit"
     st = st.with_start(begin)
     lo, hi = _bounds(st, begin, Q0, ident)
     step("prediction-error fit", 0.0)
