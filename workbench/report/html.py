@@ -585,7 +585,7 @@ def export_section(d: dict) -> str:
         ]
     elif m:
         rows.append(("measured", _e(f"not measured: {m.get('why', '')}")))
-    return "<h2>Export (C99)</h2>" + _table(["", ""], rows)
+    return "<h2>Export (C99)</h2>" + _table(["of the library", "value"], rows)
 
 
 def _identification_section(runs, d: dict) -> str:
@@ -606,13 +606,18 @@ def _identification_section(runs, d: dict) -> str:
         tr = r.trace
         t, ref, th, i = _thin(tr["t"], tr["motor_ref"], tr["motor"], tr["current"], n=4000)
         figs.append(
-            _fig(
-                f"ident-{r.name}", f"identification {r.name}: θ_mr and θ_m (rad), current (A)",
-                [_line(t, ref, "θ_mr"), _line(t, th, "θ_m"), _line(t, i, "current", yaxis="y2")],
-                "time (s)", "angle (rad)",
-                extra={"yaxis2": {"title": {"text": "current (A)"}, "overlaying": "y", "side": "right", "automargin": True}},
-            )
+            _fig(f"ident-{r.name}", f"identification {r.name}: θ_mr (the excitation) and θ_m", [_line(t, ref, "θ_mr"), _line(t, th, "θ_m")],
+                 "time (s)", "angle (rad)")
         )  # fmt: skip
+        figs.append(
+            _fig(
+                f"ident-{r.name}-current",
+                f"identification {r.name}: the current delivered",
+                [_line(t, i, "i")],
+                "time (s)",
+                "current (A)",
+            )
+        )
     heads = ["experiment", "signal", "amplitude (rad)", "band (Hz)", "duration (s)", "from the design", "peak i commanded (A)",
              "time saturated (s)", "record"]  # fmt: skip
     return (
