@@ -336,6 +336,14 @@ def test_the_excitation_signals():
         ("band = [2.0, 1.0]", "scenario.ident.band: [2, 1] Hz is empty"),
         ('signal = "sine"', "scenario.ident.signal: 'sine' is not a valid choice"),
         ("distance = 0.2", "scenario.ident.distance: unknown key"),
+        (
+            '[[check]]\nname = "x"\nquantity = "scenarios.ident.peak_current"\nmax = 2.0',
+            "quantity: 'ident' is an identification experiment (expected identification.ident.peak_current)",
+        ),
+        (
+            '[[check]]\nname = "x"\nquantity = "identification.ident.tip_rise_time"\nmax = 2.0',
+            "'tip_rise_time' is not a scenario figure",
+        ),
     ],
 )
 def test_a_bad_identification_scenario_is_one_line(cli, tmp_path, extra, expect):

@@ -294,6 +294,10 @@ def _check(
     name = t.string("name")
     quantity = t.string("quantity")
     parts = quantity.split(".")
+    if parts[0] == "scenarios" and len(parts) > 2 and parts[1] in excitations:
+        raise t.error(
+            "quantity", f"'{parts[1]}' is an identification experiment", f"identification.{parts[1]}.{'.'.join(parts[2:])}"
+        )
     if parts[0] == "identification":  # an identification experiment's figures, as a scenario's
         scenario_names, figures = set(excitations), EXCITATION_FIGURES
         parts = ["scenarios", *parts[1:]]
