@@ -190,9 +190,11 @@ def test_identify_from_the_motor_angle_and_one_strain_gauge(two_mass_csv):
     assert_recovered(result.estimates, result.standard_errors, truth_of(spec))
 
 
-def test_identify_an_arm_other_than_the_design(tmp_path):
+@pytest.mark.parametrize("signal", ["chirp", "prbs"])
+def test_identify_an_arm_other_than_the_design(tmp_path, signal):
     # The truth: other masses, EI × 1.3, more friction, noisier sensors; the design it completes is the
-    # shipped one (its masses' positions, its start values).
+    # shipped one (its masses' positions, its start values). On the PRBS record the white-residual
+    # standard errors would leave CF's error at ~9σ; the reported (cluster-robust) ones cover it.
     from workbench.report.traces import excitation_csv
     from workbench.sim.excitation import run_excitation
     from workbench.spec.schema import ExcitationSpec
@@ -200,7 +202,7 @@ def test_identify_an_arm_other_than_the_design(tmp_path):
 
     base = load_design(TWO_MASS)
     other = base.with_values({"arm.masses": [0.15, 0.09]})
-    sc = ExcitationSpec(name="ident", payload=0.09, coulomb=0.35, stiffness_scale=1.3, noise=2e-4, duration=12.0)
+    sc = ExcitationSpec(name="ident", signal=signal, payload=0.09, coulomb=0.35, stiffness_scale=1.3, noise=2e-4, duration=12.0)
     run = run_excitation(design(other, optimise=False), sc)
     csv = tmp_path / "other.csv"
     csv.write_text(excitation_csv(dataclasses.replace(run, design=str(TWO_MASS))))

@@ -52,7 +52,8 @@ class Identification:
     start_from: str
     fit: F.Fit
     estimates: dict
-    standard_errors: dict
+    standard_errors: dict  # cluster-robust (fit.py)
+    standard_errors_white: dict  # white residuals assumed
     design_values: dict
     modes: tuple[ModeExcitation, ...]
     figures: dict  # per output: fit %, residual rms, whiteness, on estimation and validation
@@ -267,6 +268,7 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     step("prediction-error fit", 1.0)
     est = F.derived(fit.physical)
     se = F.standard_errors(st, fit.p, fit.cov)
+    se_white = F.standard_errors(st, fit.p, fit.cov_white)
     wn, wse = est["plant.natural_frequencies"], se["plant.natural_frequencies"]
     for i in range(wn.size):
         if not wse[i] <= MODE_PRECISION * wn[i]:
@@ -346,10 +348,10 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
             if v["whiteness_outside"] > 0.2 and v["residual_rms"] > 1e-4 * v["output_rms"]:
                 warnings.append(
                     f"{lab} residuals of {kind} are not white ({v['whiteness_outside']:.0%} of 40 lags outside ±1.96/√N): "
-                    "the standard errors are optimistic"
+                    "the white-residual standard errors are optimistic (the reported ones are robust to it within a segment)"
                 )
     return Identification(
         design=design, spec=ident, record=rec, structure=st, start=begin, start_from=start_from, fit=fit, estimates=est,
-        standard_errors=se, design_values=design_values, modes=modes, figures=figures, curves=curves,
+        standard_errors=se, standard_errors_white=se_white, design_values=design_values, modes=modes, figures=figures, curves=curves,
         segments=(int(seg_est.start.size), int(seg_val.start.size) if seg_val is not None else 0), warnings=tuple(warnings),
     )  # fmt: skip

@@ -38,7 +38,7 @@ def fragment(ident) -> str:
     K = ident.fit.physical.torque_constant
     rows = [
         f"# Identified by workbench identify from {Path(rec.file).name} ({rec.t.size} samples at {rec.period:g} s;",
-        f"# outputs {', '.join(rec.kinds)}); standard errors (1σ) in the comments, white residuals assumed.",
+        f"# outputs {', '.join(rec.kinds)}); standard errors (1σ, cluster-robust by segment) in the comments.",
         "[arm]",
         f"masses = {_vec(e['arm.masses'])}      # ± {_se(s['arm.masses'])}",
         "stiffness = ["

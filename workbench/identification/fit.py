@@ -18,10 +18,12 @@ Two stages (README, "Identification"):
    because the problem is small (≤ 12 parameters), unconstrained but for optional bounds, and
    its Jacobian at the optimum gives the covariance directly.
 
-Standard errors: cov(p) = σ̂²·(JᵀJ)⁻¹ at the optimum (σ̂² the weighted residual variance over the
-degrees of freedom left after the parameters and the segments' initial states), carried to every
-derived number by the delta method (central differences). They assume white residuals: the page
-shows the residuals' autocorrelation so that a reader can judge.
+Standard errors: the cluster-robust (sandwich) covariance with the segments as clusters,
+(JᵀJ)⁻¹·(Σ_s J_sᵀr_s r_sᵀJ_s)·(JᵀJ)⁻¹·S/(S−1), which stays honest when the residuals inside a segment
+are correlated (a friction event's model error, coloured noise); the classical σ̂²·(JᵀJ)⁻¹ (white
+residuals; σ̂² over the degrees of freedom left after the parameters and the segments' initial
+states) is reported beside it. Both are carried to every derived number by the delta method
+(central differences); the page shows the residuals' autocorrelation.
 """
 
 from __future__ import annotations
@@ -273,12 +275,14 @@ def frequency_start(st: Structure, e: Etfe, band, Ti: float, kinds, strain_gain:
 
 @dataclass(frozen=True, eq=False)
 class Fit:
-    """The refined estimate: ``p`` and ``cov`` (of p), the physical point, the output weights used,
-    the residual variance, the solver's status and the degrees of freedom."""
+    """The refined estimate: ``p`` and ``cov`` (of p: cluster-robust by segment), ``cov_white`` (the
+    classical σ̂²(JᵀJ)⁻¹, white residuals assumed), the physical point, the output weights used, the
+    residual variance, the solver's status and the degrees of freedom."""
 
     structure: Structure
     p: np.ndarray
     cov: np.ndarray
+    cov_white: np.ndarray
     physical: Physical
     weights: np.ndarray
     sigma2: float
@@ -317,9 +321,17 @@ def refine(st: Structure, rec, seg: Segments, kinds, *, strain_gain: float = 1.0
     dof = max(1, m - sol.x.size - seg.start.size * d)
     sigma2 = float(2 * sol.cost / dof)
     J = sol.jac
-    cov = sigma2 * np.linalg.pinv(J.T @ J)
+    bread = np.linalg.pinv(J.T @ J)
+    cov = sigma2 * bread
+    # cluster-robust (by segment): residuals correlated within a segment widen it, white ones leave it
+    S = seg.start.size
+    ids = np.repeat(np.repeat(np.arange(S), seg.length), len(kinds))
+    g = np.zeros((S, J.shape[1]))
+    np.add.at(g, ids, J * sol.fun[:, None])
+    cov_robust = bread @ (g.T @ g) @ bread * (S / max(S - 1, 1))
     return Fit(
-        structure=st, p=sol.x, cov=cov, physical=st.physical(sol.x), weights=w, sigma2=sigma2, dof=dof, nfev=int(sol.nfev),
+        structure=st, p=sol.x, cov=cov_robust, cov_white=cov, physical=st.physical(sol.x), weights=w, sigma2=sigma2, dof=dof,
+        nfev=int(sol.nfev),
         status=int(sol.status), message=str(sol.message), converged=bool(sol.status > 0),
     )  # fmt: skip
 

@@ -45,6 +45,9 @@ def identify_to_dict(ident) -> dict:
             },
             **nested(est),
             "standard_errors": nested(se),
+            "standard_errors_white": nested(
+                {k: v.tolist() if isinstance(v, np.ndarray) else float(v) for k, v in ident.standard_errors_white.items()}
+            ),
             "design_values": nested({k: v.tolist() if isinstance(v, np.ndarray) else float(v) for k, v in ident.design_values.items()}),
             "correlation": {"parameters": names, "matrix": ident.correlation().tolist()},
             "start": {"from": ident.start_from, "masses": ident.start.masses.tolist(), "inertia": ident.start.inertia},
@@ -174,7 +177,8 @@ design completed <code>{_e(ident.design.path)}</code> · run {when.strftime("%Y-
 {warn}
 <p>Structure: stiffness <code>{_e(ident.structure.stiffness)}</code>, estimated {_e(", ".join(ident.names))}; the start from {_e(ident.start_from)};
 {_e(sol["method"])}: {"converged" if sol["converged"] else "NOT converged"} ({_e(sol["message"])}, {sol["evaluations"]} evaluations),
-residual variance {sol["residual_variance"]:.3g} on {sol["degrees_of_freedom"]} degrees of freedom. Standard errors assume white residuals.</p>
+residual variance {sol["residual_variance"]:.3g} on {sol["degrees_of_freedom"]} degrees of freedom. Standard errors: cluster-robust by segment
+(they hold when the residuals inside a segment are correlated); the white-residual ones are in the JSON (<code>standard_errors_white</code>).</p>
 <h2>Estimates</h2>
 {est_table}
 <p>Tip zeros (1/s): {_e(", ".join(f"{a:.6g}{b:+.3g}j" for a, b in zeros))}.</p>
