@@ -180,3 +180,35 @@ def test_a_sweep_fits_its_chunks_to_the_memory_budget(monkeypatch):
     monkeypatch.setattr(sw, "MEMORY_BUDGET", per - 1)
     with pytest.raises(OptionError, match="needs .* GiB"):
         sw.sweep(spec, "adaptive-54g", v, 6, grid=True, jobs=1)
+
+
+def test_a_run_writing_two_folders_holds_both_locks(tmp_path):
+    # workbench export writes its library and the design's report page: its commit waits for a run
+    # committing into either folder (the lock files of both are taken, in one order), and the files of
+    # both land together
+    import fcntl
+    import threading
+
+    from workbench.report.files import Transaction
+
+    a, b = tmp_path / "export", tmp_path / "reports"
+    b.mkdir()
+    held = open(b / ".workbench.lock", "w")  # another run committing into reports
+    fcntl.flock(held, fcntl.LOCK_EX)
+    done = threading.Event()
+
+    def run():
+        with Transaction(lock=a) as tx:
+            tx.also_lock(b)
+            tx.write_text(a / "x" / "lib.c", "int x;\n")
+            tx.write_text(b / "x" / "index.html", "<p>page</p>\n")
+        done.set()
+
+    t = threading.Thread(target=run)
+    t.start()
+    assert not done.wait(0.5)  # it waits for the other run's commit into reports (an event that must not come)
+    assert not (a / "x" / "lib.c").exists() and not (b / "x" / "index.html").exists()
+    held.close()  # the other run's commit ends
+    assert done.wait(30)
+    t.join()
+    assert (a / "x" / "lib.c").read_text() == "int x;\n" and (b / "x" / "index.html").read_text() == "<p>page</p>\n"

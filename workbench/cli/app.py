@@ -424,14 +424,11 @@ def export(
                 "files": sorted(r.files), "scenarios": list(r.scenarios), "not_exported": r.skipped,
             }  # fmt: skip
             if measure:
-                from workbench import kinds
-                from workbench.export.measure import measure as measure_library
-                from workbench.report.traces import trace_csv
+                from workbench.export.measure import measure_export
 
-                run = next(x for x in vr.runs if x.name == r.scenarios[0])
-                period = kinds.of(spec).base_period(spec)
-                manifest["measured"] = measure_library(r.files, r.prefix, r.scenarios[0], trace_csv(run), period)
+                manifest["measured"] = measure_export(vr, r)
             tx.write_text(folder / "export.json", dumps(manifest))
+            tx.also_lock(Path(reports))
             publish_verify(tx, Path(reports), vr, version, export=manifest)
             made.append(manifest)
     if json_out:

@@ -15,7 +15,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-__all__ = ["measure"]
+__all__ = ["measure", "measure_export"]
 
 
 def measure(files: dict[str, str], prefix: str, scenario: str, csv_text: str, base_period: float) -> dict:
@@ -60,3 +60,13 @@ def measure(files: dict[str, str], prefix: str, scenario: str, csv_text: str, ba
         "base_period_s": base_period,
         "worst_fraction_of_period": float(worst) * 1e-9 / base_period,
     }
+
+
+def measure_export(vr, r) -> dict:
+    """:func:`measure` of the export ``r`` (:class:`~workbench.export.ExportResult`) of the verified design ``vr``:
+    over the record of its first exported scenario, against the period its ``step`` is called at."""
+    from workbench import kinds
+    from workbench.report.traces import trace_csv
+
+    run = next(x for x in vr.runs if x.name == r.scenarios[0])
+    return measure(r.files, r.prefix, r.scenarios[0], trace_csv(run), kinds.of(vr).base_period(vr.design.spec))

@@ -58,12 +58,13 @@ class Transaction:
     """
 
     def __init__(self, lock: Path | None = None) -> None:
+        """``lock``: the output folder whose commits are serialised (more may be added by :meth:`also_lock`)."""
         self._staged: dict[Path, Path] = {}
         self._texts: dict[Path, str] = {}
         self._made: list[Path] = []
         self._cleaned: set[Path] = set()
         self._owned: list[tuple[Path, str]] = []
-        self._lock = Path(lock) if lock is not None else None
+        self._locks: list[Path] = [Path(lock)] if lock is not None else []
         self._hooks: dict = {}
         self.committed = False
 
@@ -122,6 +123,12 @@ class Transaction:
         stale CSV)."""
         self._owned.append((Path(folder), pattern))
 
+    def also_lock(self, folder: Path) -> None:
+        """Serialise this run's commit with the other runs committing into ``folder`` too (a run that
+        writes into two output folders holds both locks, taken in one order, while it renames)."""
+        if Path(folder) not in self._locks:
+            self._locks.append(Path(folder))
+
     def before_commit(self, key, fn) -> None:
         """Call ``fn(self)`` at commit, under the folder's lock, before the renames (once per ``key``): what
         it stages is renamed with the rest. The index of a reports folder is made there, from the folder
@@ -133,15 +140,16 @@ class Transaction:
         blocked = threading.current_thread() is threading.main_thread()
         if blocked:
             signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-        lock = None
+        locks = []
         try:
-            if self._lock is not None and self._staged:
+            if self._staged:
                 # one commit at a time into an output folder: two runs on it leave one run's files
                 import fcntl
 
-                self._lock.mkdir(parents=True, exist_ok=True)
-                lock = open(self._lock / ".workbench.lock", "w")  # noqa: SIM115 - held until the renames end
-                fcntl.flock(lock, fcntl.LOCK_EX)
+                for folder in sorted({f.resolve() for f in self._locks}):  # one order: no two runs wait on each other
+                    folder.mkdir(parents=True, exist_ok=True)
+                    locks.append(open(folder / ".workbench.lock", "w"))  # noqa: SIM115 - held until the renames end
+                    fcntl.flock(locks[-1], fcntl.LOCK_EX)
             try:
                 for fn in list(self._hooks.values()):
                     fn(self)
@@ -157,7 +165,7 @@ class Transaction:
             self.committed = True
             self._staged.clear()
         finally:
-            if lock is not None:
+            for lock in locks:
                 lock.close()  # releases the lock
             if blocked:
                 signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
