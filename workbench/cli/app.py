@@ -476,7 +476,7 @@ def identify(
 
     Fits the grey-box model of (1)-(3) (masses, stiffness, motor inertia, viscous and Coulomb
     friction) by a frequency-domain start and a prediction-error refinement; writes
-    OUT/<name>-identified/<name>-identified.toml (the design with [arm] and [motor] identified: verify it),
+    OUT/<name>-identified/<name>-identified.toml (the design with \\[arm] and \\[motor] identified: verify it),
     arm-motor.toml (the fragment, standard errors in comments), identify.json and identify.html.
     A CSV that verify wrote for an identification scenario needs no --spec.
 
