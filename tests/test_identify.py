@@ -489,3 +489,16 @@ def test_a_torque_column_instead_of_the_current(cli, columns, tmp_path):
     idt.write_text(idt.read_text().replace('torque = "tau"', 'torque = "tau"\ncurrent = "current"'))
     r = cli("identify", csv, "--spec", idt, "--out", tmp_path / "out2")
     assert r.code == 2 and "columns.torque: is given together with current" in r.err, r.err
+
+
+def test_a_fit_that_does_not_converge_reports_no_estimate(cli, columns, tmp_path, monkeypatch):
+    # scipy's least squares stopped after one evaluation (status 0): exit 4, one line, nothing written
+    import scipy.optimize
+
+    real = scipy.optimize.least_squares
+    monkeypatch.setattr(scipy.optimize, "least_squares", lambda *a, **k: real(*a, **{**k, "max_nfev": 1}))
+    header, rows = _subset(columns, 4000)
+    csv = write_csv(tmp_path / "data.csv", header, rows)
+    r = cli("identify", csv, "--spec", _id_toml(tmp_path), "--out", tmp_path / "out")
+    assert r.code == 4 and "did not converge" in r.err and "no estimate is reported" in r.err, r.err
+    assert len(r.err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.errors import DataError, DesignFileError
+from workbench.errors import DataError, DesignFileError, SolverError
 from workbench.identification import fit as F
 from workbench.identification.model import Physical, levers, structure_of
 
@@ -156,6 +156,83 @@ def _bounds(st, begin: Physical, Q0: np.ndarray, ident) -> tuple[np.ndarray, np.
     return lo, hi
 
 
+def _figures_and_curves(rec, fit, e, seg_est, seg_val, held, n: int) -> tuple[dict, dict, list[str]]:
+    """The fit's figures on the estimation and validation segments, the page's curves (computed here:
+    a report draws, it does not compute) and the warnings they call for."""
+    Ti, N, K = rec.period, rec.t.size, fit.physical.torque_constant
+    code, sigma = rec.modes
+    d = 2 + 2 * n
+    sm = F.sampled(fit.physical, Ti, rec.kinds)
+    figures, curves = {}, {"kinds": rec.kinds}
+    for label, seg in (("estimation", seg_est), ("validation", seg_val)):
+        if seg is None or seg.start.size == 0:
+            continue
+        r, fitted, mask = F.segment_fit(sm, fit.physical.coulomb, rec.outputs, fit.weights, seg, rec.current, code, sigma)
+        idx = seg.start[:, None] + np.arange(seg.L)[None, :]
+        y = rec.outputs[np.minimum(idx, N - 1)]
+        per = {}
+        for j, kind in enumerate(rec.kinds):
+            yy, ff = y[..., j][mask], fitted[..., j][mask]
+            res = yy - ff
+            # whiteness on segments long enough that fitting their initial state (d numbers) leaves the rest free
+            long = [
+                y[s, : seg.length[s], j] - fitted[s, : seg.length[s], j] for s in range(seg.start.size) if seg.length[s] >= 8 * d
+            ]
+            ac, outside = _whiteness(long)
+            per[kind] = {
+                "fit_percent": float(100 * (1 - np.linalg.norm(res) / max(np.linalg.norm(yy - yy.mean()), 1e-300))),
+                "residual_rms": float(np.sqrt(np.mean(res**2))),
+                "output_rms": float(np.std(yy)),
+                "whiteness_outside": outside,
+            }
+            curves.setdefault("autocorrelation", {})[f"{label}.{kind}"] = ac
+        figures[label] = {"segments": int(seg.start.size), "samples": int(seg.samples), "outputs": per}
+        if label == "validation":  # the held-out record, measured and predicted (NaN outside the segments)
+            pred = np.full((N, len(rec.kinds)), np.nan)
+            meas = np.full((N, len(rec.kinds)), np.nan)
+            for s in range(seg.start.size):
+                k0, L = seg.start[s], seg.length[s]
+                pred[k0 : k0 + L] = fitted[s, :L]
+            for a, b in held:
+                meas[a:b] = rec.outputs[a:b]
+            curves["validation"] = {
+                "t": rec.t,
+                "measured": meas,
+                "predicted": pred,
+                "blocks": [(rec.t[a], rec.t[b - 1]) for a, b in held],
+            }
+    Gm = F.model_frf(sm, e.freq[1:], Ti)
+    # the record's current less the identified Coulomb torque (σ·CF/K: what the linear model's input is
+    # while the motor moves): its empirical response is the one to set beside the linear model's
+    net = F.etfe(rec.current - sigma * fit.physical.coulomb / K, rec.outputs, Ti)
+    curves["frequency"] = {
+        "freq": e.freq[1:], "measured": e.G[:, 1:], "net": net.G[:, 1:], "coherence": net.coherence[:, 1:], "model": Gm,
+    }  # fmt: skip
+    tip = f"mass_{n}"
+    if tip in rec.kinds:  # θ_n/θ_m of (6): empirical (θ_m as its input) against the identified g_n(s)
+        from workbench.plants.beam import beam_model
+        from workbench.spec.schema import ArmSpec
+
+        ph = fit.physical
+        g = beam_model(ArmSpec(masses=ph.masses, stiffness=ph.stiffness, input=ph.input, coupling=ph.coupling)).tip
+        et = F.etfe(rec.motor, rec.outputs[:, [rec.kinds.index(tip)]], Ti)
+        s_ = 2j * np.pi * et.freq[1:]
+        curves["tip"] = {
+            "freq": et.freq[1:], "measured": et.G[0, 1:], "coherence": et.coherence[0, 1:],
+            "model": np.polyval(g.num, s_) / np.polyval(g.den, s_),
+        }  # fmt: skip
+    warnings = []
+    for lab, f in figures.items():
+        for kind, v in f["outputs"].items():
+            # a residual at the fit's numerical floor (a noise-free encoder) is not noise: its correlation says nothing
+            if v["whiteness_outside"] > 0.2 and v["residual_rms"] > 1e-4 * v["output_rms"]:
+                warnings.append(
+                    f"{lab} residuals of {kind} are not white ({v['whiteness_outside']:.0%} of 40 lags outside ±1.96/√N): "
+                    "the white-residual standard errors are optimistic (the reported ones are robust to it within a segment)"
+                )
+    return figures, curves, warnings
+
+
 def identify(rec, design, ident, *, progress=None) -> Identification:
     """Estimate the arm and motor of ``design`` (a flexible arm's DesignSpec) from the record ``rec``.
 
@@ -174,6 +251,8 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     DataError
         Too short a record, a current saturated throughout, a mode of the structure not excited
         or not determined.
+    SolverError
+        The prediction-error fit did not converge (exit 4: nothing is reported).
     DesignFileError
         The design has no ``[motor]``, its beam is not a cantilever's, or the identification file
         asks for what the record cannot give (the free stiffness without every Θ, bounds that
@@ -266,6 +345,11 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     step("prediction-error fit", 0.0)
     fit = F.refine(st, rec, seg_est, rec.kinds, bounds=(lo, hi))
     step("prediction-error fit", 1.0)
+    if not fit.converged:  # an iterate is not an optimum: nothing is reported as one
+        raise SolverError(
+            f"the prediction-error fit did not converge ({fit.message}, {fit.nfev} evaluations): no estimate is reported",
+            file=rec.file, expected="a richer or longer record, or [bounds] and [known] values that narrow the search",
+        )  # fmt: skip
     est = F.derived(fit.physical)
     se = F.standard_errors(st, fit.p, fit.cov)
     se_white = F.standard_errors(st, fit.p, fit.cov_white)
@@ -279,77 +363,7 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
             )  # fmt: skip
     design_values = F.derived(Physical(np.asarray(arm.masses, float), Q0, rho, motor.inertia, motor.viscous, motor.coulomb, K))
 
-    # fit figures and the page's curves
-    sm = F.sampled(fit.physical, Ti, rec.kinds)
-    figures, curves = {}, {"kinds": rec.kinds}
-    for label, seg in (("estimation", seg_est), ("validation", seg_val)):
-        if seg is None or seg.start.size == 0:
-            continue
-        r, fitted, mask = F.segment_fit(sm, fit.physical.coulomb, rec.outputs, fit.weights, seg, rec.current, code, sigma)
-        idx = seg.start[:, None] + np.arange(seg.L)[None, :]
-        y = rec.outputs[np.minimum(idx, N - 1)]
-        per = {}
-        for j, kind in enumerate(rec.kinds):
-            yy, ff = y[..., j][mask], fitted[..., j][mask]
-            res = yy - ff
-            # whiteness on segments long enough that fitting their initial state (d numbers) leaves the rest free
-            long = [
-                y[s, : seg.length[s], j] - fitted[s, : seg.length[s], j] for s in range(seg.start.size) if seg.length[s] >= 8 * d
-            ]
-            ac, outside = _whiteness(long)
-            per[kind] = {
-                "fit_percent": float(100 * (1 - np.linalg.norm(res) / max(np.linalg.norm(yy - yy.mean()), 1e-300))),
-                "residual_rms": float(np.sqrt(np.mean(res**2))),
-                "output_rms": float(np.std(yy)),
-                "whiteness_outside": outside,
-            }
-            curves.setdefault("autocorrelation", {})[f"{label}.{kind}"] = ac
-        figures[label] = {"segments": int(seg.start.size), "samples": int(seg.samples), "outputs": per}
-        if label == "validation":  # the held-out record, measured and predicted (NaN outside the segments)
-            pred = np.full((N, len(rec.kinds)), np.nan)
-            meas = np.full((N, len(rec.kinds)), np.nan)
-            for s in range(seg.start.size):
-                k0, L = seg.start[s], seg.length[s]
-                pred[k0 : k0 + L] = fitted[s, :L]
-            for a, b in held:
-                meas[a:b] = rec.outputs[a:b]
-            curves["validation"] = {
-                "t": rec.t,
-                "measured": meas,
-                "predicted": pred,
-                "blocks": [(rec.t[a], rec.t[b - 1]) for a, b in held],
-            }
-    Gm = F.model_frf(sm, e.freq[1:], Ti)
-    # the record's current less the identified Coulomb torque (σ·CF/K: what the linear model's input is
-    # while the motor moves): its empirical response is the one to set beside the linear model's
-    net = F.etfe(rec.current - sigma * fit.physical.coulomb / K, rec.outputs, Ti)
-    curves["frequency"] = {
-        "freq": e.freq[1:], "measured": e.G[:, 1:], "net": net.G[:, 1:], "coherence": net.coherence[:, 1:], "model": Gm,
-    }  # fmt: skip
-    tip = f"mass_{n}"
-    if tip in rec.kinds:  # θ_n/θ_m of (6): empirical (θ_m as its input) against the identified g_n(s)
-        from workbench.plants.beam import beam_model
-        from workbench.spec.schema import ArmSpec
-
-        ph = fit.physical
-        g = beam_model(ArmSpec(masses=ph.masses, stiffness=ph.stiffness, input=ph.input, coupling=ph.coupling)).tip
-        et = F.etfe(rec.motor, rec.outputs[:, [rec.kinds.index(tip)]], Ti)
-        s_ = 2j * np.pi * et.freq[1:]
-        curves["tip"] = {
-            "freq": et.freq[1:], "measured": et.G[0, 1:], "coherence": et.coherence[0, 1:],
-            "model": np.polyval(g.num, s_) / np.polyval(g.den, s_),
-        }  # fmt: skip
-    warnings = []
-    if not fit.converged:
-        warnings.append(f"the prediction-error fit did not converge ({fit.message}): the estimates are the last iterate")
-    for lab, f in figures.items():
-        for kind, v in f["outputs"].items():
-            # a residual at the fit's numerical floor (a noise-free encoder) is not noise: its correlation says nothing
-            if v["whiteness_outside"] > 0.2 and v["residual_rms"] > 1e-4 * v["output_rms"]:
-                warnings.append(
-                    f"{lab} residuals of {kind} are not white ({v['whiteness_outside']:.0%} of 40 lags outside ±1.96/√N): "
-                    "the white-residual standard errors are optimistic (the reported ones are robust to it within a segment)"
-                )
+    figures, curves, warnings = _figures_and_curves(rec, fit, e, seg_est, seg_val, held, n)
     return Identification(
         design=design, spec=ident, record=rec, structure=st, start=begin, start_from=start_from, fit=fit, estimates=est,
         standard_errors=se, standard_errors_white=se_white, design_values=design_values, modes=modes, figures=figures, curves=curves,
