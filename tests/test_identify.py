@@ -407,10 +407,10 @@ def _record_of(design_path: Path, tmp_path: Path, duration: float, **truth) -> P
 
 def test_identify_the_single_mass_arm(tmp_path):
     # n = 1 (Sec. 6.1: 54 g, EI·𝒜 = −2362.5 in g-units): the lever and the motor from one mass angle
+    import workbench
+
     base = load_design(DESIGNS / "feliu-single-mass.toml")
-    tab = read_table(_record_of(DESIGNS / "feliu-single-mass.toml", tmp_path, 12.0, noise=1e-4))
-    ident = from_verify_csv(tab, masses=None, design=None)
-    result = identify(record(tab, ident.columns), base, ident)
+    result = workbench.identify(_record_of(DESIGNS / "feliu-single-mass.toml", tmp_path, 12.0, noise=1e-4))  # the library's door
     truth = truth_of(base)
     assert_recovered(result.estimates, result.standard_errors, truth)
 

@@ -27,11 +27,13 @@ __all__ = [
     "verify",
     "sweep",
     "simulate",
+    "identify",
     "WorkbenchError",
 ]
 
 if TYPE_CHECKING:  # pragma: no cover
     from workbench.errors import WorkbenchError
+    from workbench.identification import identify_file as identify
     from workbench.report.jsonout import design_to_dict
     from workbench.simulation import simulate
     from workbench.spec.load import load_design, parse_design
@@ -47,6 +49,7 @@ _LAZY = {
     "verify": ("workbench.verification", "verify"),
     "sweep": ("workbench.sweeps", "sweep"),
     "simulate": ("workbench.simulation", "simulate"),
+    "identify": ("workbench.identification", "identify_file"),
     "WorkbenchError": ("workbench.errors", "WorkbenchError"),
 }
 

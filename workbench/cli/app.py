@@ -486,38 +486,16 @@ def identify(
     """
     from workbench import __version__ as version
     from workbench.cli import render
-    from workbench.identification import identify as run_identify
-    from workbench.identification.data import read_table, record
+    from workbench.identification import identify_file
     from workbench.report.jsonout import dumps
     from workbench.report.publish import publish_identify
-    from workbench.spec.identification import from_verify_csv, load_identification
-    from workbench.spec.load import load_design
 
-    if spec is not None and (design is not None or masses is not None):
-        raise OptionError(
-            "--design and --masses are for a CSV without --spec", key="--spec", expected="the design and structure in ID.toml"
-        )
     _writable(out)
     console = _console(json_out)
-    tab = read_table(data)
-    ident = (
-        load_identification(spec, resample=resample or None)
-        if spec is not None
-        else from_verify_csv(tab, masses=masses, design=str(design) if design else None, resample=resample)
-    )
-    base = load_design(ident.design)
-    if getattr(base, "arm", None) is None or getattr(base.arm, "stiffness", None) is None:
-        raise OptionError(
-            f"design '{base.meta.name}' is not a flexible arm", key="--design", expected="a flexible-arm design file"
-        )
-    if masses is not None and masses != base.arm.n:
-        raise OptionError(f"{masses}: the design has {base.arm.n} masses", key="--masses", expected=f"{base.arm.n}")
-    K = float(ident.known.get("torque_constant", base.motor.torque_constant)) if base.motor is not None else 1.0
-    rec = record(tab, ident.columns, resample=ident.resample, stuck_tolerance=ident.stuck_tolerance, torque_constant=K)
     with render.progress(console, enabled=not json_out) as prog:
-        result = run_identify(rec, base, ident, progress=prog)
+        result = identify_file(data, spec=spec, design=design, masses=masses, resample=resample, progress=prog)
     with _outputs(Path(out)) as tx:
-        d = publish_identify(tx, Path(out), result, Path(ident.design).read_text(encoding="utf-8"), version)
+        d = publish_identify(tx, Path(out), result, version)
     if json_out:
         sys.stdout.write(dumps(d))
         return

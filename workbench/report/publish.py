@@ -95,9 +95,10 @@ def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str) -
     return csv_path, page
 
 
-def publish_identify(tx: Transaction, out: Path, ident, design_source: str, version: str) -> dict:
-    """Write OUT/<name>-identified/: the identified design, the [arm]/[motor] fragment, identify.json and
-    identify.html. Returns the JSON object written (with the paths of the files)."""
+def publish_identify(tx: Transaction, out: Path, ident, version: str) -> dict:
+    """Write OUT/<name>-identified/: the identified design (the text of the design it completes, with
+    its [arm] and [motor] replaced), the [arm]/[motor] fragment, identify.json and identify.html.
+    Returns the JSON object written (with the paths of the files)."""
     from workbench.identification.design_file import design_text, fragment, identified_name
     from workbench.report import html
     from workbench.report.identify import identify_page, identify_to_dict
@@ -111,7 +112,7 @@ def publish_identify(tx: Transaction, out: Path, ident, design_source: str, vers
         "json": str(folder / "identify.json"),
         "page": str(folder / "identify.html"),
     }
-    tx.write_text(folder / f"{name}.toml", design_text(ident, design_source))
+    tx.write_text(folder / f"{name}.toml", design_text(ident, Path(ident.design.path).read_text(encoding="utf-8")))
     tx.write_text(folder / "arm-motor.toml", fragment(ident))
     tx.write_text(folder / "identify.json", dumps(d))
     asset = Path(out) / html.ASSET
