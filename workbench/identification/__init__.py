@@ -84,13 +84,9 @@ def _whiteness(pieces: list[np.ndarray], lags: int = 40) -> tuple[np.ndarray, fl
 
 
 def _mode_excitation(rec, e: F.Etfe, ph: Physical) -> tuple[ModeExcitation, ...]:
-    from workbench.identification.fit import derived
+    from workbench.plants.arm import arm_modes
 
-    clamped = derived(ph)["plant.natural_frequencies"]
-    M = ph.generator()
-    d = M.shape[0] - 2
-    ev = np.linalg.eigvals(M[:d, :d])
-    free = np.sort(np.unique(np.round(np.abs(ev.imag[ev.imag > 1e-9]), 9)))
+    clamped, free = arm_modes(ph.masses, ph.stiffness, ph.input, ph.coupling, ph.inertia, ph.viscous, ph.torque_constant)
     peak = float(np.max(e.input_psd[1:]))
     out = []
     beam = [j for j, k in enumerate(rec.kinds) if k != "motor"] or [0]

@@ -63,8 +63,9 @@ class SampledModel:
     C: np.ndarray  # (p, d)
 
 
-def output_rows(ph: Physical, kinds: tuple[str, ...], strain_gain: float = 1.0) -> np.ndarray:
-    """C for the outputs ``kinds``: ``motor`` (θ_m), ``mass_j`` (Θ_j), ``moment`` (C_t = ℋ·Θ + h·θ_m)."""
+def output_rows(ph: Physical, kinds: tuple[str, ...]) -> np.ndarray:
+    """C for the outputs ``kinds``: ``motor`` (θ_m), ``mass_j`` (Θ_j), ``moment`` (C_t = ℋ·Θ + h·θ_m; the
+    record's strain column is converted to it by its gain when read)."""
     n = ph.masses.size
     d = 2 + 2 * n
     rows = []
@@ -77,12 +78,11 @@ def output_rows(ph: Physical, kinds: tuple[str, ...], strain_gain: float = 1.0) 
         elif k == "moment":
             c = ph.coupling
             r[0], r[2 : 2 + n] = c[n], c[:n]
-            r /= strain_gain
         rows.append(r)
     return np.array(rows)
 
 
-def sampled(ph: Physical, Ti: float, kinds: tuple[str, ...], strain_gain: float = 1.0) -> SampledModel:
+def sampled(ph: Physical, Ti: float, kinds: tuple[str, ...]) -> SampledModel:
     M = ph.generator()
     d = M.shape[0] - 2
     E = expm(M * Ti)
@@ -95,7 +95,7 @@ def sampled(ph: Physical, Ti: float, kinds: tuple[str, ...], strain_gain: float 
         Phi=np.stack([Phis, E[:d, :d]]),
         gi=np.stack([Es[:d, d], E[:d, d]]),
         gf=np.stack([np.zeros(d), E[:d, d + 1]]),
-        C=output_rows(ph, kinds, strain_gain),
+        C=output_rows(ph, kinds),
     )
 
 
@@ -241,7 +241,7 @@ def _band(e: Etfe, band: tuple[float, float]) -> np.ndarray:
     return (f >= band[0]) & (f <= band[1]) & strong & (f > 0)
 
 
-def frequency_start(st: Structure, e: Etfe, band, Ti: float, kinds, strain_gain: float = 1.0) -> tuple[Physical, float]:
+def frequency_start(st: Structure, e: Etfe, band, Ti: float, kinds) -> tuple[Physical, float]:
     """The linear model matched to the ETFE (module docstring): (start point, its cost)."""
     from scipy.optimize import least_squares
 
@@ -249,7 +249,7 @@ def frequency_start(st: Structure, e: Etfe, band, Ti: float, kinds, strain_gain:
     f, Gd, w = e.freq[sel], e.G[:, sel], np.sqrt(np.clip(e.coherence[:, sel], 0.0, 1.0))
 
     def resid(p, s=st):
-        Gm = model_frf(sampled(s.physical(p), Ti, kinds, strain_gain), f, Ti)
+        Gm = model_frf(sampled(s.physical(p), Ti, kinds), f, Ti)
         with np.errstate(divide="ignore", invalid="ignore"):
             lr = np.log(Gm / Gd)
         lr = np.where(np.isfinite(lr), lr, 10.0)
@@ -293,7 +293,7 @@ class Fit:
     converged: bool
 
 
-def refine(st: Structure, rec, seg: Segments, kinds, *, strain_gain: float = 1.0, bounds=None, passes: int = 1) -> Fit:
+def refine(st: Structure, rec, seg: Segments, kinds, *, bounds=None, passes: int = 1) -> Fit:
     """Prediction-error refinement from ``st.start`` on the segments ``seg`` of ``rec`` (module docstring)."""
     from scipy.optimize import least_squares
 
@@ -303,7 +303,7 @@ def refine(st: Structure, rec, seg: Segments, kinds, *, strain_gain: float = 1.0
 
     def resid(p, w):
         ph = st.physical(p)
-        r, _, mask = segment_fit(sampled(ph, Ti, kinds, strain_gain), ph.coulomb, data, w, seg, rec.current, code, sigma)
+        r, _, mask = segment_fit(sampled(ph, Ti, kinds), ph.coulomb, data, w, seg, rec.current, code, sigma)
         return r[mask].ravel()
 
     # first pass: each output scaled by its spread; then by its residual level (the ML weighting)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["arm_generator"]
+__all__ = ["arm_generator", "arm_modes"]
 
 
 def arm_generator(masses, stiffness, inp, coupling, J: float, V: float, K: float, stiffness_scale) -> np.ndarray:
@@ -53,3 +53,16 @@ def arm_generator(masses, stiffness, inp, coupling, J: float, V: float, K: float
     M[:, 2 + n : 2 + 2 * n, 2 : 2 + n] = s[:, None, None] * stiffness[None, :, :] / masses[:, :, None]
     M[:, 2 + n : 2 + 2 * n, 0] = s[:, None] * inp[None, :] / masses
     return M
+
+
+def arm_modes(masses, stiffness, inp, coupling, J: float, V: float, K: float) -> tuple[np.ndarray, np.ndarray]:
+    """(clamped, free) mode frequencies of the arm, rad/s, ascending: clamped √(−eig ℳ⁻¹EI·𝒜), the
+    natural frequencies of (1) with the hub held; free, the oscillatory eigenvalues of the whole arm
+    (the resonances of current → θ_m)."""
+    M = arm_generator(masses, stiffness, inp, coupling, J, V, K, 1.0)[0]
+    d = M.shape[0] - 2
+    ev = np.linalg.eigvals(M[:d, :d])
+    free = np.sort(np.unique(np.round(np.abs(ev.imag[ev.imag > 1e-9]), 9)))
+    W = np.asarray(stiffness, dtype=float) / np.asarray(masses, dtype=float).reshape(-1)[:, None]
+    clamped = np.sort(np.sqrt(np.abs(np.linalg.eigvals(W).real)))
+    return clamped, free

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.plants.arm import arm_generator
+from workbench.plants.arm import arm_modes
 from workbench.sim.arm import arm_batch
 
 __all__ = ["ExcitationPlan", "ExcitationRun", "excitation_plan", "excitation_signal", "run_excitation"]
@@ -45,23 +45,12 @@ class ExcitationPlan:
     derived: tuple[str, ...]  # the keys taken from the design (not the file)
 
 
-def _modes(spec) -> tuple[np.ndarray, np.ndarray]:
-    """(clamped, free) mode frequencies of the nominal arm, rad/s, ascending."""
-    arm, motor = spec.arm, spec.motor
-    M = arm_generator(
-        arm.masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant, 1.0
-    )
-    d = 2 + 2 * arm.n
-    ev = np.linalg.eigvals(M[0, :d, :d])
-    free = np.sort(np.unique(np.round(np.abs(ev.imag[ev.imag > 1e-9]), 9)))
-    W = np.asarray(arm.stiffness, dtype=float) / np.asarray(arm.masses, dtype=float)[:, None]
-    clamped = np.sort(np.sqrt(np.abs(np.linalg.eigvals(W).real)))
-    return clamped, free
-
-
 def excitation_plan(spec, sc) -> ExcitationPlan:
     """The excitation of scenario ``sc`` with the design's defaults filled in (module docstring)."""
-    clamped, free = _modes(spec)
+    arm, motor = spec.arm, spec.motor
+    clamped, free = arm_modes(
+        arm.masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant
+    )
     Ti = spec.inner.period
     derived = []
     lo, hi = sc.band
