@@ -12,6 +12,16 @@ DESIGNS = ROOT / "designs"
 SHIPPED = sorted(DESIGNS.glob("*.toml"))
 
 
+def bare_arm(tmp_path) -> Path:
+    """The shipped three-mass arm with only its beam and its tip loop: no [motor], no [inner], no
+    scenarios (a design with nothing sampled to export and no motor to identify)."""
+    text = (DESIGNS / "three-mass-arm.toml").read_text()
+    text = text[: text.index("[motor]")] + text[text.index("[outer]") : text.index("# ---- Closed-loop")]
+    f = tmp_path / "bare-arm.toml"
+    f.write_text(text)
+    return f
+
+
 @pytest.fixture(scope="session")
 def two_mass():
     import workbench

@@ -12,10 +12,14 @@ import subprocess
 
 import numpy as np
 import pytest
-from conftest import DESIGNS
+from conftest import DESIGNS, bare_arm
 
 FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
-EXPORTED = {"feliu-two-mass": ("adaptive-54g", "adaptive-133g", "nominal-133g", "adaptive-133g-rule"), "feliu-single-mass": None}
+EXPORTED = {
+    "feliu-two-mass": ("adaptive-54g", "adaptive-133g", "nominal-133g", "adaptive-133g-rule"),
+    "feliu-single-mass": None,
+    "three-mass-arm": None,
+}
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc (on every machine here and in CI)")
 
@@ -71,7 +75,7 @@ def test_the_exported_controller_is_the_simulated_one(cli, reports, tmp_path, na
             [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=1e-9, atol=1e-12
         )
     saturated = [x for x in rows if abs(float(x["current"])) >= 2.0]  # the amplifier's limit is exercised
-    assert saturated or name == "feliu-single-mass"
+    assert saturated or name != "feliu-two-mass"
     # measured here (issue 16, items 5 and 6): the step's cost over the first scenario, the sizes, and the
     # design's report page lists the export
     t = m["measured"]
@@ -120,9 +124,8 @@ def test_bad_options_are_one_line(cli, tmp_path, args, line):
 
 
 def test_what_cannot_be_exported_says_so(cli, tmp_path):
-    for design, line in (("three-mass-arm", "it declares no [[scenario]]"),):
-        r = cli("export", DESIGNS / f"{design}.toml", "--out", "c")
-        assert r.code == 2 and r.err.count("\n") == 1 and line in r.err, r.err
+    r = cli("export", bare_arm(tmp_path), "--out", "c")
+    assert r.code == 2 and r.err.count("\n") == 1 and "it declares no [[scenario]]" in r.err, r.err
     f = tmp_path / "failing.toml"
     f.write_text(
         (DESIGNS / "feliu-two-mass.toml").read_text() + '\n[[check]]\nname = "impossible"\nquantity = "outer.gain.0"\nmax = 0.0\n'
@@ -152,18 +155,29 @@ double shim_tick(void *s, double theta_m, const double *Theta) {
 """
 
 
-def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp_path):
+CLOSED = {
+    "feliu-two-mass": ("nominal-133g", "adaptive-133g", "adaptive-133g-rule"),  # kept, re-placed by Ackermann in C, (35)/(36)
+    "three-mass-arm": ("move", "adaptive-150g"),
+    "feliu-single-mass": ("nominal-15g", "adaptive-142g"),  # the minimum-phase loop (7)/(27)
+}
+
+
+@pytest.mark.parametrize("design", list(CLOSED))
+def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp_path, design):
     # The compiled controller (ctypes) drives the engine's own arm (ArmBatch.step, friction events and
     # all) tick by tick: the tip follows verify's trace, and verify's figures come out the same.
     import ctypes
 
     import workbench
+    from workbench.control.arm_controller import arm_controller
     from workbench.metrics import overshoot, settling_time
     from workbench.sim.arm import arm_batch
+    from workbench.sim.profiles import make_profile
 
-    r = cli("export", DESIGNS / "feliu-two-mass.toml", "--out", "c", "--no-measure", "--json")
+    r = cli("export", _without_optimiser(design, tmp_path), "--out", "c", "--no-measure", "--json")
+    assert r.code == 0, r.err
     m = json.loads(r.out)
-    lib = tmp_path / "c" / "feliu-two-mass"
+    lib = tmp_path / "c" / design
     (lib / "shim.c").write_text(SHIM.replace("UPPER", m["prefix"].upper()).replace("PREFIX", m["prefix"]))
     subprocess.run(
         ["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{m['prefix']}.c", "shim.c", "-lm", "-o", "lib.so"], cwd=lib, check=True
@@ -172,17 +186,18 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
     so.shim_new.restype = ctypes.c_void_p
     so.shim_tick.restype = ctypes.c_double
     so.shim_tick.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
-    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    spec = workbench.load_design(_without_optimiser(design, tmp_path))
+    result = workbench.design(spec, optimise=False)
     arm, motor, n = spec.arm, spec.motor, spec.arm.n
-    verified = json.loads((reports / "feliu-two-mass" / "verify.json").read_text())
-    for name in ("nominal-133g", "adaptive-133g", "adaptive-133g-rule"):  # kept, re-placed by Ackermann in C, (35)/(36)
+    verified = json.loads((reports / design / "verify.json").read_text())
+    for name in CLOSED[design]:
         sc = next(s for s in spec.scenarios if s.name == name)
         masses = np.array([arm.masses], dtype=float)
         masses[0, -1] = sc.payload
         plant = arm_batch(masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous,
                           motor.torque_constant, np.array([sc.coulomb]), np.array([sc.stiffness_scale]), spec.inner.period)  # fmt: skip
         st, ctl = plant.initial(), so.shim_new(name.encode())
-        rows = list(csv.DictReader(open(reports / "feliu-two-mass" / f"scenario-{name}.csv")))
+        rows = list(csv.DictReader(open(reports / design / f"scenario-{name}.csv")))
         tip = np.empty(len(rows))
         for k in range(len(rows)):
             z = st.z[0]
@@ -193,12 +208,13 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
         np.testing.assert_allclose(tip, ref_tip, rtol=0, atol=1e-9)  # rad, at every tick
         fig = next(s for s in verified["scenarios"] if s["name"] == name)
         tip_ref = np.array([float(x["tip_ref"]) for x in rows])
-        k2 = int(round(sc.estimation_time / spec.inner.period)) + int(round(sc.return_time / spec.inner.period))
-        t = np.arange(len(rows))[k2:] * spec.inner.period
+        prof = make_profile(sc.profile, sc.distance, sc.move_time, spec.outer.period, sc.transition)
+        k0 = arm_controller(result, sc, prof.duration).schedule.k_eval  # where verify's figures start
+        t = np.arange(len(rows))[k0:] * spec.inner.period
         ours = {
-            "max_tip_error": float(np.max(np.abs(tip - tip_ref)[k2:])),
-            "tip_overshoot": float(overshoot(tip[None, k2:], np.array([sc.distance]), 0.0)[0]),
-            "tip_settling_time": float(settling_time(t - t[0], tip[None, k2:], np.array([sc.distance]), y0=0.0, band=0.01)[0]),
+            "max_tip_error": float(np.max(np.abs(tip - tip_ref)[k0:])),
+            "tip_overshoot": float(overshoot(tip[None, k0:], np.array([sc.distance]), 0.0)[0]),
+            "tip_settling_time": float(settling_time(t - t[0], tip[None, k0:], np.array([sc.distance]), y0=0.0, band=0.01)[0]),
         }
         compared = 0
         for key, value in ours.items():

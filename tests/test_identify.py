@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import CHROMIUM, DESIGNS, page_problems
+from conftest import CHROMIUM, DESIGNS, bare_arm, page_problems
 
 from workbench.errors import DataError
 from workbench.identification import identify
@@ -427,8 +427,8 @@ def test_bounds_and_a_design_without_a_motor(cli, two_mass_csv, tmp_path):
     r = cli("identify", short, "--spec", idt, "--out", tmp_path / "out", "--json")
     assert r.code == 0, r.err
     assert 0.0055 <= json.loads(r.out)["motor"]["inertia"] <= 0.0056
-    r = cli("identify", short, "--design", DESIGNS / "three-mass-arm.toml", "--out", tmp_path / "out3")
-    assert r.code == 2 and "three-mass-arm.toml: motor: is missing" in r.err, r.err
+    r = cli("identify", short, "--design", bare_arm(tmp_path), "--out", tmp_path / "out3")
+    assert r.code == 2 and "bare-arm.toml: motor: is missing" in r.err, r.err
 
 
 def test_the_identification_record_is_the_controller_objects_own(two_mass_csv):
