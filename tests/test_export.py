@@ -16,7 +16,7 @@ from conftest import DESIGNS, bare_arm
 
 FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 EXPORTED = {
-    "feliu-two-mass": ("adaptive-54g", "adaptive-133g", "nominal-133g", "adaptive-133g-rule"),
+    "feliu-two-mass": ("adaptive-54g", "adaptive-133g", "nominal-133g", "adaptive-133g-rule", "adaptive-54g-qp"),
     "feliu-single-mass": None,
     "three-mass-arm": None,
 }
@@ -74,6 +74,11 @@ def test_the_exported_controller_is_the_simulated_one(cli, reports, tmp_path, na
         np.testing.assert_allclose(
             [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=1e-9, atol=1e-12
         )
+        if sc.endswith("-qp"):  # phase 3's QP re-solved in C at the estimate: the engine's numbers, bit for bit
+            # (to the CSV's 17 digits; README, "The QP feedforward")
+            np.testing.assert_allclose(
+                [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=0, atol=1e-16
+            )
     saturated = [x for x in rows if abs(float(x["current"])) >= 2.0]  # the amplifier's limit is exercised
     assert saturated or name != "feliu-two-mass"
     # measured here (issue 16, items 5 and 6): the step's cost over the first scenario, the sizes, and the
@@ -88,6 +93,11 @@ def test_the_exported_controller_is_the_simulated_one(cli, reports, tmp_path, na
         capture_output=True, text=True, check=True,
     ).stdout.split()  # fmt: skip
     assert int(timing[0]) == t["ticks"] and int(timing[3]) == t["state_bytes"]
+    # every scenario timed; the slowest tick of any (the two-mass QP's re-solve at its tuning tick) named
+    assert sorted(t["scenarios"]) == sorted(m["scenarios"])
+    assert t["worst_tick"]["step_ns"] == max(x["step_ns_worst"] for x in t["scenarios"].values())
+    if name == "feliu-two-mass":
+        assert t["worst_tick"]["scenario"] == "adaptive-54g-qp"
     page = (tmp_path / "reports" / name / "index.html").read_text()
     assert "Export (C99)" in page and f"{prefix}_step(state*, const inputs*, outputs*)" in page
     assert json.loads((tmp_path / "reports" / name / "verify.json").read_text())["export"]["measured"] == t
@@ -156,7 +166,8 @@ double shim_tick(void *s, double theta_m, const double *Theta) {
 
 
 CLOSED = {
-    "feliu-two-mass": ("nominal-133g", "adaptive-133g", "adaptive-133g-rule"),  # kept, re-placed by Ackermann in C, (35)/(36)
+    # kept, re-placed by Ackermann in C, (35)/(36), the QP feedforward re-solved in C at the estimate
+    "feliu-two-mass": ("nominal-133g", "adaptive-133g", "adaptive-133g-rule", "adaptive-54g-qp"),
     "three-mass-arm": ("move", "adaptive-150g"),
     "feliu-single-mass": ("nominal-15g", "adaptive-142g"),  # the minimum-phase loop (7)/(27)
 }

@@ -446,6 +446,10 @@ def export(
                 f"{ms['scenario']} ({ms['worst_fraction_of_period']:.2g} of the {ms['base_period_s'] * 1e3:g} ms period, this machine); "
                 f"code and const tables {ms['text_bytes']} B, state {ms['state_bytes']} B"
             )
+            wt = ms["worst_tick"]
+            console.print(
+                f"  slowest tick of any scenario: {wt['step_ns']:,.0f} ns in {wt['scenario']} ({wt['fraction_of_period']:.2g} of the period)"
+            )
         elif ms:
             console.print(f"  [yellow]not measured[/yellow]: {escape(ms['why'])}")
         for k, v in m["not_exported"].items():

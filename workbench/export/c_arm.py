@@ -12,8 +12,8 @@ header). Each scenario is one ``const <prefix>_params`` in the library.
 
 The retunings run at the tuning tick: (35)/(36) on every gain or on the tip's, or the
 pole re-placement by Ackermann's formula on (14) with the estimated tip mass (exact, not
-a table: it runs once per experiment). Not exported (the scenario is left out and named,
-with the reason): the QP feedforward, which re-solves a QP online at the estimate.
+a table: it runs once per experiment), and the QP feedforward's re-solve at the estimate
+(:mod:`workbench.export.c_qp`: the engine's kernels in C, bit for bit).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import numpy as np
 
 from workbench.errors import OptionError
 from workbench.export import timing_c
+from workbench.export.c_qp import QP_HEADER, c_real, qp_source
 
 __all__ = ["arm_c_sources", "REPLAY"]
 
@@ -42,7 +43,8 @@ typedef {real} {prefix}_real;
 #define {PREFIX}_OUTER_DELAY {od}  /* outer computation delay, outer periods */
 #define {PREFIX}_INNER_DELAY {idl}  /* inner computation delay, samples */
 #define {PREFIX}_COMPENSATION_DELAYED {cdel}  /* 1: (4) waits the inner delay with A(z)'s output (Sec. 6.1.1) */
-
+#define {PREFIX}_QP_N {qp_n}          /* the QP feedforward's longest horizon, outer periods (0: no scenario uses it) */
+{qp_header}
 typedef struct {{
     int ko;              /* outer period in base ticks */
     int lead;            /* the outer delay in base ticks: references run ahead by it */
@@ -73,6 +75,12 @@ typedef struct {{
     const {prefix}_real *Th_p, *Th_s;        /* Theta'_r, Theta''_r per base tick, L x N row-major */
     const {prefix}_real *cmd1;               /* phase 1: the nominal feedforward command, length L */
     const {prefix}_real *p0, *p2;            /* minimum phase: P_p and its 2nd derivative, length L */
+    int qp;                  /* 1: phases 1 and 3 by the QP feedforward, phase 3's re-solved at the estimate */
+    int qp_n, qp_n_active;   /* its horizon (outer periods); the nominal optimum's active inequalities */
+    const int *qp_active;    /* their ids: one side of a row of [I; Delta] (qp_solver's module doc) */
+    double qp_w, qp_motor_max, qp_rate;  /* effort weight; |theta_m| bound, rad; rate bound x To, rad */
+    const double *qp_r;      /* P_p at (k + f) To, f = 1/4, 1/2, 3/4, 1, k < qp_n: 4 qp_n */
+    const double *qp_u_nom;  /* the nominal optimum, qp_n: phase 3's command when the re-solve fails */
 }} {prefix}_params;
 
 typedef struct {{
@@ -97,7 +105,9 @@ typedef struct {{
     {prefix}_real outer_line[{PREFIX}_OUTER_DELAY + 1], theta_mr;
     {prefix}_real ctl[2], inner_line[{PREFIX}_INNER_DELAY + 1], pdst[2];
     {prefix}_real est_at, use_m, gain[2 * {PREFIX}_N];
-}} {prefix}_state;
+    {prefix}_real qp3[{PREFIX}_QP_N > 0 ? {PREFIX}_QP_N : 1];  /* phase 3's QP commands, one per outer period */
+    int qp_status, qp_steps;  /* the re-solve: 1 solved (its steps), -1 failed (the nominal commands kept), 0 not run */
+{qp_state}}} {prefix}_state;
 
 void {prefix}_init({prefix}_state *s, const {prefix}_params *p);
 void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_outputs *out);
@@ -122,6 +132,7 @@ void {prefix}_init({prefix}_state *s, const {prefix}_params *p) {{
     s->est_at = (real)NAN;
     s->use_m = p->m_nom;
     memcpy(s->gain, p->gain, sizeof s->gain);
+    if (p->qp) {{ int i; for (i = 0; i < p->qp_n; i++) s->qp3[i] = ({prefix}_real)p->qp_u_nom[i]; }}
 }}
 
 /* sensors' low-pass and the estimator of Sec. 5.1 at tick k (kernels._pre) */
@@ -176,6 +187,7 @@ static void pre({prefix}_state *s, const {prefix}_inputs *in) {{
     if (k == p->k_est) s->est_at = estimate_of(s);
 }}
 
+{qp_source}
 /* the tuning of Sec. 5.2 after the estimate at k_est (scenario.run_scenario) */
 /* Retune 3 (the last bullet of Sec. 5.2.2): re-place the 2n poles of (14) with the tip mass m at the
    nominal ones, by Ackermann's formula Lambda = e_2n' C^-1 p(A), C = [B, AB, ..., A^(2n-1) B]
@@ -248,6 +260,13 @@ static void tune({prefix}_state *s) {{
         s->gain[2 * N - 1] = r * p->gain[2 * N - 1];
     }}
     if (!p->minphase && p->retune == 3) place_poles(s, (m_hat / p->m_nom) * p->m_nom);
+#if {PREFIX}_QP_N > 0
+    if (p->qp) {{  /* the QP re-posed at m_hat and solved exactly (qp_feedforward.retuned_qp) */
+        qp_build(s, (double)m_hat);
+        s->qp_status = qp_solve(s) ? 1 : -1;
+        if (s->qp_status < 0) for (j = 0; j < p->qp_n; j++) s->qp3[j] = ({prefix}_real)p->qp_u_nom[j];
+    }}
+#endif
 }}
 
 /* the tip controller at an outer sample (kernels._outer) */
@@ -277,6 +296,7 @@ static real outer({prefix}_state *s, const {prefix}_inputs *in) {{
         }}
         if (k < p->k3) {{
             long i = kl - p->k2;
+            if (p->qp) {{ long q = i / p->ko; return q < p->qp_n ? s->qp3[q] : p->D; }}
             return p->ref_p[i] + m * p->ref_s[i];
         }}
         cmd = p->D;
@@ -444,9 +464,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
     n = spec.arm.n
     runs, skipped = [], {}
     for r, sc in zip(vr.runs, spec.scenarios, strict=True):
-        if sc.feedforward == "qp":
-            skipped[sc.name] = "it re-solves the QP feedforward online at the estimate"
-        elif r.controller.adaptive and not r.loop[0].minphase and r.controller.retune not in _RETUNE_CODES:
+        if r.controller.adaptive and not r.loop[0].minphase and r.controller.retune not in _RETUNE_CODES:
             skipped[sc.name] = f"the C code has no retune '{r.controller.retune}'"  # never exported as another method
         else:
             runs.append(r)
@@ -458,6 +476,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
             expected="a scenario with the analytic feedforward",
         )
     fit_max = max([r.loop[0].w2.size for r in runs] or [3])
+    qp_n = max([len(r.qp.u) for r in runs if r.qp is not None] or [0])
     P = prefix.upper()
     decls, defs, cases = [], [], []
     for r in runs:
@@ -490,6 +509,17 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
                      ("charpoly", np.real(np.poly(vr.design.outer.closed_loop_poles)))):  # fmt: skip
             init += f", .{k} = {_list(v)}"
         init += ", " + ", ".join(f".{t} = {prefix}_{cname}_{t}" for t, _ in tables)
+        if r.qp is not None:  # the QP feedforward: phase 1's nominal optimum is cmd1; phase 3 re-solved in C
+            f = spec.feedforward
+            qn = len(r.qp.u)
+            defs.append(f"static const int {prefix}_{cname}_qp_active[{max(len(r.qp.active), 1)}] = {{{', '.join(str(j) for j in r.qp.active) or '0'}}};\n")
+            defs.append(_array(f"{prefix}_{cname}_qp_r", r.qp.reference, "double"))
+            defs.append(_array(f"{prefix}_{cname}_qp_u_nom", r.qp.u, "double"))
+            init += (
+                f", .qp = 1, .qp_n = {qn}, .qp_n_active = {len(r.qp.active)}, .qp_active = {prefix}_{cname}_qp_active"
+                f", .qp_w = {c_real(f.effort_weight)}, .qp_motor_max = {c_real(f.motor_max)}, .qp_rate = {c_real(f.rate_max * spec.outer.period)}"
+                f", .qp_r = {prefix}_{cname}_qp_r, .qp_u_nom = {prefix}_{cname}_qp_u_nom"
+            )
         defs.append(f"const {prefix}_params {prefix}_scenario_{cname} = {{{init}}};\n")
         cases.append(f'    if (strcmp(name, "{r.name}") == 0) return &{prefix}_scenario_{cname};')
     decls.append(f"const {prefix}_params *{prefix}_scenario(const char *name);  /* by the scenario's name; NULL if none */")
@@ -498,8 +528,11 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         "prefix": prefix, "PREFIX": P, "guard": f"{P}_H", "design": spec.meta.name, "version": version, "source": spec.path,
         "real": real, "n": n, "fit_max": fit_max, "od": spec.outer.delay, "idl": spec.inner.delay,
         "cdel": int(spec.inner.compensation_timing == "delayed"),
-        "Ti": spec.inner.period, "ko": runs[0].loop[0].ko if runs else 1,
+        "Ti": spec.inner.period, "ko": runs[0].loop[0].ko if runs else 1, "qp_n": qp_n,
     }  # fmt: skip
+    fmt["qp_header"] = QP_HEADER.format(**fmt) if qp_n else ""
+    fmt["qp_state"] = f"    {prefix}_qp_work qp;      /* the QP feedforward's workspace */\n" if qp_n else ""
+    fmt["qp_source"] = qp_source(prefix) if qp_n else ""
     h = _HEADER.format(**fmt, scenario_decls="\n".join(decls))
     csrc = _SOURCE.format(**fmt, scenario_defs="".join(defs))
     files = {

@@ -1,8 +1,10 @@
 """The exported library measured on this machine: its code and state size and the cost of ``step``.
 
 ``workbench export`` compiles what it wrote with gcc -std=c99 -O2 and runs the replay harness's timing
-mode (:func:`workbench.export.timing_c`) over the first exported scenario's record: every tick's
-recorded inputs, TIMING_REPS repetitions, the best repetition's median and worst tick. The code size
+mode (:func:`workbench.export.timing_c`) over every exported scenario's record: every tick's
+recorded inputs, TIMING_REPS repetitions, the best repetition's median and worst tick. The headline
+figures are the first scenario's; ``scenarios`` has each one's, and ``worst_tick`` the slowest tick of
+any (a scenario's tuning tick can be far slower than the rest: the QP feedforward's re-solve). The code size
 is ``size``'s text (code and const tables) of the library's objects (the harness not counted), the state ``sizeof`` of the
 state struct. This machine is not the target: the figures say what the step costs against its base
 period here, and a real-time engineer re-measures on the target with the same ``--time`` mode.
@@ -18,9 +20,10 @@ from pathlib import Path
 __all__ = ["measure", "measure_export"]
 
 
-def measure(files: dict[str, str], prefix: str, scenario: str, csv_text: str, base_period: float) -> dict:
-    """Compile ``files`` and time ``step`` over ``csv_text`` (module docstring); ``{"measured": false,
-    "why": …}`` when gcc is not here or the build fails."""
+def measure(files: dict[str, str], prefix: str, records: dict[str, str], base_period: float) -> dict:
+    """Compile ``files`` and time ``step`` over each scenario's record in ``records`` (name → CSV text,
+    the first is the headline; module docstring); ``{"measured": false, "why": …}`` when gcc is not here
+    or the build fails."""
     gcc, size = shutil.which("gcc"), shutil.which("size")
     if gcc is None:
         return {"measured": False, "why": "no gcc on this machine"}
@@ -43,10 +46,16 @@ def measure(files: dict[str, str], prefix: str, scenario: str, csv_text: str, ba
             ).stdout.splitlines()[1:]
             code = sum(int(r.split()[0]) for r in rows)
             data = sum(int(r.split()[1]) + int(r.split()[2]) for r in rows)
-        r = subprocess.run([str(d / "replay"), scenario, "--time"], input=csv_text, cwd=d, capture_output=True, text=True)
-        if r.returncode != 0:
-            return {"measured": False, "why": f"the timing run failed: {r.stderr.strip()[:200]}"}
-        n, med, worst, state, _ = r.stdout.split()
+        each = {}
+        for scenario, csv_text in records.items():
+            r = subprocess.run([str(d / "replay"), scenario, "--time"], input=csv_text, cwd=d, capture_output=True, text=True)
+            if r.returncode != 0:
+                return {"measured": False, "why": f"the timing run failed: {r.stderr.strip()[:200]}"}
+            n, med, worst, state, _ = r.stdout.split()
+            each[scenario] = {"ticks": int(n), "step_ns_median": float(med), "step_ns_worst": float(worst)}
+    scenario = next(iter(records))
+    n, med, worst = each[scenario]["ticks"], each[scenario]["step_ns_median"], each[scenario]["step_ns_worst"]
+    slowest = max(each, key=lambda k: each[k]["step_ns_worst"])
     return {
         "measured": True,
         "compiler": "gcc -std=c99 -O2 (the machine that exported it, not the target)",
@@ -59,14 +68,21 @@ def measure(files: dict[str, str], prefix: str, scenario: str, csv_text: str, ba
         "data_bytes": data,
         "base_period_s": base_period,
         "worst_fraction_of_period": float(worst) * 1e-9 / base_period,
+        "scenarios": each,
+        "worst_tick": {
+            "scenario": slowest,
+            "step_ns": each[slowest]["step_ns_worst"],
+            "fraction_of_period": each[slowest]["step_ns_worst"] * 1e-9 / base_period,
+        },
     }
 
 
 def measure_export(vr, r) -> dict:
     """:func:`measure` of the export ``r`` (:class:`~workbench.export.ExportResult`) of the verified design ``vr``:
-    over the record of its first exported scenario, against the period its ``step`` is called at."""
+    over the records of its exported scenarios, against the period its ``step`` is called at."""
     from workbench import kinds
     from workbench.report.traces import trace_csv
 
-    run = next(x for x in vr.runs if x.name == r.scenarios[0])
-    return measure(r.files, r.prefix, r.scenarios[0], trace_csv(run), kinds.of(vr).base_period(vr.design.spec))
+    runs = {x.name: x for x in vr.runs}
+    records = {name: trace_csv(runs[name]) for name in r.scenarios}
+    return measure(r.files, r.prefix, records, kinds.of(vr).base_period(vr.design.spec))

@@ -579,6 +579,10 @@ def export_section(d: dict) -> str:
                 f"median {m['step_ns_median']:.0f}, worst {m['step_ns_worst']:.0f} of a {m['base_period_s'] * 1e9:,.0f} ns base period ({m['worst_fraction_of_period']:.2g} of it at the worst tick)",
             ),
             (
+                "slowest tick of any scenario (ns)",
+                _e(f"{m['worst_tick']['step_ns']:,.0f} in {m['worst_tick']['scenario']} ({m['worst_tick']['fraction_of_period']:.2g} of the base period)"),
+            ),
+            (
                 "sizes (bytes)",
                 f"code and const tables {_num(m['text_bytes'])}, data {_num(m['data_bytes'])}, state {m['state_bytes']}",
             ),

@@ -75,6 +75,8 @@ class ScenarioRun:
     tuned: tuple | None = (
         None  # (Λ (B, 2n), m̂ (B,)): what the controller ran after the estimate (the nominal ones when not adaptive)
     )
+    qp: object = None  # the nominal QP feedforward of phase 1 (QPFeedforward), when the scenario uses it
+    qp3: np.ndarray | None = None  # (B, N): the phase-3 commands the QP gave at each member's estimate
 
 
 def _members(x, B):
@@ -253,7 +255,7 @@ def run_scenario(
                 key=f"scenario.{sc.name}.feedforward",
                 expected="experiment = 'four-phase'",
             )
-        from workbench.synthesis.qp_feedforward import qp_feedforward
+        from workbench.synthesis.qp_feedforward import qp_feedforward, retuned_qp
 
         f = spec.feedforward
         qp_nom = qp_feedforward(
@@ -294,6 +296,7 @@ def run_scenario(
     segments = [(0, k_est, True, True), (k_est, N, False, False)] if k_est < N else [(0, N, True, False)]
     done, total = 0, B * N
     work = work_array(plant.d)
+    qp3 = None
     for j, (k0, k1, pre_first, pre_end) in enumerate(segments):
         if j == 1:
             m_hat = (
@@ -303,16 +306,8 @@ def run_scenario(
             if adaptive and not minphase:
                 gain_t = np.atleast_2d(retune_gain(gain, m_hat / m_nom, ctrl.retune, arm, result.outer.closed_loop_poles))
             qp3 = nominal.qp3
-            if qp_nom is not None:  # the QP re-solved for the estimate, warm-started from the nominal one
-                tuned = [
-                    qp_feedforward(
-                        result, prof, tip_mass=float(m), motor_max=f.motor_max, rate_max=f.rate_max,
-                        effort_weight=f.effort_weight, warm=qp_nom.u, file=spec.path,
-                    ).u
-                    if adaptive
-                    else qp_nom.u
-                    for m in m_hat
-                ]  # fmt: skip
+            if qp_nom is not None:  # the QP re-posed at the estimate, solved exactly from the nominal active set
+                tuned = [retuned_qp(result, qp_nom, float(m), file=spec.path) if adaptive else qp_nom.u for m in m_hat]
                 qp3 = np.ascontiguousarray(np.stack(tuned))
             seg = members(m_hat, np.ascontiguousarray(gain_t), qp3)
             tuned = (seg.gain, seg.use_m)
@@ -392,5 +387,5 @@ def run_scenario(
         tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
     return ScenarioRun(
         name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases],
-        controller=ctrl, loop=(cfg, refs), tuned=tuned,
+        controller=ctrl, loop=(cfg, refs), tuned=tuned, qp=qp_nom, qp3=qp3 if qp_nom is not None else None,
     )  # fmt: skip

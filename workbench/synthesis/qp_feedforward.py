@@ -34,7 +34,19 @@ from workbench.plants.motor import zoh
 from workbench.sim.profiles import Profile, filter_profile
 from workbench.synthesis.adaptation import state_matrices
 
-__all__ = ["QPFeedforward", "qp_feedforward", "sampled_response", "unconstrained_solution", "SUB"]
+__all__ = [
+    "QPFeedforward",
+    "QPProblem",
+    "qp_feedforward",
+    "qp_problem",
+    "qp_horizon",
+    "reference_samples",
+    "exact_optimum",
+    "retuned_qp",
+    "sampled_response",
+    "unconstrained_solution",
+    "SUB",
+]
 
 #: Fractions of the period at which the tip is also tracked (so the QP cannot
 #: buy exact samples with wild motion between them).
@@ -61,6 +73,11 @@ class QPFeedforward:
     binding: bool
     status: str
     iterations: int
+    active: tuple[int, ...] = ()  # the exact optimum's active inequalities (qp_solver's ids)
+    exact_steps: int = 0
+    osqp_distance: float = 0.0  # max |u_OSQP − u_exact|
+    tail: float = 0.3
+    distance: float = 0.0  # the move, rad
 
     def to_dict(self) -> dict:
         return {
@@ -75,6 +92,9 @@ class QPFeedforward:
             "max_difference_from_analytic": float(np.max(np.abs(self.u - self.u_analytic))),
             "status": self.status,
             "iterations": self.iterations,
+            "active_constraints": len(self.active),
+            "exact_steps": self.exact_steps,
+            "osqp_distance": self.osqp_distance,
         }
 
 
@@ -121,6 +141,92 @@ def unconstrained_solution(G, F, r, x_final, D, w, N):
     return np.linalg.solve(K, rhs)[:N]
 
 
+@dataclass(frozen=True, eq=False)
+class QPProblem:
+    """The condensed QP of the module doc at one tip mass: min ½uᵀPu + qᵀu, E·u = e,
+    lo ≤ [I; Δ]·u ≤ hi (box rows first, then the rate rows; Δ's first row is u_0 − 0)."""
+
+    P: np.ndarray
+    q: np.ndarray
+    E: np.ndarray
+    e: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    G: np.ndarray
+    r: np.ndarray
+    N: int
+    T: float
+    distance: float
+    tip_mass: float
+
+
+def qp_horizon(profile: Profile, T: float, tail: float = 0.3) -> int:
+    """N: the QP's commands, one per outer period over the move and its tail."""
+    return int(round((profile.duration + tail) / T))
+
+
+def reference_samples(profile: Profile, T: float, N: int) -> np.ndarray:
+    """P_p at the QP's tracking instants, (k + f)·T for f in SUB and 1, k < N, in G's row order."""
+    t_fine = (np.arange(N)[:, None] + np.array([*SUB, 1.0])[None, :]).ravel() * T
+    return profile.derivatives(t_fine)[0]
+
+
+def qp_problem(arm, profile: Profile, T: float, tip_mass: float, *, motor_max: float, rate_max: float,
+               effort_weight: float, tail: float = 0.3) -> QPProblem:  # fmt: skip
+    """The QP of the module doc for ``profile`` with the tip mass ``tip_mass``."""
+    n = arm.n
+    N = qp_horizon(profile, T, tail)
+    D = profile.distance
+    Phi, Gam = _sampled(arm, tip_mass, T)
+    sub = [_sampled(arm, tip_mass, T * f) for f in SUB]
+    G, F = sampled_response(Phi, Gam, n, N, tuple(sub))
+    r = reference_samples(profile, T, N)
+    Dm = np.eye(N) - np.eye(N, k=-1)
+    P = 2 * (G.T @ G + effort_weight * (Dm.T @ Dm))
+    q = -2 * G.T @ r
+    E = np.vstack([F, np.eye(N)[-1:]])
+    e = np.concatenate([np.full(n, D), np.zeros(n), [D]])
+    rate = rate_max * T
+    lo = np.concatenate([np.full(N, -motor_max), np.full(N, -rate)])
+    return QPProblem(P=P, q=q, E=E, e=e, lo=lo, hi=-lo, G=G, r=r, N=N, T=T, distance=D, tip_mass=tip_mass)
+
+
+def exact_optimum(prob: QPProblem, start=(), file: str | None = None):
+    """The exact optimum of ``prob`` (:func:`workbench.synthesis.qp_solver.dual_active_set`)
+    from the active set ``start``; a problem with no feasible point is a SolverError."""
+    from workbench.synthesis.qp_solver import dual_active_set
+
+    x = dual_active_set(prob.P, prob.q, prob.E, prob.e, -prob.lo[0], -prob.lo[-1], start)
+    if x is None:
+        raise SolverError(
+            f"the exact QP solve found no optimum at tip mass {prob.tip_mass:g}", file=file, key="feedforward.method"
+        )
+    return x
+
+
+def retuned_qp(result, nominal: "QPFeedforward", tip_mass: float, file: str | None = None) -> np.ndarray:
+    """The phase-3 commands at the estimated tip mass: the QP re-posed there
+    (:func:`workbench.synthesis.qp_solver.qp_build`) and solved exactly from the nominal optimum's
+    active set — the exported C's computation at its tuning tick, bit for bit."""
+    from workbench.synthesis.qp_solver import dual_active_set, qp_build
+
+    spec = result.spec
+    f, arm, T = spec.feedforward, spec.arm, spec.outer.period
+    N = len(nominal.u)
+    P, q, E, e = qp_build(T, np.asarray(arm.masses, dtype=float), np.asarray(arm.stiffness, dtype=float),
+                          np.asarray(arm.input, dtype=float), float(tip_mass), float(nominal.distance),
+                          float(f.effort_weight), np.ascontiguousarray(nominal.reference, dtype=float), N)  # fmt: skip
+    x = dual_active_set(P, q, E, e, f.motor_max, f.rate_max * T, nominal.active)
+    if x is None:
+        raise SolverError(
+            f"the exact re-solve of the QP feedforward at the estimate {tip_mass:g} found no optimum "
+            "(the exported C keeps the nominal commands then)",
+            file=file,
+            key="feedforward.method",
+        )
+    return x.u
+
+
 def qp_feedforward(
     result,
     profile: Profile,
@@ -133,23 +239,17 @@ def qp_feedforward(
     warm: np.ndarray | None = None,
     file: str | None = None,
 ) -> QPFeedforward:
-    """Solve the QP of the module doc for ``profile`` (see there)."""
+    """Solve the QP of the module doc for ``profile`` (see there): OSQP, then the exact optimum
+    from OSQP's active set (:mod:`workbench.synthesis.qp_solver`)."""
     import osqp
 
     spec = result.spec
     arm = spec.arm
-    n = arm.n
     T = spec.outer.period
     m = float(arm.masses[-1]) if tip_mass is None else tip_mass
-    N = int(round((profile.duration + tail) / T))
+    prob = qp_problem(arm, profile, T, m, motor_max=motor_max, rate_max=rate_max, effort_weight=effort_weight, tail=tail)
+    N, D, G, r = prob.N, prob.distance, prob.G, prob.r
     t = np.arange(N + 1) * T
-    D = profile.distance
-    Phi, Gam = _sampled(arm, m, T)
-    sub = [_sampled(arm, m, T * f) for f in SUB]
-    G, F = sampled_response(Phi, Gam, n, N, tuple(sub))
-    t_fine = (np.arange(N)[:, None] + np.array([*SUB, 1.0])[None, :]).ravel() * T
-    r = profile.derivatives(t_fine)[0]
-    x_final = np.concatenate([np.full(n, D), np.zeros(n)])
     # the analytic filter sampled (at the nominal mass split (21) with this m)
     ff = result.feedforward
     ta = np.arange(N) * T
@@ -157,19 +257,15 @@ def qp_feedforward(
         ff.g_hat_second.num, ff.g_hat_second.den, profile, ta
     )
     Dm = sparse.eye(N, format="csc") - sparse.eye(N, k=-1, format="csc")
-    P = 2 * (sparse.csc_matrix(G.T @ G) + effort_weight * (Dm.T @ Dm))
-    q = -2 * G.T @ r
-    A = sparse.vstack([sparse.eye(N), Dm, sparse.csc_matrix(F), sparse.csc_matrix(np.eye(N)[-1:])], format="csc")
+    A = sparse.vstack([sparse.eye(N), Dm, sparse.csc_matrix(prob.E)], format="csc")
     big = motor_max
     rate = rate_max * T
-    lo = np.concatenate([np.full(N, -big), np.full(N, -rate), x_final, [D]])
-    hi = np.concatenate([np.full(N, big), np.full(N, rate), x_final, [D]])
-    lo[N] = hi[N] = 0.0  # the first rate row is u_0 − 0: start from rest at 0 ...
-    lo[N], hi[N] = -rate, rate  # ... within the rate limit
-    prob = osqp.OSQP()
-    prob.setup(
-        P=sparse.triu(P, format="csc"),
-        q=q,
+    lo = np.concatenate([prob.lo, prob.e])
+    hi = np.concatenate([prob.hi, prob.e])
+    osqp_solver = osqp.OSQP()
+    osqp_solver.setup(
+        P=sparse.triu(sparse.csc_matrix(prob.P), format="csc"),
+        q=prob.q,
         A=A,
         l=lo,
         u=hi,
@@ -181,8 +277,8 @@ def qp_feedforward(
         warm_starting=True,
     )
     x0 = warm if warm is not None and len(warm) == N else np.clip(ua, -big, big)
-    prob.warm_start(x=x0)
-    sol = prob.solve(raise_error=False)
+    osqp_solver.warm_start(x=x0)
+    sol = osqp_solver.solve(raise_error=False)
     status = sol.info.status
     if status == "interrupted":  # OSQP catches Ctrl-C itself during the solve: it is an interrupt, not a failure
         raise KeyboardInterrupt
@@ -199,7 +295,11 @@ def qp_feedforward(
         )
     if status != "solved":
         raise SolverError(f"OSQP stopped at '{status}'; no optimum is reported", file=file, key="feedforward.method")
-    u = sol.x
+    y = sol.y[: 2 * N] if sol.y is not None else np.zeros(2 * N)
+    scale = max(float(np.max(np.abs(y))), 1e-300)
+    guess = [i for i in range(2 * N) if y[i] < -1e-8 * scale] + [2 * N + i for i in range(2 * N) if y[i] > 1e-8 * scale]
+    exact = exact_optimum(prob, guess, file=file)
+    u = exact.u
     tip = G @ u
     tip_a = G @ ua
     w_pts = T / (len(SUB) + 1)
@@ -224,4 +324,9 @@ def qp_feedforward(
         binding=binding,
         status=status,
         iterations=int(sol.info.iter),
+        active=exact.active,
+        exact_steps=exact.steps,
+        osqp_distance=float(np.max(np.abs(sol.x - u))),
+        tail=tail,
+        distance=D,
     )
