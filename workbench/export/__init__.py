@@ -157,7 +157,7 @@ def interface_readme(r: ExportResult) -> str:
         "```",
         "",
         "`step` runs, in order: the estimator's low-pass and the payload estimator (Sec. 5.1); at tick `k_est` the",
-        "tuning of Sec. 5.2 ((35)/(36) or none); every `ko`-th tick the tip controller (the general scheme with its",
+        "tuning of Sec. 5.2 ((35)/(36), the poles re-placed, the QP feedforward re-solved, or none); every `ko`-th tick the tip controller (the general scheme with its",
         "phases and the feedforward (21) from the reference tables, or the minimum-phase loop (7)/(27)) and its",
         "computation delay; the inner loop of Fig. 3 with its delay; the compensation (4); the amplifier's limit.",
         "The reference tables (`ref_p`, `ref_s`, `Th_p`, `Th_s`, `cmd1`, `p0`, `p2`) hold the filtered profile per",
@@ -165,6 +165,18 @@ def interface_readme(r: ExportResult) -> str:
         "",
         "Scenarios exported (one `const` parameter set each): " + ", ".join(f"`{s}`" for s in r.scenarios) + ".",
     ]
+    if f"{p}_qp_work" in r.files.get(f"{p}.h", ""):
+        lines += [
+            "",
+            "The QP feedforward (`qp = 1` scenarios): phase 1 plays the nominal optimum (`cmd1`); at `k_est` `step` poses",
+            "the QP at the estimated tip mass and solves it exactly (Goldfarb–Idnani's dual active set from the nominal",
+            "optimum's active set, in double whatever the precision), and phase 3 plays the result. That tick is far",
+            "slower than the others (`export.json`, `measured.worst_tick`); the commands are first needed at phase 3, so",
+            "a slow target can run the solve in a background task during phase 2. `s.qp_status`: 1 solved",
+            "(`s.qp_steps` dual steps), -1 failed (the nominal commands kept). The state holds the QP's workspace.",
+            "Compiled without floating-point contraction (`-std=c99`, or `-ffp-contract=off`), its commands are the",
+            "simulation's to the last bit.",
+        ]
     if r.skipped:
         lines += ["", "Not exported yet:"] + [f"- `{k}`: {v}." for k, v in r.skipped.items()]
     lines += [
