@@ -249,12 +249,20 @@ static void qp_drop(prefix_qp_work *w, int a) {  /* working inequality a leaves 
     w->nW--;
 }
 
+/* x <- Phi x over one period */
+static void qp_advance(const double *Phi, double *x) {
+    double t[2 * N];
+    int i, l;
+    for (i = 0; i < 2 * N; i++) { t[i] = 0; for (l = 0; l < 2 * N; l++) t[i] += Phi[i * 2 * N + l] * x[l]; }
+    for (i = 0; i < 2 * N; i++) x[i] = t[i];
+}
+
 /* the QP of qp_feedforward.qp_problem at tip mass m */
 static void qp_build(prefix_state *s, double m) {
     const prefix_params *p = s->p;
     prefix_qp_work *w = &s->qp;
     enum { n2 = 2 * N, d = 2 * N + 1 };
-    double Ph[4][n2 * n2], Gm[4][n2], M[d * d], Ex[d * d], x[n2], t[n2];
+    double Ph[4][n2 * n2], Gm[4][n2], M[d * d], Ex[d * d], x[n2];
     int qn = p->qp_n, f, i, j, k, l;
     w->n = qn;
     for (f = 0; f < 4; f++) {  /* (14) at m, sampled by the exact ZOH over qp_sub[f] periods */
@@ -279,15 +287,13 @@ static void qp_build(prefix_state *s, double m) {
             double acc = 0;
             for (l = 0; l < n2; l++) acc += Ph[f][(N - 1) * n2 + l] * x[l];
             w->h[f * QN + k] = acc;
-            for (i = 0; i < n2; i++) { t[i] = 0; for (l = 0; l < n2; l++) t[i] += Ph[3][i * n2 + l] * x[l]; }
-            for (i = 0; i < n2; i++) x[i] = t[i];
+            qp_advance(Ph[3], x);
         }
     }
     for (i = 0; i < n2; i++) x[i] = Gm[3][i];  /* F: x_N from u_j is Phi^(N-1-j) Gamma */
     for (j = qn - 1; j >= 0; j--) {
         for (i = 0; i < n2; i++) w->E[i * QN + j] = x[i];
-        for (i = 0; i < n2; i++) { t[i] = 0; for (l = 0; l < n2; l++) t[i] += Ph[3][i * n2 + l] * x[l]; }
-        for (i = 0; i < n2; i++) x[i] = t[i];
+        qp_advance(Ph[3], x);
     }
     for (j = 0; j < qn; j++) w->E[n2 * QN + j] = j == qn - 1 ? 1 : 0;
     for (i = 0; i < N; i++) { w->e[i] = p->D; w->e[N + i] = 0; }

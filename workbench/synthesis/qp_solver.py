@@ -193,6 +193,17 @@ def _chol_solve(L, n, b, x):
 
 
 @njit(cache=True)
+def _advance(Phi, x, t, n2):
+    """x ← Φ·x (t: scratch)."""
+    for i in range(n2):
+        t[i] = 0.0
+        for l in range(n2):
+            t[i] += Phi[i, l] * x[l]
+    for i in range(n2):
+        x[i] = t[i]
+
+
+@njit(cache=True)
 def qp_build(To, masses, stiffness, inp, m, D, w, r, qn):
     """The QP of qp_feedforward.qp_problem at tip mass ``m`` as the exported C poses it:
     (P, q, E, e). ``r``: P_p at the 4·qn tracking instants."""
@@ -226,24 +237,14 @@ def qp_build(To, masses, stiffness, inp, m, D, w, r, qn):
             for l in range(n2):
                 acc += Ph[f, n - 1, l] * x[l]
             h[f, k] = acc
-            for i in range(n2):
-                t[i] = 0.0
-                for l in range(n2):
-                    t[i] += Ph[3, i, l] * x[l]
-            for i in range(n2):
-                x[i] = t[i]
+            _advance(Ph[3], x, t, n2)
     E = np.zeros((d, qn))
     for i in range(n2):  # F: x_N from u_j is Φ^(N−1−j)·Γ
         x[i] = Gm[3, i]
     for j in range(qn - 1, -1, -1):
         for i in range(n2):
             E[i, j] = x[i]
-        for i in range(n2):
-            t[i] = 0.0
-            for l in range(n2):
-                t[i] += Ph[3, i, l] * x[l]
-        for i in range(n2):
-            x[i] = t[i]
+        _advance(Ph[3], x, t, n2)
     E[n2, qn - 1] = 1.0
     e = np.zeros(d)
     for i in range(n):
