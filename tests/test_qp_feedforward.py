@@ -137,3 +137,14 @@ def test_the_engines_qp_at_a_payload_is_posed_as_scipy_poses_it(two_mass):
                               m, 0.2, f.effort_weight, nominal.reference, len(nominal.u))  # fmt: skip
         for a, b in ((P, prob.P), (q, prob.q), (E, prob.E), (e, prob.e)):
             np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-13 * np.max(np.abs(b)))
+
+
+def test_no_feasible_command_is_no_optimum(two_mass):
+    # The exact solver says so (None → a SolverError in the engine, the nominal commands kept in the C)
+    # when no command within the bounds brings the arm to rest at the goal: 0.2 rad with |u| ≤ 0.1.
+    from workbench.synthesis.qp_feedforward import qp_problem
+    from workbench.synthesis.qp_solver import dual_active_set
+
+    prof = make_profile("quasi-parabolic", 0.2, 0.4, 0.006)
+    prob = qp_problem(two_mass.spec.arm, prof, 0.006, 0.12136, motor_max=0.1, rate_max=5.0, effort_weight=1e-3)
+    assert dual_active_set(prob.P, prob.q, prob.E, prob.e, prob.motor_max, prob.rate, ()) is None

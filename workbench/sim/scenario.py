@@ -76,7 +76,6 @@ class ScenarioRun:
         None  # (Λ (B, 2n), m̂ (B,)): what the controller ran after the estimate (the nominal ones when not adaptive)
     )
     qp: object = None  # the nominal QP feedforward of phase 1 (QPFeedforward), when the scenario uses it
-    qp3: np.ndarray | None = None  # (B, N): the phase-3 commands the QP gave at each member's estimate
 
 
 def _members(x, B):
@@ -296,7 +295,6 @@ def run_scenario(
     segments = [(0, k_est, True, True), (k_est, N, False, False)] if k_est < N else [(0, N, True, False)]
     done, total = 0, B * N
     work = work_array(plant.d)
-    qp3 = None
     for j, (k0, k1, pre_first, pre_end) in enumerate(segments):
         if j == 1:
             m_hat = (
@@ -387,5 +385,5 @@ def run_scenario(
         tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
     return ScenarioRun(
         name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases],
-        controller=ctrl, loop=(cfg, refs), tuned=tuned, qp=qp_nom, qp3=qp3 if qp_nom is not None else None,
+        controller=ctrl, loop=(cfg, refs), tuned=tuned, qp=qp_nom,
     )  # fmt: skip

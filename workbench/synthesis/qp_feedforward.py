@@ -10,8 +10,10 @@ subject to the sampled beam (14), |u_k| ≤ ``motor_max``, |u_k − u_{k−1}| �
 ``rate_max``·T (what the inner loop can follow), and rest at the end
 (x_N = (D·1, 0), u_{N−1} = D). Condensed: θ_n = G·u with G the sampled impulse
 response, so the QP has N variables. OSQP solves it, warm-started from the
-analytic filter sampled (and, when re-solved for a new payload, from the previous
-solution). The analytic filter, sampled and run through the same sampled beam,
+analytic filter sampled; the answer is the exact optimum from OSQP's active set
+(:mod:`workbench.synthesis.qp_solver`), and re-posed at a payload estimate it is
+solved exactly from the nominal optimum's active set (:func:`retuned_qp`, what the
+exported C runs). The analytic filter, sampled and run through the same sampled beam,
 is reported beside it on the same cost.
 
 The two answer different questions: (11) is the optimal LTI filter for the
@@ -158,6 +160,8 @@ class QPProblem:
     T: float
     distance: float
     tip_mass: float
+    motor_max: float  # |u_k| ≤ motor_max
+    rate: float  # |u_k − u_{k−1}| ≤ rate (rate_max·T)
 
 
 def qp_horizon(profile: Profile, T: float, tail: float = 0.3) -> int:
@@ -188,7 +192,8 @@ def qp_problem(arm, profile: Profile, T: float, tip_mass: float, *, motor_max: f
     e = np.concatenate([np.full(n, D), np.zeros(n), [D]])
     rate = rate_max * T
     lo = np.concatenate([np.full(N, -motor_max), np.full(N, -rate)])
-    return QPProblem(P=P, q=q, E=E, e=e, lo=lo, hi=-lo, G=G, r=r, N=N, T=T, distance=D, tip_mass=tip_mass)
+    return QPProblem(P=P, q=q, E=E, e=e, lo=lo, hi=-lo, G=G, r=r, N=N, T=T, distance=D, tip_mass=tip_mass,
+                     motor_max=motor_max, rate=rate)  # fmt: skip
 
 
 def exact_optimum(prob: QPProblem, start=(), file: str | None = None):
@@ -196,7 +201,7 @@ def exact_optimum(prob: QPProblem, start=(), file: str | None = None):
     from the active set ``start``; a problem with no feasible point is a SolverError."""
     from workbench.synthesis.qp_solver import dual_active_set
 
-    x = dual_active_set(prob.P, prob.q, prob.E, prob.e, -prob.lo[0], -prob.lo[-1], start)
+    x = dual_active_set(prob.P, prob.q, prob.E, prob.e, prob.motor_max, prob.rate, start)
     if x is None:
         raise SolverError(
             f"the exact QP solve found no optimum at tip mass {prob.tip_mass:g}", file=file, key="feedforward.method"
