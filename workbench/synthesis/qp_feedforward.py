@@ -35,6 +35,7 @@ from workbench.errors import DesignError, SolverError
 from workbench.plants.motor import zoh
 from workbench.sim.profiles import Profile, filter_profile
 from workbench.synthesis.adaptation import state_matrices
+from workbench.synthesis.qp_solver import SUBSTEPS
 
 __all__ = [
     "QPFeedforward",
@@ -50,9 +51,9 @@ __all__ = [
     "SUB",
 ]
 
-#: Fractions of the period at which the tip is also tracked (so the QP cannot
-#: buy exact samples with wild motion between them).
-SUB = (0.25, 0.5, 0.75)
+#: Fractions of the period at which the tip is also tracked, besides its end
+#: (qp_solver.SUBSTEPS, which the engine's and the C's kernels use).
+SUB = SUBSTEPS[:-1]
 
 
 @dataclass(frozen=True, eq=False)

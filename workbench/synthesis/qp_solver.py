@@ -48,7 +48,8 @@ DEPENDENT = 1e-12
 REFINE = 3
 #: Steps allowed per variable before the solve is given up.
 MAX_STEPS_PER_VARIABLE = 10
-#: The tracking instants within a period (qp_feedforward.SUB and the period's end).
+#: The tracking instants within a period, in periods: the QP tracks the tip at each (so that
+#: it cannot buy exact samples with wild motion between them); the last is the period's end.
 SUBSTEPS = (0.25, 0.5, 0.75, 1.0)
 
 
@@ -212,7 +213,7 @@ def qp_build(To, masses, stiffness, inp, m, D, w, r, qn):
     Ph = np.zeros((4, n2, n2))
     Gm = np.zeros((4, n2))
     for f in range(4):  # (14) at m, sampled by the exact ZOH over SUBSTEPS[f] periods
-        hh = (0.25, 0.5, 0.75, 1.0)[f] * To
+        hh = SUBSTEPS[f] * To
         M = np.zeros((d, d))
         for i in range(n):
             mi = m if i == n - 1 else masses[i]
