@@ -13,6 +13,7 @@ from conftest import DESIGNS, run_main, start_until
 
 TWO = DESIGNS / "feliu-two-mass.toml"
 HWANG = DESIGNS / "hwang-3dof.toml"
+THREE = DESIGNS / "three-mass-arm.toml"
 
 
 def _start(args, cwd):
@@ -73,14 +74,16 @@ def test_interrupt_with_empty_caches_is_130_and_the_next_run_works(tmp_path):
     # A fresh clone: numba's cache and the compiled manipulator step are not there yet. Ctrl-C lands in
     # numba's compilation of the engine (the first scenario starts it) and in the manipulator's first
     # scenarios (its step compiled by cc); each is 130 with nothing written, and the caches stay usable.
+    # (The three-mass arm: the flexible-arm engine without the QP's kernels, whose compilation would
+    # only lengthen the run before the event.)
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "XDG_CACHE_HOME": str(tmp_path / "cache")}
-    for design, event in ((TWO, "progress: scenario adaptive-54g 0%"), (HWANG, "progress: scenarios 0%")):
+    for design, event in ((THREE, "progress: scenario move 0%"), (HWANG, "progress: scenarios 0%")):
         run = start_until(["verify", design, "--out", "out", "--no-report"], tmp_path, event, env=env)
         run.proc.send_signal(signal.SIGINT)
         code, _, err = run.finish()
         assert code == 130 and err.strip().splitlines()[-1] == "interrupted: nothing was written", err
         assert _files(tmp_path / "out") == []
-    code, _, err = run_main(["verify", TWO, "--out", "out", "--no-report"], tmp_path, env=env)
+    code, _, err = run_main(["verify", THREE, "--out", "out", "--no-report"], tmp_path, env=env)
     assert code == 0, err
 
 
