@@ -33,12 +33,13 @@ def _files(folder):
 
 
 def test_killed_run_leaves_previous_results_intact(tmp_path):
-    code, _, err = run_main(["verify", TWO, "--out", "out"], tmp_path)
+    # (the three-mass arm: a design with a report page and scenarios, the quickest to verify)
+    code, _, err = run_main(["verify", THREE, "--out", "out"], tmp_path)
     assert code == 0, err
-    folder = tmp_path / "out" / "feliu-two-mass"
+    folder = tmp_path / "out" / "three-mass-arm"
     before = {f: (folder / f).read_bytes() for f in _files(folder)}
     for sig in (signal.SIGKILL, signal.SIGINT):
-        run = start_until(["verify", TWO, "--out", "out"], tmp_path, "progress: scenario adaptive-133g ")  # mid-run
+        run = start_until(["verify", THREE, "--out", "out"], tmp_path, "progress: scenario adaptive-150g ")  # mid-run
         run.proc.send_signal(sig)
         code, _, err = run.finish()
         assert code == (-signal.SIGKILL if sig == signal.SIGKILL else 130), err
@@ -46,7 +47,7 @@ def test_killed_run_leaves_previous_results_intact(tmp_path):
         assert left == before  # every previous file untouched, no new one beside them
         temporaries = [f for f in _files(folder) if f.startswith(".")]
         assert temporaries == [] or sig == signal.SIGKILL  # SIGINT removes its temporary files
-    code, _, err = run_main(["verify", TWO, "--out", "out"], tmp_path)
+    code, _, err = run_main(["verify", THREE, "--out", "out"], tmp_path)
     assert code == 0, err
     assert [f for f in _files(folder) if f.startswith(".")] == []  # a killed run's temporaries are removed
     assert (folder / "verify.json").read_bytes() == before["verify.json"]  # and a new run writes the same bytes
