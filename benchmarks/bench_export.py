@@ -44,7 +44,9 @@ def main() -> None:
                     f"{m['text_bytes']} B, data {m['data_bytes']} B; state {m['state_bytes']} B"
                 )
                 wt = m["worst_tick"]
-                print(f"    slowest tick of any scenario: {wt['step_ns']:,.0f} ns in {wt['scenario']} ({wt['fraction_of_period']:.2g} of the period)")
+                print(
+                    f"    slowest tick of any scenario: {wt['step_ns']:,.0f} ns in {wt['scenario']} ({wt['fraction_of_period']:.2g} of the period)"
+                )
 
 
 if __name__ == "__main__":

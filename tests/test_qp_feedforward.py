@@ -83,7 +83,9 @@ def test_the_exact_optimum_satisfies_kkt_and_beats_osqp(two_mass):
     f = two_mass.spec.feedforward
     prof, nominal = _shipped_qp(two_mass, f.effort_weight)
     for m in (0.07, 0.12136, 0.2, 0.35):  # lb, over payload_range
-        prob = qp_problem(two_mass.spec.arm, prof, 0.006, m, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight)
+        prob = qp_problem(
+            two_mass.spec.arm, prof, 0.006, m, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight
+        )
         rate = f.rate_max * 0.006
         warm = dual_active_set(prob.P, prob.q, prob.E, prob.e, f.motor_max, rate, nominal.active)
         cold = dual_active_set(prob.P, prob.q, prob.E, prob.e, f.motor_max, rate, ())

@@ -512,7 +512,9 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         if r.qp is not None:  # the QP feedforward: phase 1's nominal optimum is cmd1; phase 3 re-solved in C
             f = spec.feedforward
             qn = len(r.qp.u)
-            defs.append(f"static const int {prefix}_{cname}_qp_active[{max(len(r.qp.active), 1)}] = {{{', '.join(str(j) for j in r.qp.active) or '0'}}};\n")
+            defs.append(
+                f"static const int {prefix}_{cname}_qp_active[{max(len(r.qp.active), 1)}] = {{{', '.join(str(j) for j in r.qp.active) or '0'}}};\n"
+            )
             defs.append(_array(f"{prefix}_{cname}_qp_r", r.qp.reference, "double"))
             defs.append(_array(f"{prefix}_{cname}_qp_u_nom", r.qp.u, "double"))
             init += (

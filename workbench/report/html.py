@@ -580,7 +580,9 @@ def export_section(d: dict) -> str:
             ),
             (
                 "slowest tick of any scenario (ns)",
-                _e(f"{m['worst_tick']['step_ns']:,.0f} in {m['worst_tick']['scenario']} ({m['worst_tick']['fraction_of_period']:.2g} of the base period)"),
+                _e(
+                    f"{m['worst_tick']['step_ns']:,.0f} in {m['worst_tick']['scenario']} ({m['worst_tick']['fraction_of_period']:.2g} of the base period)"
+                ),
             ),
             (
                 "sizes (bytes)",

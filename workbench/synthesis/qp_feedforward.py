@@ -210,7 +210,7 @@ def exact_optimum(prob: QPProblem, start=(), file: str | None = None):
     return x
 
 
-def retuned_qp(result, nominal: "QPFeedforward", tip_mass: float, file: str | None = None) -> np.ndarray:
+def retuned_qp(result, nominal: QPFeedforward, tip_mass: float, file: str | None = None) -> np.ndarray:
     """The phase-3 commands at the estimated tip mass: the QP re-posed there
     (:func:`workbench.synthesis.qp_solver.qp_build`) and solved exactly from the nominal optimum's
     active set — the exported C's computation at its tuning tick, bit for bit."""
