@@ -74,10 +74,13 @@ def test_the_exported_controller_is_the_simulated_one(cli, reports, tmp_path, na
         np.testing.assert_allclose(
             [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=1e-9, atol=1e-12
         )
-        if sc.endswith("-qp"):  # phase 3's QP re-solved in C at the estimate: the engine's numbers, bit for bit
-            # (to the CSV's 17 digits; README, "The QP feedforward")
+        if sc.endswith("-qp"):  # phase 3's QP re-solved in C at the estimate: the engine's optimum to its conditioning.
+            # The same kernels in both languages, but their data (the estimate, the model at it) carry the last bits of
+            # numpy's and BLAS's sums, which move with the CPU; the shipped QP's optimum is determined by its data to
+            # ~5e-13 rad (README, "Why exact, and the effort weight"); held to 20x that (measured on other OpenBLAS
+            # cores: up to 6.8e-13 rad, where this machine's default kernels give the same bits).
             np.testing.assert_allclose(
-                [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=0, atol=1e-16
+                [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=0, atol=1e-11
             )
     saturated = [x for x in rows if abs(float(x["current"])) >= 2.0]  # the amplifier's limit is exercised
     assert saturated or name != "feliu-two-mass"

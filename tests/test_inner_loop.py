@@ -135,5 +135,6 @@ def test_optimum_no_worse_than_exhaustive_search(optimised):
     assert opt.settling_time <= np.min(ts[ok]) + facts["resolution"]
 
 
-# Determinism of the optimiser: tests/test_golden.py reproduces the stored optimum (inner.optimised) to
-# 1e-12 in a fresh process on every run.
+# The optimiser on another machine: its feasibility solves are local, so tests/test_golden.py holds the optimum's
+# settling time to three steps of its grid (another CPU moved the printed-ratio optimum by two), and the tests
+# above hold what it returns to the specification.

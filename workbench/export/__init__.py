@@ -174,8 +174,9 @@ def interface_readme(r: ExportResult) -> str:
             "slower than the others (`export.json`, `measured.worst_tick`); the commands are first needed at phase 3, so",
             "a slow target can run the solve in a background task during phase 2. `s.qp_status`: 1 solved",
             "(`s.qp_steps` dual steps), -1 failed (the nominal commands kept). The state holds the QP's workspace.",
-            "Compiled without floating-point contraction (`-std=c99`, or `-ffp-contract=off`), its commands are the",
-            "simulation's to the last bit.",
+            "Compiled without floating-point contraction (`-std=c99`, or `-ffp-contract=off`), it runs the simulation's",
+            "own loops in the same order; its commands agree with the simulation's to the QP's conditioning (1e-11 rad:",
+            "its data, the estimate and the model at it, carry the last bits of sums that move with the CPU).",
         ]
     if r.skipped:
         lines += ["", "Not exported yet:"] + [f"- `{k}`: {v}." for k, v in r.skipped.items()]

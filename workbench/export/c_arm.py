@@ -13,7 +13,7 @@ header). Each scenario is one ``const <prefix>_params`` in the library.
 The retunings run at the tuning tick: (35)/(36) on every gain or on the tip's, or the
 pole re-placement by Ackermann's formula on (14) with the estimated tip mass (exact, not
 a table: it runs once per experiment), and the QP feedforward's re-solve at the estimate
-(:mod:`workbench.export.c_qp`: the engine's kernels in C, bit for bit).
+(:mod:`workbench.export.c_qp`: the engine's kernels in C, loop for loop).
 """
 
 from __future__ import annotations

@@ -10,7 +10,9 @@ conditions), then solved exactly by Goldfarb–Idnani's dual active-set method f
 nominal optimum's active set (:mod:`workbench.synthesis.qp_solver`, step for step: the same
 violated constraint, the same ratio test, the state recomputed from the working set after
 each full step), and the final KKT solve refined with double-double residuals: the same
-loops in the same order as the engine's kernels, so the same bits. Always in double (a
+loops in the same order as the engine's kernels: on the same data, the same bits; the data (the
+estimate, the model at it) carry the last bits of sums that move with the CPU, so the commands
+agree with the engine's to the QP's conditioning (tests/test_export.py). Always in double (a
 float library's QP too: its KKT system has a condition number near 1e5).
 
 Fixed-size workspace in the state (no malloc): P, its Cholesky factor, P⁻¹ times each
@@ -65,7 +67,7 @@ _C = r"""
 static const double qp_sub[4] = {@SUB@};
 
 /* double-double arithmetic (Dekker, Knuth) for the refinement's residuals: no long double, the
-   same bits as the engine's kernels (compile without contraction: -std=c99 or -ffp-contract=off) */
+   engine's kernels' operations (compile without contraction: -std=c99 or -ffp-contract=off) */
 static void dd_two_sum(double a, double b, double *s, double *e) {
     double bb;
     *s = a + b;

@@ -213,7 +213,7 @@ def exact_optimum(prob: QPProblem, start=(), file: str | None = None):
 def retuned_qp(result, nominal: QPFeedforward, tip_mass: float, file: str | None = None) -> np.ndarray:
     """The phase-3 commands at the estimated tip mass: the QP re-posed there
     (:func:`workbench.synthesis.qp_solver.qp_build`) and solved exactly from the nominal optimum's
-    active set — the exported C's computation at its tuning tick, bit for bit."""
+    active set — the exported C's computation at its tuning tick, loop for loop."""
     from workbench.synthesis.qp_solver import dual_active_set, qp_build
 
     spec = result.spec

@@ -22,8 +22,9 @@ it is the KKT solution to working precision.
 
 One implementation, two languages: these kernels are the exported C's
 (:mod:`workbench.export.c_qp`) line for line — the same loops in the same order, plain IEEE
-double (no fused multiply-add, no reassociation) — so the engine's phase-3 commands and the
-C's are the same numbers, bit for bit (tests/test_export.py). :func:`qp_build` poses the QP
+double (no fused multiply-add, no reassociation) — so on the same data the engine's phase-3
+commands and the C's are the same numbers; across CPUs their data (the estimate) carry other
+last bits of numpy's sums, and they agree to the QP's conditioning, 1e-11 rad (tests/test_export.py). :func:`qp_build` poses the QP
 at a tip mass as the C does (the ZOH of (14) by a Taylor series with scaling and squaring;
 :func:`~workbench.synthesis.qp_feedforward.qp_problem`, with scipy, agrees to rounding).
 
