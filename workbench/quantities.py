@@ -102,6 +102,7 @@ def arm_quantities(result: DesignResult) -> dict:
             "gain": o.gain,
             "closed_loop_poles": cplx(o.closed_loop_poles),
             "riccati_residual": o.riccati_residual,
+            "method": result.spec.outer.method,
         },
         "feedforward": {
             "nmp_zeros": f.nmp_zeros if np.isrealobj(f.nmp_zeros) else cplx(f.nmp_zeros),
@@ -126,6 +127,8 @@ def arm_quantities(result: DesignResult) -> dict:
             },
         },
     }
+    if o.sampled is not None:  # the sampled design: its cost and the continuous start (13) beside it
+        d["outer"]["sampled"] = o.sampled
     if result.qp is not None:
         f_ = result.spec.feedforward
         d["feedforward"]["qp"] = {

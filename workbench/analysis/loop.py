@@ -54,6 +54,8 @@ __all__ = [
     "Margins",
     "sampled_arm",
     "sampled_loop",
+    "OuterDesignModel",
+    "outer_design_model",
     "loop_margins",
     "equivalent_s",
 ]
@@ -150,8 +152,9 @@ def _step(X, u, j: int, ctrl: _Feedback, lay: _Layout, Ad, bd, gain, m: float, b
 
     ``j``: the step within the common period (the outer loop acts at j = 0); ``gain``: Λ the
     outer loop runs; ``m``: the tip mass it assumes (the minimum-phase loop's gain block);
-    ``brk``: None (the loop closed; ``u`` ignored) or a :data:`BREAK_POINTS` name: there the
-    loop takes ``u`` (c,) and returns what it would have taken in ``y``.
+    ``brk``: None (the loop closed; ``u`` ignored), a :data:`BREAK_POINTS` name or ``"command"``
+    (the outer command before its delay line, at j = 0): there the loop takes ``u`` (c,) and
+    returns what it would have taken in ``y``.
     """
     n, d = lay.n, lay.d
     il, outer = ctrl.inner, ctrl.outer
@@ -169,6 +172,8 @@ def _step(X, u, j: int, ctrl: _Feedback, lay: _Layout, Ad, bd, gain, m: float, b
             g = np.asarray(gain, dtype=float)
             vel = (Theta - X[lay.theta_prev]) / outer.period
             cmd = -(g[:n] @ Theta + g[n:] @ vel)
+        if brk == "command":  # the tip controller's new command, before its delay line (the design's input)
+            y, cmd = cmd, u
         Xn[lay.theta_prev] = Theta
         ol = lay.outer_line
         if lay.outer_delay:
@@ -299,6 +304,77 @@ class SampledLoop:
         """Φ(k): the period map with a scalar gain ``k`` at the break point ``at``."""
         return _product([A + k * np.outer(B, C) for A, B, C in self.steps.broken[at]])
 
+    def __repr__(self) -> str:
+        return f"SampledLoop(period={self.period:g} s, {len(self.states)} states, |z|max={self.spectral_radius:.6g})"
+
+    def system(self):
+        """The closed loop as a python-control ``StateSpace`` at the period T_o (``dt = period``).
+
+        States: :attr:`states` (X at an outer sample). Inputs, held over the period: ``theta_mr``
+        (added to the motor reference the inner loop follows, from the outer sample on) and
+        ``current`` (added to the current at every inner step). Outputs at the outer sample:
+        ``tip`` (Θ_n), ``theta_m``, ``current`` (the current the loop applies at the sample),
+        ``Theta_1 … Theta_n``. Its poles are :attr:`poles`; ``ct.step_response``, ``ct.bode``
+        work on it (frequencies up to π/T_o).
+        """
+        import control as ct
+
+        nx = self.matrix.shape[0]
+        n = sum(1 for s in self.states if s.startswith("Θ̇_"))
+        B = np.zeros((nx, 2))
+        for col, at in enumerate(BREAK_POINTS):  # a disturbance d at the break point: u = y + d
+            after = np.eye(nx)
+            for A, Bj, Cj in reversed(self.steps.broken[at]):
+                B[:, col] += after @ Bj
+                after = after @ (A + np.outer(Bj, Cj))
+        C = np.zeros((3 + n, nx))
+        C[0, 1 + n] = 1.0
+        C[1, 0] = 1.0
+        C[2] = self.steps.broken["current"][0][2]
+        C[3:, 2 : 2 + n] = np.eye(n)
+        names = [s.replace("θ", "theta").replace("ω", "omega").replace("Θ̇", "dTheta").replace("Θ", "Theta") for s in self.states]
+        return ct.ss(
+            self.matrix, B, C, np.zeros((3 + n, 2)), self.period,
+            inputs=["theta_mr", "current"], outputs=["tip", "theta_m", "current", *(f"Theta_{j + 1}" for j in range(n))],
+            states=[f"x{i}_{s}" for i, s in enumerate(names)], name="sampled_loop",
+        )  # fmt: skip
+
+    def loop_transfer(self, at: str = "reference"):
+        """The loop transfer L at the break point ``at`` as a python-control ``StateSpace`` (dt = T_o), signed
+        for negative feedback (the closed loop is L/(1 + L)), so that ``ct.margin(loop.loop_transfer())``
+        gives :func:`loop_margins`' gain and phase margins. ``reference`` only: the current break is
+        periodic (k_o inputs and outputs over T_o), which a SISO margin cannot describe."""
+        import control as ct
+
+        if at != "reference":
+            raise ValueError("the current break point is k_o-periodic: its lifted loop is MIMO (loop_margins handles it)")
+        A, B, C, D = _lifted(self, at)
+        return ct.ss(A, B, -C, -D, self.period, inputs=["u"], outputs=["y"], name="loop_transfer_theta_mr")
+
+    def unstable_mode(self) -> dict | None:
+        """The least stable mode when the loop is unstable (None if stable): its z, equivalent s,
+        frequency (Hz), damping and the arm's states it lives in (each one's share of the eigenvector's energy, the
+        velocities divided by |s| so that they weigh as the angles they move; the largest first, those above 5 %)."""
+        if self.stable:
+            return None
+        w, V = np.linalg.eig(self.matrix)
+        i = int(np.argmax(np.abs(w)))
+        z = complex(w[i])
+        s = complex(np.log(z) / self.period)
+        d = 2 * sum(1 for name in self.states if name.startswith("Θ̇_")) + 2  # the arm's states come first
+        v = np.abs(V[:d, i])
+        velocity = np.array([name.startswith(("ω", "Θ̇")) for name in self.states[:d]])
+        v = np.where(velocity, v / max(abs(s), 1e-12), v) ** 2  # a velocity in rad: the same units as the angles
+        v = v / max(v.sum(), 1e-300)
+        order = np.argsort(-v)
+        return {
+            "z": z,
+            "s": s,
+            "frequency_hz": abs(s.imag) / (2 * np.pi),
+            "damping": -s.real / abs(s) if abs(s) > 0 else 0.0,
+            "states": [(self.states[j], float(v[j])) for j in order[:4] if v[j] >= 0.05],
+        }
+
 
 def sampled_loop(
     spec,
@@ -355,6 +431,74 @@ def sampled_loop(
         payload=float(spec.arm.masses[-1] if tip_mass is None else tip_mass),
         stiffness_scale=float(stiffness_scale),
     )
+
+
+@dataclass(frozen=True, eq=False)
+class OuterDesignModel:
+    """The loop the tip controller sees, over one outer period, open at its command (the input
+    of :mod:`workbench.synthesis.sampled_lqr`): X(p+1) = F·X(p) + G·u(p), with u the command the
+    controller computes at sample p (it reaches θ_mr after the outer delay line), and the state
+    before inner step j of the period X_j = M_j·X(p) + N_j·u(p).
+
+    The controller's law is u = −Λ·S·X: S reads x̂ = (Θ, (Θ − Θ(p−1))/T_o), the positions and
+    their backward differences (17). ``Px`` reads the arm's true x = (Θ, Θ̇) (the LQR's state of
+    (13)); ``E`` maps an arm state z = (θ_m, ω_m, Θ, Θ̇) into X at rest (θ_m(k−1) = θ_m,
+    Θ(p−1) = Θ, the controller's lines empty). State order: :attr:`states`.
+    """
+
+    period: float
+    inner_period: float
+    states: tuple[str, ...]
+    F: np.ndarray
+    G: np.ndarray
+    S: np.ndarray
+    M: np.ndarray
+    N: np.ndarray
+    Px: np.ndarray
+    E: np.ndarray
+
+    def closed(self, gain) -> np.ndarray:
+        """Φ(Λ) = F − G·Λ·S: the period map with the tip loop closed by Λ."""
+        return self.F - np.outer(self.G, np.asarray(gain, dtype=float) @ self.S)
+
+
+def outer_design_model(spec, inner: InnerLoop, period: float, delay: int, tip_mass: float | None = None) -> OuterDesignModel:
+    """The :class:`OuterDesignModel` of the arm of ``spec`` (its tip mass, or ``tip_mass``) under the
+    inner loop ``inner``, the tip controller sampling every ``period`` with ``delay`` periods of
+    computation delay: built from :func:`_step` (the analysis's and the engine's order), so the
+    loop it designs for is the loop :func:`sampled_loop` analyses."""
+    n = spec.arm.n
+    m = float(spec.arm.masses[-1] if tip_mass is None else tip_mass)
+    outer = OuterLQR(period=period, delay=delay, gain=(0.0,) * (2 * n), tip_mass=m)
+    ctrl = _Feedback(inner, outer)
+    lay = _Layout(n, 2 + 2 * n, inner.delay, delay, False)
+    Ad, bd = sampled_arm(spec, tip_mass)
+    nx, ko, g0 = lay.size, ctrl.outer_ratio, np.zeros(2 * n)
+    eye = np.eye(nx)
+    M, N = [eye], [np.zeros(nx)]
+    A0, _ = _step(eye, np.zeros(nx), 0, ctrl, lay, Ad, bd, g0, m, "command")
+    B0, _ = _step(np.zeros((nx, 1)), np.ones(1), 0, ctrl, lay, Ad, bd, g0, m, "command")
+    X, u = A0, B0[:, 0]
+    for j in range(1, ko):
+        M.append(X)
+        N.append(u)
+        X = _step(X, None, j, ctrl, lay, Ad, bd, g0, m, None)[0]
+        u = _step(u[:, None], None, j, ctrl, lay, Ad, bd, g0, m, None)[0][:, 0]
+    th = np.arange(2, 2 + n)
+    S = np.zeros((2 * n, nx))
+    S[np.arange(n), th] = 1.0
+    S[n + np.arange(n), th] = 1.0 / period
+    S[n + np.arange(n), np.arange(lay.theta_prev.start, lay.theta_prev.stop)] = -1.0 / period
+    Px = np.zeros((2 * n, nx))
+    Px[np.arange(2 * n), 2 + np.arange(2 * n)] = 1.0
+    E = np.zeros((nx, lay.d))
+    E[np.arange(lay.d), np.arange(lay.d)] = 1.0
+    E[lay.q_prev, 0] = 1.0
+    E[np.arange(lay.theta_prev.start, lay.theta_prev.stop), th] = 1.0
+    return OuterDesignModel(
+        period=ko * inner.period, inner_period=inner.period, states=lay.names(), F=X, G=u, S=S,
+        M=np.array(M), N=np.array(N), Px=Px, E=E,
+    )  # fmt: skip
 
 
 # ---- margins -----------------------------------------------------------------------------
@@ -582,6 +726,7 @@ class LoopAnalysis:
             "inner_bandwidth": self.inner_bandwidth,
             "outer_bandwidth": self.outer_bandwidth,
             "bandwidth_ratio": self.bandwidth_ratio,
+            "unstable_mode": _mode_dict(L.unstable_mode()),
             "margins": {
                 k: {
                     "gain_margin": m.gain_margin,
@@ -596,6 +741,28 @@ class LoopAnalysis:
                 for k, m in self.margins.items()
             },
         }
+
+
+def _mode_dict(mode: dict | None) -> dict | None:
+    if mode is None:
+        return None
+    return {
+        "z": [mode["z"].real, mode["z"].imag],
+        "s": [mode["s"].real, mode["s"].imag],
+        "frequency_hz": mode["frequency_hz"],
+        "damping": mode["damping"],
+        "states": [[name, share] for name, share in mode["states"]],
+    }
+
+
+def describe_mode(mode: dict) -> str:
+    """One line: where an unstable mode of :meth:`SampledLoop.unstable_mode` sits and what it moves."""
+    s = mode["s"]
+    where = ", ".join(f"{name} {share:.0%}" for name, share in mode["states"])
+    return (
+        f"the mode at {mode['frequency_hz']:.4g} Hz (s = {s.real:+.4g} ± {abs(s.imag):.4g}j, ζ {mode['damping']:.3g}, "
+        f"|z| = {abs(mode['z']):.6g}) lives in {where}"
+    )
 
 
 def inner_bandwidth(inner: InnerLoop, motor) -> float:

@@ -233,6 +233,21 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
         ("closed-loop poles (1/s)", poles_text(o["closed_loop_poles"]), "(34)"),
         ("Riccati residual", fmt(o["riccati_residual"], 3), "(13)"),
     ]
+    if "sampled" in o:  # Λ designed on the whole sampled loop: what the continuous (13) would have given
+        s = o["sampled"]
+        rows[0] = ("Λ (on the sampled loop)", fmt(o["gain"], 4), "J on the loop")
+        rows[1] = ("poles of (14) with this Λ (1/s)", poles_text(o["closed_loop_poles"]), "(14)")
+        rows[2] = ("Riccati residual of (13)", fmt(o["riccati_residual"], 3), "(13)")
+        rows += [
+            ("Λ of (13), continuous", fmt(s["continuous_gain"], 4), "(13)"),
+            ("cost on the sampled loop", f"{fmt(s['cost'], 5)} (continuous Λ: {fmt(s['cost_continuous'], 5)})", "J"),
+            ("|z|max", f"{fmt(s['spectral_radius'], 6)} (continuous Λ: {fmt(s['spectral_radius_continuous'], 6)})", "ρ"),
+            (
+                "solve",
+                f"BFGS, {s['iterations']} iterations from the {s['start']} Λ, relative gradient {fmt(s['gradient_norm'], 2)}",
+                "",
+            ),
+        ]
     if "pd" in o:
         pd = o["pd"]
         rows.append(("G_c(z)", f"{pd['gain']:.6g}·(1 − {pd['zero']:.4g} z⁻¹)/(1 − {pd['pole']:.4g} z⁻¹)", "(27)"))

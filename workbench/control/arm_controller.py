@@ -53,6 +53,21 @@ class ArmController:
         return int(round(self.outer.period / self.inner.period))
 
 
+#: The friction remedies' default width with an exact encoder: as if it counted 1 mrad (rad).
+EXACT_ENCODER_COUNT = 1e-3
+
+
+def compensation_width(spec) -> float:
+    """The width (rad/s of ω̂_m) of the friction law of (4): the file's ``[inner] compensation_width``,
+    or two encoder counts per inner period — the smallest speed the backward difference of θ_m
+    tells from standing still with some certainty (one count per period is what a motor at rest
+    reads while its encoder dithers)."""
+    if spec.inner.compensation_width > 0:
+        return float(spec.inner.compensation_width)
+    q = spec.sensors.encoder_resolution or EXACT_ENCODER_COUNT
+    return 2.0 * q / spec.inner.period
+
+
 def inner_loop(spec) -> InnerLoop:
     """Fig. 3 with the compensation (4) from the nominal model of ``spec`` (a flexible arm's design)."""
     arm, motor, inner = spec.arm, spec.motor, spec.inner
@@ -62,6 +77,8 @@ def inner_loop(spec) -> InnerLoop:
         motor_coupling=float(arm.coupling[n]) if arm.coupling is not None else 0.0,
         coulomb=float(motor.coulomb),
         torque_constant=float(motor.torque_constant),
+        friction=inner.compensation,
+        width=compensation_width(spec),
     )
     return InnerLoop(
         period=inner.period,

@@ -5,6 +5,9 @@
     i(k) = sat( v(k − d) + i_c(k) )       (timing "immediate"),
     i_c = (ℋ·Θ + h_{n+1}·θ_m + CF·sgn ω̂_m)/K   (4)
 
+(sgn ω̂_m, the paper's relay, or a remedy for the limit cycle it drives: a deadband or a
+saturated linear law, :func:`~workbench.control.laws.friction_sign`)
+
 with ω̂_m the backward difference of θ_m, d the computation delay in samples, and
 the amplifier's limit ±i_max (README, "The inner loop").
 """
@@ -34,16 +37,29 @@ class Compensation:
         CF, the Coulomb friction torque compensated.
     torque_constant
         K, torque per ampere.
+    friction
+        The friction term's law (:data:`~workbench.control.laws.FRICTION_LAWS`: ``sign``, the paper's;
+        ``deadband``; ``smooth``) and its ``width`` (rad/s of ω̂_m; unused by ``sign``).
     """
 
     coupling: tuple[float, ...]
     motor_coupling: float
     coulomb: float
     torque_constant: float
+    friction: str = "sign"
+    width: float = 0.0
+
+    @property
+    def friction_code(self) -> int:
+        return laws.FRICTION_LAWS.index(self.friction)
 
     def as_row(self) -> np.ndarray:
-        """(ℋ, h_{n+1}, CF, K): the layout the compiled engine and the C export read."""
-        return np.array([*self.coupling, self.motor_coupling, self.coulomb, self.torque_constant], dtype=float)
+        """(ℋ, h_{n+1}, CF, K, the friction law's code, its width): the layout the compiled engine and
+        the C export read."""
+        return np.array(
+            [*self.coupling, self.motor_coupling, self.coulomb, self.torque_constant, self.friction_code, self.width],
+            dtype=float,
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,7 +134,7 @@ class InnerLoop:
         theta_m = np.asarray(theta_m, dtype=float)
         prev = state.theta_m_prev
         c = self.compensation
-        sign = np.sign((theta_m - prev) / self.period)
+        sign = laws.friction_sign((theta_m - prev) / self.period, c.friction_code, c.width)
         torque = laws.compensation_torque(c.motor_coupling, c.coulomb, theta_m, sign)
         for j, hj in enumerate(c.coupling):
             torque = torque + np.asarray(Theta, dtype=float)[:, j] * hj

@@ -12,7 +12,10 @@ which never starts numba.
 
 from __future__ import annotations
 
-__all__ = ["fig3_error", "fig3_current", "gc27", "compensation_torque"]
+__all__ = ["fig3_error", "fig3_current", "gc27", "compensation_torque", "friction_sign", "FRICTION_LAWS"]
+
+#: The friction term of (4), by ``[inner] compensation``: its code is its index (the engine's and the C's).
+FRICTION_LAWS = ("sign", "deadband", "smooth")
 
 
 def fig3_error(b0, b1, theta_mr, theta_m, theta_m_prev):
@@ -30,6 +33,27 @@ def fig3_current(a0, a1, e, e_prev):
 def gc27(K, z0, zp, e, e_prev, y_prev):
     """G_c(z) = K·(1 − z0·z⁻¹)/(1 − zp·z⁻¹) of (27): y(k) = K·e(k) − K·z0·e(k−1) + zp·y(k−1)."""
     return K * e - K * z0 * e_prev + zp * y_prev
+
+
+def friction_sign(w_hat, law, width):
+    """What multiplies CF in (4), from the motor's velocity estimate ω̂_m (``law``: the index in
+    :data:`FRICTION_LAWS`; ``width``, rad/s):
+
+    * 0, ``sign``: sgn ω̂_m (the paper's);
+    * 1, ``deadband``: sgn ω̂_m where |ω̂_m| > width, else 0 (no compensation near rest);
+    * 2, ``smooth``: ω̂_m/width saturated to ±1 (a linear law near rest).
+
+    The relay of ``sign`` flips with every sign change of ω̂_m near rest, where the
+    backward difference of θ_m is dominated by the loop's own hunting: the source of the motor's
+    limit cycle (README "The friction limit cycle"). Written with comparisons and abs only, so
+    that numpy arrays, the compiled engine's scalars and the C give the same numbers."""
+    sgn = (w_hat > 0) * 1.0 - (w_hat < 0) * 1.0
+    if law == 0:
+        return sgn
+    if law == 1:
+        return sgn * (abs(w_hat) > width)
+    x = w_hat / width
+    return 0.5 * (abs(x + 1.0) - abs(x - 1.0))
 
 
 def compensation_torque(h, coulomb, theta_m, omega_sign):

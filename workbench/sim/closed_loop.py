@@ -66,7 +66,7 @@ class LoopConfig(NamedTuple):
     f_row: np.ndarray  # (n+1,): f = f_row[:n]·Θ + f_row[n]·θ_m, the tip row of (1)
     A_in: np.ndarray  # A(z), B(z) of Fig. 3
     B_in: np.ndarray
-    compensation: np.ndarray  # (n+3,): H (n), h, CF, K of the nominal model for (4)
+    compensation: np.ndarray  # (n+5,): H (n), h, CF, K of the nominal model for (4), the friction law's code and width
     comp_delayed: bool  # (4) through the inner computation delay with v (Sec. 6.1.1), else added after it
     current_limit: float
     k_window: int  # the residual's windows: W = window steps from k_window, then the last W (k_window = N − 2W)
@@ -75,6 +75,7 @@ class LoopConfig(NamedTuple):
     h: float
     max_events: int
     blowup: float
+    encoder: float = 0.0  # the motor encoder's count, rad (0: θ_m measured exactly)
 
 
 class LoopRefs(NamedTuple):

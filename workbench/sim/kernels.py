@@ -433,6 +433,7 @@ _fig3_error = hot_inline(laws.fig3_error)
 _fig3_current = hot_inline(laws.fig3_current)
 _gc27 = hot_inline(laws.gc27)
 _compensation_torque = hot_inline(laws.compensation_torque)
+_friction_sign = hot_inline(laws.friction_sign)
 
 
 @hot_inline
@@ -444,13 +445,19 @@ def _measured(z, b, k, n, mem, out):
 
 
 @hot_inline
+def _encoder(x, q):
+    """θ_m as an encoder of count ``q`` reads it (the nearest whole count; q = 0: exactly)."""
+    return q * np.floor(x / q + 0.5) if q > 0.0 else x
+
+
+@hot_inline
 def _pre(b, k, pos, cfg, mem, s, Th_f):
     """Sensors and the estimator at step k. The estimator sees Θ and θ_m through the
     low-pass of Sec. 6.2.3 (both, so that m_n·θ̈_n = f holds for the filtered signals too)."""
     n = cfg.n
     _measured(s.z, b, k, n, mem, Th_f)
     a = cfg.a_lp
-    th_m = s.z[b, 0]
+    th_m = _encoder(s.z[b, 0], cfg.encoder)
     if a > 0.0 and k > 0:
         for j in range(n):
             s.Th_e[b, j] = a * s.Th_e[b, j] + (1 - a) * Th_f[j]
@@ -536,7 +543,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     n = cfg.n
     z = s.z
     _measured(z, b, k, n, mem, Th_f)
-    th_m = z[b, 0]
+    th_m = _encoder(z[b, 0], cfg.encoder)
     if outer:
         cmd = _outer(b, k, cfg, refs, mem, s, Th_f, vel)
         line = s.outer_line
@@ -552,7 +559,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     c = cfg.compensation
     w_hat = (th_m - s.th_m_prev[b]) / cfg.Ti
     s.th_m_prev[b] = th_m
-    sg = 1.0 if w_hat > 0 else (-1.0 if w_hat < 0 else 0.0)
+    sg = _friction_sign(w_hat, c[n + 3], c[n + 4])
     ic = _compensation_torque(c[n], c[n + 1], th_m, sg)
     for j in range(n):
         ic += Th_f[j] * c[j]

@@ -89,8 +89,9 @@ def _per_outer_step(u: np.ndarray, L: int, ko: int, D: float) -> np.ndarray:
     return np.where(i[None, :] < M, u[:, np.minimum(i, M - 1)], D)
 
 
-def loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0) -> LoopConfig:
-    """The compiled loop's scalars and rows, read from the controller (and the true arm's K)."""
+def loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0, encoder: float = 0.0) -> LoopConfig:
+    """The compiled loop's scalars and rows, read from the controller (and the true arm's K; ``encoder``:
+    the motor encoder's count, rad, 0: exact)."""
     il, outer, est, sched = ctrl.inner, ctrl.outer, ctrl.estimator, ctrl.schedule
     minphase = isinstance(outer, MinimumPhaseLoop)
     ko = ctrl.outer_ratio
@@ -125,6 +126,7 @@ def loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, win
         h=il.period,
         max_events=MAX_EVENTS,
         blowup=BLOWUP,
+        encoder=float(encoder),
     )
 
 
@@ -276,7 +278,7 @@ def run_scenario(
     # the tip's reference for the error figures
     tip_ref = sched.tip_reference(ref_tip, N, D)
     W = min(int(round(sc.residual_window / Ti)), N // 2)  # the residual's window, steps
-    cfg = loop_config(ctrl, n, float(D), K=float(plant.K), N=N, window=W)
+    cfg = loop_config(ctrl, n, float(D), K=float(plant.K), N=N, window=W, encoder=spec.sensors.encoder_resolution)
     draws = np.zeros((B, 0, n))
     if np.any(noise > 0):  # member b's stream is (seed, first_member + b), whatever the chunking
         draws = np.stack([np.random.default_rng([sc.seed, first_member + b]).standard_normal((N, n)) for b in range(B)])

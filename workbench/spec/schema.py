@@ -161,7 +161,9 @@ class PDSpec:
 @validated("outer")
 @dataclass(frozen=True, eq=False, kw_only=True)
 class OuterSpec:
-    """``[outer]``: the tip loop. LQR (13) on the state model (14).
+    """``[outer]``: the tip loop. LQR (13) on the state model (14) (``method = "continuous"``, the
+    paper's) or the same weights on the whole sampled loop (``"sampled"``:
+    :mod:`workbench.synthesis.sampled_lqr`).
 
     ``delay`` is the outer loop's computation delay, in outer periods.
     """
@@ -177,6 +179,13 @@ class OuterSpec:
         maximum=100,
         expected="a whole number of outer periods: 0, 1, 2, …",
         doc="computation delay, outer periods",
+    )
+    method: str = rule(
+        "string",
+        "continuous",
+        choices=("continuous", "sampled"),
+        doc="continuous: the LQR (13) on the arm alone (the paper's); sampled: Λ minimising the same "
+        "cost on the whole sampled loop (ZOH, Fig. 3 with its delay, (4), the outer delay)",
     )
 
 
@@ -218,6 +227,20 @@ class InnerSpec:
         "delayed",
         choices=("delayed", "immediate"),
         doc="whether the compensation (4) waits the computation delay with A(z)'s output (Sec. 6.1.1: the delay is on the whole control signal)",
+    )
+    compensation: str = rule(
+        "string",
+        "sign",
+        choices=("sign", "deadband", "smooth"),
+        doc="the friction term of (4): CF·sgn ω̂_m (the paper's relay), zero below a velocity (deadband), "
+        "or CF·sat(ω̂_m/width) (smooth): the remedies for the motor's limit cycle",
+    )
+    compensation_width: float = rule(
+        "number",
+        0.0,
+        nonnegative=True,
+        doc="rad/s: the deadband's or the smooth law's width (0: two encoder counts per sample, "
+        "2·[sensors] encoder_resolution/period, or 2 mrad per sample with an exact encoder)",
     )
 
     def _check(self) -> None:
@@ -263,6 +286,9 @@ class SensorSpec:
     lowpass: float = rule("number", 0.0, nonnegative=True, doc="first-order low-pass on Θ, rad/s (0: none; Sec. 6.2.3: 100)")
     fit: int = rule(
         "integer", 9, minimum=3, maximum=1001, expected="an odd number of samples ≥ 3 (the parabola's centre is a sample)"
+    )
+    encoder_resolution: float = rule(
+        "number", 0.0, nonnegative=True, doc="the motor encoder's count, rad: θ_m is measured to whole counts (0: exactly)"
     )
 
     def _check(self) -> None:
@@ -500,6 +526,12 @@ class DesignSpec(_WithValues):
     def _check(self) -> None:
         if self.inner is not None and self.motor is None:
             raise RuleError("motor", "is missing", "a [motor] table when [inner] is given")
+        if self.outer.method == "sampled" and (self.inner is None or self.outer.pd is not None):
+            raise RuleError(
+                "outer.method",
+                "'sampled' designs Λ on the whole sampled loop: it needs [motor] and [inner], and no [outer.pd]",
+                "'continuous', or [motor] and [inner] tables",
+            )
         if self.inner is not None:
             k = round(self.outer.period / self.inner.period)
             if not (k >= 1 and abs(self.outer.period - k * self.inner.period) <= 1e-9 * self.outer.period):

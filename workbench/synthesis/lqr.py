@@ -43,6 +43,11 @@ class LQRResult:
     R1: np.ndarray
     R2: float
 
+    @property
+    def sampled(self) -> dict | None:
+        """What the sampled design adds (:class:`workbench.synthesis.sampled_lqr.SampledLQRResult`); None here."""
+        return None
+
     def feedback(self, model: BeamModel):
         """The closed loop ẋ = (A − BΛ)x + Bv, θ_m = v − Λx, as a python-control ``StateSpace``
         (input ``v``, outputs the state ``theta1 … dthetan``).

@@ -125,9 +125,12 @@ def _loop_warnings(spec: DesignSpec, loop) -> tuple[str, ...]:
             f"({loop.inner_bandwidth:.4g} rad/s): ratio {loop.bandwidth_ratio:.3g} < {BANDWIDTH_RATIO:g}"
         )
     if not loop.loop.stable:
+        from workbench.analysis.loop import describe_mode
+
         out.append(
             f"the whole sampled loop is unstable at the nominal payload: |z|max = {loop.loop.spectral_radius:.6g} "
-            f'(period map over {loop.loop.period:g} s, README "The whole sampled loop")'
+            f'(period map over {loop.loop.period:g} s, README "The whole sampled loop"); '
+            + describe_mode(loop.loop.unstable_mode())
         )
     return tuple(out)
 
@@ -166,6 +169,18 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
     return replace(res, paper=compare_with_paper(kind.quantities(res), spec.paper))
 
 
+def _sampled_outer(spec: DesignSpec, plant: BeamModel, continuous: LQRResult) -> LQRResult:
+    """Λ of ``[outer] method = "sampled"`` (:mod:`workbench.synthesis.sampled_lqr`)."""
+    from workbench.analysis.loop import outer_design_model
+    from workbench.control.arm_controller import inner_loop
+    from workbench.synthesis.sampled_lqr import sampled_lqr
+
+    il = inner_loop(spec)
+    To = int(round(spec.outer.period / spec.inner.period)) * spec.inner.period
+    model = outer_design_model(spec, il, To, spec.outer.delay)
+    return sampled_lqr(model, continuous, plant, file=spec.path)
+
+
 def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> DesignResult:
     """A flexible arm's design (Feliu et al. 1989): the beam model, the LQR (13), the feedforward
     (11)/(12), the inner loop (Sec. 3), the minimum-phase scheme (27), the QP feedforward.
@@ -175,6 +190,8 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
     ff = optimal_feedforward(plant, file=spec.path)
     inner = None
     pd = None
+    if spec.outer.method == "sampled":  # the same weights on the loop that runs (the spec ensures an [inner])
+        outer = _sampled_outer(spec, plant, outer)
     if spec.inner is not None:
         from workbench.synthesis.inner import inner_loop_design
 
