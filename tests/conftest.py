@@ -16,7 +16,9 @@ def bare_arm(tmp_path) -> Path:
     """The shipped three-mass arm with only its beam and its tip loop: no [motor], no [inner], no
     scenarios (a design with nothing sampled to export and no motor to identify)."""
     text = (DESIGNS / "three-mass-arm.toml").read_text()
-    text = text[: text.index("[motor]")] + text[text.index("[outer]") : text.index("# ---- Closed-loop")]
+    outer = text[text.index("[outer]") : text.index("# ---- Tuning goals")]
+    outer = "\n".join(ln for ln in outer.splitlines() if not ln.startswith("method"))  # the sampled design needs [inner]
+    text = text[: text.index("[motor]")] + outer + "\n"
     f = tmp_path / "bare-arm.toml"
     f.write_text(text)
     return f
@@ -242,3 +244,31 @@ window.addEventListener('load', function () { setTimeout(function () {
   document.title = 'CHECK:' + JSON.stringify(bad);
 }, 1000); });
 </script>"""
+
+
+def replay_identification(spec, csv_path, ticks: int, encoder: float = 0.0) -> None:
+    """Drive the numpy controller objects (``InnerLoop.step`` with the compensation (4), ``ArmBatch.step``)
+    with the θ_mr of an identification record ``verify`` wrote, and assert they reproduce its θ_m (as an
+    encoder of count ``encoder`` reads it; 0: exactly) and its current at each of the first ``ticks``."""
+    import numpy as np
+
+    from workbench.control.arm_controller import inner_loop
+    from workbench.identification.data import read_table
+    from workbench.sim.arm import arm_batch
+
+    arm, motor = spec.arm, spec.motor
+    tab = read_table(csv_path)
+    ref = tab.columns["motor_ref"]
+    meas = np.column_stack([tab.columns[f"theta_{j + 1}_measured"] for j in range(arm.n)])
+    il = inner_loop(spec)
+    plant = arm_batch(
+        np.asarray(arm.masses, dtype=float)[None, :], arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous,
+        motor.torque_constant, np.array([spec.excitations[0].coulomb]), np.array([1.0]), spec.inner.period,
+    )  # fmt: skip
+    st, ist = plant.initial(), il.initial_state()
+    for k in range(ticks):
+        th_m = encoder * np.floor(st.z[0, 0:1] / encoder + 0.5) if encoder > 0 else st.z[0, 0:1]
+        assert th_m[0] == pytest.approx(tab.columns["motor"][k], rel=1e-12, abs=1e-15), k
+        ist, _, cur = il.step(ist, ref[k : k + 1], th_m, meas[k][None, :])
+        assert cur[0] == pytest.approx(tab.columns["current"][k], rel=1e-12, abs=1e-15), k
+        st = plant.step(st, cur)

@@ -38,9 +38,13 @@ def _replay(exe, scenario, csv_path):
 
 
 def _worst(rows):
+    """The largest difference of the replayed current from the engine's, relative to the tick's current or,
+    where the motor is at rest and the current is the small sum of the compensation's large terms (ℋ·Θ/K at the
+    goal cancelling A(z)'s), to a thousandth of the run's peak: the size of the terms whose round-off it carries
+    (the tuned three-mass arm at rest: 1.9e-7 A, differing by 1.1e-15 A, 2e-15 of its 0.62 A peak)."""
     a = np.array([float(r["current"]) for r in rows])
     b = np.array([float(r["current_replay"]) for r in rows])
-    return float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-12)))
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-3 * max(np.max(np.abs(a)), 1e-12))))
 
 
 def _without_optimiser(name, tmp_path):

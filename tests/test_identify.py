@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import CHROMIUM, DESIGNS, bare_arm, page_problems
+from conftest import CHROMIUM, DESIGNS, bare_arm, page_problems, replay_identification
 
 from workbench.errors import DataError
 from workbench.identification import identify
@@ -434,24 +434,7 @@ def test_bounds_and_a_design_without_a_motor(cli, two_mass_csv, tmp_path):
 def test_the_identification_record_is_the_controller_objects_own(two_mass_csv):
     # The compiled loop ran it; the numpy controller objects (InnerLoop.step with the compensation (4),
     # ArmBatch.step) driven by the recorded θ_mr reproduce its current and θ_m at every tick.
-    from workbench.control.arm_controller import inner_loop
-    from workbench.sim.arm import arm_batch
-
-    spec = load_design(TWO_MASS)
-    arm, motor = spec.arm, spec.motor
-    tab = read_table(two_mass_csv)
-    ref, meas = tab.columns["motor_ref"], np.column_stack([tab.columns["theta_1_measured"], tab.columns["theta_2_measured"]])
-    il = inner_loop(spec)
-    plant = arm_batch(
-        np.asarray(arm.masses, dtype=float)[None, :], arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous,
-        motor.torque_constant, np.array([spec.excitations[0].coulomb]), np.array([1.0]), spec.inner.period,
-    )  # fmt: skip
-    st, ist = plant.initial(), il.initial_state()
-    for k in range(3000):
-        assert st.z[0, 0] == pytest.approx(tab.columns["motor"][k], rel=1e-12, abs=1e-15), k
-        ist, _, cur = il.step(ist, ref[k : k + 1], st.z[0, 0:1], meas[k][None, :])
-        assert cur[0] == pytest.approx(tab.columns["current"][k], rel=1e-12, abs=1e-15), k
-        st = plant.step(st, cur)
+    replay_identification(load_design(TWO_MASS), two_mass_csv, 3000)
 
 
 def test_a_new_design_identified_from_its_own_record(cli, tmp_path):

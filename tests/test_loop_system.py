@@ -11,6 +11,18 @@ from conftest import DESIGNS
 
 import workbench
 
+#: The three-mass arm with the paper's motor loop and the continuous LQR (13) (the shipped file is tuned).
+PAPER_LOOPS = (
+    "--set",
+    "outer.method=continuous",
+    "--set",
+    "inner.A=[17.442,-2.442]",
+    "--set",
+    "inner.coupling_gain=1",
+    "--set",
+    "outer.R2=1",
+)
+
 
 @pytest.fixture(scope="module", params=["feliu-two-mass", "three-mass-arm", "feliu-single-mass"])
 def analysed(request):
@@ -58,11 +70,11 @@ def test_the_current_break_has_no_siso_margin(analysed):
 def test_an_unstable_loop_names_its_mode(cli):
     import json
 
-    r = cli("design", DESIGNS / "three-mass-arm.toml", "--set", "outer.R1=[1,1,2,0,0,0]", "--json")
+    r = cli("design", DESIGNS / "three-mass-arm.toml", *PAPER_LOOPS, "--set", "outer.R1=[1,1,2,0,0,0]", "--json")
     assert r.code == 0, r.err
     d = json.loads(r.out)
     mode = d["loop"]["unstable_mode"]
-    # Sec. 6.2.2's weighting on the three-mass arm: the first flexible mode (16.3 Hz) goes unstable
+    # Sec. 6.2.2's weighting on the three-mass arm with the paper's loops: the first flexible mode (16.3 Hz) goes unstable
     assert mode["frequency_hz"] == pytest.approx(16.34, abs=0.01) and mode["damping"] < 0
     assert {name for name, _ in mode["states"]} >= {"Θ_1", "Θ̇_1"}
     assert any("the mode at 16.34 Hz" in w and "lives in" in w for w in d["warnings"])

@@ -33,10 +33,11 @@ def test_lqr_matches_scipy_riccati(fixture, request):
     # Λ = R2⁻¹ Bᵀ X with X from scipy's solve_continuous_are (an independent solver).
     res = request.getfixturevalue(fixture)
     A, B = res.plant.A, res.plant.B
-    X = linalg.solve_continuous_are(A, B, res.outer.R1, np.array([[res.outer.R2]]))
-    np.testing.assert_allclose(res.outer.gain, (B.T @ X).ravel() / res.outer.R2, rtol=1e-7, atol=1e-10)
-    assert res.outer.riccati_residual < 1e-9
-    assert np.all(res.outer.closed_loop_poles.real < 0)
+    lqr = res.outer.continuous if res.outer.sampled is not None else res.outer  # the three-mass arm is designed sampled
+    X = linalg.solve_continuous_are(A, B, lqr.R1, np.array([[lqr.R2]]))
+    np.testing.assert_allclose(lqr.gain, (B.T @ X).ravel() / lqr.R2, rtol=1e-7, atol=1e-10)
+    assert lqr.riccati_residual < 1e-9
+    assert np.all(lqr.closed_loop_poles.real < 0)
 
 
 def test_three_mass_closed_loop_poles_are_eigenvalues(three_mass):

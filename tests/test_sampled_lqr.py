@@ -49,7 +49,8 @@ def test_full_state_feedback_is_the_discrete_lqr():
 
 @pytest.fixture(scope="module", params=["feliu-two-mass", "three-mass-arm"])
 def arm(request):
-    spec = workbench.load_design(DESIGNS / f"{request.param}.toml")
+    # the designs with the continuous (13) (the three-mass file is designed sampled): the start of the sampled design
+    spec = workbench.load_design(DESIGNS / f"{request.param}.toml", overrides={"outer.method": "continuous"})
     res = workbench.design(spec, optimise=False)
     ol = outer_controller(res)
     return spec, res, inner_loop(spec), ol, outer_design_model(spec, inner_loop(spec), ol.period, ol.delay)
@@ -107,16 +108,16 @@ def test_a_sampled_design_is_analysed_with_its_own_gain(cli):
 
 
 def test_the_paper_weighting_on_three_masses_is_stabilised(cli):
-    # Sec. 6.2.2's pattern on the three-mass arm: the continuous Λ makes the sampled loop unstable
-    # (ρ = 1.028); the sampled design starts from the nearest stabilising Λ and stays stable.
+    # Sec. 6.2.2's pattern on the three-mass arm with the paper's motor loop (the shipped file's is tuned):
+    # the continuous Λ makes the sampled loop unstable (ρ = 1.028); the sampled design starts from the
+    # nearest stabilising Λ and stays stable.
     import json
 
-    rr = cli(
-        "design", DESIGNS / "three-mass-arm.toml", "--set", "outer.method=sampled", "--set", "outer.R1=[1,1,2,0,0,0]", "--json"
-    )
+    paper = ("--set", "inner.A=[17.442,-2.442]", "--set", "inner.coupling_gain=1", "--set", "outer.R2=1")
+    rr = cli("design", DESIGNS / "three-mass-arm.toml", *paper, "--set", "outer.R1=[1,1,2,0,0,0]", "--json")
     assert rr.code == 0, rr.err
     s = json.loads(rr.out)["outer"]["sampled"]
-    assert s["start"] == "stabilised" and s["cost_continuous"] is None or s["cost_continuous"] == float("inf")
+    assert s["start"] == "stabilised" and s["cost_continuous"] is None
     assert s["spectral_radius_continuous"] > 1.02 and s["spectral_radius"] < 0.98
 
 

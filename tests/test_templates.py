@@ -27,6 +27,10 @@ def test_every_offered_mass_count_passes_its_checks(tmp_path, masses):
         f.write_text(flexible_arm_template(masses, geometry))
         vr = workbench.verify(workbench.load_design(f))
         assert vr.passed, [(c.name, c.value) for c in vr.checks if not c.passed]
+        # the default checks included (issue 29): the margins at both break points and the saturation share
+        names = {c.name for c in vr.checks}
+        assert {"default: gain margin ≥ ×2 at θ_mr", "default: gain margin ≥ ×2 at the current"} <= names
+        assert "default: move saturated ≤ 5 % of the run" in names
         loops.append(vr.quantities["loop"]["spectral_radius"])
     assert loops[0] == pytest.approx(loops[1], abs=1e-5)  # the matrices are printed to 6 digits
 

@@ -21,7 +21,15 @@ from workbench.spec.load import NAMED_LISTS, criterion_fits_figure
 from workbench.spec.reader import Table, element_path
 from workbench.spec.schema import CheckSpec
 
-__all__ = ["CheckResult", "evaluate_checks", "ignored_criteria", "passes", "DISCRETE_POLES"]
+__all__ = [
+    "CheckResult",
+    "evaluate_checks",
+    "ignored_criteria",
+    "passes",
+    "DISCRETE_POLES",
+    "default_checks",
+    "limit_cycle_bound",
+]
 
 #: Pole lists that are z-domain, with the key of their sampling period in the result.
 DISCRETE_POLES = {
@@ -30,6 +38,70 @@ DISCRETE_POLES = {
     "outer.pd.loop_poles": "outer.pd.period",
     "loop.poles": "loop.period",
 }
+
+
+#: Where a default check comes from (its ``where``).
+DEFAULT_WHERE = 'default check (README, "Verdicts"); [default_checks] adjusts or turns it off, with a reason'
+
+
+def limit_cycle_bound(spec) -> float:
+    """rad: the most θ_m may swing at the end of a run (``[default_checks] limit_cycle``, else the
+    encoder's count, else 1 mrad with an exact encoder)."""
+    from workbench.control.arm_controller import EXACT_ENCODER_COUNT
+
+    return spec.default_checks.limit_cycle or spec.sensors.encoder_resolution or EXACT_ENCODER_COUNT
+
+
+def default_checks(spec) -> tuple[CheckSpec, ...]:
+    """The verdicts every flexible arm with an ``[inner]`` gets (``[default_checks]``, README
+    "Verdicts"), as ordinary checks after the file's:
+
+    * ``margins``: the whole sampled loop's gain margin ≥ ×g both ways (the gain may rise by g and
+      fall by 1/g) and phase margin ≥ φ, at θ_mr and at the current (the file's or ×2, 30°);
+    * ``saturation``: in each scenario expected to stay stable, the commanded current beyond the
+      limit for at most the stated share of the run (default 5 %): the analysis assumes the linear loop;
+    * ``limit_cycle``: in each such scenario, θ_m's peak-to-peak swing over the last window at most
+      the stated bound (default: the encoder's count, 1 mrad with an exact encoder).
+
+    A scenario the file checks with ``stable`` expected false is left out of the last two."""
+    if getattr(spec, "inner", None) is None:  # a manipulator, or an arm without its motor loop
+        return ()
+    dc = spec.default_checks
+    off = dict(dc.off)
+    out: list[CheckSpec] = []
+    if "margins" not in off:
+        g, p = dc.gain_margin, dc.phase_margin
+        for at, label in (("reference", "θ_mr"), ("current", "the current")):
+            q = f"loop.margins.{at}"
+            out += [
+                CheckSpec(name=f"default: gain margin ≥ ×{g:g} at {label}", quantity=f"{q}.gain_margin", min=g, where=DEFAULT_WHERE),
+                CheckSpec(name=f"default: gain reduction margin ≤ ×{1 / g:.3g} at {label}", quantity=f"{q}.gain_margin_low", max=1 / g, where=DEFAULT_WHERE),
+                CheckSpec(name=f"default: phase margin ≥ {p:g}° at {label}", quantity=f"{q}.phase_margin", min=p, where=DEFAULT_WHERE),
+            ]  # fmt: skip
+    diverging = {c.quantity.split(".")[1] for c in spec.checks if c.quantity.endswith(".stable") and c.expect is False}
+    bound = limit_cycle_bound(spec)
+    for sc in spec.scenarios:
+        if sc.name in diverging:
+            continue
+        if "saturation" not in off:
+            out.append(
+                CheckSpec(
+                    name=f"default: {sc.name} saturated ≤ {dc.saturation_share * 100:.3g} % of the run",
+                    quantity=f"scenarios.{sc.name}.saturation_time",
+                    max=dc.saturation_share * sc.duration,
+                    where=DEFAULT_WHERE,
+                )  # fmt: skip
+            )
+        if "limit_cycle" not in off:
+            out.append(
+                CheckSpec(
+                    name=f"default: {sc.name} θ_m limit cycle ≤ {bound * 1e3:.3g} mrad",
+                    quantity=f"scenarios.{sc.name}.residual_motor_pp",
+                    max=bound,
+                    where=DEFAULT_WHERE,
+                )  # fmt: skip
+            )
+    return tuple(out)
 
 
 @dataclass(frozen=True)

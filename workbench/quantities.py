@@ -127,6 +127,8 @@ def arm_quantities(result: DesignResult) -> dict:
             },
         },
     }
+    if getattr(result, "tune", None) is not None:  # design --tune: the goals reached and the values to put in the file
+        d["tune"] = result.tune.to_dict()
     if o.sampled is not None:  # the sampled design: its cost and the continuous start (13) beside it
         d["outer"]["sampled"] = o.sampled
     if result.qp is not None:

@@ -15,7 +15,14 @@ from types import MappingProxyType
 
 import numpy as np
 
-from workbench.checks import CheckResult, evaluate_checks, ignored_criteria, validate_quantities
+from workbench.checks import (
+    CheckResult,
+    default_checks,
+    evaluate_checks,
+    ignored_criteria,
+    limit_cycle_bound,
+    validate_quantities,
+)
 from workbench.errors import collected_warnings
 from workbench.quantities import clean, design_quantities
 from workbench.sim.scenario import ScenarioRun, run_scenario
@@ -64,12 +71,13 @@ class VerifyResult:
         return self.design.spec.meta.name
 
 
-def _finish(spec, res, quantities: dict, runs, curves=None, warnings=(), excitations=()) -> VerifyResult:
+def _finish(spec, res, quantities: dict, runs, curves=None, warnings=(), excitations=(), defaults=()) -> VerifyResult:
     """The checks on the run's quantities, and the result record; ``warnings``: the run's own,
-    added to the design's, with every check key the evaluation ignores."""
+    added to the design's, with every check key the evaluation ignores; ``defaults``: the
+    default checks (:func:`workbench.checks.default_checks`), evaluated after the file's."""
     ignored = [f"check '{ck.name}': {k} is ignored" for ck in spec.checks for k in ignored_criteria(ck)]
     quantities = {**quantities, "warnings": [*quantities.get("warnings", []), *warnings, *ignored]}
-    checks = tuple(evaluate_checks(spec.checks, quantities))
+    checks = tuple(evaluate_checks((*spec.checks, *defaults), quantities))
     return VerifyResult(
         design=res, quantities=MappingProxyType(quantities), checks=checks, runs=tuple(runs), curves=curves,
         excitations=tuple(excitations),
@@ -245,9 +253,17 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         for x in idents
         if x.get("saturation_time")
     ]
+    dc = spec.default_checks
+    verdicts = {
+        "default_checks": {
+            "gain_margin": dc.gain_margin, "phase_margin": dc.phase_margin, "saturation_share": dc.saturation_share,
+            "limit_cycle": limit_cycle_bound(spec), "reason": dc.reason, "off": dict(dc.off),
+        }
+    } if spec.inner is not None else {}  # fmt: skip
     return _finish(
-        spec, res, {**design_quantities(res), **adaptation, "scenarios": scen, **({"identification": idents} if idents else {})},
-        runs, arm_curves(res, survey), warns, excitations,
+        spec, res,
+        {**design_quantities(res), **adaptation, "scenarios": scen, **({"identification": idents} if idents else {}), **verdicts},
+        runs, arm_curves(res, survey), warns, excitations, default_checks(spec),
     )  # fmt: skip
 
 

@@ -57,6 +57,7 @@ __all__ = [
     "OuterDesignModel",
     "outer_design_model",
     "loop_margins",
+    "stability_margins",
     "equivalent_s",
 ]
 
@@ -638,16 +639,23 @@ def _delay_margin(loop: SampledLoop, at: str, limit: int = 50) -> int:
     return limit
 
 
+def stability_margins(loop: SampledLoop, at: str) -> tuple[float, float, float]:
+    """(gain margin up, gain margin down, phase margin in degrees) of ``loop`` broken at ``at``: the
+    nearest real k > 1 and < 1, and the nearest |φ|, with ρ(Φ(k)) = 1 (module docstring; (1, 1, 0)
+    for an unstable loop; down is 0 when no k in 1e-4 … 1 destabilises it)."""
+    if not loop.stable:
+        return 1.0, 1.0, 0.0
+    f = lambda k: _radius(loop.with_gain(k, at))  # noqa: E731
+    gm = _first_crossing(f, np.geomspace(1.0, 1e4, 161))
+    gml = _first_crossing(f, np.geomspace(1.0, 1e-4, 161))
+    pm = _first_crossing(lambda p: f(np.exp(1j * np.radians(p))), np.linspace(0.0, 180.0, 181))
+    return gm, (0.0 if gml == float("inf") else gml), pm
+
+
 def loop_margins(loop: SampledLoop, at: str, points: int = 400) -> Margins:
     """The margins and sensitivity of ``loop`` broken at ``at`` (module docstring)."""
-    f = lambda k: _radius(loop.with_gain(k, at))  # noqa: E731
-    grid_up = np.geomspace(1.0, 1e4, 161)
-    grid_down = np.geomspace(1.0, 1e-4, 161)
     stable = loop.stable
-    gm = _first_crossing(f, grid_up) if stable else 1.0
-    gml = _first_crossing(f, grid_down) if stable else 1.0
-    gml = 0.0 if gml == float("inf") else gml
-    pm = _first_crossing(lambda p: f(np.exp(1j * np.radians(p))), np.linspace(0.0, 180.0, 181)) if stable else 0.0
+    gm, gml, pm = stability_margins(loop, at)
     sys = _lifted(loop, at)
     w = np.geomspace(1e-2 / loop.period, np.pi / loop.period, points)
     G = _frequency_response(sys, w, loop.period)
@@ -792,7 +800,7 @@ def loop_analysis(result) -> LoopAnalysis | None:
         return None
     il, ol = inner_loop(spec), outer_controller(result)
     L = sampled_loop(spec, il, ol)
-    if result.pd is not None:  # the minimum-phase loop: its crossover at θ_mr
+    if result.pd is not None or result.outer.sampled is not None:  # (27)'s loop, or Λ of the sampled loop: the crossover at θ_mr
         m = loop_margins(L, "reference")
         outer_bw = m.crossover or 0.0
         margins = {"reference": m, "current": loop_margins(L, "current")}

@@ -119,6 +119,10 @@ def design(
         typer.Option("--optimise/--no-optimise", help="Run (or skip) the inner-loop optimisation; default: as the file says."),
     ] = None,
     sets: SetOpt = None,
+    tune: Annotated[
+        bool,
+        typer.Option("--tune", help="Meet the file's [tune] goals first (margins, |z|max) by its tunables; print the values."),
+    ] = False,
 ) -> None:
     """Compute models, gains, filters and controllers; print them beside the paper's numbers.
 
@@ -128,6 +132,8 @@ def design(
     Example: workbench design designs/feliu-two-mass.toml --json
 
     Example: workbench design designs/feliu-two-mass.toml --set outer.R2=2
+
+    Example: workbench design my-arm.toml --tune   (needs a [tune] table: README "Tuning goals")
     """
     from workbench.cli import render
     from workbench.report.jsonout import design_to_dict, dumps
@@ -140,11 +146,15 @@ def design(
     _writable(out)
     console = _console(json_out)
     specs = [load_design(p, _overrides(sets)) for p in paths]
+    if tune:
+        for spec in specs:
+            if getattr(spec, "tune", None) is None:
+                raise OptionError(f"{spec.path} has no [tune] table", key="--tune", expected="a [tune] table of goals")
     done = []
     with _outputs(Path(out)) as tx:
         for spec in specs:
             with render.progress(console, enabled=not json_out) as prog:
-                result = run_design(spec, optimise=optimise, progress=prog)
+                result = run_design(spec, optimise=optimise, progress=prog, tune=tune)
             d = design_to_dict(result)
             text = dumps(d)
             target = Path(out) / spec.meta.name / "design.json"

@@ -207,6 +207,21 @@ def design_tables(console: Console, d: dict) -> None:
     console.print(f"[bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]", markup=True)
     _overrides_line(console, meta)
     kinds.of(d).design_tables(console, d)
+    if "tune" in d:
+        _tune_tables(console, d["tune"])
+
+
+def _tune_tables(console: Console, t: dict) -> None:
+    """What ``design --tune`` reached: the goals (achieved, and the achievement a ≥ 1), the values to put in the file."""
+    rows = [
+        (goal, fmt(t["achieved"][goal], 5) + ("°" if goal.endswith("phase_margin") else ""), fmt(a, 3), "binds" if goal == t["binding"] else "")
+        for goal, a in t["achievement"].items()
+    ]  # fmt: skip
+    console.print(
+        _kv(f"Tuning goals: all met ({t['evaluations']} loops analysed)", [(g, v, f"a = {a} {b}".strip()) for g, v, a, b in rows])
+    )
+    vals = [(k, fmt(v, 6), f"file: {fmt(t['start'][k], 6)}") for k, v in t["values"].items()]
+    console.print(_kv("Tuned values (the design above uses them; put them in the file to keep them)", vals))
 
 
 def manipulator_design_tables(console: Console, d: dict) -> None:

@@ -72,9 +72,10 @@ def inner_loop(spec) -> InnerLoop:
     """Fig. 3 with the compensation (4) from the nominal model of ``spec`` (a flexible arm's design)."""
     arm, motor, inner = spec.arm, spec.motor, spec.inner
     n = arm.n
+    kappa = float(inner.coupling_gain)  # the share of the nominal coupling (4) cancels
     comp = Compensation(
-        coupling=tuple(float(x) for x in arm.coupling[:n]) if arm.coupling is not None else (0.0,) * n,
-        motor_coupling=float(arm.coupling[n]) if arm.coupling is not None else 0.0,
+        coupling=tuple(kappa * float(x) for x in arm.coupling[:n]) if arm.coupling is not None else (0.0,) * n,
+        motor_coupling=kappa * float(arm.coupling[n]) if arm.coupling is not None else 0.0,
         coulomb=float(motor.coulomb),
         torque_constant=float(motor.torque_constant),
         friction=inner.compensation,

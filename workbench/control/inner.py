@@ -30,7 +30,8 @@ class Compensation:
     Attributes
     ----------
     coupling
-        ℋ of (3): the coupling torque per rad of each mass angle Θ_j (file's torque unit).
+        ℋ of (3) times ``[inner] coupling_gain`` κ: the coupling torque per rad of each mass angle Θ_j the
+        compensation cancels (file's torque unit).
     motor_coupling
         h_{n+1}: the coupling torque per rad of θ_m.
     coulomb

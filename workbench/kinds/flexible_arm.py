@@ -22,6 +22,7 @@ class FlexibleArm:
     name: str = "flexible-arm"
     top_level: tuple[str, ...] = (
         "design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "feedforward", "scenario", "check",
+        "default_checks", "tune",
     )  # fmt: skip
     #: ``--vary`` keys → the engine's per-sample input.
     sweep_variables: dict[str, str] = field(

@@ -414,6 +414,10 @@ def page_head(d: dict, version: str, when: datetime, asset_prefix: str = "../") 
         for c in checks
     ]
     warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in d.get("warnings", []))
+    dc = d.get("default_checks") or {}
+    warn += "".join(f'<p class="warn">default check {_e(k)} turned off: {_e(v)}</p>' for k, v in (dc.get("off") or {}).items())
+    if dc.get("reason"):
+        warn += f'<p class="warn">default checks loosened: {_e(dc["reason"])}</p>'
     sets = meta.get("overrides") or {}
     if sets:
         warn = (
@@ -642,6 +646,8 @@ def index_page(entries: list[dict]) -> str:
             _e(e["title"]),
             '<span class="pass">PASS</span>' if e["passed"] else '<span class="fail">FAIL</span>',
             f"{e['checks_passed']}/{e['checks']}",
+            str(e.get("warnings", 0)),
+            f'<span class="warn">{_e(e["worst_warning"])}</span>' if e.get("worst_warning") else "",
             _e(e["time"]),
         )
         for e in sorted(entries, key=lambda e: e["name"])
@@ -649,7 +655,7 @@ def index_page(entries: list[dict]) -> str:
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>workbench reports</title><style>{CSS}</style></head><body>
 <h1>workbench reports</h1>
-{_table(["design", "title", "result", "checks", "run"], rows)}
+{_table(["design", "title", "result", "checks", "warnings", "worst warning", "run"], rows)}
 </body></html>
 """
 

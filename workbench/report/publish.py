@@ -57,12 +57,28 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
             "passed": d["passed"],
             "checks": len(checks),
             "checks_passed": sum(c["passed"] for c in checks),
+            "warnings": len(d.get("warnings", [])),
+            "worst_warning": worst_warning(d.get("warnings", [])),
             "time": when.strftime("%Y-%m-%d %H:%M:%S UTC"),
             "version": version,
         }
         tx.write_text(folder / "run.json", json.dumps(run, indent=2) + "\n")
         tx.before_commit(("index", out), lambda t, out=out: rebuild_index(t, out))
     return d
+
+
+#: What makes a warning worse than another, worst first: the loop analysed is not the loop that ran, or
+#: is not stable; then numerical trouble; the rest in their order.
+WARNING_SEVERITY = ("unstable", "exceeds", "saturat", "ill-conditioned", "inaccurate")
+
+
+def worst_warning(warnings) -> str | None:
+    """The warning the index shows beside PASS/FAIL (None: none)."""
+    ws = list(warnings)
+    if not ws:
+        return None
+    rank = lambda w: next((i for i, k in enumerate(WARNING_SEVERITY) if k in w), len(WARNING_SEVERITY))  # noqa: E731
+    return min(ws, key=rank)
 
 
 def rebuild_index(tx: Transaction, out: Path) -> None:

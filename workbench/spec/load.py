@@ -16,6 +16,7 @@ from workbench.spec.rules import RuleError
 from workbench.spec.schema import (
     ArmSpec,
     CheckSpec,
+    DefaultChecksSpec,
     DesignSpec,
     ExcitationSpec,
     FeedforwardSpec,
@@ -28,6 +29,7 @@ from workbench.spec.schema import (
     PDSpec,
     ScenarioSpec,
     SensorSpec,
+    TuneSpec,
 )
 
 __all__ = ["load_design", "parse_design", "parse_flexible_arm"]
@@ -209,6 +211,17 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     names = [sc.name for sc in scenarios]
     checks = tuple(_check(t, set(names), excitations={x.name for x in excitations}) for t in root.tables("check"))
     no_duplicate_names(checks, file)
+    tune_t = root.table("tune", required=False)
+    tune = None
+    if tune_t is not None:
+        tun = tune_t.raw("tunables")
+        if tun is not None and not (isinstance(tun, list) and all(isinstance(x, str) for x in tun)):
+            raise tune_t.error("tunables", "is not a list of names", 'e.g. ["R2", "inner.coupling_gain"]')
+        values = tune_t.read(TuneSpec)
+        tune_t.finish()
+        tune = tune_t.build(TuneSpec, **values, **({"tunables": tuple(tun)} if tun is not None else {}))
+    dc_t = root.table("default_checks", required=False)
+    default_checks = _default_checks(dc_t) if dc_t is not None else DefaultChecksSpec()
     root.finish()
     return root.build(
         DesignSpec,
@@ -225,7 +238,21 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
         payload_range=payload_range,
         feedforward=feedforward,
         excitations=excitations,
+        default_checks=default_checks,
+        tune=tune,
     )
+
+
+def _default_checks(t: Table) -> DefaultChecksSpec:
+    values = t.read(DefaultChecksSpec)
+    off_t = t.table("off", required=False)
+    off = []
+    if off_t is not None:
+        for name in list(off_t.data):
+            off.append((name, off_t.string(name)))
+        off_t.finish()
+    t.finish()
+    return t.build(DefaultChecksSpec, off=tuple(off), **values)
 
 
 #: Figures every scenario produces (the keys a check may name under scenarios.<name>.)

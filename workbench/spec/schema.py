@@ -235,6 +235,13 @@ class InnerSpec:
         doc="the friction term of (4): CF·sgn ω̂_m (the paper's relay), zero below a velocity (deadband), "
         "or CF·sat(ω̂_m/width) (smooth): the remedies for the motor's limit cycle",
     )
+    coupling_gain: float = rule(
+        "number",
+        1.0,
+        nonnegative=True,
+        doc="κ on the coupling part of (4), (ℋ·Θ + h_(n+1)·θ_m)/K: 1 cancels the nominal coupling (the paper's); "
+        "below 1 cancels part of it (one computation delay late, full cancellation can eat the current's margin)",
+    )
     compensation_width: float = rule(
         "number",
         0.0,
@@ -503,6 +510,83 @@ def _replace_at(obj, key: str, parts: list[str], value):
     return dataclasses.replace(obj, **{head: _replace_at(current, key, parts[1:], value)})
 
 
+#: The default checks every flexible arm with an [inner] gets (``[default_checks]``; README "Verdicts").
+DEFAULT_CHECKS = ("margins", "saturation", "limit_cycle")
+
+
+@validated("default_checks")
+@dataclass(frozen=True)
+class DefaultChecksSpec:
+    """``[default_checks]``: the verdicts every design gets unless its file says otherwise, and why.
+
+    ``off``: default check name (:data:`DEFAULT_CHECKS`) → the reason it does not apply. A bound
+    looser than its default needs a ``reason``.
+    """
+
+    gain_margin: float = rule("number", 2.0, positive=True, doc="×: the least gain margin at θ_mr and at the current (both ways)")
+    phase_margin: float = rule("number", 30.0, positive=True, doc="degrees: the least phase margin at θ_mr and at the current")
+    saturation_share: float = rule(
+        "number",
+        0.05,
+        nonnegative=True,
+        doc="the most of a scenario's run the commanded current may exceed the limit, a fraction",
+    )
+    limit_cycle: float = rule(
+        "number",
+        0.0,
+        nonnegative=True,
+        doc="rad: the most θ_m may swing peak to peak over a scenario's last window (0: the encoder's count, "
+        "or 1 mrad with an exact encoder)",
+    )
+    reason: str = rule("string", "", doc="why a bound looser than its default is right (required then)")
+    off: tuple[tuple[str, str], ...] = ()
+
+    def _check(self) -> None:
+        if self.gain_margin <= 1:
+            raise RuleError("gain_margin", f"{self.gain_margin:g} is not above 1", "a factor above 1, e.g. 2", "default_checks")
+        looser = [
+            k
+            for k, v, d in (("gain_margin", self.gain_margin, 2.0), ("phase_margin", self.phase_margin, 30.0),
+                            ("saturation_share", self.saturation_share, 0.05))
+            if v < d or (k == "saturation_share" and v > d)
+        ] + (["limit_cycle"] if self.limit_cycle > 0 else [])  # fmt: skip
+        if looser and not self.reason.strip():
+            raise RuleError(
+                "reason", f"is missing for {', '.join(looser)}", "a reason string for a looser bound", "default_checks"
+            )
+        for name, why in self.off:
+            if name not in DEFAULT_CHECKS:
+                raise RuleError(f"off.{name}", "is not a default check", "one of " + ", ".join(DEFAULT_CHECKS), "default_checks")
+            if not why.strip():
+                raise RuleError(f"off.{name}", "has no reason", "a string saying why the check does not apply", "default_checks")
+
+
+#: What ``[tune] tunables`` may name (:mod:`workbench.synthesis.tuning`).
+TUNABLES = ("R2", "inner.A", "inner.B", "inner.coupling_gain")
+
+
+@validated("tune")
+@dataclass(frozen=True)
+class TuneSpec:
+    """``[tune]``: goals on the whole sampled loop that ``workbench design --tune`` meets by the tunables."""
+
+    gain_margin: float = rule("number", 2.0, positive=True, doc="×: the least gain margin, both ways, at θ_mr and at the current")
+    phase_margin: float = rule("number", 30.0, positive=True, doc="degrees: the least phase margin at both break points")
+    max_spectral_radius: float = rule("number", 0.99, positive=True, doc="the largest |z| of the loop's poles")
+    tunables: tuple[str, ...] = TUNABLES
+
+    def _check(self) -> None:
+        if self.gain_margin <= 1:
+            raise RuleError("gain_margin", f"{self.gain_margin:g} is not above 1", "a factor above 1, e.g. 2", "tune")
+        if self.max_spectral_radius >= 1:
+            raise RuleError("max_spectral_radius", f"{self.max_spectral_radius:g} is not below 1", "a radius below 1", "tune")
+        bad = [t for t in self.tunables if t not in TUNABLES]
+        if bad or not self.tunables or len(set(self.tunables)) != len(self.tunables):
+            raise RuleError(
+                "tunables", f"{list(self.tunables)} is not a list of distinct tunables", "some of " + ", ".join(TUNABLES), "tune"
+            )
+
+
 @validated("")
 @dataclass(frozen=True, eq=False)
 class DesignSpec(_WithValues):
@@ -522,10 +606,14 @@ class DesignSpec(_WithValues):
     feedforward: FeedforwardSpec = field(default_factory=FeedforwardSpec)
     #: ``[[scenario]]`` tables with ``experiment = "identification"`` (:class:`ExcitationSpec`)
     excitations: tuple[ExcitationSpec, ...] = field(default_factory=tuple)
+    default_checks: DefaultChecksSpec = field(default_factory=DefaultChecksSpec)
+    tune: TuneSpec | None = None
 
     def _check(self) -> None:
         if self.inner is not None and self.motor is None:
             raise RuleError("motor", "is missing", "a [motor] table when [inner] is given")
+        if self.tune is not None and (self.inner is None or self.outer.pd is not None):
+            raise RuleError("tune", "tunes the general scheme's whole sampled loop", "[motor] and [inner] tables, no [outer.pd]")
         if self.outer.method == "sampled" and (self.inner is None or self.outer.pd is not None):
             raise RuleError(
                 "outer.method",

@@ -55,6 +55,7 @@ class DesignResult:
     qp: object | None = None
     paper: tuple = ()  # the paper comparison (workbench.paper.PaperRow), attached by design()
     loop: object | None = None  # the whole sampled loop (workbench.analysis.loop.LoopAnalysis), with an [inner]
+    tune: object | None = None  # what `design --tune` reached (workbench.synthesis.tuning.TuneResult)
 
     # python-control views, for a notebook
     @property
@@ -135,7 +136,7 @@ def _loop_warnings(spec: DesignSpec, loop) -> tuple[str, ...]:
     return tuple(out)
 
 
-def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> DesignResult:
+def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None, tune: bool = False) -> DesignResult:
     """Compute the models, gains, filters and controllers of a design, of whatever kind.
 
     A flexible arm gives a :class:`DesignResult` (:func:`design_flexible_arm`); a
@@ -151,6 +152,9 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
         (``[inner] optimise``).
     progress
         Optional callable ``progress(stage: str, fraction: float)`` for long steps.
+    tune
+        Meet the file's ``[tune]`` goals first (:func:`workbench.synthesis.tuning.tune`) and design
+        with the tuned values (``result.tune`` says what they are: the file keeps its own).
 
     Returns
     -------
@@ -162,10 +166,15 @@ def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None) -> 
     from workbench.errors import collected_warnings
     from workbench.paper import compare_with_paper
 
+    tuned = None
+    if tune:
+        from workbench.synthesis.tuning import tune as run_tune
+
+        spec, tuned = run_tune(spec, progress)
     kind = kinds.of(spec)
     with collected_warnings() as caught:
         res = kind.design(spec, optimise=optimise, progress=progress)
-    res = replace(res, warnings=tuple(res.warnings) + tuple(caught))
+    res = replace(res, warnings=tuple(res.warnings) + tuple(caught), **({"tune": tuned} if tuned is not None else {}))
     return replace(res, paper=compare_with_paper(kind.quantities(res), spec.paper))
 
 
