@@ -20,7 +20,9 @@ code). The rule, by what a number is (:func:`rule_for`):
   responses with friction; the identification run; Hwang's runs and study): 1e-7 relative
   (``SIM_RTOL``). The friction events (stick, slip) of a run amplify a last-bit difference of the
   design by about 1e4 (measured on three kernels: 1e-13 in a gain gives up to 7e-10 in a
-  four-phase run's residual), and a run is as reproducible as its events.
+  four-phase run's residual), and a run is as reproducible as its events. A figure near zero (the
+  residual of an arm come to rest: 4e-7 rad) passes within 1e-10 absolute (``SIM_ATOL``, in rad,
+  A or s): 1e-9 of the runs' scale (moves of 0.1-0.2 rad, currents of 1-2 A); measured up to 6e-12.
 - **residuals and solver accuracies** (Riccati residual, the feedforward's low-order residual,
   OSQP's distance from the exact QP optimum, the placement deviation of exact pole placement,
   Hwang's (48) check, the MRAC Lyapunov residual): compared as "below a bound" (``BOUNDS``), not
@@ -57,6 +59,7 @@ SKIP = {"report", "design.file"}
 
 RTOL = 1e-9
 SIM_RTOL = 1e-7
+SIM_ATOL = 1e-10
 ATOL = 1e-14
 LIST_FLOOR = 1e-11
 Z_FLOOR = 1e-11
@@ -72,9 +75,15 @@ BOUNDS = {
     r"adaptation\.max_deviation\.poles": 1e-12,  # exact placement of the nominal poles
     r"dynamics\.check_48\..*": 1e-12,  # the derived dynamics against (48) as printed
     r"mrac\.lyapunov_residual": 1e-12,
+    r"outer\.sampled\.gradient_norm": 1e-7,  # the sampled design's stationarity (its solve's own bound)
 }
 #: How a solver got there: not results.
-PATH = (r"inner\.solver\.(feasibility_solves|bisection_steps)", r"feedforward\.qp\.(iterations|exact_steps)")
+PATH = (
+    r"inner\.solver\.(feasibility_solves|bisection_steps)",
+    r"feedforward\.qp\.(iterations|exact_steps)",
+    r"outer\.sampled\.iterations",
+    r"tune\.evaluations",
+)
 #: The optimiser's reached settling times (held to OPTIMUM_STEPS grid steps) and its returned point (not compared).
 OPTIMUM_TIMES = (r"inner\.(at_paper_ratio\.)?optimised\.settling_time", r"inner\.solver\.bracket\.#")
 OPTIMUM_POINT = r"inner\.(at_paper_ratio\.)?optimised\..*"
@@ -201,8 +210,9 @@ def _number_ok(a: float, b: float, where: str, ctx: Context, scale: float) -> bo
         return ctx.resolution is not None and abs(a - b) <= OPTIMUM_STEPS * ctx.resolution * (1 + 1e-9)
     if rule == "rel-diff":
         return _close(a, b, 0.0, REL_DIFF_ATOL)
-    rtol = SIM_RTOL if rule == "simulated" else RTOL
-    return _close(a, b, rtol, max(ATOL, LIST_FLOOR * scale))
+    if rule == "simulated":
+        return _close(a, b, SIM_RTOL, max(SIM_ATOL, LIST_FLOOR * scale))
+    return _close(a, b, RTOL, max(ATOL, LIST_FLOOR * scale))
 
 
 def _pole(p, q, where: str, ctx: Context, scale: float, period: float | None) -> list[str]:
