@@ -135,3 +135,15 @@ def test_the_paper_weighting_on_three_masses_is_stabilised(cli):
 def test_a_sampled_design_needs_the_loop(cli, design, method, line):
     r = cli("design", DESIGNS / design, "--set", f"outer.method={method}", "--no-optimise")
     assert r.code == 2 and r.err.count("\n") == 1 and line in r.err, r.err
+
+
+def test_a_pole_placement_retune_on_a_sampled_design_is_warned():
+    # the two-mass file's adaptive-133g re-places the poles of (14) at the estimate: with Λ designed on the
+    # sampled loop those are not the loop's poles, and verify says so
+    from workbench.verification import retune_warnings
+
+    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml", overrides={"outer.method": "sampled"})
+    w = retune_warnings(spec, workbench.design(spec, optimise=False))
+    assert len(w) == 1 and w[0].startswith("scenario adaptive-133g: retune 'poles'")
+    paper = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    assert retune_warnings(paper, workbench.design(paper, optimise=False)) == []

@@ -189,6 +189,19 @@ def verify(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> 
     return replace(vr, quantities=MappingProxyType({**vr.quantities, "warnings": warnings}))
 
 
+def retune_warnings(spec: DesignSpec, res) -> list[str]:
+    """A scenario retuned by pole placement on a sampled design: the retune re-places the poles of (14)
+    with Λ, which are not the loop's when Λ was designed on the whole sampled loop."""
+    if res.outer.sampled is None:
+        return []
+    return [
+        f"scenario {sc.name}: retune 'poles' re-places the poles of (14) with Λ, but Λ was designed on the whole "
+        'sampled loop (outer.method = "sampled"), whose poles those are not'
+        for sc in spec.scenarios
+        if sc.retune == "poles"
+    ]
+
+
 def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> VerifyResult:
     """A flexible arm (Feliu et al. 1989): design, every scenario on the compiled engine, the
     pole map over ``[adaptation] payload_range``, every check.
@@ -247,6 +260,7 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         for x in scen
         if x.get("saturation_time")
     ]
+    warns += retune_warnings(spec, res)
     warns += [
         f"identification {x['name']}: the commanded current exceeds the ±{limit:g} A limit for {x['saturation_time']:.3g} s: "
         "the record holds saturated stretches"
