@@ -33,6 +33,13 @@ def test_diverging_samples_are_unstable_and_the_sweep_goes_on(cli):
     assert r.code == 0, r.err
     d = json.loads(r.out)
     assert d["samples"] == 3 and 0 < d["stable"] < 3
+    # issue 31: the unstable samples are named first, with their parameters; the worst is the worst stable one
+    u = d["unstable"]
+    # the grid 0.1, 0.2, 0.3 lb: the law loses the loop from about 80 g (README "Retuning"), so the two heavier diverge
+    assert u["count"] == 2 and [(x["index"], x["parameters"]["payload"]) for x in u["samples"]] == [(1, 0.2), (2, 0.3)]
+    assert d["worst"]["figures"]["stable"] is True and d["worst"]["index"] not in [x["index"] for x in u["samples"]]
+    r = cli("sweep", TWO, "--scenario", "adaptive-133g-rule", "--vary", "payload=0.1:0.3", "--samples", "3", "--grid")
+    assert f"unstable samples: {u['count']}" in r.out and "worst sample among the stable ones" in r.out
 
 
 def test_batch_matches_verify_for_the_nominal_sample(cli):
@@ -88,6 +95,15 @@ def test_sweep_figures_in_the_design_report(cli, tmp_path):
     page = (tmp_path / "reports" / "feliu-two-mass" / "sweep-adaptive-54g.html").read_text()
     for fid in ("sw-err-0", "sw-err-1", "sw-est-0", "sw-map-passed", "sw-map-stable"):
         assert f'id="{fid}"' in page
+    # the heat maps as plotly gets them: z a 2-D array, a row per y, a column per x (issue 31: it was flat, and
+    # plotly drew a diagonal of (x_i, y_i, z_i))
+    import json
+    import re
+
+    for fid in ("sw-map-passed", "sw-map-stable"):
+        payload = re.search(rf'<figure class="fig" id="{fid}">.*?var f=(\{{.*?\}});Plotly', page, re.S).group(1)
+        heat = json.loads(payload.replace("<\\/", "</"))["data"][0]
+        assert heat["type"] == "heatmap" and len(heat["z"]) == len(heat["y"]) and all(len(r) == len(heat["x"]) for r in heat["z"])
     assert "https://" not in page and 'src="../assets/plotly.min.js"' in page
     v = cli("verify", TWO)
     assert v.code == 0

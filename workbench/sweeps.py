@@ -63,6 +63,10 @@ def parse_vary(text: str) -> tuple[str, float, float]:
     return known[key], lo, hi  # the bounds are the design file's, checked by sweep() on the scenario
 
 
+#: How many unstable samples a summary names (the CSV has them all).
+UNSTABLE_LISTED = 10
+
+
 @dataclass(frozen=True, eq=False)
 class SweepResult:
     design: str
@@ -82,8 +86,11 @@ class SweepResult:
 
     def summary(self) -> dict:
         N = len(self.passed)
+        stable = np.asarray(self.figures["stable"], dtype=bool)
         err = np.where(np.isfinite(self.figures[self.worst_key]), self.figures[self.worst_key], np.inf)
-        w = int(np.argmax(err))
+        # the worst of the stable samples (an unstable one is named in "unstable", whatever its error)
+        w = int(np.argmax(np.where(stable, err, -np.inf))) if stable.any() else int(np.argmax(err))
+        bad = np.flatnonzero(~stable)
         return {
             "design": self.design,
             "scenario": self.scenario,
@@ -93,6 +100,13 @@ class SweepResult:
             "checks": {k: int(np.sum(v)) for k, v in self.checks.items()},
             "checks_not_evaluated": list(self.skipped),
             **({"region": clean(r)} if (r := self.region()) is not None else {}),
+            "unstable": {
+                "count": int(bad.size),
+                "samples": [
+                    {"index": int(i), "parameters": {n: float(self.params[i, j]) for j, n in enumerate(self.names)}}
+                    for i in bad[:UNSTABLE_LISTED]
+                ],
+            },
             "worst": {
                 "index": w,
                 "parameters": {n: float(self.params[w, j]) for j, n in enumerate(self.names)},

@@ -621,6 +621,13 @@ def sweep_summary(console: Console, s: dict) -> None:
     for k in s.get("checks_not_evaluated", []):
         t.add_row(k, "not evaluated: the sampled-loop analysis runs in verify, not per sample")
     console.print(t)
+    u = s.get("unstable") or {"count": 0, "samples": []}
+    if u["count"]:
+        listed = "; ".join(
+            f"#{x['index']}: " + ", ".join(f"{k} = {v:.5g}" for k, v in x["parameters"].items()) for x in u["samples"]
+        )
+        more = f" (the first {len(u['samples'])}; all in the CSV)" if u["count"] > len(u["samples"]) else ""
+        console.print(f"[bold red]unstable samples: {u['count']}[/bold red]{more}: {listed}")
     w = s["worst"]
     params = ", ".join(f"{k} = {v:.5g}" for k, v in w["parameters"].items())
     figs = ", ".join(
@@ -630,7 +637,8 @@ def sweep_summary(console: Console, s: dict) -> None:
         in ("stable", "max_tip_error", "final_tip_error", "estimated_payload", "max_error_mm", "rms_error_mm", "max_error_ratio")
     )
     what = "max deviation" if s.get("worst_key") == "max_error_mm" else "max tip error"
-    console.print(f"worst sample (largest {what}): #{w['index']}: {params}: {figs}")
+    among = " among the stable ones" if u["count"] else ""
+    console.print(f"worst sample{among} (largest {what}): #{w['index']}: {params}: {figs}")
     console.print(f"[dim]wrote {s['csv']} and {s['report']}[/dim]")
 
 

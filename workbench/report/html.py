@@ -729,7 +729,8 @@ def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) ->
             z = np.array([[np.nan if v is None else v for v in row] for row in region[key]], dtype=float)
             e = np.asarray(region[edge], dtype=float).reshape(-1, 2)
             tr = [
-                {"type": "heatmap", "x": region["x"], "y": region["y"], "z": z, "zmin": 0, "zmax": 1,
+                {"type": "heatmap", "x": region["x"], "y": region["y"], "zmin": 0, "zmax": 1,
+                 "z": [[None if not np.isfinite(v) else float(v) for v in row] for row in z],  # 2-D: rows are y
                  "colorscale": [[0, "#c62828"], [1, "#2e7d32"]], "colorbar": {"title": {"text": f"fraction {what}"}},
                  "name": what},
                 {"type": "scatter", "mode": "markers", "x": e[:, 0], "y": e[:, 1], "name": "boundary",
