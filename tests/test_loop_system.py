@@ -79,3 +79,9 @@ def test_an_unstable_loop_names_its_mode(cli):
     assert {name for name, _ in mode["states"]} >= {"Θ_1", "Θ̇_1"}
     assert any("the mode at 16.34 Hz" in w and "lives in" in w for w in d["warnings"])
     assert json.loads(cli("design", DESIGNS / "three-mass-arm.toml", "--json").out)["loop"]["unstable_mode"] is None
+
+
+def test_the_records_print_short(analysed):
+    # issue 31, item 8: a record holding curves prints as a line of its figures, not thousands of numbers
+    assert len(repr(analysed)) < 200 and len(repr(analysed.margins)) < 400 and len(repr(analysed.loop)) < 100
+    assert "phase" in repr(analysed.margins["reference"])

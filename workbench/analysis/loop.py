@@ -611,6 +611,12 @@ class Margins:
     S: np.ndarray
     T: np.ndarray
 
+    def __repr__(self) -> str:  # the curves hold hundreds of numbers: a line of the figures
+        return (
+            f"Margins(at={self.at!r}, gain ×{self.gain_margin:.4g} / ×{self.gain_margin_low:.4g}, "
+            f"phase {self.phase_margin:.4g}°, delay {self.delay_margin} samples, peak |S| {self.peak_sensitivity:.4g})"
+        )
+
 
 def _delay_margin(loop: SampledLoop, at: str, limit: int = 50) -> int:
     """The most extra samples at the break point that keep ρ < 1 (up to ``limit``)."""
@@ -713,6 +719,9 @@ class LoopAnalysis:
     margins: dict
     inner_bandwidth: float
     outer_bandwidth: float
+
+    def __repr__(self) -> str:
+        return f"LoopAnalysis({self.loop!r}, margins={list(self.margins)}, bandwidth ratio {self.bandwidth_ratio:.3g})"
 
     @property
     def bandwidth_ratio(self) -> float:
