@@ -519,8 +519,9 @@ DEFAULT_CHECKS = ("margins", "saturation", "limit_cycle")
 class DefaultChecksSpec:
     """``[default_checks]``: the verdicts every design gets unless its file says otherwise, and why.
 
-    ``off``: default check name (:data:`DEFAULT_CHECKS`) → the reason it does not apply. A bound
-    looser than its default needs a ``reason``.
+    ``off``: default check name (:data:`DEFAULT_CHECKS`) → the reason it does not apply. A margin or
+    saturation bound looser than its default, or any ``limit_cycle`` (its default follows the
+    encoder), needs a ``reason``.
     """
 
     gain_margin: float = rule("number", 2.0, positive=True, doc="×: the least gain margin at θ_mr and at the current (both ways)")
