@@ -45,3 +45,8 @@ def test_tune_needs_a_tune_table(cli):
     assert r.code == 2 and r.err.count("\n") == 1 and "has no [tune] table" in r.err, r.err
     r = cli("design", THREE, "--set", 'tune.tunables=["R3"]')
     assert r.code == 2 and r.err.count("\n") == 1 and "tune.tunables" in r.err, r.err
+
+
+def test_the_help_names_the_table(cli):
+    r = cli("design", "--help")
+    assert r.code == 0 and "--tune" in r.out and "[tune]" in r.out  # escaped for rich: the table's name is printed

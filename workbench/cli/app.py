@@ -121,7 +121,7 @@ def design(
     sets: SetOpt = None,
     tune: Annotated[
         bool,
-        typer.Option("--tune", help="Meet the file's [tune] goals first (margins, |z|max) by its tunables; print the values."),
+        typer.Option("--tune", help="Meet the file's \\[tune] goals first (margins, |z|max) by its tunables; print the values."),
     ] = False,
 ) -> None:
     """Compute models, gains, filters and controllers; print them beside the paper's numbers.
@@ -133,7 +133,7 @@ def design(
 
     Example: workbench design designs/feliu-two-mass.toml --set outer.R2=2
 
-    Example: workbench design my-arm.toml --tune   (needs a [tune] table: README "Tuning goals")
+    Example: workbench design my-arm.toml --tune   (needs a \\[tune] table: README "Tuning goals")
     """
     from workbench.cli import render
     from workbench.report.jsonout import design_to_dict, dumps
