@@ -305,6 +305,11 @@ class SampledLoop:
         """Φ(k): the period map with a scalar gain ``k`` at the break point ``at``."""
         return _product([A + k * np.outer(B, C) for A, B, C in self.steps.broken[at]])
 
+    @property
+    def masses(self) -> int:
+        """n, the lumped masses (the arm's states, (θ_m, ω_m, Θ, Θ̇), come first in :attr:`states`)."""
+        return sum(1 for s in self.states if s.startswith("Θ̇_"))
+
     def __repr__(self) -> str:
         return f"SampledLoop(period={self.period:g} s, {len(self.states)} states, |z|max={self.spectral_radius:.6g})"
 
@@ -321,7 +326,7 @@ class SampledLoop:
         import control as ct
 
         nx = self.matrix.shape[0]
-        n = sum(1 for s in self.states if s.startswith("Θ̇_"))
+        n = self.masses
         B = np.zeros((nx, 2))
         for col, at in enumerate(BREAK_POINTS):  # a disturbance d at the break point: u = y + d
             after = np.eye(nx)
@@ -362,7 +367,7 @@ class SampledLoop:
         i = int(np.argmax(np.abs(w)))
         z = complex(w[i])
         s = complex(np.log(z) / self.period)
-        d = 2 * sum(1 for name in self.states if name.startswith("Θ̇_")) + 2  # the arm's states come first
+        d = 2 * self.masses + 2  # the arm's states come first
         v = np.abs(V[:d, i])
         velocity = np.array([name.startswith(("ω", "Θ̇")) for name in self.states[:d]])
         v = np.where(velocity, v / max(abs(s), 1e-12), v) ** 2  # a velocity in rad: the same units as the angles

@@ -44,8 +44,8 @@ def friction_sign(w_hat, law, width):
     * 2, ``smooth``: ω̂_m/width saturated to ±1 (a linear law near rest).
 
     The relay of ``sign`` flips with every sign change of ω̂_m near rest, where the
-    backward difference of θ_m is dominated by the loop's own hunting: the source of the motor's
-    limit cycle (README "The friction limit cycle"). Written with comparisons and abs only, so
+    backward difference of θ_m is dominated by the loop's own hunting: without friction in the arm it
+    alone drives the motor's limit cycle; with it, stick–slip remains (README "The friction limit cycle"). Written with comparisons and abs only, so
     that numpy arrays, the compiled engine's scalars and the C give the same numbers."""
     sgn = (w_hat > 0) * 1.0 - (w_hat < 0) * 1.0
     if law == 0:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.control.laws import FRICTION_LAWS
 from workbench.spec.rules import RuleError, rule, validated
 
 
@@ -231,7 +232,7 @@ class InnerSpec:
     compensation: str = rule(
         "string",
         "sign",
-        choices=("sign", "deadband", "smooth"),
+        choices=FRICTION_LAWS,
         doc="the friction term of (4): CF·sgn ω̂_m (the paper's relay), zero below a velocity (deadband), "
         "or CF·sat(ω̂_m/width) (smooth): the remedies for the motor's limit cycle",
     )

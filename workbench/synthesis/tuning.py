@@ -113,8 +113,10 @@ def _apply(spec, tunables, x):
 
 def _achievement(spec, goals) -> tuple[dict, dict]:
     """(goal → value reached, goal → achievement) of the design ``spec`` (its loop on the nominal arm)."""
+    from types import SimpleNamespace
+
     from workbench.analysis.loop import sampled_loop, stability_margins
-    from workbench.control.arm_controller import inner_loop
+    from workbench.control.arm_controller import inner_loop, outer_controller
     from workbench.plants.beam import beam_model
     from workbench.synthesis.lqr import outer_lqr
     from workbench.synthesis.pipeline import _sampled_outer
@@ -124,14 +126,9 @@ def _achievement(spec, goals) -> tuple[dict, dict]:
     outer = outer_lqr(plant, spec.outer.R1, spec.outer.R2, file=spec.path)
     if spec.outer.method == "sampled":
         outer = _sampled_outer(spec, plant, outer)
-    from workbench.control.outer import OuterLQR
-
-    il = inner_loop(spec)
-    To = int(round(spec.outer.period / spec.inner.period)) * spec.inner.period
-    ol = OuterLQR(
-        period=To, delay=spec.outer.delay, gain=tuple(float(v) for v in outer.gain), tip_mass=float(spec.arm.masses[-1])
-    )
-    L = sampled_loop(spec, il, ol)
+    # the controllers a design of these values runs (only the tip loop's gain is needed of the design)
+    ol = outer_controller(SimpleNamespace(spec=spec, pd=None, outer=outer))
+    L = sampled_loop(spec, inner_loop(spec), ol)
     reached = {"spectral_radius": L.spectral_radius}
     ach = {"spectral_radius": (1 - L.spectral_radius) / (1 - rho_max)}
     for at in ("reference", "current"):
