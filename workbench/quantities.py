@@ -146,6 +146,8 @@ def arm_quantities(result: DesignResult) -> dict:
         d["outer"]["pd"] = result.pd.to_dict()
     if result.loop is not None:
         d["loop"] = result.loop.to_dict()
+    if getattr(result, "observer", None) is not None:
+        d["observer"] = result.observer.to_dict()
     d["warnings"] = list(result.warnings)
     return clean(d)
 

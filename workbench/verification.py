@@ -92,8 +92,9 @@ def _scenario_loop(res, sc, run: ScenarioRun) -> dict:
     gain, m_hat = run.tuned
     c = run.controller
     L = sampled_loop(
-        res.spec, c.inner, c.outer, tip_mass=sc.payload, stiffness_scale=sc.stiffness_scale, gain=gain[0], assumed_mass=m_hat[0]
-    )
+        res.spec, c.inner, c.outer, tip_mass=sc.payload, stiffness_scale=sc.stiffness_scale, gain=gain[0], assumed_mass=m_hat[0],
+        observer=c.observer,
+    )  # fmt: skip
     return {
         "spectral_radius": L.spectral_radius,
         "stable": L.stable,
@@ -132,6 +133,7 @@ def _scenario_dict(sc, run: ScenarioRun, loop: dict | None = None) -> dict:
             "residual_motor_pp": f["residual_motor_pp"],
             "residual_current_pp": f["residual_current_pp"],
             "limit_cycle": bool(f["limit_cycle"]),
+            **({"max_estimate_error": f["max_estimate_error"]} if "max_estimate_error" in f else {}),
             "phases": [{"name": nm, "start": t0} for nm, t0 in run.phases],
             **({"loop": loop} if loop is not None else {}),
         }

@@ -45,6 +45,7 @@ import numpy as np
 from scipy import linalg
 
 from workbench.control.inner import InnerLoop
+from workbench.control.observer import Observer
 from workbench.control.outer import MinimumPhaseLoop, OuterLQR
 from workbench.plants.arm import arm_generator
 
@@ -89,6 +90,8 @@ class _Feedback:
 
     inner: InnerLoop
     outer: OuterLQR | MinimumPhaseLoop
+    observer: Observer | None = None  # the Kalman filter whose estimates the controller uses
+    full_state: bool = False  # the controller reads the arm's true (Θ, Θ̇) (the separation's other half)
 
     @property
     def outer_ratio(self) -> int:
@@ -104,6 +107,7 @@ class _Layout:
     inner_delay: int
     outer_delay: int
     minphase: bool
+    observer: bool = False
 
     @property
     def q_prev(self) -> int:  # θ_m(k−1)
@@ -137,15 +141,20 @@ class _Layout:
         return slice(s, s + (2 if self.minphase else 0))
 
     @property
+    def obs(self) -> slice:  # the Kalman filter's prediction x̂ of z
+        return slice(self.pd.stop, self.pd.stop + (self.d if self.observer else 0))
+
+    @property
     def size(self) -> int:
-        return self.pd.stop
+        return self.obs.stop
 
     def names(self) -> tuple[str, ...]:
         n = self.n
         out = ["θ_m", "ω_m", *(f"Θ_{j + 1}" for j in range(n)), *(f"Θ̇_{j + 1}" for j in range(n)), "θ_m(k−1)", "e(k−1)"]
         out += [f"inner line {j + 1}" for j in range(self.inner_delay)] + ["θ_mr"]
         out += [f"outer line {j + 1}" for j in range(self.outer_delay)] + [f"Θ_{j + 1}(p−1)" for j in range(n)]
-        return tuple(out + (["G_c e(p−1)", "G_c y(p−1)"] if self.minphase else []))
+        out += ["G_c e(p−1)", "G_c y(p−1)"] if self.minphase else []
+        return tuple(out + ([f"x̂({s})" for s in out[: self.d]] if self.observer else []))
 
 
 def _step(X, u, j: int, ctrl: _Feedback, lay: _Layout, Ad, bd, gain, m: float, brk: str | None):
@@ -161,8 +170,14 @@ def _step(X, u, j: int, ctrl: _Feedback, lay: _Layout, Ad, bd, gain, m: float, b
     il, outer = ctrl.inner, ctrl.outer
     Xn = X.copy()
     y = np.zeros(X.shape[1], dtype=X.dtype)
-    Theta = X[2 : 2 + n]
     th_m = X[0]
+    obs = ctrl.observer
+    if obs is not None:  # the filtered estimate ẑ = x̂ + L·C·(z − x̂) (the sensors' feedthrough cancels)
+        xh = X[lay.obs]
+        zc = xh + obs.L @ (obs.C @ (X[:d] - xh))
+        Theta, Theta_dot = zc[2 : 2 + n], zc[2 + n : d]
+    else:
+        Theta, Theta_dot = X[2 : 2 + n], (X[2 + n : d] if ctrl.full_state else None)
     if j == 0:  # the tip controller at an outer sample, then its computation delay
         if isinstance(outer, MinimumPhaseLoop):  # (27) on the tip error, the gain block, (7)
             e_o = -Theta[n - 1]
@@ -171,7 +186,7 @@ def _step(X, u, j: int, ctrl: _Feedback, lay: _Layout, Ad, bd, gain, m: float, b
             cmd = outer.eta_gain * m * yo + np.asarray(outer.theta_gains) @ Theta
         else:  # −Λ·x̂, the velocities by the difference (17) over T_o
             g = np.asarray(gain, dtype=float)
-            vel = (Theta - X[lay.theta_prev]) / outer.period
+            vel = (Theta - X[lay.theta_prev]) / outer.period if Theta_dot is None else Theta_dot
             cmd = -(g[:n] @ Theta + g[n:] @ vel)
         if brk == "command":  # the tip controller's new command, before its delay line (the design's input)
             y, cmd = cmd, u
@@ -202,9 +217,12 @@ def _step(X, u, j: int, ctrl: _Feedback, lay: _Layout, Ad, bd, gain, m: float, b
         Xn[s.stop - 1] = v
         v = out
     i = v if il.compensation_delayed else v + ic
+    i_ctrl = i  # what the controller commands (the filter's input), before a break at the current
     if brk == "current":
         y, i = i, u
     Xn[:d] = Ad @ X[:d] + np.outer(bd, i)
+    if obs is not None:
+        Xn[lay.obs] = obs.A @ zc + np.outer(obs.b, i_ctrl)
     return Xn, y
 
 
@@ -391,6 +409,8 @@ def sampled_loop(
     stiffness_scale: float = 1.0,
     gain=None,
     assumed_mass=None,
+    observer: Observer | None = None,
+    full_state: bool = False,
 ) -> SampledLoop:
     """The period map of the inner loop ``inner`` and the tip controller ``outer`` closed
     around the arm of ``spec``.
@@ -411,14 +431,23 @@ def sampled_loop(
     assumed_mass
         The tip mass the controller assumes (the minimum-phase gain block m̂_n of Fig. 4;
         default: the nominal one).
+    observer
+        The Kalman filter (:class:`~workbench.control.observer.Observer`) whose estimates of Θ, Θ̇ the
+        controller uses (the design's ``result.observer``): its prediction x̂ joins X. None: Θ is
+        measured, its velocities by (17).
+    full_state
+        Without an observer: the controller reads the arm's true Θ and Θ̇ (no difference (17)) — the
+        loop whose poles an observer-based controller keeps, its filter's poles beside them.
 
     Returns
     -------
     SampledLoop
     """
     n = spec.arm.n
-    ctrl = _Feedback(inner, outer)
-    lay = _Layout(n, 2 + 2 * n, ctrl.inner.delay, ctrl.outer.delay, isinstance(ctrl.outer, MinimumPhaseLoop))
+    ctrl = _Feedback(inner, outer, observer, full_state and observer is None)
+    lay = _Layout(
+        n, 2 + 2 * n, ctrl.inner.delay, ctrl.outer.delay, isinstance(ctrl.outer, MinimumPhaseLoop), observer is not None
+    )
     Ad, bd = sampled_arm(spec, tip_mass, stiffness_scale)
     g = np.asarray(ctrl.outer.gain if gain is None else gain, dtype=float) if not lay.minphase else np.zeros(2 * n)
     m = float(ctrl.outer.tip_mass if assumed_mass is None else assumed_mass)
@@ -468,15 +497,21 @@ class OuterDesignModel:
         return self.F - np.outer(self.G, np.asarray(gain, dtype=float) @ self.S)
 
 
-def outer_design_model(spec, inner: InnerLoop, period: float, delay: int, tip_mass: float | None = None) -> OuterDesignModel:
+def outer_design_model(
+    spec, inner: InnerLoop, period: float, delay: int, tip_mass: float | None = None, velocity: str = "difference"
+) -> OuterDesignModel:
     """The :class:`OuterDesignModel` of the arm of ``spec`` (its tip mass, or ``tip_mass``) under the
     inner loop ``inner``, the tip controller sampling every ``period`` with ``delay`` periods of
     computation delay: built from :func:`_step` (the analysis's and the engine's order), so the
-    loop it designs for is the loop :func:`sampled_loop` analyses."""
+    loop it designs for is the loop :func:`sampled_loop` analyses.
+
+    ``velocity``: ``"difference"`` (Θ measured, its velocities by (17): S reads them) or ``"state"``
+    (S reads the arm's Θ̇: the loop of a controller on a Kalman filter's estimates, whose filter's
+    poles join the design's by the separation principle; the coupling compensation reads the true Θ)."""
     n = spec.arm.n
     m = float(spec.arm.masses[-1] if tip_mass is None else tip_mass)
     outer = OuterLQR(period=period, delay=delay, gain=(0.0,) * (2 * n), tip_mass=m)
-    ctrl = _Feedback(inner, outer)
+    ctrl = _Feedback(inner, outer, None, velocity == "state")
     lay = _Layout(n, 2 + 2 * n, inner.delay, delay, False)
     Ad, bd = sampled_arm(spec, tip_mass)
     nx, ko, g0 = lay.size, ctrl.outer_ratio, np.zeros(2 * n)
@@ -493,8 +528,11 @@ def outer_design_model(spec, inner: InnerLoop, period: float, delay: int, tip_ma
     th = np.arange(2, 2 + n)
     S = np.zeros((2 * n, nx))
     S[np.arange(n), th] = 1.0
-    S[n + np.arange(n), th] = 1.0 / period
-    S[n + np.arange(n), np.arange(lay.theta_prev.start, lay.theta_prev.stop)] = -1.0 / period
+    if velocity == "state":
+        S[n + np.arange(n), 2 + n + np.arange(n)] = 1.0
+    else:
+        S[n + np.arange(n), th] = 1.0 / period
+        S[n + np.arange(n), np.arange(lay.theta_prev.start, lay.theta_prev.stop)] = -1.0 / period
     Px = np.zeros((2 * n, nx))
     Px[np.arange(2 * n), 2 + np.arange(2 * n)] = 1.0
     E = np.zeros((nx, lay.d))
@@ -813,7 +851,7 @@ def loop_analysis(result) -> LoopAnalysis | None:
     if spec.inner is None:
         return None
     il, ol = inner_loop(spec), outer_controller(result)
-    L = sampled_loop(spec, il, ol)
+    L = sampled_loop(spec, il, ol, observer=getattr(result, "observer", None))
     if result.pd is not None or result.outer.sampled is not None:  # (27)'s loop, or Λ of the sampled loop: the crossover at θ_mr
         m = loop_margins(L, "reference")
         outer_bw = m.crossover or 0.0
@@ -887,7 +925,8 @@ def retune_survey(result, payloads: np.ndarray) -> RetuneSurvey:
     radius, poles = {}, {}
     for name, method in RETUNE_METHODS.items():
         gains = method.gains(g0, np.asarray(payloads) / m0, spec.arm, result.outer.closed_loop_poles)
-        loops = [sampled_loop(spec, il, ol, tip_mass=float(m), gain=g) for m, g in zip(payloads, gains, strict=True)]
+        obs = getattr(result, "observer", None)
+        loops = [sampled_loop(spec, il, ol, tip_mass=float(m), gain=g, observer=obs) for m, g in zip(payloads, gains, strict=True)]
         radius[name] = np.array([L.spectral_radius for L in loops])
         poles[name] = np.array([L.poles for L in loops])
     return RetuneSurvey(np.asarray(payloads, dtype=float), radius, poles, ol.period)

@@ -301,10 +301,25 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
 
     if "inner" in d:
         _inner_tables(console, d["inner"])
+    if "observer" in d:
+        observer_table(console, d["observer"])
     if "loop" in d:
         loop_tables(console, d["loop"])
 
     _paper_table(console, d)
+
+
+def observer_table(console: Console, obs: dict) -> None:
+    """The Kalman filter of ``[sensors] measured``: its sensors, noises and poles."""
+    noise = ", ".join(f"{s} {fmt(v, 3)}" for s, v in zip(obs["sensors"], obs["noise"], strict=True))
+    rows = [
+        ("measured", ", ".join(obs["sensors"]), "[sensors]"),
+        ("sensor noise (std, R)", noise, ""),
+        ("allowed: current, mass acceleration", f"{fmt(obs['process_noise'], 3)} A, {fmt(obs['beam_noise'], 3)} rad/s²", "Q"),
+        ("|z|max at the inner period", fmt(obs["spectral_radius"], 6), ""),
+        ("slowest poles, s = ln z / T_i", poles_text(obs["equivalent_s_poles"][:2]), ""),
+    ]
+    console.print(_kv(f"Kalman filter: Θ, Θ̇ estimated every {fmt(obs['period'] * 1e3, 3)} ms", rows))
 
 
 def loop_tables(console: Console, loop: dict) -> None:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from workbench.control.estimator import PayloadEstimator
 from workbench.control.experiment import EXPERIMENTS, Schedule
 from workbench.control.inner import Compensation, InnerLoop
+from workbench.control.observer import Observer
 from workbench.control.outer import MinimumPhaseLoop, OuterLQR
 
 __all__ = ["ArmController", "arm_controller", "inner_loop", "outer_controller"]
@@ -38,6 +39,9 @@ class ArmController:
     retune
         The retune method of Λ (general scheme), a name of
         :data:`workbench.control.retune.RETUNE_METHODS`.
+    observer
+        The Kalman filter (:class:`~workbench.control.observer.Observer`) whose estimates of Θ, Θ̇ the tip
+        controller and the coupling compensation use, or None: Θ is measured (velocities by (17)).
     """
 
     inner: InnerLoop
@@ -46,6 +50,7 @@ class ArmController:
     schedule: Schedule
     adaptive: bool
     retune: str
+    observer: Observer | None = None
 
     @property
     def outer_ratio(self) -> int:
@@ -122,5 +127,6 @@ def arm_controller(result, sc, move_duration: float) -> ArmController:
     )
     schedule = EXPERIMENTS[sc.experiment].schedule(sc, Ti, move_duration)
     return ArmController(
-        inner_loop(spec), outer_controller(result), est, schedule, adaptive=sc.controller == "adaptive", retune=sc.retune
-    )
+        inner_loop(spec), outer_controller(result), est, schedule, adaptive=sc.controller == "adaptive", retune=sc.retune,
+        observer=getattr(result, "observer", None),
+    )  # fmt: skip

@@ -76,6 +76,15 @@ class LoopConfig(NamedTuple):
     max_events: int
     blowup: float
     encoder: float = 0.0  # the motor encoder's count, rad (0: θ_m measured exactly)
+    # the Kalman filter (workbench.control.observer), p sensors; p = 0: Θ measured, no filter
+    obs_code: np.ndarray = np.zeros(0)  # (p,) each row's sensor: 0 θ_m, 2 root strain, 3 tip acceleration
+    obs_A: np.ndarray = np.zeros((0, 0))  # (d, d), (d,): the nominal arm at T_i
+    obs_b: np.ndarray = np.zeros(0)
+    obs_C: np.ndarray = np.zeros((0, 0))  # (p, d), (p,): y = C·z + D·i(k−1)
+    obs_D: np.ndarray = np.zeros(0)
+    obs_L: np.ndarray = np.zeros((0, 0))  # (d, p) the filter's gain
+    strain_noise: float = 0.0  # std of the strain gauge's and the accelerometer's noise
+    acceleration_noise: float = 0.0
 
 
 class LoopRefs(NamedTuple):
@@ -98,6 +107,7 @@ class LoopMembers(NamedTuple):
     qp3: np.ndarray  # (B, L3) the phase-3 QP commands per outer step, or (B, 0): ref_p + m·ref_s
     noise: np.ndarray  # (B,)
     draws: np.ndarray  # (B, N, n) standard normal, or (B, 0, n)
+    sensor_draws: np.ndarray  # (B, N, 2) standard normal for the strain gauge and the accelerometer, or (B, 0, 2)
     CF: np.ndarray
     row: np.ndarray
     Em: np.ndarray
@@ -131,6 +141,9 @@ class LoopState(NamedTuple):
     peak_cmd: np.ndarray
     saturated: np.ndarray  # (B,) steps whose command exceeded the current limit
     residual: np.ndarray  # (B, 8): (min, max) of θ_m, then of the current, over the window before the last, then the last
+    xh: np.ndarray  # (B, d) the Kalman filter's prediction of z (B, 0) without one
+    i_prev: np.ndarray  # (B,) the current applied over the last step (the accelerometer's feedthrough)
+    est_err: np.ndarray  # (B,) max |Θ̂_n − Θ_n| so far (the filter's tip estimate)
 
 
 class LoopOut(NamedTuple):
@@ -142,3 +155,4 @@ class LoopOut(NamedTuple):
     current: np.ndarray
     estimate: np.ndarray
     masses: np.ndarray  # (B, N, n)
+    estimated: np.ndarray  # (B, N, n) Θ the controller used (measured, or the filter's estimate)

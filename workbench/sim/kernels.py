@@ -451,11 +451,74 @@ def _encoder(x, q):
 
 
 @hot_inline
+def _observe(b, k, th_m, cfg, mem, s, zc, innov):
+    """The Kalman filter's estimate ẑ(k) of member ``b``'s arm into ``zc`` (d), from its sensors at step k
+    (:mod:`workbench.control.observer`): the encoder, the root moment C_t of the true arm, its tip's
+    Θ̈_n (the true generator of the friction mode the arm is in), each with its noise."""
+    n = cfg.n
+    d = 2 + 2 * n
+    z = s.z
+    p = cfg.obs_C.shape[0]
+    noisy = mem.sensor_draws.shape[1] > 0
+    ip = s.i_prev[b]
+    for r in range(p):
+        code = cfg.obs_code[r]
+        if code == 0.0:
+            y = th_m
+        elif code == 2.0:
+            y = 0.0
+            for j in range(d):
+                y += mem.row[b, j] * z[b, j]
+            if noisy:
+                y += cfg.strain_noise * mem.sensor_draws[b, k, 0]
+        else:
+            rr = 1 + 2 * n
+            stuck = s.mode[b] == 0.0 and mem.CF[b] > 0.0
+            if stuck:
+                y = mem.Ms[b, rr, d] * ip
+                for j in range(d):
+                    y += mem.Ms[b, rr, j] * z[b, j]
+            else:
+                y = mem.Mm[b, rr, d] * ip + mem.Mm[b, rr, d + 1] * s.mode[b] * mem.CF[b]
+                for j in range(d):
+                    y += mem.Mm[b, rr, j] * z[b, j]
+            if noisy:
+                y += cfg.acceleration_noise * mem.sensor_draws[b, k, 1]
+        acc = y - cfg.obs_D[r] * ip
+        for j in range(d):
+            acc -= cfg.obs_C[r, j] * s.xh[b, j]
+        innov[r] = acc
+    for j in range(d):
+        acc = s.xh[b, j]
+        for r in range(p):
+            acc += cfg.obs_L[j, r] * innov[r]
+        zc[j] = acc
+
+
+@hot_inline
+def _predict(b, u, cfg, s, zc):
+    """The filter's prediction x̂(k+1) = A·ẑ(k) + b·u of member ``b`` (u: the current less the
+    compensation's friction part: the arm as (4) assumes it)."""
+    d = zc.shape[0]
+    for r in range(d):
+        acc = cfg.obs_b[r] * u
+        for c in range(d):
+            acc += cfg.obs_A[r, c] * zc[c]
+        s.xh[b, r] = acc
+
+
+@hot_inline
 def _pre(b, k, pos, cfg, mem, s, Th_f):
     """Sensors and the estimator at step k. The estimator sees Θ and θ_m through the
-    low-pass of Sec. 6.2.3 (both, so that m_n·θ̈_n = f holds for the filtered signals too)."""
+    low-pass of Sec. 6.2.3 (both, so that m_n·θ̈_n = f holds for the filtered signals too);
+    with a Kalman filter, its prediction of Θ (an estimate biased to the nominal model: no
+    adaptive scenario runs on it)."""
     n = cfg.n
-    _measured(s.z, b, k, n, mem, Th_f)
+    if cfg.obs_C.shape[0]:
+        for j in range(n):
+            Th_f[j] = s.xh[b, 2 + j]
+    else:
+        _measured(s.z, b, k, n, mem, Th_f)
     a = cfg.a_lp
     th_m = _encoder(s.z[b, 0], cfg.encoder)
     if a > 0.0 and k > 0:
@@ -483,8 +546,9 @@ def _outer(b, k, cfg, refs, mem, s, Th_f, vel):
     kl = k + cfg.lead
     gain = mem.gain
     m = mem.use_m[b]
-    for j in range(n):
-        vel[j] = (Th_f[j] - s.Th_prev[b, j]) / cfg.To if k > 0 else 0.0
+    if not cfg.obs_C.shape[0]:  # the velocities by (17); the filter's estimates are in ``vel`` already
+        for j in range(n):
+            vel[j] = (Th_f[j] - s.Th_prev[b, j]) / cfg.To if k > 0 else 0.0
     for j in range(n):
         s.Th_prev[b, j] = Th_f[j]
     if cfg.experiment == IDENTIFICATION:  # the outer loop open: θ_mr is the excitation
@@ -544,6 +608,16 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     z = s.z
     _measured(z, b, k, n, mem, Th_f)
     th_m = _encoder(z[b, 0], cfg.encoder)
+    observer = cfg.obs_C.shape[0] > 0
+    zc = work[WORK_ROWS + 2, : 2 + 2 * n]
+    if observer:  # Θ, Θ̇ from the Kalman filter
+        _observe(b, k, th_m, cfg, mem, s, zc, work[WORK_ROWS + 3])
+        for j in range(n):
+            Th_f[j] = zc[2 + j]
+            vel[j] = zc[2 + n + j]
+        err = abs(zc[1 + n] - z[b, 1 + n])
+        if err > s.est_err[b]:
+            s.est_err[b] = err
     if outer:
         cmd = _outer(b, k, cfg, refs, mem, s, Th_f, vel)
         line = s.outer_line
@@ -585,6 +659,9 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     if abs(i_cmd) > cfg.current_limit:
         s.saturated[b] += 1
     current = min(max(i_cmd, -cfg.current_limit), cfg.current_limit)
+    if observer:
+        _predict(b, current - c[n + 1] * sg / c[n + 2], cfg, s, zc)
+        s.i_prev[b] = current
     if k >= cfg.k_window:  # the residual's windows: [k_window, k_window + W) and the last W steps
         w = 0 if k < cfg.k_window + cfg.window else 4
         _extend(s.residual, b, w, th_m)
@@ -596,6 +673,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
         out.current[b, k] = current
         for j in range(n):
             out.masses[b, k, j] = z[b, 2 + j]
+            out.estimated[b, k, j] = Th_f[j]
     md, size = arm_member_step(
         z, b, s.mode[b], current, mem.CF[b], cfg.K, mem.row, mem.Em, mem.Es,
         mem.Pm, mem.Ps, mem.Mm, mem.Ms, cfg.h, cfg.max_events, work,
@@ -612,7 +690,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
 
 def work_array(d: int) -> np.ndarray:
     """The scratch array :func:`run_members` needs for an arm of state size d."""
-    return np.empty((WORK_ROWS + 2, d + 2))
+    return np.empty((WORK_ROWS + 4, d + 2))
 
 
 @hot

@@ -89,9 +89,13 @@ def _per_outer_step(u: np.ndarray, L: int, ko: int, D: float) -> np.ndarray:
     return np.where(i[None, :] < M, u[:, np.minimum(i, M - 1)], D)
 
 
-def loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0, encoder: float = 0.0) -> LoopConfig:
+def loop_config(
+    ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0, encoder: float = 0.0,
+    strain_noise: float = 0.0, acceleration_noise: float = 0.0,
+) -> LoopConfig:  # fmt: skip
     """The compiled loop's scalars and rows, read from the controller (and the true arm's K; ``encoder``:
-    the motor encoder's count, rad, 0: exact)."""
+    the motor encoder's count, rad, 0: exact; ``strain_noise``, ``acceleration_noise``: the true sensors'
+    noise, the filter's sensors)."""
     il, outer, est, sched = ctrl.inner, ctrl.outer, ctrl.estimator, ctrl.schedule
     minphase = isinstance(outer, MinimumPhaseLoop)
     ko = ctrl.outer_ratio
@@ -127,7 +131,19 @@ def loop_config(ctrl: ArmController, n: int, D: float, K: float, N: int = 0, win
         max_events=MAX_EVENTS,
         blowup=BLOWUP,
         encoder=float(encoder),
+        **_observer_config(ctrl.observer, strain_noise, acceleration_noise),
     )
+
+
+def _observer_config(obs, strain_noise: float, acceleration_noise: float) -> dict:
+    """The Kalman filter's rows for :class:`LoopConfig` (none without a filter)."""
+    if obs is None:
+        return {}
+    c = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float))  # noqa: E731
+    return {
+        "obs_code": obs.sensor_codes(), "obs_A": c(obs.A), "obs_b": c(obs.b), "obs_C": c(obs.C), "obs_D": c(obs.D),
+        "obs_L": c(obs.L), "strain_noise": float(strain_noise), "acceleration_noise": float(acceleration_noise),
+    }  # fmt: skip
 
 
 def loop_state(plant, ctrl: ArmController, fit: int) -> LoopState:
@@ -154,6 +170,9 @@ def loop_state(plant, ctrl: ArmController, fit: int) -> LoopState:
         peak_cmd=np.zeros(B),
         saturated=np.zeros(B),
         residual=np.tile([np.inf, -np.inf], (B, 4)),
+        xh=np.ascontiguousarray(plant.initial().z) if ctrl.observer is not None else np.zeros((B, 0)),
+        i_prev=np.zeros(B),
+        est_err=np.zeros(B),
     )
 
 
@@ -167,6 +186,7 @@ def loop_out(B: int, N: int, n: int, trace: bool) -> LoopOut:
         current=np.full((B, T), np.nan),
         estimate=np.full((B, T), np.nan),
         masses=np.full((B, T, n), np.nan),
+        estimated=np.full((B, T, n), np.nan),
     )
 
 
@@ -278,14 +298,21 @@ def run_scenario(
     # the tip's reference for the error figures
     tip_ref = sched.tip_reference(ref_tip, N, D)
     W = min(int(round(sc.residual_window / Ti)), N // 2)  # the residual's window, steps
-    cfg = loop_config(ctrl, n, float(D), K=float(plant.K), N=N, window=W, encoder=spec.sensors.encoder_resolution)
+    sens = spec.sensors
+    cfg = loop_config(
+        ctrl, n, float(D), K=float(plant.K), N=N, window=W, encoder=sens.encoder_resolution,
+        strain_noise=sens.strain_noise, acceleration_noise=sens.acceleration_noise,
+    )  # fmt: skip
     draws = np.zeros((B, 0, n))
-    if np.any(noise > 0):  # member b's stream is (seed, first_member + b), whatever the chunking
+    if np.any(noise > 0) and ctrl.observer is None:  # member b's stream is (seed, first_member + b), whatever the chunking
         draws = np.stack([np.random.default_rng([sc.seed, first_member + b]).standard_normal((N, n)) for b in range(B)])
+    sensor_draws = np.zeros((B, 0, 2))
+    if ctrl.observer is not None and (sens.strain_noise > 0 or sens.acceleration_noise > 0):  # their own streams
+        sensor_draws = np.stack([np.random.default_rng([sc.seed, first_member + b, 2]).standard_normal((N, 2)) for b in range(B)])
 
     def members(use_m, gain_t, qp3):
         return LoopMembers(
-            use_m, gain_t, qp3, noise, draws, plant.coulomb, plant.coupling_row, plant.E_move, plant.E_stuck,
+            use_m, gain_t, qp3, noise, draws, sensor_draws, plant.coulomb, plant.coupling_row, plant.E_move, plant.E_stuck,
             plant.pow_move, plant.pow_stuck, plant.M_move, plant.M_stuck,
         )  # fmt: skip
 
@@ -332,9 +359,11 @@ def run_scenario(
             "current": out.current,
             "estimate": out.estimate,
             "masses": out.masses,
-            # Θ as the controller measured it (the noise added as the compiled loop adds it)
+            # Θ as the controller measured it (the noise added as the compiled loop adds it), or estimated it
             "measured": out.masses + noise[:, None, None] * draws[:, :N] if draws.shape[1] else out.masses,
         }
+        if ctrl.observer is not None:
+            keep["measured"] = out.estimated
 
     t_axis = np.arange(N) * Ti
     tip[blown] = np.nan
@@ -382,6 +411,8 @@ def run_scenario(
         "limit_cycle": limit_cycle,
         "blowup_time": blow_t,
     }
+    if ctrl.observer is not None:  # the Kalman filter's worst tip estimate over the run, |Θ̂_n − Θ_n|, rad
+        figures["max_estimate_error"] = np.where(blown, np.nan, state.est_err)
     tr = None
     if trace:
         tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}

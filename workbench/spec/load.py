@@ -273,6 +273,7 @@ SCENARIO_FIGURES = (
     "residual_tip_error",
     "limit_cycle",
     "blowup_time",
+    "max_estimate_error",
     "loop.spectral_radius",
     "loop.stable",
     "loop.slowest_time_constant",
@@ -286,7 +287,12 @@ def _feedforward(t: Table) -> FeedforwardSpec:
 
 
 def _sensors(t: Table) -> SensorSpec:
-    return t.whole(SensorSpec)
+    got = t.raw("measured")
+    if got is not None and not (isinstance(got, list) and all(isinstance(x, str) for x in got)):
+        raise t.error("measured", "is not a list of names", 'e.g. ["theta_m", "root_strain"]')
+    values = t.read(SensorSpec)
+    t.finish()
+    return t.build(SensorSpec, **values, **({"measured": tuple(got)} if got is not None else {}))
 
 
 #: Figures an identification experiment produces (the keys a check may name under identification.<name>.)

@@ -285,6 +285,11 @@ class FeedforwardSpec:
             raise RuleError("method", f"'{self.method}' needs bounds", "motor_max and/or rate_max for the QP", "feedforward")
 
 
+#: What ``[sensors] measured`` may name: the motor encoder, every mass angle (no observer), a strain gauge at
+#: the root (the moment C_t of (3)), an accelerometer at the tip (Θ̈_n).
+SENSOR_SIGNALS = ("theta_m", "Theta", "root_strain", "tip_acceleration")
+
+
 @validated("sensors")
 @dataclass(frozen=True)
 class SensorSpec:
@@ -298,9 +303,56 @@ class SensorSpec:
     encoder_resolution: float = rule(
         "number", 0.0, nonnegative=True, doc="the motor encoder's count, rad: θ_m is measured to whole counts (0: exactly)"
     )
+    measured: tuple[str, ...] = ("Theta",)
+    strain_noise: float = rule(
+        "number", 0.0, nonnegative=True, doc="std of the root strain gauge's noise, the file's torque unit (the root moment C_t of (3))"
+    )
+    acceleration_noise: float = rule("number", 0.0, nonnegative=True, doc="std of the tip accelerometer's noise, rad/s² of Θ̈_n")
+    process_noise: float = rule(
+        "number",
+        0.0,
+        nonnegative=True,
+        doc="A: std of the unmodelled current per inner step the Kalman filter allows for "
+        "(0: the Coulomb friction's CF/K, the compensation's largest error; 1 % of the current limit without friction)",
+    )
+
+    beam_noise: float = rule(
+        "number", 1.0, nonnegative=True,
+        doc="rad/s²: std of each mass's unmodelled acceleration per inner step the Kalman filter allows for "
+        "(payload and stiffness unlike the model's; it sets how fast the filter follows the beam's modes)",
+    )  # fmt: skip
+
+    @property
+    def observer(self) -> bool:
+        """Whether the outer loop runs on a Kalman filter's estimates (Θ is not measured)."""
+        return "Theta" not in self.measured
 
     def _check(self) -> None:
         _odd_fit(self.fit, "sensors")
+        m = self.measured
+        bad = [x for x in m if x not in SENSOR_SIGNALS]
+        if bad or not m or len(set(m)) != len(m):
+            raise RuleError(
+                "measured", f"{list(m)} is not a list of distinct signals", "some of " + ", ".join(map(repr, SENSOR_SIGNALS)), "sensors"
+            )
+        if "Theta" in m and not set(m) <= {"Theta", "theta_m"}:
+            raise RuleError(
+                "measured", f"{list(m)} mixes Θ with an observer's sensors",
+                '["Theta"] (every mass angle measured) or e.g. ["theta_m", "root_strain"] (a Kalman filter estimates Θ)', "sensors",
+            )  # fmt: skip
+        if not self.observer:
+            return
+        if "theta_m" not in m:
+            raise RuleError("measured", "has no 'theta_m'", "the motor encoder among the signals (the inner loop reads it)", "sensors")
+        needs = {"theta_m": ("encoder_resolution", self.encoder_resolution), "root_strain": ("strain_noise", self.strain_noise),
+                 "tip_acceleration": ("acceleration_noise", self.acceleration_noise)}  # fmt: skip
+        for signal in m:
+            key, value = needs[signal]
+            if not value > 0:
+                raise RuleError(
+                    key, f"is 0 but '{signal}' feeds the Kalman filter",
+                    "the sensor's noise (the filter's R; the encoder's count q gives q²/12)", "sensors",
+                )  # fmt: skip
 
 
 @validated(lambda sc: f"scenario.{sc.name}")
@@ -630,6 +682,10 @@ class DesignSpec(_WithValues):
                     f"{self.outer.period:g} s is not a whole multiple of inner.period = {self.inner.period:g} s",
                     "outer.period = k * inner.period for a whole k",
                 )
+        if self.sensors.observer and (self.motor is None or self.inner is None):
+            raise RuleError(
+                "sensors.measured", "estimates Θ with a Kalman filter at the inner period", "[motor] and [inner] tables"
+            )
         if (self.scenarios or self.excitations) and (self.motor is None or self.inner is None):
             raise RuleError("scenario", "scenarios need the motor and the inner loop", "[motor] and [inner] tables")
         names = [sc.name for sc in (*self.scenarios, *self.excitations)]
@@ -645,6 +701,12 @@ class DesignSpec(_WithValues):
                     f"scenario.{sc.name}.feedforward",
                     "asks for the QP feedforward without bounds",
                     "[feedforward] motor_max and/or rate_max",
+                )
+            if sc.controller == "adaptive" and self.sensors.observer:
+                raise RuleError(
+                    f"scenario.{sc.name}.controller",
+                    "'adaptive' estimates the payload by (18)/(19) from the measured Θ, which [sensors] measured does not have",
+                    "'nominal', or measured = [\"Theta\"]",
                 )
             if _experiment(sc.experiment).general_scheme_only and self.outer.pd is not None:
                 raise RuleError(

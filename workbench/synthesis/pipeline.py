@@ -41,6 +41,9 @@ class DesignResult:
     loop
         The nominal controller's whole sampled loop, its margins and bandwidths
         (:class:`workbench.analysis.loop.LoopAnalysis`), when ``[inner]`` is given.
+    observer
+        The Kalman filter of ``[sensors] measured`` (:class:`workbench.control.observer.Observer`),
+        when Θ is not measured.
     warnings
         Numerical-honesty warnings (ill-conditioning, a non-rigid model).
     """
@@ -56,6 +59,7 @@ class DesignResult:
     paper: tuple = ()  # the paper comparison (workbench.paper.PaperRow), attached by design()
     loop: object | None = None  # the whole sampled loop (workbench.analysis.loop.LoopAnalysis), with an [inner]
     tune: object | None = None  # what `design --tune` reached (workbench.synthesis.tuning.TuneResult)
+    observer: object | None = None  # the Kalman filter (workbench.control.observer.Observer) when Θ is not measured
 
     # python-control views, for a notebook
     @property
@@ -186,7 +190,7 @@ def _sampled_outer(spec: DesignSpec, plant: BeamModel, continuous: LQRResult) ->
 
     il = inner_loop(spec)
     To = int(round(spec.outer.period / spec.inner.period)) * spec.inner.period
-    model = outer_design_model(spec, il, To, spec.outer.delay)
+    model = outer_design_model(spec, il, To, spec.outer.delay, velocity="state" if spec.sensors.observer else "difference")
     return sampled_lqr(model, continuous, plant, file=spec.path)
 
 
@@ -199,6 +203,11 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
     ff = optimal_feedforward(plant, file=spec.path)
     inner = None
     pd = None
+    observer = None
+    if spec.sensors.observer:
+        from workbench.synthesis.observer import arm_observer
+
+        observer = arm_observer(spec)
     if spec.outer.method == "sampled":  # the same weights on the loop that runs (the spec ensures an [inner])
         outer = _sampled_outer(spec, plant, outer)
     if spec.inner is not None:
@@ -225,7 +234,7 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
         )
         if progress:
             progress("feedforward QP (OSQP)", 1.0)
-    res = DesignResult(spec=spec, plant=plant, outer=outer, feedforward=ff, inner=inner, pd=pd, qp=qp)
+    res = DesignResult(spec=spec, plant=plant, outer=outer, feedforward=ff, inner=inner, pd=pd, qp=qp, observer=observer)
     from workbench.analysis.loop import loop_analysis
 
     loop = loop_analysis(res)

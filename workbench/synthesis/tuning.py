@@ -128,7 +128,10 @@ def _achievement(spec, goals) -> tuple[dict, dict]:
         outer = _sampled_outer(spec, plant, outer)
     # the controllers a design of these values runs (only the tip loop's gain is needed of the design)
     ol = outer_controller(SimpleNamespace(spec=spec, pd=None, outer=outer))
-    L = sampled_loop(spec, inner_loop(spec), ol)
+    from workbench.synthesis.observer import arm_observer
+
+    observer = arm_observer(spec)  # the tunables do not move it (the arm's model and the sensors)
+    L = sampled_loop(spec, inner_loop(spec), ol, observer=observer)
     reached = {"spectral_radius": L.spectral_radius}
     ach = {"spectral_radius": (1 - L.spectral_radius) / (1 - rho_max)}
     for at in ("reference", "current"):
