@@ -243,6 +243,16 @@ def _loop_rows(d: dict) -> list[tuple[str, str, str]]:
                 "Sec. 5.2.2",
             )
         )
+    obs = d.get("observer")
+    if obs is not None:
+        slow = obs["equivalent_s_poles"][0]
+        rows.append(
+            (
+                f"Kalman filter on {_e(', '.join(obs['sensors']))}: |z|max, slowest pole",
+                f"{_num(obs['spectral_radius'])} at the inner period, s = {_num(slow[0])} ± {_num(abs(slow[1]))}j",
+                "[sensors] measured",
+            )
+        )
     return rows
 
 
