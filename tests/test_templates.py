@@ -31,6 +31,9 @@ def test_every_offered_mass_count_passes_its_checks(tmp_path, masses):
         names = {c.name for c in vr.checks}
         assert {"default: gain margin ≥ ×2 at θ_mr", "default: gain margin ≥ ×2 at the current"} <= names
         assert "default: move saturated ≤ 5 % of the run" in names
+        # no saturation anywhere, and the identification's motor loop (the tip loop open) not growing
+        warns = vr.quantities["warnings"]
+        assert not [w for w in warns if "exceeds" in w or "motor loop alone" in w], warns
         loops.append(vr.quantities["loop"]["spectral_radius"])
     assert loops[0] == pytest.approx(loops[1], abs=1e-5)  # the matrices are printed to 6 digits
 

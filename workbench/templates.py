@@ -33,6 +33,18 @@ def _vec(v) -> str:
     return "[" + ", ".join(_fmt(x) for x in np.ravel(v)) + "]"
 
 
+#: Per mass count, what `workbench verify` of the template measured (issue 29: no saturation, the
+#: motor loop alone not growing over the identification record, the default margins met):
+#: (κ = [inner] coupling_gain, move_time s, the identification's amplitude rad, 0: the default).
+#: Two masses: with κ = 1 the motor loop alone grows ×2e8 over the 30 s record (the 40 rad/s mode:
+#: (4) cancels the coupling one computation delay late) and saturates 3.7 s; κ = 0.6 holds it
+#: (|z| 0.99994, ×4.2 / 55.1° at θ_mr, ×2.29 / 33.8° at the current); the move in 0.4 s commands
+#: 5.2 A, in 0.6 s 1.1 A; the chirp of 0.04 rad saturates at the resonance, 0.01 rad peaks 0.96 A.
+#: Three masses: κ = 1 grows ×24, 0.7 holds it (30.7° at the current); four: κ = 1 grows ×2.5,
+#: 0.85 ×1.3 (30.07° at the current; 0.9 leaves the move's stick–slip flagged as growing, 0.7 29.9°).
+_MEASURED = {2: (0.6, 0.6, 0.01), 3: (0.7, None, 0.0), 4: (0.85, None, 0.0)}
+
+
 def flexible_arm_template(masses: int = 2, geometry: bool = False) -> str:
     """A commented flexible-arm design file of ``masses`` lumped masses.
 
@@ -58,6 +70,8 @@ def flexible_arm_template(masses: int = 2, geometry: bool = False) -> str:
     stiffness, inp, coupling = arm_matrices_from_geometry(lengths, EI)
     w1 = float(np.sqrt(np.min(np.abs(np.linalg.eigvals(stiffness / m[:, None])))))
     move_time = round(max(0.4, 0.4 * (6.0 / w1) ** 2), 2)  # slow modes: the analytic feedforward within the amplifier's limit
+    kappa, measured_time, amplitude = _MEASURED.get(n, (1.0, None, 0.0))
+    move_time = measured_time or move_time
     duration = round(max(3.0, 3.0 * 6.0 / w1) + move_time, 1)
     modes = np.sort(np.sqrt(np.abs(np.linalg.eigvals(stiffness / m[:, None]))))
     R1 = [1.0] * (n - 1) + [2.0] + [0.0] * n
@@ -83,6 +97,17 @@ coupling = {_vec(coupling)}   # h_1 … h_(n+1), N·m/rad"""
             'reason = "the motor loop of Sec. 6.1.1 keeps 29.8° at the current on this arm whatever the tip loop (R2 from 0.5 to 4); '
             'a faster motor loop would raise it"\n'
         )
+    kappa_line = (
+        f"coupling_gain = {_fmt(kappa)}             # κ, the share of the coupling (4) cancels: with all of it the motor loop alone "
+        "(the identification, tip loop open) grows at this beam's 40 rad/s mode\n"
+        if kappa != 1.0
+        else ""
+    )
+    amplitude_line = (
+        f"amplitude = {_fmt(amplitude)}               # rad of θ_mr: the default (0.3·i_max/A(1)) saturates at this beam's resonance\n"
+        if amplitude
+        else ""
+    )
     return f"""# A flexible arm of {n} lumped mass{"es" if n > 1 else ""} (Feliu, Rattan & Brown 1989), written by `workbench new`.
 # It designs and verifies as it stands: `workbench verify this.toml`. Then make it yours.
 # Units: SI (kg, m, s, rad, N·m, A). Natural frequencies of this beam: {", ".join(f"{w:.3g}" for w in modes)} rad/s.
@@ -115,7 +140,7 @@ delay = 1                       # computation delay, samples
 A = [17.442, -2.442]            # A(z) = a0 + a1·z⁻¹, A/rad: the paper's
 B = [6.667, -5.667]             # B(z) = b0 + b1·z⁻¹, B(1) = 1 (θ_m follows θ_mr)
 step = 0.1                      # rad, the step the inner loop's figures use
-
+{kappa_line}
 [[scenario]]                     # `verify` closes the loops in simulation (friction, limit, sampling, delays)
 name = "move"
 payload = {_fmt(m[-1])}                 # kg: the true tip mass (try another: a heavier payload)
@@ -128,7 +153,7 @@ duration = {duration}                 # s
 name = "identification"
 experiment = "identification"   # the inner loop closed, a chirp on θ_mr (band, amplitude from the design), the outer loop open
 noise = 0.0001                  # rad on the measured Θ
-
+{amplitude_line}
 [default_checks]                 # every design gets them (README, "Verdicts"): margins ×2 and 30° at θ_mr and at the
                                  # current, the current saturated at most 5 % of a run, θ_m still within 1 mrad at the end
 {margin_note}[default_checks.off]             # each one turned off says why

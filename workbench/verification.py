@@ -106,6 +106,36 @@ def _scenario_loop(res, sc, run: ScenarioRun) -> dict:
     }
 
 
+#: An identification record whose motor loop alone grows by more than this over the run is warned of.
+OPEN_LOOP_GROWTH = 2.0
+
+
+def _open_loop_warnings(spec, res) -> list[str]:
+    """The identification experiments run the motor loop with the tip loop open: when that loop is
+    unstable (the compensation (4) one computation delay late pumps a beam mode) and grows more
+    than :data:`OPEN_LOOP_GROWTH`-fold over a record, the record is of a growing oscillation."""
+    if not spec.excitations or res.loop is None:
+        return []
+    import numpy as np
+
+    from workbench.analysis.loop import describe_mode, sampled_loop
+    from workbench.control.arm_controller import inner_loop, outer_controller
+
+    L = sampled_loop(spec, inner_loop(spec), outer_controller(res), gain=np.zeros(2 * spec.arm.n))
+    if L.stable:
+        return []
+    out = []
+    for sc in spec.excitations:
+        growth = float(np.exp(np.log(L.spectral_radius) * sc.duration / L.period))
+        if growth > OPEN_LOOP_GROWTH:
+            out.append(
+                f"identification {sc.name}: the motor loop alone (the tip loop open) is unstable, |z|max "
+                f"{L.spectral_radius:.6g}, ×{growth:.3g} over the record: " + describe_mode(L.unstable_mode())
+                + " (a smaller inner.coupling_gain damps it)"
+            )
+    return out
+
+
 def _scenario_dict(sc, run: ScenarioRun, loop: dict | None = None) -> dict:
     f = {k: v[0] for k, v in run.figures.items()}
     return clean(
@@ -269,6 +299,7 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         for x in idents
         if x.get("saturation_time")
     ]
+    warns += _open_loop_warnings(spec, res)
     dc = spec.default_checks
     verdicts = {
         "default_checks": {
