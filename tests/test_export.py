@@ -37,6 +37,15 @@ def _replay(exe, scenario, csv_path):
     return list(csv.DictReader(p.stdout.splitlines()))
 
 
+def _until_fault(rows):
+    """The rows before the replayed controller's first fault; after it every current is 0. A record that
+    leaves the inputs' guards (Fig. 14's 15.73 g run diverges past a whole turn, then to NaN) faults the
+    C controller, which the engine (a simulation, not a guard) does not: the replay is equal up to there."""
+    first = next((i for i, r in enumerate(rows) if r["fault_replay"] != "0"), len(rows))
+    assert all(float(r["current_replay"]) == 0.0 for r in rows[first:])
+    return rows[:first], first < len(rows)
+
+
 def _worst(rows):
     """The largest difference of the replayed current from the engine's, relative to the tick's current or,
     where the motor is at rest and the current is the small sum of the compensation's large terms (ℋ·Θ/K at the
@@ -72,8 +81,9 @@ def test_the_exported_controller_is_the_simulated_one(cli, reports, tmp_path, na
     double = _build(folder, prefix)
     _build(folder, prefix, "-DNDEBUG")
     for sc in m["scenarios"]:
-        rows = _replay(double, sc, reports / name / f"scenario-{sc}.csv")
-        assert len(rows) > 500 and _worst(rows) <= 1e-9, (sc, _worst(rows))
+        rows, faulted = _until_fault(_replay(double, sc, reports / name / f"scenario-{sc}.csv"))
+        assert faulted == (sc == "nominal-15g"), sc  # only the diverging run leaves the guards (Θ_1 past 2π at 0.68 s)
+        assert len(rows) > (200 if faulted else 500) and _worst(rows) <= 1e-9, (sc, _worst(rows))
         # the reference the controller held and its estimate, too
         np.testing.assert_allclose(
             [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=1e-9, atol=1e-12
@@ -157,7 +167,7 @@ SHIM = r"""
 #include "PREFIX.h"
 void *shim_new(const char *name) {
     PREFIX_state *s = malloc(sizeof *s);
-    PREFIX_init(s, PREFIX_scenario(name));
+    PREFIX_init(s, PREFIX_scenario(name), NULL);
     return s;
 }
 double shim_tick(void *s, double theta_m, const double *Theta) {
@@ -169,6 +179,7 @@ double shim_tick(void *s, double theta_m, const double *Theta) {
     PREFIX_step((PREFIX_state *)s, &in, &out);
     return out.current;
 }
+int shim_fault(void *s) { return ((PREFIX_state *)s)->fault; }
 """
 
 
@@ -204,6 +215,7 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
     so.shim_new.restype = ctypes.c_void_p
     so.shim_tick.restype = ctypes.c_double
     so.shim_tick.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
+    so.shim_fault.argtypes = [ctypes.c_void_p]
     spec = workbench.load_design(_without_optimiser(design, tmp_path))
     result = workbench.design(spec, optimise=False)
     arm, motor, n = spec.arm, spec.motor, spec.arm.n
@@ -217,11 +229,19 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
         st, ctl = plant.initial(), so.shim_new(name.encode())
         rows = list(csv.DictReader(open(reports / design / f"scenario-{name}.csv")))
         tip = np.empty(len(rows))
+        end = len(rows)  # the C controller's first fault (Fig. 14's diverging run leaves its guards): equal up to there
         for k in range(len(rows)):
             z = st.z[0]
             tip[k] = z[1 + n]
             theta = (ctypes.c_double * n)(*z[2 : 2 + n])
             st = plant.step(st, np.array([so.shim_tick(ctl, z[0], theta)]))
+            if so.shim_fault(ctl):
+                end = k
+                break
+        assert end == len(rows) or name == "nominal-15g", (name, end)
+        if end < len(rows):  # it faulted where the arm had swung past a whole turn: the engine's record says so
+            assert end > 200 and max(abs(float(x)) for x in rows[end]["theta_1"].split()) > 2 * np.pi
+            continue
         ref_tip = np.array([float(x["tip"]) for x in rows])
         np.testing.assert_allclose(tip, ref_tip, rtol=0, atol=1e-9)  # rad, at every tick
         fig = next(s for s in verified["scenarios"] if s["name"] == name)

@@ -91,11 +91,12 @@ def export(vr, *, prefix: str | None = None, precision: str = "double", version:
 TIMING_REPS = 200
 
 
-def timing_c(prefix: str, sink: str) -> str:
+def timing_c(prefix: str, sink: str, init: str = "{prefix}_init(&s, p)") -> str:
     """The replay harness's timing mode, the same C for every kind: ``replay SCENARIO --time < CSV`` keeps
     every row's inputs, then runs init and every step over them TIMING_REPS times, timing each step with
     CLOCK_MONOTONIC, and prints ``ticks median_ns worst_ns sizeof(state)`` of the best repetition.
-    ``sink``: an output summed so that the compiler keeps the steps."""
+    ``sink``: an output summed so that the compiler keeps the steps; ``init``: the call that starts
+    the state ``s`` of scenario ``p`` (``rows``, the inputs, are in scope)."""
     return f"""
 #define MAXROWS 200000
 static {prefix}_inputs rows[MAXROWS];
@@ -119,7 +120,7 @@ static int time_steps(const {prefix}_params *p, int n) {{
     if (n == 0) return 2;
     for (rep = 0; rep < {TIMING_REPS}; rep++) {{
         {prefix}_outputs out;
-        {prefix}_init(&s, p);
+        {init.format(prefix=prefix)};
         for (j = 0; j < n; j++) {{
             double a = now();
             {prefix}_step(&s, &rows[j], &out);

@@ -12,7 +12,9 @@ __all__ = ["trace_csv", "excitation_csv"]
 def trace_csv(run) -> str:
     """One row per inner sample (member 0): the tick k, t, tip, tip_ref, the motor angle θ_m (the encoder:
     what the controller measures), the held reference θ_mr, the current after the amplifier's
-    limit, the payload estimate, the mass angles Θ and Θ as measured (with the sensor noise): every
+    limit, the payload estimate, the mass angles Θ and Θ as measured (with the sensor noise; with a
+    Kalman filter, ``theta_j_estimated`` and the readings of its sensors, ``root_strain_measured``
+    in the file's torque unit, ``tip_acceleration_measured`` in rad/s²): every
     input and output of the controller, so that a recorded run can be replayed through it
     (``workbench export``).
 
@@ -27,10 +29,13 @@ def trace_csv(run) -> str:
     tr = run.trace
     n = tr["masses"].shape[2]
     cols = ["k", "t", "tip", "tip_ref", "motor", "motor_ref", "current", "estimate"]
-    cols += [f"theta_{j + 1}" for j in range(n)] + [f"theta_{j + 1}_measured" for j in range(n)]
+    sensed = tr.get("sensed", {})
+    # with a Kalman filter the controller reads its sensors and estimates Θ: the columns say which
+    cols += [f"theta_{j + 1}" for j in range(n)] + [f"theta_{j + 1}_{'estimated' if sensed else 'measured'}" for j in range(n)]
+    cols += [f"{name}_measured" for name in sensed if name != "theta_m"]
     data = np.column_stack(
         [np.arange(tr["t"].size), tr["t"], tr["tip"][0], tr["tip_ref"], tr["motor"][0], tr["motor_ref"][0], tr["current"][0],
-         tr["estimate"][0], tr["masses"][0], tr["measured"][0]]
+         tr["estimate"][0], tr["masses"][0], tr["measured"][0], *(v[0] for k, v in sensed.items() if k != "theta_m")]
     )  # fmt: skip
     return _rows(cols, data)
 

@@ -156,3 +156,4 @@ class LoopOut(NamedTuple):
     estimate: np.ndarray
     masses: np.ndarray  # (B, N, n)
     estimated: np.ndarray  # (B, N, n) Θ the controller used (measured, or the filter's estimate)
+    sensed: np.ndarray  # (B, N, p) what the filter's sensors read (B, 0, 0 without a filter)

@@ -451,7 +451,7 @@ def _encoder(x, q):
 
 
 @hot_inline
-def _observe(b, k, th_m, cfg, mem, s, zc, innov):
+def _observe(b, k, th_m, cfg, mem, s, out, zc, innov):
     """The Kalman filter's estimate ẑ(k) of member ``b``'s arm into ``zc`` (d), from its sensors at step k
     (:mod:`workbench.control.observer`): the encoder, the root moment C_t of the true arm, its tip's
     Θ̈_n (the true generator of the friction mode the arm is in), each with its noise."""
@@ -484,6 +484,8 @@ def _observe(b, k, th_m, cfg, mem, s, zc, innov):
                     y += mem.Mm[b, rr, j] * z[b, j]
             if noisy:
                 y += cfg.acceleration_noise * mem.sensor_draws[b, k, 1]
+        if out.sensed.shape[1]:
+            out.sensed[b, k, r] = y
         acc = y - cfg.obs_D[r] * ip
         for j in range(d):
             acc -= cfg.obs_C[r, j] * s.xh[b, j]
@@ -611,7 +613,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     observer = cfg.obs_C.shape[0] > 0
     zc = work[WORK_ROWS + 2, : 2 + 2 * n]
     if observer:  # Θ, Θ̇ from the Kalman filter
-        _observe(b, k, th_m, cfg, mem, s, zc, work[WORK_ROWS + 3])
+        _observe(b, k, th_m, cfg, mem, s, out, zc, work[WORK_ROWS + 3])
         for j in range(n):
             Th_f[j] = zc[2 + j]
             vel[j] = zc[2 + n + j]

@@ -176,8 +176,9 @@ def loop_state(plant, ctrl: ArmController, fit: int) -> LoopState:
     )
 
 
-def loop_out(B: int, N: int, n: int, trace: bool) -> LoopOut:
-    """The compiled loop's records: the tip always, the rest when ``trace``."""
+def loop_out(B: int, N: int, n: int, trace: bool, sensors: int = 0) -> LoopOut:
+    """The compiled loop's records: the tip always, the rest when ``trace`` (``sensors``: the Kalman
+    filter's rows, whose readings are recorded too)."""
     T = N if trace else 0
     return LoopOut(
         tip=np.full((B, N), np.nan),
@@ -187,6 +188,7 @@ def loop_out(B: int, N: int, n: int, trace: bool) -> LoopOut:
         estimate=np.full((B, T), np.nan),
         masses=np.full((B, T, n), np.nan),
         estimated=np.full((B, T, n), np.nan),
+        sensed=np.full((B, T if sensors else 0, sensors), np.nan),
     )
 
 
@@ -317,7 +319,7 @@ def run_scenario(
         )  # fmt: skip
 
     state = loop_state(plant, ctrl, sc.fit)
-    out = loop_out(B, N, n, trace)
+    out = loop_out(B, N, n, trace, len(ctrl.observer.sensors) if ctrl.observer is not None else 0)
     nominal = members(np.full(B, m_nom), np.tile(gain, (B, 1)), np.zeros((B, 0)))
     tuned = (nominal.gain, nominal.use_m)
     # two segments: up to step k_est's estimate, then (after the tuning of Sec. 5.2) the rest
@@ -362,8 +364,9 @@ def run_scenario(
             # Θ as the controller measured it (the noise added as the compiled loop adds it), or estimated it
             "measured": out.masses + noise[:, None, None] * draws[:, :N] if draws.shape[1] else out.masses,
         }
-        if ctrl.observer is not None:
+        if ctrl.observer is not None:  # Θ as the filter estimated it, and what its sensors read
             keep["measured"] = out.estimated
+            keep["sensed"] = {name: out.sensed[:, :, r] for r, name in enumerate(ctrl.observer.sensors)}
 
     t_axis = np.arange(N) * Ti
     tip[blown] = np.nan
