@@ -109,6 +109,17 @@ def _overrides(sets: list[str] | None) -> tuple:
     return tuple(out)
 
 
+
+def _earlier_export(folder: Path) -> list[str]:
+    """The files an earlier export wrote into ``folder`` (its export.json's list; none if unreadable)."""
+    import json
+
+    try:
+        files = json.loads((folder / "export.json").read_text(encoding="utf-8")).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return []
+    return [f for f in files if isinstance(f, str) and "/" not in f and f == Path(f).name and not f.startswith(".")]
+
 @app.command()
 def design(
     files: FilesArg = None,
@@ -429,6 +440,9 @@ def export(
             folder = Path(out) / r.design
             for name, text in r.files.items():
                 tx.write_text(folder / name, text)
+            for name in _earlier_export(folder):  # an export replaces the earlier one whole (another prefix's main())
+                if name not in r.files:
+                    tx.owns(folder, name)
             manifest = {
                 "design": r.design, "prefix": r.prefix, "precision": r.precision, "folder": str(folder),
                 "files": sorted(r.files), "scenarios": list(r.scenarios), "not_exported": r.skipped,

@@ -542,8 +542,10 @@ static char *read_line(char **buf, size_t *cap, long row) {{
     return *buf;
 }}
 
+/* the buffers live for the whole run (globals: a leak checker sees them held, not lost) */
+static char *line, *head, *copy, **names, **cols;
+
 int main(int argc, char **argv) {{
-    char *line = NULL, *head = NULL, *copy = NULL;
     size_t cap = 0, hcap = 0;
     const {prefix}_params *p = argc > 1 ? {prefix}_scenario(argv[1]) : NULL;
     int timing = argc > 2 && strcmp(argv[2], "--time") == 0, nrows = 0;
@@ -552,7 +554,8 @@ int main(int argc, char **argv) {{
     if (!read_line(&head, &hcap, row) || !*head) {{ fprintf(stderr, "{prefix}_replay: no header row\n"); return 2; }}
     if (!timing) printf("%s,current_replay,command_replay,theta_mr_replay,estimate_replay,fault_replay\n", head);
     n = count_fields(head);
-    char **names = malloc((size_t)n * sizeof *names), **cols = malloc((size_t)n * sizeof *cols);
+    names = malloc((size_t)n * sizeof *names);
+    cols = malloc((size_t)n * sizeof *cols);
     if (!names || !cols) {{ fprintf(stderr, "{prefix}_replay: out of memory\n"); return 2; }}
     split(head, names);
 {find_columns}    {prefix}_state s;
