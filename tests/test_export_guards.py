@@ -148,10 +148,14 @@ def test_a_million_hostile_ticks_under_the_sanitizers(exported, name):
     header = (folder / f"{prefix}.h").read_text()
     src = HOSTILE.replace("FILL", _fill(_inputs_of(header))).replace("UPPER", prefix.upper()).replace("PREFIX", prefix)
     exe = _san_build(folder, prefix, src, "hostile")
-    r = subprocess.run([str(exe), "1000000", *m["scenarios"]], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0 and r.stderr == "", r.stdout + r.stderr
-    ticks, faults, resets = map(int, r.stdout.split())
-    assert ticks == 1_000_000 and faults > 1000 and resets > 100  # the faults were exercised
+    # a QP scenario re-solves its QP at every start's tuning tick (2 ms, 10 ms under ASan): 10,000 ticks of it
+    qp = [sc for sc in m["scenarios"] if sc.endswith("-qp")]
+    runs = [("1000000", [sc for sc in m["scenarios"] if sc not in qp])] + ([("10000", qp)] if qp else [])
+    for ticks_asked, scenarios in runs:
+        r = subprocess.run([str(exe), ticks_asked, *scenarios], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0 and r.stderr == "", r.stdout + r.stderr
+        ticks, faults, resets = map(int, r.stdout.split())
+        assert ticks == int(ticks_asked) and faults > ticks // 100 and resets > ticks // 10_000  # the faults were exercised
 
 
 def test_the_sensors_the_design_declares(exported):
@@ -321,3 +325,35 @@ def test_an_export_replaces_the_earlier_one_whole(tmp_path):
     assert sorted(p.name for p in folder.iterdir()) == ["README.md", "b.c", "b.h", "b_replay.c", "export.json"]
     p = subprocess.run("gcc -std=c99 -O2 *.c -lm -o replay", shell=True, cwd=folder, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
+
+
+STUBS = r"""
+#define TI_SECONDS 0.003
+double encoder_read_rad(void) { return 0.0; }
+double mass_angle_read_rad(int j) { return 0.0 * j; }
+double strain_gauge_read(void) { return 0.0; }
+double accelerometer_read(void) { return 0.0; }
+void amplifier_write_amperes(double i) { (void)i; }
+void amplifier_disable(void) {}
+void timer_start_periodic(double T, void (*f)(void)) { (void)T; f(); }
+void tick(void);
+void start(void);
+"""
+
+
+@pytest.mark.parametrize("name", ["feliu-two-mass", "two-mass-observer"])
+def test_the_readme_skeleton_compiles(exported, name):
+    # The README's timer-interrupt skeleton, with the hardware stubbed, compiles warning-free against the
+    # library: its inputs are the design's.
+    folder, prefix, _, _ = exported[name]
+    text = (folder / "README.md").read_text()
+    code = text.split("```c\n", 1)[1].split("```", 1)[0]
+    head, rest = code.split("\n", 1)
+    (folder / "skeleton.c").write_text(head + "\n" + STUBS + rest + "\nint main(void) { start(); return 0; }\n")
+    p = subprocess.run(
+        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wno-missing-prototypes", f"{prefix}.c", "skeleton.c", "-lm",
+         "-o", "skeleton"],
+        cwd=folder, capture_output=True, text=True,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert "Signs" in text and f"{prefix}_reset" in text and "_FAULT_NOT_FINITE" in text

@@ -138,8 +138,21 @@ static int time_steps(const {prefix}_params *p, int n) {{
 
 
 def interface_readme(r: ExportResult) -> str:
-    """The README written beside the library: its interface, how to build and replay it."""
+    """The README written beside the library: its interface, the conventions where the wiring happens,
+    start-up, faults, and how to build and replay it."""
     p = r.prefix
+    P = p.upper()
+    header = r.files.get(f"{p}.h", "")
+    observer = " root_strain;" in header or " tip_acceleration;" in header
+    sc0 = r.scenarios[0].replace("-", "_")
+    reads = ["    in.theta_m = encoder_read_rad();"]
+    if observer:
+        if " root_strain;" in header:
+            reads.append("    in.root_strain = strain_gauge_read();          /* the root moment C_t of (3), the design's torque unit */")
+        if " tip_acceleration;" in header:
+            reads.append("    in.tip_acceleration = accelerometer_read();    /* the tip's angular acceleration, rad/s^2 */")
+    else:
+        reads.append(f"    for (j = 0; j < {P}_N; j++) in.Theta[j] = mass_angle_read_rad(j);")
     lines = [
         f"# `{p}`: the controllers of design `{r.design}` as C99",
         "",
@@ -147,22 +160,73 @@ def interface_readme(r: ExportResult) -> str:
         f"design change. Every real is `{r.precision}` (`{p}_real`). No `malloc`, no mutable globals (the scenarios'",
         "parameters and reference tables are `const` data); links only libm.",
         "",
+        "## Conventions (where the wiring happens)",
+        "",
+        "* **Signs**: a positive current gives a positive motor torque K·i and turns the motor to a positive θ_m. Every",
+        "  angle is measured from the hub's reference line, positive the same way; the design's model (1)–(3) says how",
+        "  each mass angle Θ_i and the coupling moment C_t relate to it. Check one by hand: a small positive current at",
+        "  rest must increase the encoder's reading.",
+        "* **Units**: angles rad, current A (after the amplifier's limit: `out.current` is what to command), the root",
+        "  moment in the design file's torque unit, the tip acceleration in rad/s², the payload estimate in its mass unit.",
+        "* **The inputs** are exactly the sensors the design declares (`[sensors] measured`): "
+        + ("the encoder and the Kalman filter's sensors; the filter, run inside `step`, estimates Θ and Θ̇." if observer
+           else "the encoder and every mass angle Θ_i."),
+        "* **One tick** every base period T_i (the inner loop's; `Ti` in the parameters): read the sensors, call",
+        f"  `{p}_step`, write `out.current` to the amplifier — in that order, as early in the tick as possible (the",
+        "  design's computation delays are those the engine simulated: one inner and the outer delay of the file).",
+        "",
+        "## Start-up, the end of a move, faults",
+        "",
+        f"* `{p}_init(&s, params, &first)` takes the sensors as they read at power-up as the origin (the arm at rest",
+        "  there): no current step at start. `NULL` for `first` means the sensors' own zero (the arm must be at rest",
+        "  there: the replay harness uses it, the records being in those coordinates).",
+        "* After a scenario's last tick the references hold their final values: the controller holds the goal for as",
+        "  long as it runs (no table is read past its end).",
+        "* Every input is checked every tick: not finite, beyond its range from the origin (`angle_range`, a whole turn",
+        "  or four times the longest move; `sensor_range`), or an encoder step larger than the motor can turn in one",
+        "  tick (`jump_max`: its top speed K·i_max/V over T_i and two counts). A fault latches: `out.current` is 0 from",
+        f"  that tick on, `out.fault` names it ({P}_FAULT_NOT_FINITE, _RANGE, _JUMP, _NUMERIC), and `{p}_reset(&s, &now)`",
+        "  starts again, at rest, from the sensors as they read then. No NaN leaves `step`; |`out.current`| never",
+        "  exceeds the amplifier's limit. What to do on a fault is the application's: open the amplifier's enable,",
+        "  brake, and reset only once the cause is understood.",
+        "",
+        "## A skeleton for a timer interrupt",
+        "",
         "```c",
         f'#include "{p}.h"',
-        f"{p}_state s;",
-        f'{p}_init(&s, &{p}_scenario_{r.scenarios[0].replace("-", "_")});   /* or {p}_scenario("{r.scenarios[0]}") */',
-        "/* every base period T_i (the inner loop's): */",
-        f"{p}_inputs in = {{ .theta_m = encoder_rad, .Theta = {{ /* measured mass angles, rad */ }} }};",
-        f"{p}_outputs out;",
-        f"{p}_step(&s, &in, &out);     /* out.current: the amplifier's command, A (after its limit) */",
+        f"static {p}_state s;",
+        "",
+        "void start(void) {",
+        f"    {p}_inputs first;",
+        "    int j;",
+        "    (void)j;",
+        *[ln.replace("in.", "first.") for ln in reads],
+        f"    {p}_init(&s, &{p}_scenario_{sc0}, &first);   /* or {p}_scenario(\"{r.scenarios[0]}\") */",
+        "    timer_start_periodic(TI_SECONDS, tick);          /* T_i: the params' Ti */",
+        "}",
+        "",
+        "void tick(void) {                                  /* the timer's interrupt, every T_i */",
+        f"    {p}_inputs in;",
+        f"    {p}_outputs out;",
+        "    int j;",
+        "    (void)j;",
+        *reads,
+        f"    {p}_step(&s, &in, &out);",
+        "    amplifier_write_amperes(out.current);",
+        "    if (out.fault) amplifier_disable();              /* and report out.fault */",
+        "}",
         "```",
         "",
-        "`step` runs, in order: the estimator's low-pass and the payload estimator (Sec. 5.1); at tick `k_est` the",
+        "`step` runs, in order: the input checks; "
+        + ("the Kalman filter's correction from the sensors; " if observer else "")
+        + "the estimator's low-pass and the payload estimator (Sec. 5.1); at tick `k_est` the",
         "tuning of Sec. 5.2 ((35)/(36), the poles re-placed, the QP feedforward re-solved, or none); every `ko`-th tick the tip controller (the general scheme with its",
         "phases and the feedforward (21) from the reference tables, or the minimum-phase loop (7)/(27)) and its",
-        "computation delay; the inner loop of Fig. 3 with its delay; the compensation (4); the amplifier's limit.",
+        "computation delay; the inner loop of Fig. 3 with its delay; the compensation (4); the amplifier's limit"
+        + ("; the filter's prediction." if observer else "."),
         "The reference tables (`ref_p`, `ref_s`, `Th_p`, `Th_s`, `cmd1`, `p0`, `p2`) hold the filtered profile per",
-        "base tick, already advanced by the outer delay, as the simulation precomputes them.",
+        "base tick, already advanced by the outer delay, as the simulation precomputes them. The worst step measured",
+        "here is in `export.json` (`measured`); a slow target must fit it within T_i.",
         "",
         "Scenarios exported (one `const` parameter set each): " + ", ".join(f"`{s}`" for s in r.scenarios) + ".",
     ]
@@ -184,7 +248,8 @@ def interface_readme(r: ExportResult) -> str:
     lines += [
         "",
         "Build and replay a scenario CSV that `workbench verify` wrote (adds `current_replay`, `command_replay`,",
-        "`theta_mr_replay`, `estimate_replay` beside the recorded columns):",
+        "`theta_mr_replay`, `estimate_replay`, `fault_replay` beside the recorded columns; a row it cannot read is",
+        "one line naming the row, exit 2):",
         "",
         "```sh",
         f"gcc -std=c99 -Wall -Wextra -Werror -pedantic -O2 {p}.c {p}_replay.c -lm -o replay",
