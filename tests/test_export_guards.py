@@ -357,3 +357,72 @@ def test_the_readme_skeleton_compiles(exported, name):
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
     assert "Signs" in text and f"{prefix}_reset" in text and "_FAULT_NOT_FINITE" in text
+
+
+HWANG_HOSTILE = r"""
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include "PREFIX.h"
+static unsigned long long x = 88172645463325252ULL;
+static double u01(void) { x ^= x << 13; x ^= x >> 7; x ^= x << 17; return (double)(x >> 11) * (1.0 / 9007199254740992.0); }
+static double hostile(double ok) {
+    double r = u01();
+    if (r < 0.002) return NAN;
+    if (r < 0.003) return INFINITY;
+    if (r < 0.004) return 1e30;
+    if (r < 0.005) return -ok * 1e6;
+    if (r < 0.006) return ok + 0.5;   /* the probe's 0.5 rad encoder jump */
+    return ok;
+}
+int main(int argc, char **argv) {
+    long ticks = atol(argv[1]), k, faults = 0;
+    const PREFIX_params *p = PREFIX_scenario(argv[2]);
+    static PREFIX_state s;
+    PREFIX_inputs in;
+    PREFIX_outputs out;
+    int j;
+    PREFIX_init(&s, p);
+    for (k = 0; k < ticks; k++) {
+        double t = (double)(k % 2000) * 0.01;
+        for (j = 0; j < 3; j++) { in.q[j] = hostile(0.5 + 0.1 * sin(t + j)); in.dq[j] = hostile(0.1 * cos(t + j)); }
+        PREFIX_step(&s, &in, &out);
+        for (j = 0; j < 3; j++)
+            if (!isfinite(out.torque[j]) || fabs(out.torque[j]) > p->torque_limit[j]) { printf("VIOLATION %ld\n", k); return 1; }
+        if (out.fault) {
+            faults++;
+            if (out.torque[0] != 0 || out.torque[1] != 0 || out.torque[2] != 0) { printf("torque after fault\n"); return 1; }
+            if (u01() < 0.05) PREFIX_reset(&s);
+        }
+    }
+    printf("%ld %ld\n", ticks, faults);
+    return 0;
+}
+"""
+
+
+def test_hwangs_law_under_hostile_input(tmp_path):
+    # The probe's reproductions on the manipulator (issue 30, items 8 and 11): one NaN in q or inf in q̇
+    # made every later torque NaN, 1e30 q̇ commanded 8e91 N·m, a 0.5 rad jump 2.4e6 N·m. Now each is a
+    # latched fault with 0 N·m, every torque within the limit the export states (the design has none:
+    # twice the verified peak), under ASan/UBSan over 10⁶ periods.
+    from typer.testing import CliRunner
+
+    from workbench.cli.app import app
+
+    r = CliRunner().invoke(
+        app, ["export", str(DESIGNS / "hwang-3dof.toml"), "--out", str(tmp_path / "c"), "--reports", str(tmp_path / "r"),
+              "--no-measure", "--json"],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    m = json.loads(r.stdout)
+    folder, prefix = tmp_path / "c" / "hwang-3dof", m["prefix"]
+    assert "no [controller] torque_limit: 2 times the verified peak" in (folder / f"{prefix}.h").read_text()
+    (folder / "hostile.c").write_text(HWANG_HOSTILE.replace("PREFIX", prefix))
+    p = subprocess.run(["gcc", *SAN, f"{prefix}.c", f"{prefix}_law.c", "hostile.c", "-lm", "-o", "hostile"], cwd=folder,
+                       capture_output=True, text=True)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    r = subprocess.run([str(folder / "hostile"), "1000000", m["scenarios"][0]], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stderr == "", r.stdout + r.stderr
+    ticks, faults = map(int, r.stdout.split())
+    assert ticks == 1_000_000 and faults > 10_000
