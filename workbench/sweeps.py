@@ -400,8 +400,13 @@ def _jobs(jobs: int | None, chunks: int) -> int:
     import multiprocessing
     import os
 
-    jobs = os.cpu_count() or 1 if jobs is None else jobs
+    cores = os.cpu_count() or 1
+    jobs = cores if jobs is None else min(jobs, MAX_JOBS_PER_CORE * cores)  # more workers than that only queue
     return min(jobs, chunks) if "fork" in multiprocessing.get_all_start_methods() else 1
+
+
+#: ``--jobs`` is capped at this many worker processes per core (each worker holds its chunk's arrays).
+MAX_JOBS_PER_CORE = 2
 
 
 def _start_workers(jobs: int | None, chunks: int):

@@ -64,13 +64,16 @@ def _outputs(out: Path):
     return _state["tx"]
 
 
-def _writable(out: Path, junit: Path | None = None) -> None:
-    """Every output place checked before any work: exit 2 with one line, nothing written."""
+def _writable(out: Path, junit: Path | None = None, key: str = "--out") -> None:
+    """Every output place checked before any work: exit 2 with one line, nothing written (``key``: the
+    option that named ``out``)."""
     from workbench.report.files import file_problem, folder_problem
 
+    if not str(out).strip():  # Path("") is ".": an empty option would write into the working folder
+        raise OptionError("is empty", key=key, expected="a folder where results can be written")
     problem = folder_problem(out)
     if problem:
-        raise OptionError(f"{out} {problem}", key="--out", expected="a folder where results can be written")
+        raise OptionError(f"{out} {problem}", key=key, expected="a folder where results can be written")
     if junit is not None and (problem := file_problem(junit)):
         raise OptionError(f"{junit} {problem}", key="--junit", expected="a file path where the JUnit XML can be written")
 
@@ -414,7 +417,7 @@ def export(
     if json_out and len(paths) != 1:
         raise OptionError(f"--json takes exactly one design file (got {len(paths)})", key="--json")
     _writable(out)
-    _writable(reports)
+    _writable(reports, key="--reports")
     console = _console(json_out)
     specs = [load_design(p) for p in paths]
     made, left_out = [], []
@@ -520,14 +523,19 @@ def identify(
 
     _writable(out)
     console = _console(json_out)
-    with render.progress(console, enabled=not json_out) as prog:
+    from workbench.errors import collected_warnings
+
+    with render.progress(console, enabled=not json_out) as prog, collected_warnings() as caught:
         result = identify_file(data, spec=spec, design=design, masses=masses, resample=resample, progress=prog)
+    if caught:  # numpy's and scipy's warnings on the record: into the result (its JSON and page), not stderr
+        import dataclasses
+
+        result = dataclasses.replace(result, warnings=(*result.warnings, *caught))
     with _outputs(Path(out)) as tx:
         d = publish_identify(tx, Path(out), result, version)
-    if json_out:
-        sys.stdout.write(dumps(d))
-        return
-    render.identify_tables(console, d)
+        # rendered before the files are committed: printing cannot fail after writing
+        shown = dumps(d) if json_out else render.captured(console, lambda c: render.identify_tables(c, d))
+    sys.stdout.write(shown)
 
 
 def _design_files(files: list[Path] | None) -> list[Path]:
@@ -549,6 +557,7 @@ def main() -> None:
     _state.update(interrupted=False, tx=None, outcome=0)
     previous = signal.signal(signal.SIGINT, _on_sigint)
     try:
+        _no_empty_places(sys.argv[1:])
         rv = app(standalone_mode=False)
     except BaseException as exc:
         sys.exit(_report(exc))
@@ -557,6 +566,18 @@ def main() -> None:
     if rv == 130:  # typer turns Ctrl-C into exit code 130
         sys.exit(_report(KeyboardInterrupt()))
     sys.exit(rv if isinstance(rv, int) else 0)
+
+
+#: The options that name a place to write: an empty one would be the working folder (``Path("")`` is ".").
+_PLACES = ("--out", "--reports", "--junit")
+
+
+def _no_empty_places(args: list[str]) -> None:
+    """``--out ""`` (or ``--out=``) is refused before typer turns it into the working folder."""
+    for i, a in enumerate(args):
+        name, eq, value = a.partition("=")
+        if name in _PLACES and ((eq and not value.strip()) or (not eq and i + 1 < len(args) and not args[i + 1].strip())):
+            raise OptionError("is empty", key=name, expected="a path where results can be written")
 
 
 def _on_sigint(signum, frame) -> None:

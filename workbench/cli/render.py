@@ -16,6 +16,25 @@ from rich.table import Table
 __all__ = ["progress", "design_tables", "fmt"]
 
 
+def captured(console: Console, draw) -> str:
+    """What ``draw(console)`` would print, as text with the console's width and colours (printed later:
+    a failure while drawing happens before anything is committed)."""
+    import io
+
+    buf = io.StringIO()
+    c = Console(
+        file=buf, width=console.width, color_system=console.color_system, force_terminal=console.is_terminal,
+        no_color=console.no_color, highlight=False,
+    )  # fmt: skip
+    draw(c)
+    return buf.getvalue()
+
+
+def _or_dash(x, spec: str) -> str:
+    """``spec`` of a number; "—" for a figure that is not one (null: not finite)."""
+    return spec.format(x) if isinstance(x, int | float) and np.isfinite(x) else "—"
+
+
 def fmt(x: Any, digits: int = 6) -> str:
     """A number, a [re, im] pair, or a list of them, compactly."""
     if x is None:
@@ -688,12 +707,13 @@ def identify_tables(console: Console, d: dict) -> None:
             flat = np.ravel(np.asarray(v, dtype=float))
             sf = np.ravel(np.asarray(s, dtype=float))
             rows.append(
-                (f"{head}.{k}", ", ".join(f"{a:.6g} ± {b:.2g}" for a, b in zip(flat, sf, strict=True)),
+                (f"{head}.{k}", ", ".join(f"{_or_dash(a, '{:.6g}')} ± {_or_dash(b, '{:.2g}')}" for a, b in zip(flat, sf, strict=True)),
                  ", ".join(f"{x:.6g}" for x in np.ravel(np.asarray(dv[head][k], dtype=float))))
             )  # fmt: skip
     grid(console, "identified (± 1σ) beside the design's", ["quantity", "identified", "the design's"], rows)
     frows = [
-        (part, kind, f"{v['fit_percent']:.2f} %", f"{v['residual_rms']:.3g}", f"{v['whiteness_outside']:.0%}")
+        (part, kind, _or_dash(v["fit_percent"], "{:.2f} %"), _or_dash(v["residual_rms"], "{:.3g}"),
+         _or_dash(v["whiteness_outside"], "{:.0%}"))  # fmt: skip
         for part, f in d["fit"].items()
         for kind, v in f["outputs"].items()
     ]

@@ -28,7 +28,7 @@ def check_prefix(prefix: str) -> None:
 
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,30}", prefix) or prefix in _C_KEYWORDS or keyword.iskeyword(prefix):
         raise OptionError(
-            f"'{prefix}' is not a C identifier for the library",
+            f"{prefix!r} is not a C identifier for the library",
             key="--prefix",
             expected="letters, digits and _, not starting with a digit, at most 31 characters, not a C keyword",
         )

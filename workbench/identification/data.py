@@ -27,7 +27,16 @@ UNITS = {
     "angle": {"rad": 1.0, "mrad": 1e-3, "deg": np.pi / 180},
     "current": {"A": 1.0, "mA": 1e-3},
 }
-_HEADER = re.compile(r"^\s*(?P<name>[^\[\]]*?)\s*(\[(?P<unit>[^\]]*)\])?\s*$")
+#: A header cell: ``name`` or ``name [unit]`` (the one grammar of a record's header).
+_HEADER = re.compile(r"^\s*(?P<name>[A-Za-z_][A-Za-z0-9_.\-]*)\s*(\[\s*(?P<unit>[^\[\]]*?)\s*\])?\s*$")
+#: The rows a record may have: a million (an hour at 3.6 ms per sample, five minutes at 300 µs).
+MAX_RECORD_ROWS = 1_000_000
+#: A recorded angle beyond this (rad) is not an angle of an arm; one whose largest value is below
+#: MIN_SIGNAL carries no signal (below any encoder's count): both are a record in the wrong units.
+MAX_ANGLE = 1e4
+MIN_SIGNAL = 1e-12
+#: Comment lines before the header.
+MAX_COMMENT_LINES = 1000
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,41 +53,110 @@ class CsvTable:
     bad: dict = dataclasses.field(default_factory=dict)
 
 
+def _count_lines(path, file: str) -> int:
+    """Lines of the file (its last one unterminated: refused), read in 8 MiB blocks: no more than the
+    bound's worth is counted, a NUL byte is refused where it is."""
+    lines, at, last = 0, 0, b"\n"
+    with open(path, "rb") as fh:
+        while block := fh.read(8 << 20):
+            nul = block.find(b"\0")
+            if nul >= 0:
+                raise DataError(f"holds a NUL byte (byte {at + nul:,}): not a text record", file=file)
+            lines += block.count(b"\n")
+            at += len(block)
+            last = block[-1:]
+            if lines > MAX_RECORD_ROWS + MAX_COMMENT_LINES + 1:
+                raise DataError(
+                    f"has more than {MAX_RECORD_ROWS:,} rows", file=file,
+                    expected=f"a record of at most {MAX_RECORD_ROWS:,} rows (decimate or split it)",
+                )  # fmt: skip
+    if at and last != b"\n":
+        raise DataError("ends inside a row (no line end after the last): cut short?", file=file, expected="a whole CSV")
+    return lines
+
+
 def read_table(path: str | Path) -> CsvTable:
-    """Every column of a CSV as floats; one :class:`DataError` for a non-numeric or empty cell."""
+    """Every column of a CSV as floats, streamed into arrays (the memory is the arrays': 8 bytes a cell).
+
+    One :class:`DataError` (file, row or column, what is wrong) for: not a regular file or above
+    :data:`~workbench.spec.files.RECORD_BYTES`; more than :data:`MAX_RECORD_ROWS` rows (refused
+    before any is parsed); a NUL byte; a last row without its line end; a header cell that is not
+    ``name [unit]``; a name given twice; a quoted cell that spans lines; a row of another width.
+    A UTF-8 byte-order mark is accepted. A cell that is not a number is an error only where the
+    column is used (``bad``)."""
+
+    from workbench.spec.files import RECORD_BYTES, file_problem_before_reading
+
     file = str(path)
+    problem = file_problem_before_reading(path, RECORD_BYTES)
+    if problem is not None:
+        raise DataError(problem, file=file)
+    lines = _count_lines(path, file)
+    meta: dict = {}
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DataError("no such file", file=file) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"cannot be read: {exc}", file=file) from None
-    lines = text.splitlines()
-    meta = {}
-    while lines and lines[0].startswith("#"):
-        k, _, v = lines.pop(0)[1:].partition(":")
-        meta[k.strip()] = v.strip()
-    rows = list(csv.reader(lines))
-    if not rows or not any(rows[0]):
-        raise DataError("has no header row", file=file, expected="a CSV whose first row names its columns")
-    names, units = [], {}
-    for h in rows[0]:
-        m = _HEADER.match(h)
-        names.append(m["name"])
-        units[m["name"]] = (m["unit"] or "").strip()
-    body = [r for r in rows[1:] if r]
-    cols = {nm: np.empty(len(body)) for nm in names}
-    bad: dict = {}
-    for i, r in enumerate(body):
-        if len(r) != len(names):
-            raise DataError(f"row {i + 2} has {len(r)} fields", file=file, expected=f"{len(names)}, as the header")
-        for nm, cell in zip(names, r, strict=True):
-            try:
-                cols[nm][i] = float(cell)
-            except ValueError:
-                cols[nm][i] = np.nan
-                bad.setdefault(nm, (i + 2, cell))
-    return CsvTable(file=file, columns=cols, units=units, meta=meta, rows=len(body), bad=bad)
+        with open(path, encoding="utf-8-sig", newline="") as fh:
+            row_no = 0
+            header_line = ""
+            while True:
+                line = fh.readline()
+                row_no += 1
+                if not line.startswith("#"):
+                    header_line = line
+                    break
+                if row_no > MAX_COMMENT_LINES:
+                    raise DataError(f"has more than {MAX_COMMENT_LINES} comment lines", file=file)
+                k, _, v = line[1:].partition(":")
+                meta[k.strip()] = v.strip()
+            head = next(csv.reader([header_line]), [])
+            if not any(c.strip() for c in head):
+                raise DataError("has no header row", file=file, expected="a CSV whose first row names its columns")
+            names, units = [], {}
+            for c, cell in enumerate(head, start=1):
+                m = _HEADER.match(cell)
+                if m is None:
+                    raise DataError(
+                        f"column {c}: '{cell[:40]}' is not a column name", file=file,
+                        expected="name or name [unit]: letters, digits, '_', '.', '-'",
+                    )  # fmt: skip
+                if m["name"] in units:
+                    raise DataError(
+                        f"column {c}: '{m['name']}' is named twice (also column {names.index(m['name']) + 1})", file=file,
+                        expected="each column named once",
+                    )  # fmt: skip
+                names.append(m["name"])
+                units[m["name"]] = m["unit"] or ""
+            width = len(names)
+            data = np.empty((max(lines - row_no, 0), width))
+            bad: dict = {}
+            n = 0
+            for r in csv.reader(fh):
+                row_no += 1
+                if not r:
+                    continue
+                if len(r) != width:
+                    raise DataError(f"row {row_no} has {len(r)} fields", file=file, expected=f"{width}, as the header")
+                if n >= data.shape[0]:  # a quoted cell spanning lines makes fewer rows than lines, never more
+                    raise DataError(f"row {row_no}: more rows than lines", file=file)
+                out = data[n]
+                for j, cell in enumerate(r):
+                    if "\n" in cell or "\r" in cell:
+                        raise DataError(f"row {row_no}, column '{names[j]}': a quoted cell spans lines", file=file,
+                                        expected="one number per cell")  # fmt: skip
+                    try:
+                        out[j] = float(cell)
+                    except ValueError:
+                        out[j] = np.nan
+                        if names[j] not in bad:
+                            bad[names[j]] = (row_no, cell[:40])
+                n += 1
+    except UnicodeDecodeError as exc:
+        raise DataError(f"is not UTF-8 text (byte {exc.start} of a block)", file=file) from None
+    except csv.Error as exc:
+        raise DataError(f"is not a CSV: {exc}", file=file) from None
+    except OSError as exc:
+        raise DataError(f"cannot be read: {exc.strerror or exc}", file=file) from None
+    cols = {nm: np.ascontiguousarray(data[:n, j]) for j, nm in enumerate(names)}
+    return CsvTable(file=file, columns=cols, units=units, meta=meta, rows=n, bad=bad)
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,6 +249,14 @@ def record(tab: CsvTable, cols, *, resample: bool = False, stuck_tolerance: floa
         current = raw[cols.current] * _factor(tab, cols.current, "current", cols.current_unit)
     motor = ang(cols.motor)
     outs = [motor, *(ang(nm) for nm in cols.masses)]
+    for nm, v in zip((cols.motor, *cols.masses), outs, strict=True):  # an angle in rad: neither astronomic nor nil
+        big = float(np.max(np.abs(v)))
+        if big > MAX_ANGLE or 0 < big < MIN_SIGNAL or (big == 0 and nm != cols.motor):
+            what = f"reaches {big:.3g} rad" if big > MAX_ANGLE else f"never exceeds {big:.3g} rad"
+            raise DataError(
+                f"{what}: not an angle of an arm in motion (wrong units?)", file=tab.file, key=f"column '{nm}'",
+                expected=f"angles between {MIN_SIGNAL:g} and {MAX_ANGLE:g} rad, in the unit the header or [units] states",
+            )  # fmt: skip
     if cols.strain:
         outs.append(raw[cols.strain] * cols.strain_gain)
     return Record(

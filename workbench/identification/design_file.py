@@ -11,6 +11,13 @@ import numpy as np
 __all__ = ["fragment", "design_text", "identified_name"]
 
 
+def safe_name(name: str) -> str:
+    """A file name fit for a comment line: control characters (a newline would end the comment and
+    start a TOML line) shown as their escapes, and at most 120 characters."""
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(name))
+    return text if len(text) <= 120 else text[:117] + "…"
+
+
 def _num(x: float) -> str:
     return repr(float(f"{float(x):.10g}"))
 
@@ -37,7 +44,7 @@ def fragment(ident) -> str:
     est = lambda key: "held (known)" if key in held else "± " + _se(s[f"motor.{key}"])  # noqa: E731
     K = ident.fit.physical.torque_constant
     rows = [
-        f"# Identified by workbench identify from {Path(rec.file).name} ({rec.t.size} samples at {rec.period:g} s;",
+        f"# Identified by workbench identify from {safe_name(Path(rec.file).name)} ({rec.t.size} samples at {rec.period:g} s;",
         f"# outputs {', '.join(rec.kinds)}); standard errors (1σ, cluster-robust by segment) in the comments.",
         "[arm]",
         f"masses = {_vec(e['arm.masses'])}      # ± {_se(s['arm.masses'])}",
@@ -81,7 +88,7 @@ def design_text(ident, source_text: str) -> str:
     new = identified_name(ident)
     text, k = re.subn(r'(?m)^(\s*name\s*=\s*)"' + re.escape(ident.design.meta.name) + '"', rf'\g<1>"{new}"', text, count=1)
     head = (
-        f"# {new}: the design {Path(ident.design.path).name} with its [arm] and [motor] identified from\n"
-        f"# {Path(ident.record.file).name} (workbench identify). Its controllers are redesigned from the identified model.\n"
+        f"# {new}: the design {safe_name(Path(ident.design.path).name)} with its [arm] and [motor] identified from\n"
+        f"# {safe_name(Path(ident.record.file).name)} (workbench identify). Its controllers are redesigned from the identified model.\n"
     )
     return head + text

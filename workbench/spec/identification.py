@@ -84,15 +84,17 @@ class IdentifySpec:
 
 def load_identification(path: str | Path, *, resample: bool | None = None) -> IdentifySpec:
     """Read ``ID.toml``; one :class:`DesignFileError` (file, key, what, expected) for anything wrong."""
+    from workbench.spec.files import IDENTIFY_BYTES, read_text_checked
+
     file = str(path)
+    text = read_text_checked(path, IDENTIFY_BYTES, DesignFileError)
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DesignFileError("no such file", file=file) from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise DesignFileError(f"not valid TOML: {exc}", file=file) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignFileError(f"cannot be read: {exc}", file=file) from None
+    except RecursionError:
+        raise DesignFileError("is nested too deeply to be an identification file", file=file,
+                              expected="tables and arrays a few levels deep") from None  # fmt: skip
     root = Table(data, "", file)
     root.finish(also_allowed=("identify", "columns", "units", "known", "bounds"))
     ident = root.table("identify")
@@ -131,6 +133,10 @@ def load_identification(path: str | Path, *, resample: bool | None = None) -> Id
     u.finish()
     if not cols.masses and not cols.strain:
         raise c.error("masses", "no column of the beam is named", "masses = [...] (Θ) and/or strain = '...' (a root gauge)")
+    used = [cols.time, cols.torque or cols.current, cols.motor, *cols.masses, *([cols.strain] if cols.strain else [])]
+    twice = next((x for i, x in enumerate(used) if x in used[:i]), None)
+    if twice is not None:
+        raise c.error("masses" if twice in cols.masses else "motor", f"names column '{twice}' twice", "each signal its own column")
     known = {}
     kt = root.table("known", required=False)
     if kt is not None:
@@ -168,9 +174,19 @@ def from_verify_csv(tab, *, masses: int | None, design: str | None, resample: bo
         )  # fmt: skip
     if not Path(path).exists() and (Path(tab.file).parent / ".." / ".." / path).exists():
         path = str(Path(tab.file).parent / ".." / ".." / path)  # reports/<name>/x.csv beside designs/
-    have = sorted(
-        (c for c in tab.columns if c.startswith("theta_") and c.endswith("_measured")), key=lambda c: int(c.split("_")[1])
-    )
+    import re
+
+    measured = re.compile(r"^theta_([1-9][0-9]{0,2})_measured$")  # theta_<j>_measured, j = 1, 2, …
+    have = sorted((c for c in tab.columns if measured.match(c)), key=lambda c: int(measured.match(c)[1]))
+    odd = [c for c in tab.columns if c.startswith("theta_") and c.endswith("_measured") and not measured.match(c)]
+    if odd:
+        raise DataError(
+            f"column '{odd[0]}' is not theta_<j>_measured", file=tab.file, expected="theta_1_measured, theta_2_measured, …"
+        )
+    if [int(measured.match(c)[1]) for c in have] != list(range(1, len(have) + 1)):
+        raise DataError(
+            f"the measured mass angles are {', '.join(have)}", file=tab.file, expected="theta_1_measured … theta_n_measured, none missing"
+        )
     n = len(have) if masses is None else masses
     if n > len(have):
         raise DataError(

@@ -71,15 +71,9 @@ def load_design(path: str | Path, overrides=None) -> DesignSpec | ManipulatorDes
     DesignError
         The arm it describes is physically impossible (e.g. no restoring force).
     """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DesignFileError("no such file", file=str(path)) from None
-    except IsADirectoryError:
-        raise DesignFileError("is a directory", file=str(path), expected="a .toml design file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignFileError(f"cannot be read: {exc}", file=str(path)) from None
+    from workbench.spec.files import DESIGN_BYTES, read_text_checked
+
+    text = read_text_checked(path, DESIGN_BYTES, DesignFileError)
     return parse_design(text, str(path), overrides)
 
 
@@ -105,10 +99,19 @@ def require_scenario(spec, name: str, key: str) -> None:
 def parse_value(raw: str):
     """A ``--set`` value as TOML reads it (``1``, ``0.2``, ``[1, 2, 0, 0]``, ``true``, ``"x"``); a bare
     word that is not TOML (``adaptive``) is that string."""
+    from workbench.errors import OptionError
+
     try:
-        return tomllib.loads(f"v = {raw}")["v"]
+        data = tomllib.loads(f"v = {raw}")
     except tomllib.TOMLDecodeError:
+        if "\n" in raw or "\r" in raw or "=" in raw:
+            raise OptionError(f"{raw!r} is not one TOML value", key="--set", expected="one value: a number, a list, true/false or a string") from None
         return raw
+    except RecursionError:
+        raise OptionError("the value is nested too deeply", key="--set", expected="a value a few levels deep") from None
+    if list(data) != ["v"]:  # a newline let a second key in
+        raise OptionError(f"{raw!r} is not one TOML value", key="--set", expected="one value: a number, a list, true/false or a string")
+    return data["v"]
 
 
 def apply_overrides(data: dict, overrides, file: str) -> tuple:
