@@ -433,8 +433,11 @@ def export(
                 continue
             with render.progress(console, enabled=not json_out) as prog:
                 vr = run_verify(spec, progress=prog)
+            from workbench.errors import collected_warnings
+
             try:
-                r = run_export(vr, prefix=prefix, precision=precision, version=version)
+                with collected_warnings() as caught:  # numpy's and casadi's warnings: into export.json, not stderr
+                    r = run_export(vr, prefix=prefix, precision=precision, version=version)
             except OptionError as exc:
                 if files or exc.key != "export":
                     raise
@@ -453,7 +456,11 @@ def export(
             if measure:
                 from workbench.export.measure import measure_export
 
-                manifest["measured"] = measure_export(vr, r)
+                with collected_warnings() as more:
+                    manifest["measured"] = measure_export(vr, r)
+                caught += more
+            if caught:
+                manifest["warnings"] = list(caught)
             tx.write_text(folder / "export.json", dumps(manifest))
             tx.also_lock(Path(reports))
             publish_verify(tx, Path(reports), vr, version, export=manifest)

@@ -91,6 +91,13 @@ def export(vr, *, prefix: str | None = None, precision: str = "double", version:
 TIMING_REPS = 200
 
 
+def c_comment(text: str) -> str:
+    """``text`` (a file's path) fit for a C comment: no ``*/`` to end it, no control character to break
+    its line, at most 200 characters."""
+    safe = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text)).replace("*/", "*\\/")
+    return safe if len(safe) <= 200 else safe[:197] + "..."
+
+
 def timing_c(prefix: str, sink: str, init: str = "{prefix}_init(&s, p)") -> str:
     """The replay harness's timing mode, the same C for every kind: ``replay SCENARIO --time < CSV`` keeps
     every row's inputs, then runs init and every step over them TIMING_REPS times, timing each step with

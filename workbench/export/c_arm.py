@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.errors import OptionError
-from workbench.export import timing_c
+from workbench.export import c_comment, timing_c
 from workbench.export.c_qp import QP_HEADER, c_real, qp_source
 
 __all__ = ["arm_c_sources", "REPLAY"]
@@ -747,7 +747,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
     decls.append(f"const {prefix}_params *{prefix}_scenario(const char *name);  /* by the scenario's name; NULL if none */")
     defs.append(f"const {prefix}_params *{prefix}_scenario(const char *name) {{\n" + "\n".join(cases) + "\n    return 0;\n}\n")
     fmt = {
-        "prefix": prefix, "PREFIX": P, "guard": f"{P}_H", "design": spec.meta.name, "version": version, "source": spec.path,
+        "prefix": prefix, "PREFIX": P, "guard": f"{P}_H", "design": spec.meta.name, "version": version, "source": c_comment(spec.path),
         "real": real, "n": n, "fit_max": fit_max, "od": spec.outer.delay, "idl": spec.inner.delay,
         "cdel": int(spec.inner.compensation_timing == "delayed"),
         "Ti": spec.inner.period, "ko": runs[0].loop[0].ko if runs else 1, "qp_n": qp_n,

@@ -21,7 +21,7 @@ import tempfile
 
 import numpy as np
 
-from workbench.export import timing_c
+from workbench.export import c_comment, timing_c
 
 __all__ = ["manipulator_c_sources"]
 
@@ -320,7 +320,7 @@ def manipulator_c_sources(vr, prefix: str, precision: str, version: str):
     sz_w = max(law.sz_w(), start.sz_w())
     sz_iw = max(law.sz_iw(), start.sz_iw())
     fmt = {
-        "prefix": prefix, "PREFIX": P, "guard": f"{P}_H", "design": spec.meta.name, "version": version, "source": spec.path,
+        "prefix": prefix, "PREFIX": P, "guard": f"{P}_H", "design": spec.meta.name, "version": version, "source": c_comment(spec.path),
         "real": real, "period": spec.controller.period, "sz_w": sz_w, "sz_iw": sz_iw, "limit_note": limit_note,
     }  # fmt: skip
     files = {
