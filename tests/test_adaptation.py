@@ -36,3 +36,22 @@ def test_pole_map_30_to_160_g(two_mass):
     assert pm.max_deviation["poles"] < 1e-9
     assert pm.max_deviation["rule"] == pytest.approx(0.728, abs=0.005)
     assert pm.max_deviation["none"] == pytest.approx(0.443, abs=0.005)
+
+
+def test_an_estimate_outside_the_stated_range_tunes_nothing(two_mass):
+    # Issue 30, item 9: an estimate beyond ten times (or below a tenth of) the nominal tip mass keeps the
+    # nominal tuning, so the work of the tuning tick (a QP re-posed at m̂ took 18.6 ms at m̂ = 1e6) stays
+    # that of a real payload. Within the range the estimate tunes as before.
+    import dataclasses as dc
+
+    from workbench.sim.scenario import ESTIMATE_RANGE, run_scenario
+
+    spec = two_mass.spec
+    sc = next(s for s in spec.scenarios if s.name == "adaptive-54g")
+    m_nom = float(spec.arm.masses[-1])
+    heavy = run_scenario(two_mass, dc.replace(sc, payload=12 * m_nom), trace=False)
+    est = float(heavy.figures["estimated_payload"][0])
+    assert est > ESTIMATE_RANGE * m_nom  # the estimator saw the heavy payload ...
+    assert float(heavy.tuned[1][0]) == m_nom  # ... and the controller kept the nominal
+    inside = run_scenario(two_mass, dc.replace(sc, payload=3 * m_nom), trace=False)
+    assert float(inside.tuned[1][0]) == float(inside.figures["estimated_payload"][0]) != m_nom

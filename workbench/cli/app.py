@@ -459,6 +459,12 @@ def export(
                 with collected_warnings() as more:
                     manifest["measured"] = measure_export(vr, r)
                 caught += more
+                worst = manifest["measured"].get("worst_tick") or {}
+                if worst.get("fraction_of_period", 0) >= 1:  # a tick that cannot fit its period here
+                    caught.append(
+                        f"the slowest tick ({worst['step_ns']:,.0f} ns in {worst['scenario']}) does not fit the "
+                        f"{manifest['measured']['base_period_s'] * 1e3:g} ms period on this machine: re-measure on the target"
+                    )
             if caught:
                 manifest["warnings"] = list(caught)
             tx.write_text(folder / "export.json", dumps(manifest))
@@ -488,6 +494,8 @@ def export(
             console.print(f"  [yellow]not measured[/yellow]: {escape(ms['why'])}")
         for k, v in m["not_exported"].items():
             console.print(f"  [yellow]not exported yet[/yellow]: {k} ({escape(v)})")
+        for w in m.get("warnings", []):
+            console.print(f"  [yellow]warning[/yellow]: {escape(w)}")
     for line in left_out:
         console.print(f"[yellow]not exported[/yellow]: {escape(line)}")
 

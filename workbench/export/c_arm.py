@@ -113,6 +113,7 @@ typedef struct {{
     {prefix}_real theta_mr;  /* the held motor reference, rad */
     {prefix}_real estimate;  /* the payload estimate so far (0 before any motion: estimate_valid 0) */
     int estimate_valid;
+    int estimate_refused;    /* 1: the estimate at the tuning tick was outside the stated range: the nominal tuning kept */
     int fault;               /* {PREFIX}_OK, or why the controller stopped (latched until {prefix}_reset) */
 }} {prefix}_outputs;
 
@@ -130,7 +131,7 @@ typedef struct {{
     int qp_status, qp_steps;  /* the re-solve: 1 solved (its steps), -1 failed (the nominal commands kept), 0 not run */
     {prefix}_inputs origin;   /* the sensors at init: subtracted from every reading */
     {prefix}_real th_in_prev; /* the last theta_m read (the jump check) */
-    int fault;
+    int fault, estimate_refused;
     {prefix}_real xh[{PREFIX}_D], i_prev;  /* the Kalman filter's prediction of the arm, the current applied last tick */
 {qp_state}}} {prefix}_state;
 
@@ -291,7 +292,11 @@ static void tune({prefix}_state *s) {{
     const {prefix}_params *p = s->p;
     int j;
     if (!p->adaptive) return;
-    real m_hat = (isfinite(s->est_at) && s->est_at > 0) ? s->est_at : p->m_nom;
+    /* an estimate outside [m_nom / R, R m_nom] (R = {estimate_range:g}) tunes nothing: the nominal is kept, the
+       tuning's work (the QP at m_hat) stays that of a real payload; out.estimate_refused says so */
+    int usable = isfinite(s->est_at) && s->est_at >= p->m_nom / {estimate_range!r} && s->est_at <= p->m_nom * {estimate_range!r};
+    real m_hat = usable ? s->est_at : p->m_nom;
+    s->estimate_refused = !usable && isfinite(s->est_at);
     s->use_m = m_hat;
     if (!p->minphase && p->retune == 1) {{  /* (35), (36) with rho = m_hat / m_nom */
         real r = m_hat / p->m_nom;
@@ -386,6 +391,7 @@ static void stopped({prefix}_state *s, {prefix}_outputs *out) {{
     out->theta_mr = isfinite(s->theta_mr) ? s->theta_mr : 0;
     out->estimate_valid = isfinite(e) ? 1 : 0;
     out->estimate = out->estimate_valid ? e : 0;
+    out->estimate_refused = s->estimate_refused;
     out->fault = s->fault;
 }}
 
@@ -463,6 +469,7 @@ void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_output
     out->current = i_cmd < -p->current_limit ? -p->current_limit : (i_cmd > p->current_limit ? p->current_limit : i_cmd);
     out->theta_mr = s->theta_mr;
     out->fault = {PREFIX}_OK;
+    out->estimate_refused = s->estimate_refused;
 #if {PREFIX}_SENSORS
     {{  /* the filter's prediction: the arm as (4) assumes it, friction cancelled */
         real u = out->current - p->comp[N + 1] * sg / p->comp[N + 2];
@@ -753,6 +760,9 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         "Ti": spec.inner.period, "ko": runs[0].loop[0].ko if runs else 1, "qp_n": qp_n,
     }  # fmt: skip
     fmt |= _sensor_code(prefix, n, obs)
+    from workbench.sim.scenario import ESTIMATE_RANGE
+
+    fmt["estimate_range"] = ESTIMATE_RANGE
     fmt["qp_header"] = QP_HEADER.format(**fmt) if qp_n else ""
     fmt["qp_state"] = f"    {prefix}_qp_work qp;      /* the QP feedforward's workspace */\n" if qp_n else ""
     fmt["qp_source"] = qp_source(prefix) if qp_n else ""

@@ -57,6 +57,9 @@ from workbench.synthesis.adaptation import retune_gain
 __all__ = ["ScenarioRun", "run_scenario", "BLOWUP", "loop_state", "loop_out", "loop_config"]
 
 BLOWUP = 1e3  # rad: a state beyond this has diverged
+#: An estimate m̂ tunes the controller only within [m_n/ESTIMATE_RANGE, m_n·ESTIMATE_RANGE] of the nominal
+#: tip mass m_n (else the nominal is kept): the tuning's work (a QP re-posed at m̂) stays that of a real payload.
+ESTIMATE_RANGE = 10.0
 #: Members per call of the compiled loop (a progress report after each).
 BLOCK = 256
 
@@ -328,9 +331,10 @@ def run_scenario(
     work = work_array(plant.d)
     for j, (k0, k1, pre_first, pre_end) in enumerate(segments):
         if j == 1:
-            m_hat = (
-                np.where(np.isfinite(state.est_at) & (state.est_at > 0), state.est_at, m_nom) if adaptive else np.full(B, m_nom)
-            )
+            est = state.est_at
+            with np.errstate(invalid="ignore"):  # an estimate outside the stated range tunes nothing: the nominal is kept
+                usable = np.isfinite(est) & (est >= m_nom / ESTIMATE_RANGE) & (est <= m_nom * ESTIMATE_RANGE)
+            m_hat = np.where(usable, est, m_nom) if adaptive else np.full(B, m_nom)
             gain_t = nominal.gain
             if adaptive and not minphase:
                 gain_t = np.atleast_2d(retune_gain(gain, m_hat / m_nom, ctrl.retune, arm, result.outer.closed_loop_poles))
