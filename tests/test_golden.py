@@ -83,6 +83,7 @@ PATH = (
     r"feedforward\.qp\.(iterations|exact_steps)",
     r"outer\.sampled\.iterations",
     r"tune\.evaluations",
+    r"inner\.optimised_reused",  # computed or read from the optimiser's disk cache: the same optimum either way
 )
 #: The optimiser's reached settling times (held to OPTIMUM_STEPS grid steps) and its returned point (not compared).
 OPTIMUM_TIMES = (r"inner\.(at_paper_ratio\.)?optimised\.settling_time", r"inner\.solver\.bracket\.#")

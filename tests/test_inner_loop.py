@@ -5,9 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pathlib import Path
+
 from workbench.plants.motor import coulomb_friction_step
 from workbench.spec.schema import InnerSpec, MotorSpec
 from workbench.synthesis.inner import InnerMetrics, analyse_inner, closed_loop_poles, settling_floor
+
+DESIGNS = Path(__file__).resolve().parent.parent / "designs"
 
 MOTOR = MotorSpec(inertia=0.005529, viscous=0.01216, torque_constant=2.184, coulomb=0.2883, current_limit=2.0)  # Sec. 6.1
 SPEC = InnerSpec(
@@ -138,3 +142,40 @@ def test_optimum_no_worse_than_exhaustive_search(optimised):
 # The optimiser on another machine: its feasibility solves are local, so tests/test_golden.py holds the optimum's
 # settling time to three steps of its grid (another CPU moved the printed-ratio optimum by two), and the tests
 # above hold what it returns to the specification.
+
+
+def test_the_optimum_is_cached_and_can_be_run(monkeypatch, tmp_path, cli):
+    # Issue 31, item 5: the optimisation's results are stored on disk keyed by every input and the code;
+    # a second design reuses them (and says so), another input recomputes. `[inner] use = "optimised"`
+    # runs the optimum in the loops. The optimiser is the real one on a coarse problem (a 0.02 s
+    # settling band is not the point here: the cache is).
+    import dataclasses as dc
+
+    import workbench
+    from workbench.synthesis import inner as inner_mod
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    calls = []
+    real = inner_mod.optimise_inner
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(inner_mod, "optimise_inner", counted)
+    spec = workbench.load_design(DESIGNS / "feliu-single-mass.toml")
+    first = inner_mod.inner_loop_design(spec, optimise=True)
+    n = len(calls)
+    again = inner_mod.inner_loop_design(spec, optimise=True)
+    assert n >= 1 and len(calls) == n and again.reused and not first.reused  # read, not recomputed
+    assert again.optimised.A == first.optimised.A and again.optimised.settling_time == first.optimised.settling_time
+    assert again.to_dict()["optimised_reused"] is True
+    other = dc.replace(spec.inner, step=0.11)  # another input: another key, nothing cached for it
+    assert inner_mod._cache_key(other, spec.motor) != inner_mod._cache_key(spec.inner, spec.motor)
+    assert inner_mod._cached(other, spec.motor) is None
+    assert inner_mod._cache_key(dc.replace(spec.inner, use="optimised"), spec.motor) == inner_mod._cache_key(spec.inner, spec.motor)
+    # the loops run the optimum: the design's spec carries it, the file keeps its own
+    used = workbench.design(workbench.load_design(DESIGNS / "feliu-single-mass.toml", overrides=[("inner.use", '"optimised"')]))
+    assert used.spec.inner.A == tuple(first.optimised.A) != spec.inner.A
+    r = cli("design", str(DESIGNS / "feliu-single-mass.toml"), "--set", 'inner.use="optimised"', "--set", "inner.optimise=false")
+    assert r.code == 2 and "inner.use" in r.err and len(r.err.strip().splitlines()) == 1

@@ -244,11 +244,14 @@ def test_a_sweep_names_the_loop_checks_it_does_not_evaluate():
     assert "133 g: estimate within 10 %" in s["checks"]
 
 
-def test_no_controller_at_the_papers_ratio_is_reported_not_fatal(monkeypatch):
+def test_no_controller_at_the_papers_ratio_is_reported_not_fatal(monkeypatch, tmp_path):
     # The paper's 17.442 A/rad is a comparison: for another motor there may be no controller at that
     # current; the design then says why instead of failing (the optimiser stubbed: this tests the wiring).
+    # An empty cache of its own: the stub's results must neither be read from nor land in the real one.
     from workbench.errors import DesignError
     from workbench.synthesis import inner as inner_mod
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
 
     spec = workbench.load_design(DESIGNS / "feliu-single-mass.toml")
     calls = []

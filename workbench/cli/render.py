@@ -495,8 +495,10 @@ def _inner_tables(console: Console, inner: dict) -> None:
 
     block(inner_label(inner), inner)
     if "optimised" in inner:
-        block("optimised", inner["optimised"])
+        block("optimised (reused from the cache)" if inner.get("optimised_reused") else "optimised", inner["optimised"])
     console.print(t)
+    if inner.get("optimised_reused"):
+        console.print("the inner-loop optimum was reused: its inputs and code are those of a run stored in the cache")
     if "floor_settling_time" in inner:
         console.print(
             f"fastest settling any current sequence within ±{inner['current_limit']:g} A can reach "
@@ -581,6 +583,8 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
         ]  # fmt: skip
         heads = ["experiment", "signal", "amplitude (rad)", "band (Hz)", "duration (s)", "peak i (A)", "record"]
         grid(console, "Identification experiments (the records workbench identify reads)", heads, rows)
+    if d.get("inner", {}).get("optimised_reused"):
+        console.print("inner loop: the optimum of Sec. 6.1.1 was reused from the cache (the same inputs and code)")
     if "loop" in d:
         loop_tables(console, d["loop"])
     if "adaptation" in d:

@@ -250,8 +250,14 @@ class InnerSpec:
         doc="rad/s: the deadband's or the smooth law's width (0: two encoder counts per sample, "
         "2·[sensors] encoder_resolution/period, or 2 mrad per sample with an exact encoder)",
     )
+    use: str = rule(
+        "string", "file", choices=("file", "optimised"),
+        doc="which A(z), B(z) the loops run: the file's, or the optimum of Sec. 6.1.1 (needs optimise = true)",
+    )  # fmt: skip
 
     def _check(self) -> None:
+        if self.use == "optimised" and not self.optimise:
+            raise RuleError("use", "'optimised' runs the optimum, but optimise is false", "optimise = true", "inner")
         if self.settle_band >= 1:
             raise RuleError(
                 "settle_band", f"{self.settle_band:g} is not a fraction", "a fraction below 1, e.g. 0.01 for 1 %", "inner"

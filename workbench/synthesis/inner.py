@@ -115,6 +115,7 @@ class InnerDesign:
     floor_settling_time: float | None
     solver: dict | None
     at_paper_ratio: dict | None = None  # the optimum and the floor with the printed A(z)'s peak current on the step
+    reused: bool = False  # the optimisation's results read from the disk cache (:func:`_cached`), not recomputed
 
     def to_dict(self) -> dict:
         d = {
@@ -131,6 +132,7 @@ class InnerDesign:
             d["optimised"] = self.optimised.to_dict()
             d["floor_settling_time"] = self.floor_settling_time
             d["solver"] = self.solver
+            d["optimised_reused"] = self.reused
         if self.at_paper_ratio is not None:
             r = self.at_paper_ratio
             d["at_paper_ratio"] = {
@@ -496,6 +498,13 @@ def inner_loop_design(spec: DesignSpec, *, optimise: bool, progress=None) -> Inn
     paper = analyse_inner(ins.A, ins.B, ins, mot)
     opt = floor = facts = ratio = None
     if optimise:
+        hit = _cached(ins, mot)
+        if hit is not None:
+            floor, opt, facts, ratio = hit
+            return InnerDesign(
+                spec=ins, motor=mot, paper=paper, optimised=opt, floor_settling_time=floor, solver=facts,
+                at_paper_ratio=ratio, reused=True,
+            )  # fmt: skip
         try:
             floor = settling_floor(ins, mot)  # solved once: the bisection's lower end, and reported
             opt, facts = optimise_inner(ins, mot, paper, progress, floor=floor)
@@ -517,6 +526,83 @@ def inner_loop_design(spec: DesignSpec, *, optimise: bool, progress=None) -> Inn
                     ratio["why"] = str(exc)
         except (DesignError, SolverError) as exc:
             raise exc.with_file(spec.path) from None
+        _store(ins, mot, (floor, opt, facts, ratio))
     return InnerDesign(
         spec=ins, motor=mot, paper=paper, optimised=opt, floor_settling_time=floor, solver=facts, at_paper_ratio=ratio
     )
+
+
+# ---- the optimisation's disk cache ---------------------------------------------------------
+
+#: The files whose code computes the optimum: a change to any of them is a new cache key.
+_OPTIMUM_SOURCES = ("synthesis/inner.py", "control/inner.py", "control/laws.py", "plants/motor.py", "metrics.py")
+
+
+def _cache_key(ins, mot) -> str:
+    """SHA-256 of everything the optimum depends on: every value of ``[inner]`` (but ``use``) and
+    ``[motor]``, the package's version, casadi's, and the code that computes it."""
+    import dataclasses
+    import hashlib
+    from pathlib import Path
+
+    import casadi
+
+    import workbench
+
+    h = hashlib.sha256()
+    for spec in (ins, mot):
+        for f in dataclasses.fields(spec):
+            if f.name != "use":
+                h.update(f"{f.name}={getattr(spec, f.name)!r};".encode())
+    h.update(f"workbench {workbench.__version__}, casadi {casadi.__version__};".encode())
+    root = Path(__file__).resolve().parent.parent
+    for rel in _OPTIMUM_SOURCES:
+        h.update((root / rel).read_bytes())
+    return h.hexdigest()[:32]
+
+
+def _cache_file(ins, mot):
+    import os
+    from pathlib import Path
+
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "workbench" / "inner"
+    except (RuntimeError, KeyError):  # no home folder: no cache
+        return None
+    return base / f"optimum-{_cache_key(ins, mot)}.pickle"
+
+
+def _cached(ins, mot):
+    """The optimisation's results (floor, optimum, solver facts, the paper's ratio) of these inputs, if a
+    run on this machine stored them; None otherwise (or if the file cannot be read: then it is recomputed)."""
+    import pickle
+
+    f = _cache_file(ins, mot)
+    if f is None or not f.is_file():
+        return None
+    try:
+        with open(f, "rb") as fh:
+            hit = pickle.load(fh)  # our own cache folder, written by _store
+    except Exception:  # noqa: BLE001 - a torn or foreign file: recompute
+        return None
+    return hit if isinstance(hit, tuple) and len(hit) == 4 else None
+
+
+def _store(ins, mot, results) -> None:
+    """Store the results atomically (a temporary file renamed: concurrent runs are safe); a cache that
+    cannot be written is no cache."""
+    import os
+    import pickle
+    import tempfile
+
+    f = _cache_file(ins, mot)
+    if f is None:
+        return
+    try:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=f.parent, prefix=".optimum.", suffix=".tmp")
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(results, fh)
+        os.replace(tmp, f)
+    except OSError:
+        pass

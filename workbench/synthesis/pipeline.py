@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from workbench.errors import DesignError
 from workbench.plants.beam import BeamModel, beam_model
 from workbench.spec.schema import DesignSpec
 from workbench.synthesis.feedforward import Feedforward, optimal_feedforward
@@ -208,13 +209,21 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
         from workbench.synthesis.observer import arm_observer
 
         observer = arm_observer(spec)
-    if spec.outer.method == "sampled":  # the same weights on the loop that runs (the spec ensures an [inner])
-        outer = _sampled_outer(spec, plant, outer)
     if spec.inner is not None:
         from workbench.synthesis.inner import inner_loop_design
 
         do_opt = spec.inner.optimise if optimise is None else optimise
+        if spec.inner.use == "optimised" and not do_opt:
+            raise DesignError(
+                "[inner] use = 'optimised' runs the optimum, which this run does not compute", file=spec.path,
+                key="inner.use", expected="the optimisation run (not --no-optimise), or use = 'file'",
+            )  # fmt: skip
         inner = inner_loop_design(spec, optimise=do_opt, progress=progress)
+        if spec.inner.use == "optimised":  # the loops run the optimum (Sec. 6.1.1), not the file's A(z), B(z)
+            o = inner.optimised
+            spec = replace(spec, inner=replace(spec.inner, A=tuple(map(float, o.A)), B=tuple(map(float, o.B))))
+    if spec.outer.method == "sampled":  # the same weights on the loop that runs (the spec ensures an [inner])
+        outer = _sampled_outer(spec, plant, outer)
     if spec.outer.pd is not None:
         from workbench.synthesis.minphase import minimum_phase_design
 
