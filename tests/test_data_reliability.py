@@ -171,3 +171,26 @@ def test_jobs_are_capped_at_the_cores():
 
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "mkfifo") or shutil.which("true") is None, reason="POSIX")
+
+
+def test_two_million_rows_in_bounded_memory(tmp_path, record):
+    # The probe's 2,000,000-row record reached 7.97 GB. Refused now by counting lines in 8 MiB blocks:
+    # the process's peak memory is the interpreter's and its libraries' (measured ~250 MB), far below
+    # the 2 GiB bound README states, and it ends in well under 10 s.
+    import subprocess
+    import sys
+
+    with open(tmp_path / "big.csv", "w") as fh:
+        fh.write("\n".join(record[:3]) + "\n")
+        fh.write((record[10] + "\n") * 2_000_000)
+    t0 = time.monotonic()
+    p = subprocess.Popen(
+        [sys.executable, "-m", "workbench", "identify", "big.csv", "--out", "out"], cwd=tmp_path,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    _, status, usage = os.wait4(p.pid, 0)
+    err = p.stderr.read().decode()
+    assert os.waitstatus_to_exitcode(status) == 2 and "more than 1,000,000 rows" in err and len(err.strip().splitlines()) == 1
+    assert time.monotonic() - t0 < 10
+    assert usage.ru_maxrss * 1024 < 1 << 30, usage.ru_maxrss  # kB on Linux
+    assert not (tmp_path / "out").exists()
