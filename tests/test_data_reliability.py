@@ -160,8 +160,12 @@ def test_a_file_name_cannot_write_toml(cli, tmp_path, record):
     import workbench
 
     (design,) = (tmp_path / "out").glob("*/*-identified.toml")
-    assert "evil\\nname" in design.read_text()
-    assert workbench.load_design(design).meta.name == "feliu-two-mass-identified"
+    text = design.read_text()
+    assert "evil\\nname" in text
+    spec = workbench.load_design(design)
+    assert spec.meta.name == "feliu-two-mass-identified"
+    # issue 31, item 7: it tells the truth about itself — its own title, not the original's header comments
+    assert "identified from evil\\nname" in spec.meta.title and "Sec. 6.2: the two-mass flexible arm" not in text
 
 
 def test_jobs_are_capped_at_the_cores():

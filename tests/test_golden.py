@@ -323,7 +323,7 @@ def test_verify_outputs_are_unchanged(reports, path):
 
 
 #: What the inner-loop optimisation adds to a design (compared in the verify outputs, which run it).
-OPTIMISER = ("inner.optimised", "inner.floor_settling_time", "inner.solver", "inner.at_paper_ratio")
+OPTIMISER = ("inner.optimised", "inner.floor_settling_time", "inner.solver", "inner.at_paper_ratio", "inner.optimised_reused")
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)

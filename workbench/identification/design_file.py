@@ -72,6 +72,8 @@ def design_text(ident, source_text: str) -> str:
     """The design it completes (``source_text``) with ``[arm]`` and ``[motor]`` replaced by :func:`fragment`
     and its name made ``<name>-identified``; every other table (controllers, scenarios, checks) kept."""
     lines = source_text.splitlines()
+    while lines and (lines[0].lstrip().startswith("#") or not lines[0].strip()):  # the original's header speaks of it, not of this
+        lines.pop(0)
     out, skip, placed = [], False, False
     for line in lines:
         m = _TABLE.match(line)
@@ -87,8 +89,15 @@ def design_text(ident, source_text: str) -> str:
     text = "\n".join(out) + "\n"
     new = identified_name(ident)
     text, k = re.subn(r'(?m)^(\s*name\s*=\s*)"' + re.escape(ident.design.meta.name) + '"', rf'\g<1>"{new}"', text, count=1)
+    from datetime import UTC, datetime
+
+    when = datetime.now(UTC).strftime("%Y-%m-%d")
+    title = f"{ident.design.meta.title or ident.design.meta.name}, identified from {safe_name(Path(ident.record.file).name)} ({when})"
+    title = title.replace("\\", "\\\\").replace('"', '\\"')
+    text, _ = re.subn(r'(?m)^(\s*title\s*=\s*)"(?:[^"\\]|\\.)*"', lambda m: f'{m.group(1)}"{title}"', text, count=1)
     head = (
         f"# {new}: the design {safe_name(Path(ident.design.path).name)} with its [arm] and [motor] identified from\n"
-        f"# {safe_name(Path(ident.record.file).name)} (workbench identify). Its controllers are redesigned from the identified model.\n"
+        f"# {safe_name(Path(ident.record.file).name)} (workbench identify, {when}). Its controllers are redesigned from the identified\n"
+        "# model; every other table is the original's (its comments describe the original's numbers).\n\n"
     )
     return head + text
