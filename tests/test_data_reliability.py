@@ -58,12 +58,24 @@ def _check(cli, tmp_path, args, code, phrase):
 
 CASES = {
     # (what the record becomes, the phrase of its one line, the exit code)
-    "a mass column renamed theta_x_measured": (lambda ls: _renamed(ls, "theta_2_measured", "theta_x_measured"), "is not theta_<j>_measured", 2),
-    "a mass column renamed theta__measured": (lambda ls: _renamed(ls, "theta_2_measured", "theta__measured"), "is not theta_<j>_measured", 2),
+    "a mass column renamed theta_x_measured": (
+        lambda ls: _renamed(ls, "theta_2_measured", "theta_x_measured"),
+        "is not theta_<j>_measured",
+        2,
+    ),
+    "a mass column renamed theta__measured": (
+        lambda ls: _renamed(ls, "theta_2_measured", "theta__measured"),
+        "is not theta_<j>_measured",
+        2,
+    ),
     "a header cell 'current [A] x'": (lambda ls: _renamed(ls, "current [A]", "current [A] x"), "is not a column name", 2),
     "a header cell 'cur]rent'": (lambda ls: _renamed(ls, "current [A]", "cur]rent [A]"), "is not a column name", 2),
     "a duplicated current column": (lambda ls: _renamed(ls, "theta_1 [rad]", "current [A]"), "is named twice", 2),
-    "a quoted cell over two lines": (lambda ls: [*ls[:8], '"1\n2"' + ls[8][ls[8].index(","):], *ls[9:]], "a quoted cell spans lines", 2),
+    "a quoted cell over two lines": (
+        lambda ls: [*ls[:8], '"1\n2"' + ls[8][ls[8].index(",") :], *ls[9:]],
+        "a quoted cell spans lines",
+        2,
+    ),
     "the motor x 1e300": (lambda ls: _scaled(ls, "motor", 1e300), "not an angle of an arm in motion", 2),
     "a mass angle x 1e-300": (lambda ls: _scaled(ls, "theta_1_measured", 1e-300), "not an angle of an arm in motion", 2),
 }
@@ -132,7 +144,9 @@ def test_identification_files_that_are_not(cli, tmp_path, record):
     design = DESIGNS / "feliu-two-mass.toml"
     twice = f'[identify]\ndesign = "{design}"\n[columns]\nmasses = ["theta_1_measured", "theta_1_measured"]\n'
     (tmp_path / "twice.toml").write_text(twice)
-    _check(cli, tmp_path, ["identify", "r.csv", "--spec", "twice.toml", "--out", "out"], 2, "names column 'theta_1_measured' twice")
+    _check(
+        cli, tmp_path, ["identify", "r.csv", "--spec", "twice.toml", "--out", "out"], 2, "names column 'theta_1_measured' twice"
+    )
     for depth in (300, 5000):
         (tmp_path / "deep.toml").write_text("[identify]\na = " + "[" * depth + "]" * depth + "\n")
         _check(cli, tmp_path, ["identify", "r.csv", "--spec", "deep.toml", "--out", "out"], 2, "deep.toml")

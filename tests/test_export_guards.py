@@ -177,7 +177,10 @@ def harnesses(exported):
     out = {}
     for name, (folder, prefix, _, _) in exported.items():
         p = subprocess.run(
-            ["gcc", *SAN, f"{prefix}.c", f"{prefix}_replay.c", "-lm", "-o", "replay_san"], cwd=folder, capture_output=True, text=True
+            ["gcc", *SAN, f"{prefix}.c", f"{prefix}_replay.c", "-lm", "-o", "replay_san"],
+            cwd=folder,
+            capture_output=True,
+            text=True,
         )
         assert p.returncode == 0, p.stderr
         out[name] = folder / "replay_san"
@@ -291,7 +294,10 @@ def _corpus(good: str) -> dict[str, tuple[str, str | None]]:
         "garbage after the header": (f"{head}\nthis is not a record\n", "row 2 has 1 fields"),
         "a word in a number's place": (f"{head}\n" + ",".join(["abc"] * n) + "\n", "is not a number"),
         "a megabyte line": (f"{head}\n{first}\n" + "9" * 1_000_000 + "\n", "row 3 has 1 fields"),
-        "three hundred columns": (",".join([head] + [f"x{i}" for i in range(300)]) + "\n" + ",".join([first] + ["0"] * 300) + "\n", None),
+        "three hundred columns": (
+            ",".join([head] + [f"x{i}" for i in range(300)]) + "\n" + ",".join([first] + ["0"] * 300) + "\n",
+            None,
+        ),
         "the columns missing": ("a,b,c\n1,2,3\n", "has no column motor"),
     }
 
@@ -318,7 +324,15 @@ def test_an_export_replaces_the_earlier_one_whole(tmp_path):
 
     from workbench.cli.app import app
 
-    args = ["export", str(DESIGNS / "two-mass-observer.toml"), "--out", str(tmp_path / "c"), "--reports", str(tmp_path / "r"), "--no-measure"]
+    args = [
+        "export",
+        str(DESIGNS / "two-mass-observer.toml"),
+        "--out",
+        str(tmp_path / "c"),
+        "--reports",
+        str(tmp_path / "r"),
+        "--no-measure",
+    ]
     for prefix in ("a", "b"):
         assert CliRunner().invoke(app, [*args, "--prefix", prefix]).exit_code == 0
     folder = tmp_path / "c" / "two-mass-observer"

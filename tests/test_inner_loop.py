@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
-
-from pathlib import Path
 
 from workbench.plants.motor import coulomb_friction_step
 from workbench.spec.schema import InnerSpec, MotorSpec
@@ -173,7 +173,9 @@ def test_the_optimum_is_cached_and_can_be_run(monkeypatch, tmp_path, cli):
     other = dc.replace(spec.inner, step=0.11)  # another input: another key, nothing cached for it
     assert inner_mod._cache_key(other, spec.motor) != inner_mod._cache_key(spec.inner, spec.motor)
     assert inner_mod._cached(other, spec.motor) is None
-    assert inner_mod._cache_key(dc.replace(spec.inner, use="optimised"), spec.motor) == inner_mod._cache_key(spec.inner, spec.motor)
+    assert inner_mod._cache_key(dc.replace(spec.inner, use="optimised"), spec.motor) == inner_mod._cache_key(
+        spec.inner, spec.motor
+    )
     # the loops run the optimum: the design's spec carries it, the file keeps its own
     used = workbench.design(workbench.load_design(DESIGNS / "feliu-single-mass.toml", overrides=[("inner.use", '"optimised"')]))
     assert used.spec.inner.A == tuple(first.optimised.A) != spec.inner.A

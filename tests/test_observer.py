@@ -161,7 +161,9 @@ def test_an_adaptive_scenario_needs_theta(tmp_path):
     text = OBS.read_text().replace('controller = "nominal"                    #', 'controller = "adaptive"  #', 1)
     f = tmp_path / "adaptive.toml"
     f.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "workbench", "design", str(f)], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    r = subprocess.run(
+        [sys.executable, "-m", "workbench", "design", str(f)], capture_output=True, text=True, timeout=60, cwd=tmp_path
+    )
     assert r.returncode == 2 and "scenario.move-54g.controller" in r.stderr and "(18)/(19)" in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 

@@ -130,7 +130,8 @@ def _open_loop_warnings(spec, res) -> list[str]:
         if growth > OPEN_LOOP_GROWTH:
             out.append(
                 f"identification {sc.name}: the motor loop alone (the tip loop open) is unstable, |z|max "
-                f"{L.spectral_radius:.6g}, ×{growth:.3g} over the record: " + describe_mode(L.unstable_mode())
+                f"{L.spectral_radius:.6g}, ×{growth:.3g} over the record: "
+                + describe_mode(L.unstable_mode())
                 + " (a smaller inner.coupling_gain damps it)"
             )
     return out

@@ -926,7 +926,9 @@ def retune_survey(result, payloads: np.ndarray) -> RetuneSurvey:
     for name, method in RETUNE_METHODS.items():
         gains = method.gains(g0, np.asarray(payloads) / m0, spec.arm, result.outer.closed_loop_poles)
         obs = getattr(result, "observer", None)
-        loops = [sampled_loop(spec, il, ol, tip_mass=float(m), gain=g, observer=obs) for m, g in zip(payloads, gains, strict=True)]
+        loops = [
+            sampled_loop(spec, il, ol, tip_mass=float(m), gain=g, observer=obs) for m, g in zip(payloads, gains, strict=True)
+        ]
         radius[name] = np.array([L.spectral_radius for L in loops])
         poles[name] = np.array([L.poles for L in loops])
     return RetuneSurvey(np.asarray(payloads, dtype=float), radius, poles, ol.period)

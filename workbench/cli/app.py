@@ -112,7 +112,6 @@ def _overrides(sets: list[str] | None) -> tuple:
     return tuple(out)
 
 
-
 def _earlier_export(folder: Path) -> list[str]:
     """The files an earlier export wrote into ``folder`` (its export.json's list; none if unreadable)."""
     import json
@@ -122,6 +121,7 @@ def _earlier_export(folder: Path) -> list[str]:
     except (OSError, ValueError, AttributeError):
         return []
     return [f for f in files if isinstance(f, str) and "/" not in f and f == Path(f).name and not f.startswith(".")]
+
 
 @app.command()
 def design(

@@ -716,8 +716,13 @@ def identify_tables(console: Console, d: dict) -> None:
             )  # fmt: skip
     grid(console, "identified (± 1σ) beside the design's", ["quantity", "identified", "the design's"], rows)
     frows = [
-        (part, kind, _or_dash(v["fit_percent"], "{:.2f} %"), _or_dash(v["residual_rms"], "{:.3g}"),
-         _or_dash(v["whiteness_outside"], "{:.0%}"))  # fmt: skip
+        (
+            part,
+            kind,
+            _or_dash(v["fit_percent"], "{:.2f} %"),
+            _or_dash(v["residual_rms"], "{:.3g}"),
+            _or_dash(v["whiteness_outside"], "{:.0%}"),
+        )  # fmt: skip
         for part, f in d["fit"].items()
         for kind, v in f["outputs"].items()
     ]

@@ -155,7 +155,9 @@ def interface_readme(r: ExportResult) -> str:
     reads = ["    in.theta_m = encoder_read_rad();"]
     if observer:
         if " root_strain;" in header:
-            reads.append("    in.root_strain = strain_gauge_read();          /* the root moment C_t of (3), the design's torque unit */")
+            reads.append(
+                "    in.root_strain = strain_gauge_read();          /* the root moment C_t of (3), the design's torque unit */"
+            )
         if " tip_acceleration;" in header:
             reads.append("    in.tip_acceleration = accelerometer_read();    /* the tip's angular acceleration, rad/s^2 */")
     else:
@@ -176,8 +178,11 @@ def interface_readme(r: ExportResult) -> str:
         "* **Units**: angles rad, current A (after the amplifier's limit: `out.current` is what to command), the root",
         "  moment in the design file's torque unit, the tip acceleration in rad/s², the payload estimate in its mass unit.",
         "* **The inputs** are exactly the sensors the design declares (`[sensors] measured`): "
-        + ("the encoder and the Kalman filter's sensors; the filter, run inside `step`, estimates Θ and Θ̇." if observer
-           else "the encoder and every mass angle Θ_i."),
+        + (
+            "the encoder and the Kalman filter's sensors; the filter, run inside `step`, estimates Θ and Θ̇."
+            if observer
+            else "the encoder and every mass angle Θ_i."
+        ),
         "* **One tick** every base period T_i (the inner loop's; `Ti` in the parameters): read the sensors, call",
         f"  `{p}_step`, write `out.current` to the amplifier — in that order, as early in the tick as possible (the",
         "  design's computation delays are those the engine simulated: one inner and the outer delay of the file).",
@@ -208,7 +213,7 @@ def interface_readme(r: ExportResult) -> str:
         "    int j;",
         "    (void)j;",
         *[ln.replace("in.", "first.") for ln in reads],
-        f"    {p}_init(&s, &{p}_scenario_{sc0}, &first);   /* or {p}_scenario(\"{r.scenarios[0]}\") */",
+        f'    {p}_init(&s, &{p}_scenario_{sc0}, &first);   /* or {p}_scenario("{r.scenarios[0]}") */',
         "    timer_start_periodic(TI_SECONDS, tick);          /* T_i: the params' Ti */",
         "}",
         "",

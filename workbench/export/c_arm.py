@@ -608,7 +608,11 @@ _RETUNE_CODES = {"none": 0, "rule": 1, "tip-rule": 2, "poles": 3}
 
 #: The extra filter sensors: (C field, the scenario CSV's column, what it is).
 _SENSOR_FIELDS = {
-    "root_strain": ("root_strain", "root_strain_measured", "the root moment C_t of (3) from a calibrated strain gauge, the design's torque unit"),
+    "root_strain": (
+        "root_strain",
+        "root_strain_measured",
+        "the root moment C_t of (3) from a calibrated strain gauge, the design's torque unit",
+    ),
     "tip_acceleration": ("tip_acceleration", "tip_acceleration_measured", "the tip's angular acceleration, rad/s^2 (of Theta_n)"),
 }
 
@@ -636,8 +640,8 @@ def _sensor_code(prefix: str, n: int, obs) -> dict:
     fields = ["    {p}_real theta_m;                   /* the encoder's motor angle, rad */\n"]
     checks = ["    if (!isfinite(in->theta_m)) return {P}_FAULT_NOT_FINITE;\n"]
     ranges = ["    if (fabs((double)(in->theta_m - s->origin.theta_m)) > (double)p->angle_range) return {P}_FAULT_RANGE;\n"]
-    find = ["    long c_motor = find(names, n, \"motor\");\n"]
-    read = ["        in.theta_m = cell(cols[c_motor], row, \"motor\");\n"]
+    find = ['    long c_motor = find(names, n, "motor");\n']
+    read = ['        in.theta_m = cell(cols[c_motor], row, "motor");\n']
     reads, units = [], ""
     if obs is None:
         fields.append("    {p}_real Theta[{P}_N];         /* the mass angles as measured, rad */\n")
@@ -645,8 +649,10 @@ def _sensor_code(prefix: str, n: int, obs) -> dict:
         ranges.append(
             "    for (j = 0; j < {P}_N; j++) if (fabs((double)(in->Theta[j] - s->origin.Theta[j])) > (double)p->angle_range) return {P}_FAULT_RANGE;\n"
         )
-        find.append("    long c_th[{P}_N];\n    for (j = 0; j < {P}_N; j++) {{ char name[64]; sprintf(name, \"theta_%ld_measured\", j + 1); c_th[j] = find(names, n, name); }}\n")
-        read.append("        for (j = 0; j < {P}_N; j++) in.Theta[j] = cell(cols[c_th[j]], row, \"theta_measured\");\n")
+        find.append(
+            '    long c_th[{P}_N];\n    for (j = 0; j < {P}_N; j++) {{ char name[64]; sprintf(name, "theta_%ld_measured", j + 1); c_th[j] = find(names, n, name); }}\n'
+        )
+        read.append('        for (j = 0; j < {P}_N; j++) in.Theta[j] = cell(cols[c_th[j]], row, "theta_measured");\n')
     else:
         units = "; the strain gauge in the design's torque unit, the accelerometer rad/s^2"
         for r, sensor in enumerate(obs.sensors):

@@ -352,7 +352,8 @@ def _guards(vr) -> tuple[list[float], float, float, str]:
         limit = [float(DEFAULT_LIMIT_FACTOR * x) for x in peak_T]
         note = (
             f"the design has no [controller] torque_limit: {DEFAULT_LIMIT_FACTOR:g} times the verified peak, "
-            + ", ".join(f"{x:.4g}" for x in limit) + " N m"
+            + ", ".join(f"{x:.4g}" for x in limit)
+            + " N m"
         )
     return limit, peak_q + 2 * np.pi, max(10.0 * peak_dq, 1.0), note
 

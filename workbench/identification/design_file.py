@@ -72,7 +72,9 @@ def design_text(ident, source_text: str) -> str:
     """The design it completes (``source_text``) with ``[arm]`` and ``[motor]`` replaced by :func:`fragment`
     and its name made ``<name>-identified``; every other table (controllers, scenarios, checks) kept."""
     lines = source_text.splitlines()
-    while lines and (lines[0].lstrip().startswith("#") or not lines[0].strip()):  # the original's header speaks of it, not of this
+    while lines and (
+        lines[0].lstrip().startswith("#") or not lines[0].strip()
+    ):  # the original's header speaks of it, not of this
         lines.pop(0)
     out, skip, placed = [], False, False
     for line in lines:
@@ -92,7 +94,9 @@ def design_text(ident, source_text: str) -> str:
     from datetime import UTC, datetime
 
     when = datetime.now(UTC).strftime("%Y-%m-%d")
-    title = f"{ident.design.meta.title or ident.design.meta.name}, identified from {safe_name(Path(ident.record.file).name)} ({when})"
+    title = (
+        f"{ident.design.meta.title or ident.design.meta.name}, identified from {safe_name(Path(ident.record.file).name)} ({when})"
+    )
     title = title.replace("\\", "\\\\").replace('"', '\\"')
     text, _ = re.subn(r'(?m)^(\s*title\s*=\s*)"(?:[^"\\]|\\.)*"', lambda m: f'{m.group(1)}"{title}"', text, count=1)
     head = (

@@ -122,7 +122,9 @@ def _physical(text: str, path: Path) -> None:
         with collected_warnings():
             design(parse_design(text, str(path)), optimise=False)
     except WorkbenchError as exc:
-        raise SolverError(f"the fit is not physical: {exc.message}", file=str(path), expected="a record that excites the arm, in its units") from None
+        raise SolverError(
+            f"the fit is not physical: {exc.message}", file=str(path), expected="a record that excites the arm, in its units"
+        ) from None
 
 
 def publish_identify(tx: Transaction, out: Path, ident, version: str) -> dict:

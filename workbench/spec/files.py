@@ -32,7 +32,13 @@ def file_problem_before_reading(path: str | Path, limit: int) -> str | None:
     if stat.S_ISDIR(st.st_mode):
         return "is a directory"
     if not stat.S_ISREG(st.st_mode):
-        kind = "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "a socket"
+        kind = (
+            "a FIFO"
+            if stat.S_ISFIFO(st.st_mode)
+            else "a device"
+            if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+            else "a socket"
+        )
         return f"is {kind}, not a regular file"
     if st.st_size > limit:
         return f"is {st.st_size:,} bytes, above the {limit:,} a file of this kind may have"

@@ -136,7 +136,9 @@ def load_identification(path: str | Path, *, resample: bool | None = None) -> Id
     used = [cols.time, cols.torque or cols.current, cols.motor, *cols.masses, *([cols.strain] if cols.strain else [])]
     twice = next((x for i, x in enumerate(used) if x in used[:i]), None)
     if twice is not None:
-        raise c.error("masses" if twice in cols.masses else "motor", f"names column '{twice}' twice", "each signal its own column")
+        raise c.error(
+            "masses" if twice in cols.masses else "motor", f"names column '{twice}' twice", "each signal its own column"
+        )
     known = {}
     kt = root.table("known", required=False)
     if kt is not None:
@@ -185,7 +187,9 @@ def from_verify_csv(tab, *, masses: int | None, design: str | None, resample: bo
         )
     if [int(measured.match(c)[1]) for c in have] != list(range(1, len(have) + 1)):
         raise DataError(
-            f"the measured mass angles are {', '.join(have)}", file=tab.file, expected="theta_1_measured … theta_n_measured, none missing"
+            f"the measured mass angles are {', '.join(have)}",
+            file=tab.file,
+            expected="theta_1_measured … theta_n_measured, none missing",
         )
     n = len(have) if masses is None else masses
     if n > len(have):

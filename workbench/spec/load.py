@@ -105,12 +105,16 @@ def parse_value(raw: str):
         data = tomllib.loads(f"v = {raw}")
     except tomllib.TOMLDecodeError:
         if "\n" in raw or "\r" in raw or "=" in raw:
-            raise OptionError(f"{raw!r} is not one TOML value", key="--set", expected="one value: a number, a list, true/false or a string") from None
+            raise OptionError(
+                f"{raw!r} is not one TOML value", key="--set", expected="one value: a number, a list, true/false or a string"
+            ) from None
         return raw
     except RecursionError:
         raise OptionError("the value is nested too deeply", key="--set", expected="a value a few levels deep") from None
     if list(data) != ["v"]:  # a newline let a second key in
-        raise OptionError(f"{raw!r} is not one TOML value", key="--set", expected="one value: a number, a list, true/false or a string")
+        raise OptionError(
+            f"{raw!r} is not one TOML value", key="--set", expected="one value: a number, a list, true/false or a string"
+        )
     return data["v"]
 
 

@@ -311,7 +311,10 @@ class SensorSpec:
     )
     measured: tuple[str, ...] = ("Theta",)
     strain_noise: float = rule(
-        "number", 0.0, nonnegative=True, doc="std of the root strain gauge's noise, the file's torque unit (the root moment C_t of (3))"
+        "number",
+        0.0,
+        nonnegative=True,
+        doc="std of the root strain gauge's noise, the file's torque unit (the root moment C_t of (3))",
     )
     acceleration_noise: float = rule("number", 0.0, nonnegative=True, doc="std of the tip accelerometer's noise, rad/s² of Θ̈_n")
     process_noise: float = rule(
@@ -339,7 +342,10 @@ class SensorSpec:
         bad = [x for x in m if x not in SENSOR_SIGNALS]
         if bad or not m or len(set(m)) != len(m):
             raise RuleError(
-                "measured", f"{list(m)} is not a list of distinct signals", "some of " + ", ".join(map(repr, SENSOR_SIGNALS)), "sensors"
+                "measured",
+                f"{list(m)} is not a list of distinct signals",
+                "some of " + ", ".join(map(repr, SENSOR_SIGNALS)),
+                "sensors",
             )
         if "Theta" in m and not set(m) <= {"Theta", "theta_m"}:
             raise RuleError(
@@ -349,7 +355,9 @@ class SensorSpec:
         if not self.observer:
             return
         if "theta_m" not in m:
-            raise RuleError("measured", "has no 'theta_m'", "the motor encoder among the signals (the inner loop reads it)", "sensors")
+            raise RuleError(
+                "measured", "has no 'theta_m'", "the motor encoder among the signals (the inner loop reads it)", "sensors"
+            )
         needs = {"theta_m": ("encoder_resolution", self.encoder_resolution), "root_strain": ("strain_noise", self.strain_noise),
                  "tip_acceleration": ("acceleration_noise", self.acceleration_noise)}  # fmt: skip
         for signal in m:

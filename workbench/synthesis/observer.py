@@ -104,8 +104,18 @@ def arm_observer(spec) -> Observer | None:
             file=spec.path, key="sensors.measured", expected="a strain gauge or an accelerometer beside the encoder",
         ) from None  # fmt: skip
     L = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
-    obs = Observer(sensors=sensors, period=float(spec.inner.period), A=A, b=b, C=C, D=D, L=L, noise=noise, process_noise=q,
-                   beam_noise=float(sens.beam_noise))
+    obs = Observer(
+        sensors=sensors,
+        period=float(spec.inner.period),
+        A=A,
+        b=b,
+        C=C,
+        D=D,
+        L=L,
+        noise=noise,
+        process_noise=q,
+        beam_noise=float(sens.beam_noise),
+    )
     if not np.max(np.abs(obs.poles)) < 1.0:
         raise DesignError(
             f"the Kalman filter of {list(sensors)} is not stable (|z| = {np.max(np.abs(obs.poles)):.6g})",
