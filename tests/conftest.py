@@ -12,6 +12,20 @@ DESIGNS = ROOT / "designs"
 SHIPPED = sorted(DESIGNS.glob("*.toml"))
 
 
+def without_optimiser(name: str, tmp_path) -> Path:
+    """The shipped file ``name``, without the inner-loop optimisation (which only reports: the loops simulated
+    use the file's A(z), B(z), so the controllers and the CSVs are the same) — to keep a test fast."""
+    text = (DESIGNS / f"{name}.toml").read_text()
+    if "optimise = true" not in text:
+        return DESIGNS / f"{name}.toml"
+    text = text.replace("optimise = true", "optimise = false").replace(
+        'quantity = "inner.optimised.settling_time"', 'quantity = "inner.settling_time"'
+    )
+    f = Path(tmp_path) / f"{name}.toml"
+    f.write_text(text)
+    return f
+
+
 def bare_arm(tmp_path) -> Path:
     """The shipped three-mass arm with only its beam and its tip loop: no [motor], no [inner], no
     scenarios (a design with nothing sampled to export and no motor to identify)."""

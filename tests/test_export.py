@@ -12,7 +12,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from conftest import DESIGNS, bare_arm
+from conftest import DESIGNS, bare_arm, without_optimiser
 
 FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 EXPORTED = {
@@ -56,18 +56,7 @@ def _worst(rows):
     return float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-3 * max(np.max(np.abs(a)), 1e-12))))
 
 
-def _without_optimiser(name, tmp_path):
-    """The shipped file, without the inner-loop optimisation (which only reports: the loops simulated
-    use the file's A(z), B(z), so the controllers and the CSVs are the same) — to keep the test fast."""
-    text = (DESIGNS / f"{name}.toml").read_text()
-    if "optimise = true" not in text:
-        return DESIGNS / f"{name}.toml"
-    text = text.replace("optimise = true", "optimise = false").replace(
-        'quantity = "inner.optimised.settling_time"', 'quantity = "inner.settling_time"'
-    )
-    f = tmp_path / f"{name}.toml"
-    f.write_text(text)
-    return f
+_without_optimiser = without_optimiser  # the shipped file without the optimisation (tests/conftest.py)
 
 
 @pytest.mark.parametrize("name", list(EXPORTED))

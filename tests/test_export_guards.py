@@ -13,25 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import without_optimiser
 
 DESIGNS = Path(__file__).resolve().parent.parent / "designs"
 SAN = ["-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"]
 ARMS = ("feliu-two-mass", "feliu-single-mass", "three-mass-arm", "two-mass-observer")
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc (on every machine here and in CI)")
-
-
-def _fast(name: str, tmp_path: Path) -> Path:
-    """The shipped file without the inner-loop optimisation (it only reports: the loops are the file's)."""
-    text = (DESIGNS / f"{name}.toml").read_text()
-    if "optimise = true" not in text:
-        return DESIGNS / f"{name}.toml"
-    text = text.replace("optimise = true", "optimise = false").replace(
-        'quantity = "inner.optimised.settling_time"', 'quantity = "inner.settling_time"'
-    )
-    f = tmp_path / f"{name}.toml"
-    f.write_text(text)
-    return f
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +33,7 @@ def exported(tmp_path_factory):
     out = {}
     for name in ARMS:
         r = CliRunner().invoke(
-            app, ["export", str(_fast(name, root)), "--out", str(root / "c"), "--reports", str(root / "reports"),
+            app, ["export", str(without_optimiser(name, root)), "--out", str(root / "c"), "--reports", str(root / "reports"),
                   "--no-measure", "--json"],
         )  # fmt: skip
         assert r.exit_code == 0, r.output
@@ -60,7 +48,8 @@ def _inputs_of(header: str) -> list[str]:
     return [f for f in ("theta_m", "Theta[", "root_strain", "tip_acceleration") if f" {f}" in body]
 
 
-HOSTILE = r"""
+#: The drivers' common start: the library's header and a xorshift generator (the same stream every run).
+PRNG = r"""
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -68,6 +57,11 @@ HOSTILE = r"""
 #include "PREFIX.h"
 static unsigned long long x = 88172645463325252ULL;
 static double u01(void) { x ^= x << 13; x ^= x >> 7; x ^= x << 17; return (double)(x >> 11) * (1.0 / 9007199254740992.0); }
+"""
+
+HOSTILE = (
+    PRNG
+    + r"""
 static double hostile(double ok) {
     double r = u01();
     if (r < 0.002) return NAN;
@@ -118,6 +112,7 @@ FILL
     return 0;
 }
 """
+)
 
 
 def _fill(signals: list[str]) -> str:
@@ -373,13 +368,9 @@ def test_the_readme_skeleton_compiles(exported, name):
     assert "Signs" in text and f"{prefix}_reset" in text and "_FAULT_NOT_FINITE" in text
 
 
-HWANG_HOSTILE = r"""
-#include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include "PREFIX.h"
-static unsigned long long x = 88172645463325252ULL;
-static double u01(void) { x ^= x << 13; x ^= x >> 7; x ^= x << 17; return (double)(x >> 11) * (1.0 / 9007199254740992.0); }
+HWANG_HOSTILE = (
+    PRNG
+    + r"""
 static double hostile(double ok) {
     double r = u01();
     if (r < 0.002) return NAN;
@@ -413,6 +404,7 @@ int main(int argc, char **argv) {
     return 0;
 }
 """
+)
 
 
 def test_hwangs_law_under_hostile_input(tmp_path):
