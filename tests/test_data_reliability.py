@@ -193,22 +193,29 @@ pytestmark = pytest.mark.skipif(not hasattr(os, "mkfifo") or shutil.which("true"
 
 def test_two_million_rows_in_bounded_memory(tmp_path, record):
     # The probe's 2,000,000-row record reached 7.97 GB. Refused now by counting lines in 8 MiB blocks:
-    # the process's peak memory is the interpreter's and its libraries' (measured ~250 MB), far below
-    # the 2 GiB bound README states, and it ends in well under 10 s.
+    # the process's peak memory is the interpreter's and its libraries' (measured ~80 MB), far below the
+    # 2 GiB bound README states, and it ends in well under 10 s. The peak is the child's own VmHWM (its
+    # memory map's high-water mark, new at exec): ru_maxrss would carry the forking test process's size.
     import subprocess
     import sys
 
     with open(tmp_path / "big.csv", "w") as fh:
         fh.write("\n".join(record[:3]) + "\n")
         fh.write((record[10] + "\n") * 2_000_000)
+    probe = (
+        "import sys\n"
+        "sys.argv = ['workbench', 'identify', 'big.csv', '--out', 'out']\n"
+        "try:\n"
+        "    from workbench.cli.app import main\n"
+        "    main()\n"
+        "finally:\n"
+        "    hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')][0].split()[1]\n"
+        "    open('peak_kb', 'w').write(hwm)\n"
+    )
     t0 = time.monotonic()
-    p = subprocess.Popen(
-        [sys.executable, "-m", "workbench", "identify", "big.csv", "--out", "out"], cwd=tmp_path,
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-    )  # fmt: skip
-    _, status, usage = os.wait4(p.pid, 0)
-    err = p.stderr.read().decode()
-    assert os.waitstatus_to_exitcode(status) == 2 and "more than 1,000,000 rows" in err and len(err.strip().splitlines()) == 1
+    p = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert time.monotonic() - t0 < 10
-    assert usage.ru_maxrss * 1024 < 1 << 30, usage.ru_maxrss  # kB on Linux
+    assert p.returncode == 2 and "more than 1,000,000 rows" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    peak = int((tmp_path / "peak_kb").read_text()) * 1024
+    assert peak < 1 << 30, peak
     assert not (tmp_path / "out").exists()

@@ -120,8 +120,11 @@ def _open_loop_warnings(spec, res) -> list[str]:
 
     from workbench.analysis.loop import describe_mode, sampled_loop
     from workbench.control.arm_controller import inner_loop, outer_controller
+    from workbench.control.outer import OuterLQR
 
-    L = sampled_loop(spec, inner_loop(spec), outer_controller(res), gain=np.zeros(2 * spec.arm.n))
+    ol = outer_controller(res)  # its period and delay; the tip loop open (a minimum-phase loop's G_c too)
+    open_tip = OuterLQR(period=ol.period, delay=ol.delay, gain=(0.0,) * (2 * spec.arm.n), tip_mass=ol.tip_mass)
+    L = sampled_loop(spec, inner_loop(spec), open_tip)
     if L.stable:
         return []
     out = []
