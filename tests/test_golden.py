@@ -23,6 +23,10 @@ code). The rule, by what a number is (:func:`rule_for`):
   four-phase run's residual), and a run is as reproducible as its events. A figure near zero (the
   residual of an arm come to rest: 4e-7 rad) passes within 1e-10 absolute (``SIM_ATOL``, in rad,
   A or s): 1e-9 of the runs' scale (moves of 0.1-0.2 rad, currents of 1-2 A); measured up to 6e-12.
+  A design whose encoder counts (``[sensors] encoder_resolution`` > 0) runs a discontinuous loop:
+  once a last-bit difference moves a reading across a count, the rest of the run differs by a count
+  and more (measured: the observer design's residuals under another kernel). Its simulated figures
+  are not compared; its checks' verdicts and everything designed are (``_without_run_figures``).
 - **residuals and solver accuracies** (Riccati residual, the feedforward's low-order residual,
   OSQP's distance from the exact QP optimum, the placement deviation of exact pole placement,
   Hwang's (48) check, the MRAC Lyapunov residual): compared as "below a bound" (``BOUNDS``), not
@@ -53,6 +57,8 @@ from pathlib import Path
 
 import pytest
 from conftest import SHIPPED
+
+import workbench
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 SKIP = {"report", "design.file"}
@@ -316,10 +322,47 @@ def test_a_change_of_1e8_is_seen(path, command):
     assert differences(then, then) == []
 
 
+#: A scenario's own keys that are not simulated figures (kept for a quantized encoder's runs too).
+SCENARIO_KEYS = {
+    "name",
+    "payload",
+    "controller",
+    "experiment",
+    "estimator",
+    "retune",
+    "residual_window",
+    "phases",
+    "loop",
+    "stable",
+}
+
+
+def _without_run_figures(d: dict) -> dict:
+    """``d`` without what a run with a quantized encoder does not determine: the closed loop reads θ_m to
+    whole counts, a discontinuous map, so a last-bit difference that once moves a reading across a count
+    changes the rest of the run by a count and more (measured under OpenBLAS Sandybridge with generic
+    numba: the two-mass observer design's residuals move by a count, its peak current by 2.5 %). Its
+    simulated figures are then determined only to the file's checks, whose verdicts stay compared."""
+    d = json.loads(json.dumps(d))
+    for sc in d.get("scenarios", []):
+        for k in [k for k in sc if k not in SCENARIO_KEYS]:
+            sc.pop(k)
+    for c in d.get("checks", []):
+        if str(c.get("quantity", "")).startswith("scenarios."):
+            c.pop("value", None)
+    d["warnings"] = [w for w in d.get("warnings", []) if not w.startswith("scenario ")]
+    return d
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 def test_verify_outputs_are_unchanged(reports, path):
     now = json.loads((reports / path.stem / "verify.json").read_text())
-    assert differences(golden(path.stem, "verify"), now) == []
+    then = golden(path.stem, "verify")
+    sensors = getattr(workbench.load_design(path), "sensors", None)
+    if sensors is not None and sensors.encoder_resolution > 0:  # a quantized encoder: the runs' figures are not conditioned
+        then, now = _without_run_figures(then), _without_run_figures(now)
+        assert now["passed"] and all(c["passed"] for c in now["checks"])
+    assert differences(then, now) == []
 
 
 #: What the inner-loop optimisation adds to a design (compared in the verify outputs, which run it).
