@@ -9,9 +9,18 @@ import shutil
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 DESIGNS = Path(__file__).resolve().parent.parent / "designs"
+
+
+@pytest.fixture(scope="module")
+def two_mass_record_ident(reports):
+    """The shipped two-mass record identified (the library's result, its design text checked)."""
+    from workbench.identification import identify_file
+
+    return identify_file(reports / "feliu-two-mass" / "scenario-identification.csv")
 
 
 @pytest.fixture
@@ -81,17 +90,23 @@ CASES = {
 }
 
 
-def test_a_fit_that_is_not_physical_writes_nothing(tmp_path):
+def test_a_fit_that_is_not_physical_writes_nothing(two_mass_record_ident):
     # The last guard (issue 33, item 4): the identified design must be one `workbench design` accepts —
-    # here masses of 7.5e26 lb, what the probe's Θ₁ × 1e-300 record gave — else exit 4 and nothing staged.
-    from workbench.errors import SolverError
-    from workbench.report.publish import _physical
+    # here its masses made 7.5e26 lb, what the probe's Θ₁ × 1e-300 record gave — else exit 4 (SolverError)
+    # before a file is staged (identify returns the checked text; publish only writes it).
+    import dataclasses as dc
 
-    text = (DESIGNS / "feliu-two-mass.toml").read_text().replace("masses = [0.12136, 0.12136]", "masses = [7.5e26, 0.12136]")
+    from workbench.errors import SolverError
+    from workbench.identification.design_file import physical_design_text
+
+    ident = two_mass_record_ident
+    assert physical_design_text(ident) == ident.design_text  # the real fit is physical
+    est = dict(ident.estimates)
+    key = next(k for k in est if k.startswith("arm.masses"))
+    est[key] = np.full_like(np.asarray(est[key], dtype=float), 7.5e26)
     with pytest.raises(SolverError, match="the fit is not physical: .*absurdly large"):
-        _physical(text, tmp_path / "x.toml")
-    assert SolverError.exit_code == 4 and not any(tmp_path.iterdir())
-    _physical((DESIGNS / "feliu-two-mass.toml").read_text(), tmp_path / "x.toml")  # the design itself is physical
+        physical_design_text(dc.replace(ident, estimates=est))
+    assert SolverError.exit_code == 4
 
 
 @pytest.mark.parametrize("case", list(CASES))

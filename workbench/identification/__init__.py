@@ -60,6 +60,9 @@ class Identification:
     curves: dict  # what the page draws (computed here: a report draws, it does not compute)
     segments: tuple[int, int]  # (estimation, validation) segments
     warnings: tuple[str, ...]
+    design_text: str = (
+        ""  # the identified design file, checked physical (:func:`~workbench.identification.design_file.physical_design_text`)
+    )
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -360,11 +363,16 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     design_values = F.derived(Physical(np.asarray(arm.masses, float), Q0, rho, motor.inertia, motor.viscous, motor.coulomb, K))
 
     figures, curves, warnings = _figures_and_curves(rec, fit, e, seg_est, seg_val, held, n)
-    return Identification(
+    result = Identification(
         design=design, spec=ident, record=rec, structure=st, start=begin, start_from=start_from, fit=fit, estimates=est,
         standard_errors=se, standard_errors_white=se_white, design_values=design_values, modes=modes, figures=figures, curves=curves,
         segments=(int(seg_est.start.size), int(seg_val.start.size) if seg_val is not None else 0), warnings=tuple(warnings),
     )  # fmt: skip
+    from dataclasses import replace
+
+    from workbench.identification.design_file import physical_design_text
+
+    return replace(result, design_text=physical_design_text(result))
 
 
 def identify_file(

@@ -111,27 +111,11 @@ def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str) -
     return csv_path, page
 
 
-def _physical(text: str, path: Path) -> None:
-    """The identified design must be one ``workbench design`` accepts: parsed by the design files' rules
-    and designed; else :class:`~workbench.errors.SolverError` (exit 4) "the fit is not physical"."""
-    from workbench.errors import SolverError, WorkbenchError, collected_warnings
-    from workbench.spec.load import parse_design
-    from workbench.synthesis.pipeline import design
-
-    try:
-        with collected_warnings():
-            design(parse_design(text, str(path)), optimise=False)
-    except WorkbenchError as exc:
-        raise SolverError(
-            f"the fit is not physical: {exc.message}", file=str(path), expected="a record that excites the arm, in its units"
-        ) from None
-
-
 def publish_identify(tx: Transaction, out: Path, ident, version: str) -> dict:
     """Write OUT/<name>-identified/: the identified design (the text of the design it completes, with
     its [arm] and [motor] replaced), the [arm]/[motor] fragment, identify.json and identify.html.
     Returns the JSON object written (with the paths of the files)."""
-    from workbench.identification.design_file import design_text, fragment, identified_name
+    from workbench.identification.design_file import fragment, identified_name
     from workbench.report import html
     from workbench.report.identify import identify_page, identify_to_dict
 
@@ -144,18 +128,9 @@ def publish_identify(tx: Transaction, out: Path, ident, version: str) -> dict:
         "json": str(folder / "identify.json"),
         "page": str(folder / "identify.html"),
     }
-    from workbench.errors import SolverError
-
-    unfit = [f"{part} {kind}" for part, f in d.get("fit", {}).items() for kind, v in f["outputs"].items()
-             if not isinstance(v.get("fit_percent"), int | float)]  # fmt: skip
-    if unfit:
-        raise SolverError(
-            f"the fit is not physical: the model's fit of {', '.join(unfit)} is not a number", file=ident.record.file,
-            expected="a record in the units its header states",
-        )  # fmt: skip
-    text = design_text(ident, Path(ident.design.path).read_text(encoding="utf-8"))
-    _physical(text, folder / f"{name}.toml")  # nothing is written for a fit `workbench design` would refuse
-    tx.write_text(folder / f"{name}.toml", text)
+    if not ident.design_text:  # every Identification from identify() carries its checked text
+        raise ValueError("an Identification without its checked design text (made by identify())")
+    tx.write_text(folder / f"{name}.toml", ident.design_text)  # checked physical by identify (the library)
     tx.write_text(folder / "arm-motor.toml", fragment(ident))
     from workbench.errors import collected_warnings
 
