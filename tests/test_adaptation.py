@@ -44,7 +44,8 @@ def test_an_estimate_outside_the_stated_range_tunes_nothing(two_mass):
     # that of a real payload. Within the range the estimate tunes as before.
     import dataclasses as dc
 
-    from workbench.sim.scenario import ESTIMATE_RANGE, run_scenario
+    from workbench.control.estimator import ESTIMATE_RANGE
+    from workbench.sim.scenario import run_scenario
 
     spec = two_mass.spec
     sc = next(s for s in spec.scenarios if s.name == "adaptive-54g")

@@ -6,7 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ESTIMATORS", "PayloadEstimator", "parabola_weights"]
+__all__ = ["ESTIMATORS", "PayloadEstimator", "parabola_weights", "ESTIMATE_RANGE"]
+
+#: An estimate m̂ tunes the controller only within [m_n/ESTIMATE_RANGE, m_n·ESTIMATE_RANGE] of the nominal
+#: tip mass m_n (else the nominal is kept): the tuning's work (a QP re-posed at m̂) stays that of a real
+#: payload. The engine (:mod:`workbench.sim.scenario`) and the C export read it here.
+ESTIMATE_RANGE = 10.0
 
 #: The estimators, in the order the compiled engine numbers them.
 ESTIMATORS = ("acceleration", "velocity", "double-integral")

@@ -766,7 +766,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         "Ti": spec.inner.period, "ko": runs[0].loop[0].ko if runs else 1, "qp_n": qp_n,
     }  # fmt: skip
     fmt |= _sensor_code(prefix, n, obs)
-    from workbench.sim.scenario import ESTIMATE_RANGE
+    from workbench.control.estimator import ESTIMATE_RANGE
 
     fmt["estimate_range"] = ESTIMATE_RANGE
     fmt["qp_header"] = QP_HEADER.format(**fmt) if qp_n else ""

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.control.arm_controller import ArmController, arm_controller
+from workbench.control.estimator import ESTIMATE_RANGE
 from workbench.control.experiment import EXPERIMENTS, FOUR_PHASE
 from workbench.control.outer import MinimumPhaseLoop
 from workbench.errors import DesignError
@@ -57,9 +58,6 @@ from workbench.synthesis.adaptation import retune_gain
 __all__ = ["ScenarioRun", "run_scenario", "BLOWUP", "loop_state", "loop_out", "loop_config"]
 
 BLOWUP = 1e3  # rad: a state beyond this has diverged
-#: An estimate m̂ tunes the controller only within [m_n/ESTIMATE_RANGE, m_n·ESTIMATE_RANGE] of the nominal
-#: tip mass m_n (else the nominal is kept): the tuning's work (a QP re-posed at m̂) stays that of a real payload.
-ESTIMATE_RANGE = 10.0
 #: Members per call of the compiled loop (a progress report after each).
 BLOCK = 256
 
