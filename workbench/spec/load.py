@@ -221,12 +221,7 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     tune_t = root.table("tune", required=False)
     tune = None
     if tune_t is not None:
-        tun = tune_t.raw("tunables")
-        if tun is not None and not (isinstance(tun, list) and all(isinstance(x, str) for x in tun)):
-            raise tune_t.error("tunables", "is not a list of names", 'e.g. ["R2", "inner.coupling_gain"]')
-        values = tune_t.read(TuneSpec)
-        tune_t.finish()
-        tune = tune_t.build(TuneSpec, **values, **({"tunables": tuple(tun)} if tun is not None else {}))
+        tune = _with_names(tune_t, TuneSpec, "tunables", 'e.g. ["R2", "inner.coupling_gain"]')
     dc_t = root.table("default_checks", required=False)
     default_checks = _default_checks(dc_t) if dc_t is not None else DefaultChecksSpec()
     root.finish()
@@ -293,13 +288,19 @@ def _feedforward(t: Table) -> FeedforwardSpec:
     return t.whole(FeedforwardSpec)
 
 
-def _sensors(t: Table) -> SensorSpec:
-    got = t.raw("measured")
+def _with_names(t: Table, cls, key: str, example: str):
+    """A spec of ``cls`` read from ``t``: its rules' parameters, and ``key``, a list of names (the spec's
+    own rules say which names), kept as a tuple; the table finished."""
+    got = t.raw(key)
     if got is not None and not (isinstance(got, list) and all(isinstance(x, str) for x in got)):
-        raise t.error("measured", "is not a list of names", 'e.g. ["theta_m", "root_strain"]')
-    values = t.read(SensorSpec)
+        raise t.error(key, "is not a list of names", example)
+    values = t.read(cls)
     t.finish()
-    return t.build(SensorSpec, **values, **({"measured": tuple(got)} if got is not None else {}))
+    return t.build(cls, **values, **({key: tuple(got)} if got is not None else {}))
+
+
+def _sensors(t: Table) -> SensorSpec:
+    return _with_names(t, SensorSpec, "measured", 'e.g. ["theta_m", "root_strain"]')
 
 
 #: Figures an identification experiment produces (the keys a check may name under identification.<name>.)

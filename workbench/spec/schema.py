@@ -291,6 +291,12 @@ class FeedforwardSpec:
             raise RuleError("method", f"'{self.method}' needs bounds", "motor_max and/or rate_max for the QP", "feedforward")
 
 
+def _distinct_names(names, allowed, key: str, what: str, expected: str, section: str) -> None:
+    """``names`` must be a non-empty list of distinct names of ``allowed``; else one :class:`RuleError`."""
+    if not names or len(set(names)) != len(names) or any(x not in allowed for x in names):
+        raise RuleError(key, f"{list(names)} is not a list of distinct {what}", expected, section)
+
+
 #: What ``[sensors] measured`` may name: the motor encoder, every mass angle (no observer), a strain gauge at
 #: the root (the moment C_t of (3)), an accelerometer at the tip (Θ̈_n).
 SENSOR_SIGNALS = ("theta_m", "Theta", "root_strain", "tip_acceleration")
@@ -339,14 +345,7 @@ class SensorSpec:
     def _check(self) -> None:
         _odd_fit(self.fit, "sensors")
         m = self.measured
-        bad = [x for x in m if x not in SENSOR_SIGNALS]
-        if bad or not m or len(set(m)) != len(m):
-            raise RuleError(
-                "measured",
-                f"{list(m)} is not a list of distinct signals",
-                "some of " + ", ".join(map(repr, SENSOR_SIGNALS)),
-                "sensors",
-            )
+        _distinct_names(m, SENSOR_SIGNALS, "measured", "signals", "some of " + ", ".join(map(repr, SENSOR_SIGNALS)), "sensors")
         if "Theta" in m and not set(m) <= {"Theta", "theta_m"}:
             raise RuleError(
                 "measured", f"{list(m)} mixes Θ with an observer's sensors",
@@ -648,11 +647,7 @@ class TuneSpec:
             raise RuleError("gain_margin", f"{self.gain_margin:g} is not above 1", "a factor above 1, e.g. 2", "tune")
         if self.max_spectral_radius >= 1:
             raise RuleError("max_spectral_radius", f"{self.max_spectral_radius:g} is not below 1", "a radius below 1", "tune")
-        bad = [t for t in self.tunables if t not in TUNABLES]
-        if bad or not self.tunables or len(set(self.tunables)) != len(self.tunables):
-            raise RuleError(
-                "tunables", f"{list(self.tunables)} is not a list of distinct tunables", "some of " + ", ".join(TUNABLES), "tune"
-            )
+        _distinct_names(self.tunables, TUNABLES, "tunables", "tunables", "some of " + ", ".join(TUNABLES), "tune")
 
 
 @validated("")

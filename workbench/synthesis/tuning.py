@@ -111,8 +111,9 @@ def _apply(spec, tunables, x):
     return dataclasses.replace(spec, inner=inner, outer=outer), values
 
 
-def _achievement(spec, goals) -> tuple[dict, dict]:
-    """(goal → value reached, goal → achievement) of the design ``spec`` (its loop on the nominal arm)."""
+def _achievement(spec, goals, observer=None) -> tuple[dict, dict]:
+    """(goal → value reached, goal → achievement) of the design ``spec`` (its loop on the nominal arm, with
+    the Kalman filter ``observer`` of its sensors, if any: the tunables do not move it)."""
     from types import SimpleNamespace
 
     from workbench.analysis.loop import sampled_loop, stability_margins
@@ -128,9 +129,6 @@ def _achievement(spec, goals) -> tuple[dict, dict]:
         outer = _sampled_outer(spec, plant, outer)
     # the controllers a design of these values runs (only the tip loop's gain is needed of the design)
     ol = outer_controller(SimpleNamespace(spec=spec, pd=None, outer=outer))
-    from workbench.synthesis.observer import arm_observer
-
-    observer = arm_observer(spec)  # the tunables do not move it (the arm's model and the sensors)
     L = sampled_loop(spec, inner_loop(spec), ol, observer=observer)
     reached = {"spectral_radius": L.spectral_radius}
     ach = {"spectral_radius": (1 - L.spectral_radius) / (1 - rho_max)}
@@ -159,6 +157,9 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
     x0 = np.array(
         [{"R2": 0.0, "inner.A": 0.0, "inner.B": 1.0, "inner.coupling_gain": spec.inner.coupling_gain}[t] for t in tunables]
     )
+    from workbench.synthesis.observer import arm_observer
+
+    observer = arm_observer(spec)  # the arm's model and its sensors: no tunable moves it, designed once
     count = [0]
     cache: dict = {}
     found: list = []
@@ -169,7 +170,7 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
             count[0] += 1
             try:
                 s, _ = _apply(spec, tunables, x)
-                cache[key] = min(_achievement(s, goals)[1].values())
+                cache[key] = min(_achievement(s, goals, observer)[1].values())
             except (DesignError, SolverError):
                 cache[key] = -2.0  # no stabilising Λ, or a design the rules refuse: as bad as it gets
             if cache[key] >= SPARE:  # every goal met with room to spare: the goals are constraints, not a cost
@@ -197,7 +198,7 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
     except _Met:
         best = found[0]
     tuned, values = _apply(spec, tunables, best)
-    reached, ach = _achievement(tuned, goals)
+    reached, ach = _achievement(tuned, goals, observer)
     binding = min(ach, key=ach.get)
     start = _apply(spec, tunables, x0)[1]
     res = TuneResult(values, start, reached, ach, binding, bool(ach[binding] >= 1.0), count[0])
