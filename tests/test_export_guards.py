@@ -75,7 +75,7 @@ static double hostile(double ok) {
     return ok;
 }
 int main(int argc, char **argv) {
-    long ticks = atol(argv[1]), k, faults = 0, resets = 0;
+    long ticks = atol(argv[1]), k, faults = 0, resets = 0, moves = 0;
     int sc = 2, nsc = argc - 2;
     const PREFIX_params *p = PREFIX_scenario(argv[sc]);
     PREFIX_state s;
@@ -89,6 +89,12 @@ int main(int argc, char **argv) {
         (void)j;
         in.theta_m = hostile(a + 1e-4 * (u01() - 0.5));
 FILL
+        if (u01() < 0.001) {  /* a move commanded at run time, its goal and time hostile too */
+            int code = PREFIX_move(&s, hostile(0.4 * (u01() - 0.5)), hostile(0.1 + u01()));
+            if (code < UPPER_MOVE_STARTED || code > UPPER_MOVE_TABLES) { printf("VIOLATION: move code %d\n", code); return 1; }
+            moves += code == UPPER_MOVE_STARTED;
+        }
+        if (u01() < 0.0001) PREFIX_hold(&s);
         PREFIX_step(&s, &in, &out);
         if (!isfinite(out.current) || !isfinite(out.command) || !isfinite(out.theta_mr) || !isfinite(out.estimate)
             || fabs(out.current) > p->current_limit) {
@@ -108,7 +114,7 @@ FILL
             }
         }
     }
-    printf("%ld %ld %ld\n", ticks, faults, resets);
+    printf("%ld %ld %ld %ld\n", ticks, faults, resets, moves);
     return 0;
 }
 """
@@ -146,11 +152,15 @@ def test_a_million_hostile_ticks_under_the_sanitizers(exported, name):
     # a QP scenario re-solves its QP at every start's tuning tick (2 ms, 10 ms under ASan): 10,000 ticks of it
     qp = [sc for sc in m["scenarios"] if sc.endswith("-qp")]
     runs = [("1000000", [sc for sc in m["scenarios"] if sc not in qp])] + ([("10000", qp)] if qp else [])
+    import workbench
+
+    online = {sc.name for sc in workbench.load_design(DESIGNS / f"{name}.toml").scenarios if getattr(sc, "moves", ())}
     for ticks_asked, scenarios in runs:
         r = subprocess.run([str(exe), ticks_asked, *scenarios], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0 and r.stderr == "", r.stdout + r.stderr
-        ticks, faults, resets = map(int, r.stdout.split())
+        ticks, faults, resets, moves = map(int, r.stdout.split())
         assert ticks == int(ticks_asked) and faults > ticks // 100 and resets > ticks // 10_000  # the faults were exercised
+        assert moves > 0 or not set(scenarios) & online  # and the run-time moves, where a scenario takes them
 
 
 def test_the_sensors_the_design_declares(exported):

@@ -148,6 +148,8 @@ controller = "nominal"          # or "adaptive": estimate the payload and retune
 distance = 0.2                  # rad
 move_time = {move_time}                # s: long enough for the slowest mode ({w1:.3g} rad/s)
 duration = {duration}                 # s
+# moves = [[0.0, 0.2, {move_time}], [{round(duration / 2, 1)}, 0.0, {move_time}]]   # instead of distance and move_time: moves
+#                                 # commanded at run time, [t_start s, goal rad, move_time s] (`<prefix>_move` in the C)
 
 [[scenario]]                     # the arm driven for `workbench identify` (README, "Identification")
 name = "identification"

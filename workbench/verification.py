@@ -169,6 +169,8 @@ def _scenario_dict(sc, run: ScenarioRun, loop: dict | None = None) -> dict:
             "limit_cycle": bool(f["limit_cycle"]),
             **({"max_estimate_error": f["max_estimate_error"]} if "max_estimate_error" in f else {}),
             "phases": [{"name": nm, "start": t0} for nm, t0 in run.phases],
+            # run-time moves: each as commanded (the figures of settling, overshoot and rise are the last one's)
+            **({"moves": [{"start": t, "goal": g, "move_time": T} for t, g, T in sc.moves]} if sc.moves else {}),
             **({"loop": loop} if loop is not None else {}),
         }
     )

@@ -501,6 +501,58 @@ def export(
 
 
 @app.command()
+def sil(
+    file: Annotated[Path, typer.Argument(help="A flexible-arm design file (TOML).", show_default=False)],
+    scenario: Annotated[str, typer.Option("--scenario", help="The scenario to run in real time.", show_default=False)],
+    stall: Annotated[
+        int, typer.Option("--stall", help="Make the controller busy-wait two periods at this tick (tests the miss path).")
+    ] = -1,
+    json_out: JsonOpt = False,
+) -> None:
+    """Run the exported C controller in real time against the engine's plant (software in the loop).
+
+    Verifies the design, exports and compiles its library with a driver that wakes every T_i on an
+    absolute monotonic deadline (clock_nanosleep) in its own process, and exchanges sensors and current
+    over pipes with the engine's plant in this one. Prints the tick jitter (median, p99, max), the
+    deadlines missed (a current written after the next deadline: the amplifier held the last one), the
+    machine's load, and the tip against verify's (equal when no deadline is missed). Runs as long as the
+    scenario (its duration in real time).
+
+    Example: workbench sil designs/feliu-two-mass.toml --scenario adaptive-54g
+    """
+    from workbench import kinds
+    from workbench.cli import render
+    from workbench.report.jsonout import dumps
+    from workbench.sil import run_sil
+    from workbench.spec.load import load_design, require_scenario
+    from workbench.verification import verify as run_verify
+
+    spec = load_design(file)
+    reason = kinds.of(spec).export_refusal(spec)
+    if spec.meta.kind != "flexible-arm":
+        reason = (
+            "the software-in-the-loop run drives a flexible arm's plant (a manipulator's law exports, but has no SIL run yet)"
+        )
+    if reason:
+        raise OptionError(f"design '{spec.meta.name}': {reason}", key="sil", expected="a flexible-arm design with scenarios")
+    require_scenario(spec, scenario, "--scenario")
+    console = _console(json_out)
+    with render.progress(console, enabled=not json_out) as prog:
+        vr = run_verify(spec, progress=prog)
+        if not vr.passed:
+            failed = ", ".join(c.name for c in vr.checks if not c.passed)
+            raise OptionError(
+                f"design '{vr.name}' does not verify (failed: {failed})", key="sil", expected="a design whose checks pass"
+            )
+        r = run_sil(vr, scenario, stall=stall, progress=prog)
+    d = r.as_dict()
+    if json_out:
+        sys.stdout.write(dumps(d))
+        return
+    render.sil_table(console, d)
+
+
+@app.command()
 def identify(
     data: Annotated[Path, typer.Argument(help="A recorded experiment (CSV).", show_default=False)],
     spec: Annotated[

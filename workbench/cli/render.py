@@ -733,3 +733,35 @@ def identify_tables(console: Console, d: dict) -> None:
         console.print(f"[yellow]warning[/yellow]: {escape(w)}")
     f = d["files"]
     console.print(f"wrote {escape(f['design'])} (verify it), {escape(f['fragment'])}, {escape(f['page'])}")
+
+
+def sil_table(console: Console, d: dict) -> None:
+    """A software-in-the-loop run: the tick's timings from each deadline, the misses, the load, the tip."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    t = Table(
+        title=f"{escape(d['design'])}: {escape(d['scenario'])} in real time, {d['ticks']} ticks of {d['period_s'] * 1e3:g} ms"
+    )
+    t.add_column("from each deadline (µs)")
+    for c in ("median", "p99", "max"):
+        t.add_column(c, justify="right")
+    for key, label in (("wake", "woken"), ("sensors", "sensors there"), ("done", "current written"), ("step", "the step's work"),
+                       ("plant_us", "the plant's tick (this process)")):  # fmt: skip
+        t.add_row(label, *(f"{d[key][c]:.1f}" for c in ("median", "p99", "max")))
+    console.print(t)
+    missed = d["missed"]
+    console.print(
+        f"deadlines missed: {missed} of {d['ticks']}"
+        + (
+            f" (first at ticks {', '.join(map(str, d['missed_ticks'][:5]))}: the amplifier held the current before)"
+            if missed
+            else ""
+        )
+    )
+    console.print(
+        f"scheduling: {escape(d['scheduling'])}; memory {'locked' if d['memory_locked'] else 'not locked'}; "
+        f"load {d['load_before'][0]:.2f} before, {d['load_after'][0]:.2f} after, on {d['cpus']} CPUs"
+    )
+    same = "equal to verify's" if d["equal_to_verify"] else "differs from verify's"
+    console.print(f"tip: {same} (max {d['tip_deviation']:.3g} rad)" + (f"; faults: {d['faults']} ticks" if d["faults"] else ""))

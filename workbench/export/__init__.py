@@ -98,12 +98,13 @@ def c_comment(text: str) -> str:
     return safe if len(safe) <= 200 else safe[:197] + "..."
 
 
-def timing_c(prefix: str, sink: str, init: str = "{prefix}_init(&s, p)") -> str:
+def timing_c(prefix: str, sink: str, init: str = "{prefix}_init(&s, p)", before: str = "") -> str:
     """The replay harness's timing mode, the same C for every kind: ``replay SCENARIO --time < CSV`` keeps
     every row's inputs, then runs init and every step over them TIMING_REPS times, timing each step with
     CLOCK_MONOTONIC, and prints ``ticks median_ns worst_ns sizeof(state)`` of the best repetition.
     ``sink``: an output summed so that the compiler keeps the steps; ``init``: the call that starts
-    the state ``s`` of scenario ``p`` (``rows``, the inputs, are in scope)."""
+    the state ``s`` of scenario ``p`` (``rows``, the inputs, are in scope); ``before``: a call made
+    before each step, untimed (the scenario's run-time moves)."""
     return f"""
 #define MAXROWS 200000
 static {prefix}_inputs rows[MAXROWS];
@@ -129,6 +130,7 @@ static int time_steps(const {prefix}_params *p, int n) {{
         {prefix}_outputs out;
         {init.format(prefix=prefix)};
         for (j = 0; j < n; j++) {{
+            {(before.format(prefix=prefix) + ";") if before else ""}
             double a = now();
             {prefix}_step(&s, &rows[j], &out);
             ticks[j] = now() - a;
@@ -151,7 +153,10 @@ def interface_readme(r: ExportResult) -> str:
     P = p.upper()
     header = r.files.get(f"{p}.h", "")
     observer = " root_strain;" in header or " tip_acceleration;" in header
-    sc0 = r.scenarios[0].replace("-", "_")
+    source = r.files.get(f"{p}.c", "")
+    online = [s for s in r.scenarios if re.search(rf"{p}_scenario_{s.replace('-', '_')} = {{[^;]*\.online = 1", source)]
+    first = online[0] if online else r.scenarios[0]  # the skeleton runs the scenario that takes moves, if one does
+    sc0 = first.replace("-", "_")
     reads = ["    in.theta_m = encoder_read_rad();"]
     if observer:
         if " root_strain;" in header:
@@ -213,9 +218,19 @@ def interface_readme(r: ExportResult) -> str:
         "    int j;",
         "    (void)j;",
         *[ln.replace("in.", "first.") for ln in reads],
-        f'    {p}_init(&s, &{p}_scenario_{sc0}, &first);   /* or {p}_scenario("{r.scenarios[0]}") */',
+        f'    {p}_init(&s, &{p}_scenario_{sc0}, &first);   /* or {p}_scenario("{first}") */',
         "    timer_start_periodic(TI_SECONDS, tick);          /* T_i: the params' Ti */",
         "}",
+        *(
+            [
+                "",
+                "int go_to(double goal_rad, double seconds) {        /* from the application, between ticks */",
+                f"    return {p}_move(&s, goal_rad, seconds);        /* {P}_MOVE_STARTED, or why not */",
+                "}",
+            ]
+            if online
+            else []
+        ),
         "",
         "void tick(void) {                                  /* the timer's interrupt, every T_i */",
         f"    {p}_inputs in;",
@@ -242,6 +257,23 @@ def interface_readme(r: ExportResult) -> str:
         "",
         "Scenarios exported (one `const` parameter set each): " + ", ".join(f"`{s}`" for s in r.scenarios) + ".",
     ]
+    if online:
+        lines += [
+            "",
+            "## Moves at run time",
+            "",
+            f"The parameters of {', '.join(f'`{s}`' for s in online)} (a scenario with `moves` in the design file: `online = 1`)",
+            f"play no table: `{p}_move(&s, goal_rad, move_time_s)` starts a move from rest at the last goal (the origin",
+            "after `init`) to `goal_rad`, with the design's profile (Fig. 6) and feedforward (21) generated inside `step`",
+            "(workbench/control/moves.py, step for step). The move starts on the next `step`; that tick's outer sample",
+            f"reads the profile's start. `{p}_moving(&s)` is 1 until the profile rests at its goal, which the controller",
+            f"then holds. Refused with nothing changed: while a move runs ({P}_MOVE_BUSY: one at a time, not queued), a",
+            f"goal or time not finite, a time ≤ 0 or beyond {P}_MOVE_TIME_MAX s, a goal beyond half `angle_range`",
+            f"({P}_MOVE_BAD), after a fault ({P}_MOVE_FAULTED), on a scenario of tables ({P}_MOVE_TABLES). The time is",
+            f"rounded to the outer grid (2·To). `{p}_hold(&s)` stops at once where the profile is (velocity and",
+            f"acceleration dropped to 0: a stop, not a smooth motion). `{p}_play_scenario(&s)` issues the scenario's own",
+            "moves at their ticks (the replay harness calls it before each `step`).",
+        ]
     if f"{p}_qp_work" in r.files.get(f"{p}.h", ""):
         lines += [
             "",

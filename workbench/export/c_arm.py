@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.control.moves import REFERENCE_FILTERS
 from workbench.errors import OptionError
 from workbench.export import c_comment, timing_c
 from workbench.export.c_qp import QP_HEADER, c_real, qp_source
@@ -55,9 +56,20 @@ typedef {real} {prefix}_real;
 #define {PREFIX}_QP_N {qp_n}          /* the QP feedforward's longest horizon, outer periods (0: no scenario uses it) */
 #define {PREFIX}_SENSORS {obs_p}       /* the Kalman filter's sensors (0: every Theta measured, no filter) */
 #define {PREFIX}_D (2 + 2 * {PREFIX}_N)  /* the arm's state (theta_m, omega_m, Theta, Theta-dot) */
+#define {PREFIX}_KO {ko}          /* the outer period in base ticks */
+#define {PREFIX}_GEN_F (2 + 2 * {PREFIX}_N)  /* run-time moves: the generator's filters (21) theta'_mr, theta''_mr, Theta'_r, Theta''_r */
+#define {PREFIX}_GEN_M {gen_m}        /* their states, all filters */
+#define {PREFIX}_GEN_PHI {gen_phi}      /* their transition blocks' entries */
+#define {PREFIX}_GEN_R 4          /* the profile's highest order (quasi-parabolic) */
+#define {PREFIX}_GEN_PIECES 10    /* a move's profile pieces, at most (Fig. 6) */
+#define {PREFIX}_REF_W (4 + 2 * {PREFIX}_N)  /* the references of one tick: theta'_mr, theta''_mr, Theta'_r, Theta''_r, P_p, P_p'' */
+#define {PREFIX}_RING ({PREFIX}_OUTER_DELAY * {PREFIX}_KO + {PREFIX}_KO + 1)  /* the references kept: the outer sample's, and its delay's */
+#define {PREFIX}_MOVE_TIME_MAX 3600.0  /* s: the longest move {prefix}_move takes */
 
 /* why a fault latched (out.fault; 0: none) */
 enum {{ {PREFIX}_OK = 0, {PREFIX}_FAULT_NOT_FINITE = 1, {PREFIX}_FAULT_RANGE = 2, {PREFIX}_FAULT_JUMP = 3, {PREFIX}_FAULT_NUMERIC = 4 }};
+/* what {prefix}_move returns (0: the move started) */
+enum {{ {PREFIX}_MOVE_STARTED = 0, {PREFIX}_MOVE_BUSY = 1, {PREFIX}_MOVE_BAD = 2, {PREFIX}_MOVE_FAULTED = 3, {PREFIX}_MOVE_TABLES = 4 }};
 {qp_header}
 typedef struct {{
     int ko;              /* outer period in base ticks */
@@ -102,6 +114,18 @@ typedef struct {{
     {prefix}_real obs_A[{PREFIX}_D * {PREFIX}_D], obs_b[{PREFIX}_D];  /* the nominal arm at T_i, row-major */
     {prefix}_real obs_C[({PREFIX}_SENSORS > 0 ? {PREFIX}_SENSORS : 1) * {PREFIX}_D], obs_Dc[{PREFIX}_SENSORS > 0 ? {PREFIX}_SENSORS : 1];
     {prefix}_real obs_L[{PREFIX}_D * ({PREFIX}_SENSORS > 0 ? {PREFIX}_SENSORS : 1)];  /* the filter's gain, D x SENSORS row-major */
+    /* run-time moves (online 1: no tables; {prefix}_move drives the generator of workbench.control.moves) */
+    int online;
+    int profile;             /* the moves' profile: 2 parabolic, 4 quasi-parabolic (Fig. 6): its order r */
+    {prefix}_real transition;     /* quasi-parabolic: each ramp's share of the half-move */
+    int gen_off[{PREFIX}_GEN_F + 1];      /* filter f's states: gen_off[f] .. gen_off[f+1]-1 */
+    int gen_phi_off[{PREFIX}_GEN_F + 1];  /* its transition block in gen_Phi, row-major */
+    {prefix}_real gen_Phi[{PREFIX}_GEN_PHI], gen_gam[{PREFIX}_GEN_M], gen_C[{PREFIX}_GEN_M];  /* each filter's rest H */
+    {prefix}_real gen_d[{PREFIX}_GEN_F], gen_g[{PREFIX}_GEN_F * {PREFIX}_GEN_R];  /* H's direct term; G's Taylor weights of P_p .. P_p^(r-1) */
+    {prefix}_real taylor[{PREFIX}_GEN_R * {PREFIX}_GEN_R], taylor_u[{PREFIX}_GEN_R];  /* the profile over one tick, exact */
+    int n_moves;             /* the scenario's moves ({prefix}_play_scenario: the replay harness, the tests) */
+    const long *move_tick;   /* each move's command tick */
+    const {prefix}_real *move_goal, *move_time;  /* rad, s */
 }} {prefix}_params;
 
 typedef struct {{
@@ -133,6 +157,12 @@ typedef struct {{
     {prefix}_real th_in_prev; /* the last theta_m read (the jump check) */
     int fault, estimate_refused;
     {prefix}_real xh[{PREFIX}_D], i_prev;  /* the Kalman filter's prediction of the arm, the current applied last tick */
+    /* the generator of run-time moves: at reference index gen_i = k + lead */
+    long gen_i, gen_j, gen_ticks[{PREFIX}_GEN_PIECES + 1];  /* ticks into the running move; its pieces' starts, then its end */
+    int gen_running, gen_piece, gen_pieces;
+    {prefix}_real gen_top[{PREFIX}_GEN_PIECES], gen_u, gen_goal;  /* the top derivative per piece, now; the goal */
+    {prefix}_real gen_c[{PREFIX}_GEN_R], gen_x[{PREFIX}_GEN_M];  /* the profile's Taylor state, the filters' states */
+    {prefix}_real ring[{PREFIX}_RING][{PREFIX}_REF_W];  /* the references by index mod RING */
 {qp_state}}} {prefix}_state;
 
 /* first: the sensors at power-up, taken as the origin (NULL: their own zero) */
@@ -140,6 +170,20 @@ void {prefix}_init({prefix}_state *s, const {prefix}_params *p, const {prefix}_i
 void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_outputs *out);
 /* clear a fault: the controller starts again, at rest, from the sensors as they read now */
 void {prefix}_reset({prefix}_state *s, const {prefix}_inputs *now);
+/* a move commanded at run time (params with online = 1): from rest at the last goal (0 at init: the origin)
+   to goal_rad (from the origin, |goal| <= half the angles' fault range) in move_time_s (0 < T <= MOVE_TIME_MAX;
+   rounded to the outer grid as the design's profile is). It starts on the next step: that tick's outer sample
+   reads P_p(0). Refused, with nothing changed, while a move runs ({PREFIX}_MOVE_BUSY: one at a time, not
+   queued), after a fault, or for a bad goal or time; {PREFIX}_MOVE_TABLES for a scenario that plays tables. */
+int {prefix}_move({prefix}_state *s, double goal_rad, double move_time_s);
+/* stop now: the profile holds where it is (its velocity and acceleration dropped to 0 at once: a stop, not
+   a smooth motion) and the controller holds there; nothing if no move runs */
+void {prefix}_hold({prefix}_state *s);
+/* 1 while a move runs */
+int {prefix}_moving(const {prefix}_state *s);
+/* issue the scenario's own moves due at this tick (p->move_tick): the replay harness's; an application
+   calls {prefix}_move itself. Returns the last {prefix}_move's code (0 if none was due). */
+int {prefix}_play_scenario({prefix}_state *s);
 
 {scenario_decls}
 #endif
@@ -160,6 +204,9 @@ static long at(const {prefix}_params *p, long i) {{ return i < 0 ? 0 : (i < p->L
 
 static int check(const {prefix}_state *s, const {prefix}_inputs *in);
 
+static void gen_output({prefix}_state *s);
+static void gen_advance({prefix}_state *s);
+
 void {prefix}_init({prefix}_state *s, const {prefix}_params *p, const {prefix}_inputs *first) {{
     memset(s, 0, sizeof *s);
     s->p = p;
@@ -168,6 +215,153 @@ void {prefix}_init({prefix}_state *s, const {prefix}_params *p, const {prefix}_i
     s->use_m = p->m_nom;
     memcpy(s->gain, p->gain, sizeof s->gain);
     if (p->qp) {{ int i; for (i = 0; i < p->qp_n; i++) s->qp3[i] = ({prefix}_real)p->qp_u_nom[i]; }}
+    if (p->online) {{  /* at rest at the origin, the generator run ahead by the outer delay */
+        long l;
+        gen_output(s);
+        for (l = 0; l < p->lead; l++) gen_advance(s);
+    }}
+}}
+
+/* ---- run-time moves: the generator of workbench.control.moves, step for step ---- */
+
+/* the references at index gen_i from the profile's state and each filter's (module doc of control/moves.py) */
+static void gen_output({prefix}_state *s) {{
+    const {prefix}_params *p = s->p;
+    real *o = s->ring[s->gen_i % {PREFIX}_RING];
+    int f, a, r = p->profile;
+    for (f = 0; f < {PREFIX}_GEN_F; f++) {{
+        real acc = 0, h = 0;
+        for (a = 0; a < r; a++) acc += p->gen_g[f * {PREFIX}_GEN_R + a] * s->gen_c[a];
+        for (a = p->gen_off[f]; a < p->gen_off[f + 1]; a++) h += p->gen_C[a] * s->gen_x[a];
+        o[f] = acc + h + p->gen_d[f] * s->gen_u;
+    }}
+    o[2 + 2 * N] = s->gen_c[0];
+    o[3 + 2 * N] = r > 2 ? s->gen_c[2] : s->gen_u;
+}}
+
+/* one tick on: x <- Phi x + gam u per filter, c by Taylor; at the move's end c = (goal, 0, ...) exactly */
+static void gen_advance({prefix}_state *s) {{
+    const {prefix}_params *p = s->p;
+    real x[{PREFIX}_GEN_M > 0 ? {PREFIX}_GEN_M : 1] = {{0}}, c[{PREFIX}_GEN_R] = {{0}};
+    int f, a, b, r = p->profile;
+    for (f = 0; f < {PREFIX}_GEN_F; f++) {{
+        int o = p->gen_off[f], m = p->gen_off[f + 1] - o;
+        for (a = 0; a < m; a++) {{
+            real acc = 0;
+            for (b = 0; b < m; b++) acc += p->gen_Phi[p->gen_phi_off[f] + a * m + b] * s->gen_x[o + b];
+            x[o + a] = acc + p->gen_gam[o + a] * s->gen_u;
+        }}
+    }}
+    for (a = 0; a < p->gen_off[{PREFIX}_GEN_F]; a++) s->gen_x[a] = x[a];
+    for (a = 0; a < r; a++) {{
+        real acc = 0;
+        for (b = 0; b < r; b++) acc += p->taylor[a * {PREFIX}_GEN_R + b] * s->gen_c[b];
+        c[a] = acc + p->taylor_u[a] * s->gen_u;
+    }}
+    for (a = 0; a < r; a++) s->gen_c[a] = c[a];
+    if (s->gen_running) {{
+        s->gen_j += 1;
+        if (s->gen_j >= s->gen_ticks[s->gen_pieces]) {{  /* at rest at the goal, exactly */
+            for (a = 0; a < r; a++) s->gen_c[a] = 0;
+            s->gen_c[0] = s->gen_goal;
+            s->gen_running = 0;
+        }} else if (s->gen_j >= s->gen_ticks[s->gen_piece + 1]) {{
+            s->gen_piece += 1;
+        }}
+    }}
+    s->gen_u = s->gen_running ? s->gen_top[s->gen_piece] : 0;
+    s->gen_i += 1;
+    gen_output(s);
+}}
+
+/* x rounded to the grid, at least one grid step (Python's round: half to even, as nearbyint) */
+static double snap(double x, double grid) {{ double v = nearbyint(x / grid) * grid; return v > grid ? v : grid; }}
+
+/* P_p of a unit profile at its end, piece by piece (control/profiles.py's derivatives) */
+static double profile_end(const double *b, const double *top, int pieces, int r) {{
+    double st[{PREFIX}_GEN_R + 1] = {{0}};
+    int k, j, m;
+    for (k = 0; k < pieces; k++) {{
+        double dt = b[k + 1] - b[k], nx[{PREFIX}_GEN_R + 1];
+        st[r] = top[k];
+        for (j = 0; j <= r; j++) {{
+            double acc = 0, f = 1;
+            for (m = j; m <= r; m++) {{ acc += st[m] * pow(dt, m - j) / f; f *= (double)(m - j + 1); }}
+            nx[j] = acc;
+        }}
+        for (j = 0; j <= r; j++) st[j] = nx[j];
+    }}
+    return st[0];
+}}
+
+int {prefix}_move({prefix}_state *s, double goal, double move_time) {{
+    const {prefix}_params *p = s->p;
+    double b[{PREFIX}_GEN_PIECES + 1], top[{PREFIX}_GEN_PIECES], T, dist;
+    int k, pieces;
+    if (!p->online) return {PREFIX}_MOVE_TABLES;
+    if (s->fault) return {PREFIX}_MOVE_FAULTED;
+    if (s->gen_running) return {PREFIX}_MOVE_BUSY;
+    if (!isfinite(goal) || !isfinite(move_time) || !(move_time > 0) || move_time > {PREFIX}_MOVE_TIME_MAX
+        || fabs(goal) > 0.5 * (double)p->angle_range) return {PREFIX}_MOVE_BAD;
+    dist = goal - (double)s->gen_c[0];
+    T = snap(move_time, 2 * (double)p->To);
+    if (p->profile == 2) {{  /* parabolic: +a, then -a */
+        double h = T / 2, a = dist / (h * h);
+        b[0] = 0; b[1] = h; b[2] = T; top[0] = a; top[1] = -a; pieces = 2;
+    }} else {{  /* quasi-parabolic (Fig. 6): C1 ramps of the acceleration, the snap piecewise constant */
+        static const double pattern[10] = {{1, -1, 0, -1, 1, -1, 1, 0, 1, -1}};
+        double To = (double)p->To, tr = snap((double)p->transition * T / 2, To), u, end;
+        if (4 * tr >= T / 2) tr = snap(T / 16, To);
+        b[0] = 0; b[1] = tr; b[2] = 2 * tr; b[3] = T / 2 - 2 * tr; b[4] = T / 2 - tr; b[5] = T / 2;
+        b[6] = T / 2 + tr; b[7] = T / 2 + 2 * tr; b[8] = T - 2 * tr; b[9] = T - tr; b[10] = T;
+        u = 1.0 / (tr * tr);
+        for (k = 0; k < 10; k++) top[k] = pattern[k] * u;
+        end = profile_end(b, top, 10, 4);
+        for (k = 0; k < 10; k++) top[k] = top[k] * dist / end;
+        pieces = 10;
+    }}
+    for (k = 0; k <= pieces; k++) s->gen_ticks[k] = (long)nearbyint(b[k] / (double)p->Ti);
+    for (k = 0; k < pieces; k++) s->gen_top[k] = (real)top[k];
+    s->gen_pieces = pieces;
+    s->gen_piece = 0;
+    s->gen_j = 0;
+    s->gen_goal = (real)goal;
+    s->gen_running = 1;
+    s->gen_u = s->gen_top[0];
+    gen_output(s);  /* the move starts at this index: its first piece's top enters the references now */
+    return {PREFIX}_MOVE_STARTED;
+}}
+
+void {prefix}_hold({prefix}_state *s) {{
+    int a;
+    if (!s->gen_running) return;
+    for (a = 1; a < {PREFIX}_GEN_R; a++) s->gen_c[a] = 0;
+    s->gen_goal = s->gen_c[0];
+    s->gen_running = 0;
+    s->gen_u = 0;
+    gen_output(s);
+}}
+
+int {prefix}_moving(const {prefix}_state *s) {{ return s->gen_running; }}
+
+int {prefix}_play_scenario({prefix}_state *s) {{
+    const {prefix}_params *p = s->p;
+    int i, code = 0;
+    for (i = 0; i < p->n_moves; i++)
+        if (p->move_tick[i] == s->k) code = {prefix}_move(s, (double)p->move_goal[i], (double)p->move_time[i]);
+    return code;
+}}
+
+/* the references at index i: the generator's (online), or a table's entry held after its end */
+static real ref(const {prefix}_state *s, long i, int c) {{
+    const {prefix}_params *p = s->p;
+    if (p->online) return s->ring[(i < 0 ? 0 : i) % {PREFIX}_RING][c];
+    i = at(p, i);
+    if (c == 0) return p->ref_p[i];
+    if (c == 1) return p->ref_s[i];
+    if (c < 2 + N) return p->Th_p[i * N + c - 2];
+    if (c < 2 + 2 * N) return p->Th_s[i * N + c - 2 - N];
+    return c == 2 + 2 * N ? p->p0[i] : p->p2[i];
 }}
 
 void {prefix}_reset({prefix}_state *s, const {prefix}_inputs *now) {{ {prefix}_init(s, s->p, now); }}
@@ -329,11 +523,11 @@ static real outer({prefix}_state *s, const real *Theta, const real *vel_in) {{
     for (j = 0; j < N; j++) s->Th_prev[j] = Theta[j];
     if (p->minphase) {{
         real K = p->pd[0], z0 = p->pd[1], zp = p->pd[2], eta = p->pd[3];
-        real e = p->p0[at(p, k)] - Theta[N - 1];
+        real e = ref(s, k, 2 + 2 * N) - Theta[N - 1];
         real y = k > 0 ? K * e - K * z0 * s->pdst[0] + zp * s->pdst[1] : K * e;
         s->pdst[0] = e;
         s->pdst[1] = y;
-        cmd = eta * (m * (p->p2[kl] + y));
+        cmd = eta * (m * (ref(s, k + p->lead, 3 + 2 * N) + y));
         for (j = 0; j < N; j++) cmd += Theta[j] * p->theta_gains[j];
         return cmd;
     }}
@@ -354,11 +548,11 @@ static real outer({prefix}_state *s, const real *Theta, const real *vel_in) {{
         return cmd;
     }}
     {{
-        long kp = at(p, k + p->lead - p->ko);
-        cmd = p->ref_p[kl] + m * p->ref_s[kl];
+        long ka = k + p->lead, kp = k + p->lead - p->ko;
+        cmd = ref(s, ka, 0) + m * ref(s, ka, 1);
         for (j = 0; j < N; j++) {{
-            real r = p->Th_p[kl * N + j] + m * p->Th_s[kl * N + j];
-            real r_prev = p->Th_p[kp * N + j] + m * p->Th_s[kp * N + j];
+            real r = ref(s, ka, 2 + j) + m * ref(s, ka, 2 + N + j);
+            real r_prev = ref(s, kp, 2 + j) + m * ref(s, kp, 2 + N + j);
             cmd += s->gain[j] * (r - Theta[j]) + s->gain[N + j] * ((r - r_prev) / p->To - vel[j]);
         }}
         return cmd;
@@ -482,6 +676,7 @@ void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_output
         s->i_prev = out->current;
     }}
 #endif
+    if (p->online) gen_advance(s);
     s->k += 1;
     s->phase = s->phase + 1 < p->ko ? s->phase + 1 : 0;
     s->pos = s->pos + 1 < p->fit ? s->pos + 1 : 0;
@@ -569,6 +764,8 @@ int main(int argc, char **argv) {{
     {prefix}_init(&s, p, NULL);
     while (read_line(&line, &cap, ++row)) {{
         long got = count_fields(line);
+        int moved = timing ? 0 : {prefix}_play_scenario(&s);  /* the scenario's run-time moves, at their ticks */
+        if (moved) {{ fprintf(stderr, "{prefix}_replay: row %ld: the scenario's move was refused (code %d)\n", row, moved); return 2; }}
         if (got != n) {{ fprintf(stderr, "{prefix}_replay: row %ld has %ld fields (expected %ld)\n", row, got, n); return 2; }}
         copy = realloc(copy, strlen(line) + 1);
         if (!copy) {{ fprintf(stderr, "{prefix}_replay: out of memory\n"); return 2; }}
@@ -623,7 +820,7 @@ def _input_guards(spec, runs) -> tuple[dict, list]:
     root moment's and the tip acceleration's ranges (ten times the motor's peak torque K·i_max; ten
     times its peak acceleration K·i_max/J)."""
     m = spec.motor
-    D = max(abs(r.loop[0].D) for r in runs)
+    D = max(max([abs(r.loop[0].D)] + [abs(g) for _, g, _ in (r.online[1] if r.online else ())]) for r in runs)
     top_speed = m.torque_constant * m.current_limit / m.viscous if m.viscous > 0 else 1e3
     guards = {
         "angle_range": max(2.0 * np.pi, 4.0 * D),
@@ -680,6 +877,55 @@ def _sensor_code(prefix: str, n: int, obs) -> dict:
         "read_inputs": f(read),
         "sensor_units": units,
     }
+
+
+def _generator_sizes(run) -> tuple[int, int]:
+    """The generator's states and transition entries of a run's run-time moves (0, 0: tables)."""
+    if run.online is None:
+        return 0, 0
+    ms = [f.Phi.shape[0] for group in run.online[0].filters.values() for f in group]
+    return sum(ms), sum(m * m for m in ms)
+
+
+def _generator_init(prefix: str, cname: str, run, n: int, real: str, defs: list) -> str:
+    """The params' run-time-move fields of a run (``online = 0`` for a scenario that plays tables); the
+    filters in the C's order (``REFERENCE_FILTERS``: θ'_mr, θ''_mr, Θ'_r, Θ''_r; none for the minimum-phase loop)."""
+    if run.online is None:
+        return ", .online = 0"
+    gen, commands = run.online
+    R = 4
+    fs = [f for name in REFERENCE_FILTERS for f in gen.filters.get(name, ())]
+    fs += [None] * (2 + 2 * n - len(fs))  # the minimum-phase loop: no filter, P_p alone
+    off, phi_off, Phi, gam, C, d, g = [0], [0], [], [], [], [], []
+    for f in fs:
+        m = 0 if f is None else f.Phi.shape[0]
+        off.append(off[-1] + m)
+        phi_off.append(phi_off[-1] + m * m)
+        gg = np.zeros(R)
+        if f is not None:
+            Phi += list(f.Phi.ravel())
+            gam += list(f.gam)
+            C += list(f.C)
+            gg[: gen.order] = f.g
+        d.append(0.0 if f is None else f.d)
+        g += list(gg)
+    T = np.zeros((R, R))
+    T[: gen.order, : gen.order] = gen.taylor
+    t = np.zeros(R)
+    t[: gen.order] = gen.taylor_u
+    ticks = ", ".join(str(k) for k, _, _ in commands)
+    defs.append(f"static const long {prefix}_{cname}_move_tick[{len(commands)}] = {{{ticks}}};\n")
+    defs.append(_array(f"{prefix}_{cname}_move_goal", [g for _, g, _ in commands], real))
+    defs.append(_array(f"{prefix}_{cname}_move_time", [T_ for _, _, T_ in commands], real))
+    ints = lambda v: "{" + ", ".join(str(int(x)) for x in v) + "}"  # noqa: E731
+    out = f", .online = 1, .profile = {gen.order}, .transition = {float(gen.transition)!r}"
+    out += f", .gen_off = {ints(off)}, .gen_phi_off = {ints(phi_off)}"
+    for k, v in (("gen_Phi", Phi), ("gen_gam", gam), ("gen_C", C), ("gen_d", d), ("gen_g", g), ("taylor", T), ("taylor_u", t)):
+        if len(v) if isinstance(v, list) else True:
+            out += f", .{k} = {_list(v)}"
+    out += f", .n_moves = {len(commands)}, .move_tick = {prefix}_{cname}_move_tick"
+    out += f", .move_goal = {prefix}_{cname}_move_goal, .move_time = {prefix}_{cname}_move_time"
+    return out
 
 
 def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[str, str], tuple[str, ...], dict[str, str]]:
@@ -742,6 +988,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
             init += f", .obs_code = {{{', '.join(str(int(x)) for x in obs.sensor_codes())}}}"
             for k, v in (("obs_A", obs.A), ("obs_b", obs.b), ("obs_C", obs.C), ("obs_Dc", obs.D), ("obs_L", obs.L)):
                 init += f", .{k} = {_list(v)}"
+        init += _generator_init(prefix, cname, r, n, real, defs)
         if r.qp is not None:  # the QP feedforward: phase 1's nominal optimum is cmd1; phase 3 re-solved in C
             f = spec.feedforward
             qn = len(r.qp.u)
@@ -764,6 +1011,7 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
         "real": real, "n": n, "fit_max": fit_max, "od": spec.outer.delay, "idl": spec.inner.delay,
         "cdel": int(spec.inner.compensation_timing == "delayed"),
         "Ti": spec.inner.period, "ko": runs[0].loop[0].ko if runs else 1, "qp_n": qp_n,
+        "gen_m": max([_generator_sizes(r)[0] for r in runs] + [1]), "gen_phi": max([_generator_sizes(r)[1] for r in runs] + [1]),
     }  # fmt: skip
     fmt |= _sensor_code(prefix, n, obs)
     from workbench.control.estimator import ESTIMATE_RANGE
@@ -777,6 +1025,8 @@ def arm_c_sources(vr, prefix: str, precision: str, version: str) -> tuple[dict[s
     files = {
         f"{prefix}.h": h,
         f"{prefix}.c": csrc,
-        f"{prefix}_replay.c": REPLAY.format(**fmt, timing=timing_c(prefix, "current", "{prefix}_init(&s, p, NULL)")),
+        f"{prefix}_replay.c": REPLAY.format(
+            **fmt, timing=timing_c(prefix, "current", "{prefix}_init(&s, p, NULL)", "{prefix}_play_scenario(&s)")
+        ),
     }
     return files, tuple(r.name for r in runs), skipped

@@ -16,88 +16,13 @@ inputs): this is how the improper ĝ_n of (11) becomes a bounded θ̂_mr.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from math import factorial
-
 import numpy as np
 from scipy import signal
 
+from workbench.control.profiles import Profile, make_profile
 from workbench.plants.motor import zoh
 
-__all__ = ["Profile", "make_profile", "filter_profile"]
-
-
-@dataclass(frozen=True, eq=False)
-class Profile:
-    """P_p as a piecewise-constant ``order``-th derivative.
-
-    ``breaks`` t_0 = 0 < t_1 < … < t_m (the last is the end of the move), and
-    ``top[k]`` the ``order``-th derivative on [t_k, t_{k+1}); zero after t_m.
-    """
-
-    kind: str
-    order: int
-    distance: float
-    duration: float
-    breaks: np.ndarray
-    top: np.ndarray
-
-    def derivatives(self, t: np.ndarray) -> np.ndarray:
-        """(order+1, len(t)): P_p and its derivatives up to ``order`` at times t (exact)."""
-        t = np.asarray(t, dtype=float)
-        r = self.order
-        out = np.zeros((r + 1, t.size))
-        starts = np.append(self.breaks, np.inf)  # piece k: [starts[k], starts[k+1]); last piece after the move
-        tops = np.append(self.top, 0.0)
-        state = np.zeros(r + 1)  # P_p^(j) at the start of the current piece, j = 0..r
-
-        def taylor(dt):
-            return np.array([sum(state[m] * dt ** (m - j) / factorial(m - j) for m in range(j, r + 1)) for j in range(r + 1)])
-
-        for k, top in enumerate(tops):
-            state[r] = top
-            lo, hi = starts[k], starts[k + 1]
-            mask = (t >= lo) & (t < hi) if k else (t < hi)
-            if np.any(mask):
-                out[:, mask] = taylor(t[mask] - lo)
-            if np.isfinite(hi):
-                state = taylor(hi - lo)
-        return out
-
-    def top_at(self, t: np.ndarray) -> np.ndarray:
-        """The piecewise-constant top derivative on [t_k, t_k + period) for grid times t."""
-        idx = np.searchsorted(self.breaks, np.asarray(t, dtype=float) + 1e-12, side="right") - 1
-        return np.where((idx >= 0) & (idx < len(self.top)), self.top[np.clip(idx, 0, len(self.top) - 1)], 0.0)
-
-
-def _snap_to(x: float, grid: float) -> float:
-    return max(grid, round(x / grid) * grid)
-
-
-def make_profile(kind: str, distance: float, duration: float, grid: float, transition: float = 0.2) -> Profile:
-    """Build P_p moving ``distance`` in ``duration`` s, breakpoints on ``grid``.
-
-    ``transition``: for ``quasi-parabolic``, the fraction of the duration each
-    acceleration ramp (0→a, −a→0) takes; the reversal a → −a takes twice that.
-    """
-    T = _snap_to(duration, 2 * grid)
-    if kind == "parabolic":
-        h = T / 2
-        a = distance / h**2  # D = 2·(a h²/2)
-        return Profile(kind, 2, distance, T, np.array([0.0, h, T]), np.array([a, -a]))
-    if kind == "quasi-parabolic":
-        tr = _snap_to(transition * T / 2, grid)  # half of a ramp (each ramp is two quadratic halves)
-        if 4 * tr >= T / 2:
-            tr = _snap_to(T / 16, grid)
-        # acceleration ramp 0→1 over 2·tr: snap +1/tr², then −1/tr² (C¹ smoothstep, peak jerk 1/tr)
-        # acceleration 0→1 over 2·tr (snap +u then −u), hold, 1→0→−1 over 4·tr, hold, −1→0
-        b = [0.0, tr, 2 * tr, T / 2 - 2 * tr, T / 2 - tr, T / 2, T / 2 + tr, T / 2 + 2 * tr, T - 2 * tr, T - tr, T]
-        u = 1.0 / tr**2
-        top = np.array([u, -u, 0.0, -u, u, -u, u, 0.0, u, -u])
-        prof = Profile(kind, 4, 1.0, T, np.array(b), top)
-        p_end = prof.derivatives(np.array([T]))[0, 0]
-        return Profile(kind, 4, distance, T, np.array(b), top * distance / p_end)
-    raise ValueError(kind)
+__all__ = ["Profile", "make_profile", "filter_profile"]  # the first two: workbench.control.profiles
 
 
 #: Responses already computed in this process (a sweep's chunks share their references).

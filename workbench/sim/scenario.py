@@ -39,6 +39,7 @@ import numpy as np
 from workbench.control.arm_controller import ArmController, arm_controller
 from workbench.control.estimator import ESTIMATE_RANGE
 from workbench.control.experiment import EXPERIMENTS, FOUR_PHASE
+from workbench.control.moves import Move, move_references
 from workbench.control.outer import MinimumPhaseLoop
 from workbench.errors import DesignError
 from workbench.metrics import overshoot, rise_time, settling_time
@@ -54,6 +55,7 @@ from workbench.sim.closed_loop import (
 )
 from workbench.sim.profiles import filter_profile, make_profile
 from workbench.synthesis.adaptation import retune_gain
+from workbench.synthesis.moves import move_generator
 
 __all__ = ["ScenarioRun", "run_scenario", "BLOWUP", "loop_state", "loop_out", "loop_config"]
 
@@ -77,6 +79,7 @@ class ScenarioRun:
         None  # (Λ (B, 2n), m̂ (B,)): what the controller ran after the estimate (the nominal ones when not adaptive)
     )
     qp: object = None  # the nominal QP feedforward of phase 1 (QPFeedforward), when the scenario uses it
+    online: tuple | None = None  # run-time moves: (MoveGenerator, ((command tick, goal, move_time), …)), as the C runs them
 
 
 def _members(x, B):
@@ -232,7 +235,7 @@ def run_scenario(
     )
     m_nom = float(arm.masses[-1])
     minphase = result.pd is not None
-    D = sc.distance
+    D = sc.moves[-1][1] if sc.moves else sc.distance  # run-time moves: the last goal, where the arm is held
 
     if minphase and EXPERIMENTS[sc.experiment].general_scheme_only:
         raise DesignError(
@@ -245,7 +248,28 @@ def run_scenario(
     # time grid of the references: long enough for the shifted phase-3 copy and the lead
     tg = np.arange(N + 2 * ko * (spec.outer.delay + 1)) * Ti
     ff = result.feedforward
-    if not minphase:
+    lead = spec.outer.delay * ko
+    online = None
+    if sc.moves:  # commanded at run time: the online generator, a move at t starting at reference index t/T_i + lead
+        try:
+            gen = move_generator(None if minphase else ff, sc.profile, sc.transition, Ti, To)
+        except ValueError:
+            raise DesignError(
+                f"the {sc.profile} profile is not smooth enough for ĝ_n (11) of this arm",
+                file=spec.path,
+                key=f"scenario.{sc.name}.profile",
+                expected="'quasi-parabolic' (derivatives bounded to the 4th order, Fig. 6)",
+            ) from None
+        commands = tuple((int(round(t / Ti)), float(g), float(T)) for t, g, T in sc.moves)
+        online = move_references(gen, [Move(k + lead, g, T) for k, g, T in commands], len(tg))
+    if online is not None:
+        if minphase:
+            pdr = (online["p0"], None, online["p2"])
+            ref_tip = online["p0"]
+        else:
+            ref_p, ref_s, ref_tip = online["ref_p"], online["ref_s"], online["tip"]
+            ref_Th_p, ref_Th_s = online["Th_p"], online["Th_s"]
+    elif not minphase:
         try:
             ref_p = filter_profile(ff.g_hat_prime.num, ff.g_hat_prime.den, prof, tg)
             ref_s = filter_profile(ff.g_hat_second.num, ff.g_hat_second.den, prof, tg)
@@ -374,18 +398,25 @@ def run_scenario(
     tip[blown] = np.nan
     err = tip - tip_ref[None, :]
     ev = slice(k_eval, N)
+    # the step the figures describe: the move (or the evaluated one), or the last of the moves, from its command
+    k_step, y0, scale = k_eval, 0.0, abs(D)
+    if sc.moves:
+        goals = [0.0] + [g for _, g, _ in sc.moves]
+        k_step, y0 = int(round(sc.moves[-1][0] / Ti)), goals[-2]
+        scale = max(abs(b - a) for a, b in zip(goals, goals[1:], strict=False))
+    step = slice(k_step, N)
     q = N // 4
     with np.errstate(invalid="ignore"):
         last = np.nanmax(np.abs(tip[:, N - q :] - tip_ref[None, N - q :]), axis=1)
         prev = np.nanmax(np.abs(tip[:, N - 2 * q : N - q] - tip_ref[None, N - 2 * q : N - q]), axis=1)
-        growing = (last > 1.05 * prev) & (last > 0.01 * abs(D))
-        stable = ~blown & ~growing & (last <= 0.25 * abs(D))
+        growing = (last > 1.05 * prev) & (last > 0.01 * scale)
+        stable = ~blown & ~growing & (last <= 0.25 * scale)
         max_err = np.nanmax(np.abs(err[:, ev]), axis=1)
         final_err = np.abs(tip[:, -1] - tip_ref[-1])
-        t0 = t_axis[k_eval]
-        ts = settling_time(t_axis[ev] - t0, tip[:, ev], np.full(B, D), y0=0.0, band=0.01)
-        os_ = overshoot(tip[:, ev], np.full(B, D), 0.0)
-        tr_ = rise_time(t_axis[ev] - t0, tip[:, ev], np.full(B, D), y0=0.0)
+        t0 = t_axis[k_step]
+        ts = settling_time(t_axis[step] - t0, tip[:, step], np.full(B, D), y0=np.full(B, y0), band=0.01)
+        os_ = overshoot(tip[:, step], np.full(B, D), np.full(B, y0))
+        tr_ = rise_time(t_axis[step] - t0, tip[:, step], np.full(B, D), y0=np.full(B, y0))
     est_used = est_at if adaptive else np.full(B, np.nan)
     # residual oscillation: peak-to-peak over the last window W and the one before it
     res = state.residual
@@ -423,5 +454,5 @@ def run_scenario(
         tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
     return ScenarioRun(
         name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases],
-        controller=ctrl, loop=(cfg, refs), tuned=tuned, qp=qp_nom,
+        controller=ctrl, loop=(cfg, refs), tuned=tuned, qp=qp_nom, online=(gen, commands) if sc.moves else None,
     )  # fmt: skip

@@ -324,7 +324,20 @@ def _scenario(t: Table, arm: ArmSpec, motor: MotorSpec | None, sensors: SensorSp
         sc = t.build(ExcitationSpec, name=name, band=band, **t.read(ExcitationSpec, defaults=inherited))
         t.finish()
         return sc
-    sc = t.build(ScenarioSpec, name=name, **t.read(ScenarioSpec, defaults=inherited))
+    moves = ()
+    if t.has("moves"):
+        m = t.matrix("moves")
+        if m.shape[1] != 3:
+            raise t.error("moves", f"has rows of {m.shape[1]} numbers", "[t_start s, goal rad, move_time s] per move")
+        for key in ("distance", "move_time"):
+            if t.has(key):
+                raise t.error(key, "is given with moves", "either moves or one distance and move_time")
+        moves = tuple((float(a), float(b), float(c)) for a, b, c in m)
+        for i, (t0, _, T) in enumerate(moves):  # before anything is derived from them
+            if t0 < 0 or T <= 0:
+                raise t.error(f"moves[{i}]", f"is [{t0:g}, {moves[i][1]:g}, {T:g}]", "[t_start ≥ 0 s, goal rad, move_time > 0 s]")
+        inherited |= {"distance": moves[-1][1], "move_time": max(c for _, _, c in moves)}
+    sc = t.build(ScenarioSpec, name=name, moves=moves, **t.read(ScenarioSpec, defaults=inherited))
     t.finish()
     return sc
 

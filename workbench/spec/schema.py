@@ -408,8 +408,13 @@ class ScenarioSpec:
     residual_window: float = rule(
         "number", 0.5, positive=True, doc="the final window of the residual oscillation figures, s (at most half the run)"
     )
+    #: Moves commanded at run time, (t_start s, goal rad, move_time s) each, in place of one ``distance``:
+    #: the online generator of :mod:`workbench.control.moves` (``distance`` is then the last goal).
+    moves: tuple = ()
 
     def _check(self) -> None:
+        if self.moves:
+            self._check_moves()
         if self.experiment == "identification":
             raise RuleError(
                 "experiment", "'identification' is not a closed-loop experiment", "an ExcitationSpec", f"scenario.{self.name}"
@@ -421,7 +426,7 @@ class ScenarioSpec:
                 "a window the run holds twice (the last one and the one before, for the limit-cycle test)",
                 f"scenario.{self.name}",
             )  # fmt: skip
-        if self.distance == 0:
+        if self.distance == 0 and not self.moves:
             raise RuleError("distance", "is 0", "a non-zero move, rad", f"scenario.{self.name}")
         if self.transition >= 0.5:
             raise RuleError(
@@ -431,6 +436,34 @@ class ScenarioSpec:
             raise RuleError(
                 "move_time", f"{self.move_time:g} s is not shorter than duration = {self.duration:g} s",
                 "a move that ends inside the run", f"scenario.{self.name}",
+            )  # fmt: skip
+
+    def _check_moves(self) -> None:
+        """Each move starts at or after the end of the one before, goes somewhere, and ends inside the run;
+        the online generator serves a plain move with the analytic feedforward."""
+        sec = f"scenario.{self.name}"
+        if self.experiment != "move" or self.feedforward != "analytic":
+            raise RuleError(
+                "moves", f"is given with experiment = '{self.experiment}', feedforward = '{self.feedforward}'",
+                "moves with experiment = 'move' and feedforward = 'analytic' (the run-time generator)", sec,
+            )  # fmt: skip
+        end, last = 0.0, 0.0
+        for i, (t0, goal, T) in enumerate(self.moves):
+            key = f"moves[{i}]"
+            if not (np.isfinite(t0) and np.isfinite(goal) and np.isfinite(T)) or t0 < 0 or T <= 0:
+                raise RuleError(key, f"is [{t0:g}, {goal:g}, {T:g}]", "[t_start ≥ 0 s, goal rad, move_time > 0 s]", sec)
+            if t0 < end - 1e-12:
+                raise RuleError(
+                    key, f"starts at {t0:g} s, before the move before it ends ({end:g} s)",
+                    "moves one after another: a move commanded while one runs is refused", sec,
+                )  # fmt: skip
+            if goal == last:
+                raise RuleError(key, f"goes nowhere (its goal {goal:g} rad is where the arm already is)", "a new goal", sec)
+            end, last = t0 + T, goal
+        if end >= self.duration:
+            raise RuleError(
+                "moves", f"the last move ends at {end:g} s, not before duration = {self.duration:g} s",
+                "moves that end inside the run", sec,
             )  # fmt: skip
 
 
