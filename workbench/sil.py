@@ -108,7 +108,7 @@ def run_sil(vr, scenario: str, *, stall: int = -1, progress=None, build: Path | 
         )
     p = lib.prefix
     sensors = _sensors_of(lib.files[f"{p}.h"])
-    n, Ti = spec.arm.n, spec.inner.period
+    n = spec.arm.n
     with tempfile.TemporaryDirectory(prefix="workbench-sil-") as tmp:
         d = Path(build) if build is not None else Path(tmp)
         d.mkdir(parents=True, exist_ok=True)
