@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # types only (and a fast start: this module is imported by ev
     from workbench.synthesis.feedforward import Rational
     from workbench.synthesis.pipeline import DesignResult
 
-__all__ = ["design_quantities", "arm_quantities", "manipulator_quantities", "lookup", "clean", "cplx"]
+__all__ = ["design_quantities", "arm_quantities", "manipulator_quantities", "lookup", "clean", "cplx", "gain_margins"]
 
 
 def clean(x: Any) -> Any:
@@ -248,3 +248,11 @@ def inner_label(inner: dict) -> str:
     """How to name a design's own A(z), B(z): the paper's only when they are the printed ones."""
     ab = (tuple(inner["A"]), tuple(inner["B"]))
     return "design file's A(z), B(z) = the paper's (Sec. 6.1.1)" if ab == PAPER_INNER else "design file's A(z), B(z)"
+
+
+def gain_margins(m: dict, num) -> str:
+    """A break point's gain margins said in words: how far the loop gain may rise, and fall (×0: it may
+    fall to nothing, the loop stays stable: no lower limit)."""
+    low = m["gain_margin_low"]
+    down = "no lower limit" if not low else f"down ×{num(low, 3)}"
+    return f"gain up ×{num(m['gain_margin'], 4)}, {down}"

@@ -170,8 +170,8 @@ def grid(console: Console, title: str, headers, rows, *, styles=None) -> None:
     styles = styles or [None] * len(rows)
     if need <= console.width:
         t = Table(title=title, title_justify="left", header_style="bold")
-        for h, w in zip(headers, mins, strict=True):
-            t.add_column(h, min_width=w, overflow="fold")
+        for h, w in zip(headers, _widths(headers, rows, mins, console.width), strict=True):
+            t.add_column(h, width=w, overflow="fold")
         for r, st in zip(rows, styles, strict=True):
             t.add_row(*r, style=st)
         console.print(t)
@@ -189,6 +189,27 @@ def grid(console: Console, title: str, headers, rows, *, styles=None) -> None:
     console.print(t)
 
 
+def _longest_line(cell: str) -> int:
+    from rich.text import Text
+
+    plain = Text.from_markup(cell).plain if "[" in cell else cell
+    return max((len(x) for x in plain.split("\n")), default=0)
+
+
+def _widths(headers, rows, mins: list[int], width: int) -> list[int]:
+    """Each column's width, decided here rather than by rich (whose shrinking can leave a table wider than
+    the console, and the console then crops its last columns: the verdict): every column its longest word,
+    then the room left shared out toward each column's longest line, the narrowest needs first."""
+    natural = [max([_longest_line(headers[j])] + [_longest_line(r[j]) for r in rows]) for j in range(len(headers))]
+    room = width - (sum(mins) + 3 * len(headers) + 1)
+    out = list(mins)
+    for j in sorted(range(len(out)), key=lambda j: natural[j] - mins[j]):
+        give = min(natural[j] - out[j], room)
+        out[j] += max(give, 0)
+        room -= max(give, 0)
+    return out
+
+
 def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:
     t = Table(title=title, title_justify="left", show_header=True, header_style="bold")
     t.add_column("quantity")
@@ -200,12 +221,10 @@ def _kv(title: str, rows: list[tuple[str, str, str]]) -> Table:
 
 
 def _mass_unit(d: dict) -> str:
-    """The file's mass unit as its [design] units string names it (lb, g, kg), else "file's unit"."""
-    u = (d.get("design", {}).get("units") or "").lower()
-    for name in ("lb", "kg", "g"):
-        if re.search(rf"\b{name}\b", u):
-            return name
-    return "file's unit"
+    """The file's mass unit as its [design] units string declares it (:mod:`workbench.spec.units`)."""
+    from workbench.spec.units import declared_units
+
+    return declared_units(d.get("design", {}).get("units")).mass_label()
 
 
 def _overrides_line(console: Console, meta: dict) -> None:
@@ -353,6 +372,8 @@ def loop_tables(console: Console, loop: dict) -> None:
             "",
         ),
     ]
+    from workbench.quantities import gain_margins
+
     names = {"reference": "at θ_mr", "current": "at the current"}
     for at, m in loop["margins"].items():
         unit = "outer" if at == "reference" else "inner"
@@ -360,7 +381,7 @@ def loop_tables(console: Console, loop: dict) -> None:
         rows.append(
             (
                 f"margins {names[at]}",
-                f"gain ×{fmt(m['gain_margin'], 4)} / ×{fmt(m['gain_margin_low'], 3)}, phase {fmt(m['phase_margin'], 4)}°, "
+                f"{gain_margins(m, fmt)}, phase {fmt(m['phase_margin'], 4)}°, "
                 f"delay {dm}; peak |S| {fmt(m['peak_sensitivity'], 4)}, |T| {fmt(m['peak_complementary'], 4)}",
                 "",
             )
@@ -591,12 +612,28 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
         retune_table(console, d["adaptation"])
 
 
+def _beside(v: Any, limit: str) -> str:
+    """A check's value to 5 digits, or to as many more as it takes for the printed value to stand on the
+    same side of each printed bound ("≤ X", "≥ X") as the value does: never a 1.00004 printed "1" beside
+    "≤ 1" and a FAIL."""
+
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return fmt(v, 5)
+    bounds = [(op, float(x)) for op, x in re.findall(r"([≤≥]) ([-+0-9.eE]+)", limit)]
+    side = lambda a, op, b: (a <= b) if op == "≤" else (a >= b)  # noqa: E731
+    for digits in range(5, 18):
+        text = fmt(v, digits)
+        if all(side(float(text), op, b) == side(v, op, b) for op, b in bounds):
+            return text
+    return repr(v)
+
+
 def _check_table(console: Console, d: dict) -> None:
     if d["checks"]:
         rows = []
         for c in sorted(d["checks"], key=lambda c: c["passed"]):
             v = c["value"]
-            vs = ", ".join(f"{k} {fmt(x, 4)}" for k, x in v.items()) if isinstance(v, dict) else fmt(v, 5)
+            vs = ", ".join(f"{k} {fmt(x, 4)}" for k, x in v.items()) if isinstance(v, dict) else _beside(v, c["limit"])
             rows.append(
                 [
                     _x(c["name"]),

@@ -15,7 +15,8 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from workbench.quantities import inner_label
+from workbench.quantities import gain_margins, inner_label
+from workbench.spec.units import declared_units
 
 __all__ = ["design_page", "index_page", "sweep_page", "plotly_js", "export_section", "ASSET"]
 
@@ -134,7 +135,7 @@ def _bode_figure(c) -> str:
     )
 
 
-def _loop_figures(c) -> str:
+def _loop_figures(c, mass_unit: str = "the file's mass unit") -> str:
     """The whole sampled loop: |L|, |S|, |T| at each break point; each retune reading over the payload range."""
     a = getattr(c, "loop", None)
     if a is None:
@@ -201,7 +202,7 @@ def _loop_figures(c) -> str:
             "loop-retune",
             "|z|max of the whole sampled loop against the true payload, per retune reading",
             tr,
-            "payload (the file's mass unit)",
+            f"payload ({mass_unit})",
             "|z|max (dimensionless)",
         )
     return out
@@ -227,7 +228,7 @@ def _loop_rows(d: dict) -> list[tuple[str, str, str]]:
         rows.append(
             (
                 f"margins broken at {'θ_mr' if at == 'reference' else 'the current'}",
-                f"gain ×{_num(m['gain_margin'])} / ×{_num(m['gain_margin_low'])}, phase {_num(m['phase_margin'])}°, "
+                f"{gain_margins(m, lambda x, _d: _num(x))}, phase {_num(m['phase_margin'])}°, "
                 f"delay {m['delay_margin']} sample(s){'' if m.get('delay_margin_s') is None else ', ' + _num(m['delay_margin_s']) + ' s'}, "
                 f"peak |S| {_num(m['peak_sensitivity'])}, |T| {_num(m['peak_complementary'])}",
                 "",
@@ -360,7 +361,7 @@ def _scenario_figures(runs, d: dict) -> str:
                     f"Scenario {run.name}: payload estimate over time (Sec. 5.1)",
                     [_line(t, est, "estimate"), _line([t[0], t[-1]], [sd["payload"]] * 2, "true payload", line={"dash": "dash"})],
                     "t (s)",
-                    "tip mass (the file's mass unit)",
+                    f"tip mass ({declared_units(d['design'].get('units')).mass_label()})",
                     extra={"yaxis": {"range": [0, 2.5 * sd["payload"]]}},
                 )
             )
@@ -538,7 +539,7 @@ def design_page(
     figs = (
         _pz_figure(c)
         + _bode_figure(c)
-        + _loop_figures(c)
+        + _loop_figures(c, declared_units(d["design"].get("units")).mass_label())
         + _inner_figure(c.inner)
         + _feedforward_figures(c.feedforward)
         + _scenario_figures(vr.runs, d)

@@ -11,14 +11,14 @@ import numpy as np
 
 from workbench.quantities import clean
 from workbench.report.html import ASSET, CSS, _e, _fig, _line, _num, _table, _thin
+from workbench.spec.units import declared_units
 
 __all__ = ["identify_to_dict", "identify_page"]
 
-_UNITS = {"motor": "rad", "moment": "torque (file's unit)"}
 
-
-def _unit(kind: str) -> str:
-    return _UNITS.get(kind, "rad")
+def _unit(kind: str, torque: str = "the file's torque unit") -> str:
+    """A fitted output's unit: rad for the angles, the design's declared torque unit for the root moment."""
+    return torque if kind == "moment" else "rad"
 
 
 def identify_to_dict(ident) -> dict:
@@ -75,6 +75,7 @@ def _pm(v, s) -> str:
 def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: str = "../") -> str:
     rec = ident.record
     e, s, dv = ident.estimates, ident.standard_errors, ident.design_values
+    torque = declared_units(getattr(ident.design.meta, "units", "")).torque_label()
     rows = []
     for key in e:
         held = key.startswith("motor.") and key.split(".")[1] in ident.spec.known
@@ -90,7 +91,7 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
                     _e(lab),
                     _e(kind),
                     f"{v['fit_percent']:.2f}",
-                    f"{v['residual_rms']:.3g} {_e(_unit(kind))}",
+                    f"{v['residual_rms']:.3g} {_e(_unit(kind, torque))}",
                     f"{v['whiteness_outside']:.0%}",
                 )
             )
@@ -121,7 +122,7 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
         figs.append(
             _fig(
                 f"frf-{j}", f"current → {kind}: |G| (dotted: identified natural frequencies {', '.join(f'{w:.4g}' for w in wn)} rad/s)",
-                tr, "frequency (Hz)", f"|G| (dB, {_unit(kind)}/A)", log_x=True, extra={"shapes": shapes},
+                tr, "frequency (Hz)", f"|G| (dB, {_unit(kind, torque)}/A)", log_x=True, extra={"shapes": shapes},
             )
         )  # fmt: skip
     tp = ident.curves.get("tip")
@@ -150,7 +151,7 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
                     f"val-{j}", f"validation (held-out blocks): {kind}, measured and predicted per segment",
                     [_line(t, y, "measured"), _line(t, p, "model (each segment from its fitted initial state)"),
                      _line(t, y - p, "residual")],
-                    "time (s)", f"{kind} ({_unit(kind)})",
+                    "time (s)", f"{kind} ({_unit(kind, torque)})",
                 )
             )  # fmt: skip
     ac = ident.curves.get("autocorrelation", {})

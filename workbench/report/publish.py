@@ -39,8 +39,11 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
     tx.owns(folder, "scenario-*.csv")  # the CSVs of this run's scenarios, no other
     for run in vr.runs:
         tx.write_text(folder / f"scenario-{run.name}.csv", trace_csv(run))
+    from workbench.spec.units import declared_units
+
+    torque = declared_units(getattr(vr.design.spec.meta, "units", "")).torque or "torque"
     for run in vr.excitations:  # identification experiments: the record identify reads
-        tx.write_text(folder / f"scenario-{run.name}.csv", excitation_csv(run))
+        tx.write_text(folder / f"scenario-{run.name}.csv", excitation_csv(run, torque))
     tx.write_text(folder / "verify.json", dumps(d))
     if report:
         asset = out / html.ASSET

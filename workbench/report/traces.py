@@ -73,17 +73,18 @@ def _rows(cols, data, fmt=lambda v: repr(float(v))) -> str:
     return buf.getvalue()
 
 
-def excitation_csv(run) -> str:
+def excitation_csv(run, torque_unit: str = "torque") -> str:
     """An identification experiment's record (README, "Identification"): a first comment line naming
     its design (``# design: PATH``), then one row per inner sample with the unit of every column in
     its header: what ``workbench identify`` reads without an identification file. ``moment`` is the
     root bending moment C_t of (3) (what a calibrated root strain gauge reads), in the design's torque
-    unit; ``*_measured`` carry the sensor noise of the scenario."""
+    unit (``torque_unit``: the file's declared one, :mod:`workbench.spec.units`); ``*_measured`` carry the
+    sensor noise of the scenario."""
     tr = run.trace
     n = tr["masses"].shape[1]
     cols = ["k", "t [s]", "motor [rad]", "motor_ref [rad]", "current [A]"]
     cols += [f"theta_{j + 1} [rad]" for j in range(n)] + [f"theta_{j + 1}_measured [rad]" for j in range(n)]
-    cols += ["moment [torque]", "moment_measured [torque]"]
+    cols += [f"moment [{torque_unit}]", f"moment_measured [{torque_unit}]"]
     data = np.column_stack(
         [np.arange(tr["t"].size), tr["t"], tr["motor"], tr["motor_ref"], tr["current"], tr["masses"], tr["measured"],
          tr["moment"], tr["moment_measured"]]
