@@ -197,7 +197,8 @@ CHROMIUM = __import__("shutil").which("chromium") or __import__("shutil").which(
 def page_problems(page: Path, assets: Path, tmp_path: Path) -> list[str]:
     """Render ``page`` (its plotly beside it in ``assets``) in headless Chromium at 1280 px: the console's
     errors, a blank screenshot, and what CLIP_CHECK finds in the page (a clipped tick or title, an
-    axis title without its unit), as a list of problems (empty: none)."""
+    axis title without its unit, overlapping annotations, a page wider than the window), as a list of
+    problems (empty: none)."""
     import json
     import re
     import shutil
@@ -254,7 +255,16 @@ window.addEventListener('load', function () { setTimeout(function () {
         if (r.left < box.left - 1 || r.right > box.right + 1 || r.top < box.top - 1 || r.bottom > box.bottom + 1)
           bad.push(gd.id + ' clips "' + el.textContent + '"');
       });
+    var notes = Array.prototype.map.call(gd.querySelectorAll('.annotation-text'), function (el) { return el.getBoundingClientRect(); });
+    for (var i = 0; i < notes.length; i++) for (var j = i + 1; j < notes.length; j++) {
+      var a = notes[i], b = notes[j];
+      if (a.width && b.width && a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom)
+        bad.push(gd.id + ' annotations overlap');
+    }
   });
+  // the page itself never scrolls sideways: a wide table scrolls inside its own box
+  if (document.documentElement.scrollWidth > window.innerWidth + 1)
+    bad.push('the page is ' + document.documentElement.scrollWidth + ' px wide in a ' + window.innerWidth + ' px window');
   document.title = 'CHECK:' + JSON.stringify(bad);
 }, 1000); });
 </script>"""

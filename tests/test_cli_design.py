@@ -83,3 +83,20 @@ def test_help_has_an_example(cli):
     r = cli("design", "--help")
     assert r.code == 0
     assert "Example: workbench design" in r.out
+
+
+def test_compare_verify_compares_behaviour_too(cli):
+    # Issue 31, item 6: with --verify each scenario both files have is compared by its figures: the one
+    # --set changes differs, the other is the same to the bit (the same engine on the same numbers).
+    f = str(DESIGNS / "three-mass-arm.toml")
+    r = cli("compare", f, f, "--set", "scenario.move.payload=0.15", "--verify", "--json")
+    assert r.code == 0, r.err
+    rows = json.loads(r.out)["behaviour"]
+    by = {(x["scenario"], x["key"]): x for x in rows}
+    assert {s for s, _ in by} == {"move", "adaptive-150g"}
+    assert {k for _, k in by} >= {"max_tip_error", "tip_settling_time", "tip_overshoot", "residual_tip_pp", "peak_current",
+                                  "saturation_time"}  # fmt: skip
+    assert by[("move", "max_tip_error")]["relative_change"] > 0.01
+    assert all(x["relative_change"] in (0.0, None) for (s, _), x in by.items() if s == "adaptive-150g")
+    plain = cli("compare", f, f, "--json")
+    assert "behaviour" not in json.loads(plain.out)

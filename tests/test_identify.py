@@ -165,6 +165,12 @@ def test_identify_recovers_the_two_mass_arm(identified):
     for fid in ("frf-0", "frf-2", "val-0", "acf"):
         assert f'id="{fid}"' in page
     assert "validation (held-out blocks)" in page and "Correlation of the estimates" in page
+    # issue 31, item 7: the frequency-response figure says on itself why the record's peaks differ from the model's
+    import html as _html
+
+    from workbench.report.identify import FRF_NOTE
+
+    assert page.count(json.dumps(_html.escape(FRF_NOTE))[1:-1]) >= 3  # one per output's figure (its JSON payload)
 
 
 def test_the_identified_design_verifies_with_the_true_designs_verdicts(identified, reports):

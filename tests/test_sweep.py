@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from conftest import DESIGNS
+import pytest
+from conftest import CHROMIUM, DESIGNS
 
 import workbench
 
@@ -198,3 +199,40 @@ def test_a_two_axis_sweep_maps_its_region_and_boundary():
     edge = np.array(r["stability_boundary"])
     assert len(edge) == 5 and np.allclose(edge[:, 0], (r["x"][0] + r["x"][1]) / 2)
     assert [row[0] for row in r["stable"]] == [0.0] * 5 and all(v == 1.0 for row in r["stable"] for v in row[1:])
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="needs Chromium (.ci/run installs it)")
+def test_the_heat_maps_are_drawn_whole_in_chromium(cli, tmp_path):
+    # Issue 31, item 1, as the page is seen: a 4×4 grid drawn by plotly in headless Chromium fills 4×4 cells
+    # (its calcdata: the z grid plotly paints), not the diagonal a flat z made.
+    import shutil
+    import subprocess
+
+    r = cli(*ARGS, "--samples", "16", "--grid", "--json")
+    assert r.code == 0, r.err
+    folder = tmp_path / "reports"
+    page = (folder / "feliu-two-mass" / "sweep-adaptive-54g.html").read_text()
+    probe = """<script>window.addEventListener('load', function () { setTimeout(function () {
+      var out = [];
+      document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {
+        (gd.calcdata || []).forEach(function (cd) {
+          if (!cd[0] || !cd[0].z || cd[0].trace.type !== 'heatmap') return;
+          var z = cd[0].z, filled = 0;
+          z.forEach(function (row) { row.forEach(function (v) { if (v !== null && v === v && v !== undefined) filled++; }); });
+          out.push([gd.id, z.length, z[0].length, filled]);
+        });
+      });
+      document.title = 'HEAT:' + JSON.stringify(out);
+    }, 1000); });</script>"""
+    (folder / "feliu-two-mass" / "probe.html").write_text(page.replace("</body>", probe + "</body>"))
+    p = subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
+         "--virtual-time-budget=20000", "--dump-dom", (folder / "feliu-two-mass" / "probe.html").as_uri()],
+        capture_output=True, text=True, timeout=180, env={**__import__("os").environ, "HOME": str(tmp_path)},
+    )  # fmt: skip
+    m = __import__("re").search(r"<title>HEAT:(.*?)</title>", p.stdout, __import__("re").S)
+    assert m, p.stderr[-500:]
+    maps = json.loads(m.group(1).replace("&quot;", '"'))
+    assert sorted(x[0] for x in maps) == ["sw-map-passed-plot", "sw-map-stable-plot"]
+    assert all(rows == 4 and cols == 4 and filled == 16 for _, rows, cols, filled in maps), maps
+    assert shutil.which(CHROMIUM)

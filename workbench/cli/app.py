@@ -327,10 +327,18 @@ def compare(
     b: Annotated[Path, typer.Argument(help="The second design file (of the same kind).")],
     json_out: JsonOpt = False,
     sets: SetOpt = None,
+    verify: Annotated[
+        bool,
+        typer.Option(
+            "--verify",
+            help="Also simulate both and compare each scenario they share (settling, overshoot, residual, peak current, saturation, max error).",
+        ),
+    ] = False,
 ) -> None:
     """Design two files and print their key figures side by side, with the largest relative change.
 
-    --set applies to the second file (A as it is, B with the change): what one change does.
+    --set applies to the second file (A as it is, B with the change): what one change does. --verify
+    also closes the loops of both and compares their shared scenarios' behaviour.
 
     Example: workbench compare designs/feliu-two-mass.toml designs/feliu-two-mass.toml --set outer.R2=2
     """
@@ -342,7 +350,7 @@ def compare(
     spec_a, spec_b = load_design(a), load_design(b, _overrides(sets))
     console = _console(json_out)
     with render.progress(console, enabled=not json_out) as prog:
-        c = run_compare(spec_a, spec_b, progress=prog)
+        c = run_compare(spec_a, spec_b, progress=prog, verify=verify)
     if json_out:
         sys.stdout.write(dumps(c.to_dict()))
         return

@@ -734,6 +734,16 @@ def comparison(console: Console, d: dict, overrides=()) -> None:
     console.print(f"A: {d['a']}", highlight=False, markup=False)
     console.print(f"B: {b}", highlight=False, markup=False)
     console.print(t)
+    if d.get("behaviour") is not None:
+        rows = [
+            [_x(r["scenario"]), r["label"], fmt(r["a"], 5), fmt(r["b"], 5),
+             "—" if r["relative_change"] is None else ("same" if r["relative_change"] == 0 else f"{100 * r['relative_change']:.3g} %")]
+            for r in d["behaviour"]
+        ]  # fmt: skip
+        if rows:
+            grid(console, "Behaviour (verify): the scenarios both files have", ["scenario", "figure", "A", "B", "change"], rows)
+        else:
+            console.print("Behaviour (verify): the two files share no scenario name")
 
 
 def identify_tables(console: Console, d: dict) -> None:

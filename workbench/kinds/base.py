@@ -50,6 +50,9 @@ class DesignKind(Protocol):
         The figure whose largest value is a sweep's worst sample.
     key_figures
         What ``workbench compare`` puts side by side: (label with unit, dotted key of the design JSON).
+    behaviour_figures
+        What ``workbench compare --verify`` puts side by side for each scenario both files have: (label
+        with unit, the scenario figure's key).
     """
 
     name: str
@@ -60,6 +63,7 @@ class DesignKind(Protocol):
     sweep_prestart_workers: bool
     worst_figure: str
     key_figures: tuple[tuple[str, str], ...]
+    behaviour_figures: tuple[tuple[str, str], ...]
 
     def simulate(self, spec, scenario: str, optimise=False):
         """One scenario's time series as python-control ``TimeResponseData`` (:func:`workbench.simulate`)."""

@@ -41,6 +41,15 @@ class FlexibleArm:
     sweep_distributable: bool = True
     sweep_prestart_workers: bool = True  # the workers start numba while the parent designs
     worst_figure: str = "max_tip_error"
+    behaviour_figures: tuple[tuple[str, str], ...] = (
+        ("max tip error (rad)", "max_tip_error"),
+        ("settling 1 % (s)", "tip_settling_time"),
+        ("overshoot (fraction)", "tip_overshoot"),
+        ("residual tip p-p (rad)", "residual_tip_pp"),
+        ("residual θ_m p-p (rad)", "residual_motor_pp"),
+        ("peak current (A)", "peak_current"),
+        ("saturated (s)", "saturation_time"),
+    )
     key_figures: tuple[tuple[str, str], ...] = (
         ("natural frequencies (rad/s)", "plant.natural_frequencies"),
         ("tip zeros (1/s)", "plant.tip_zeros"),

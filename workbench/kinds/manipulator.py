@@ -31,6 +31,12 @@ class Manipulator:
     sweep_distributable: bool = False  # the compiled casadi step cannot be pickled
     sweep_prestart_workers: bool = False  # forked after the design, they inherit it
     worst_figure: str = "max_error_mm"
+    behaviour_figures: tuple[tuple[str, str], ...] = (
+        ("max deviation from C (mm)", "max_error_mm"),
+        ("rms deviation (mm)", "rms_error_mm"),
+        ("final deviation (mm)", "final_error_mm"),
+        ("peak |T| (N·m)", "peak_torque"),
+    )
     key_figures: tuple[tuple[str, str], ...] = (
         ("reference model eigenvalues (1/s)", "mrac.eigenvalues"),
         ("time constants (45) (s)", "mrac.time_constants"),

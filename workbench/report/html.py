@@ -328,12 +328,18 @@ def _scenario_figures(runs, d: dict) -> str:
             }
             for p in sd["phases"][1:]
         ]
-        notes = [  # the four-phase experiment's phases, named where they start
-            {"x": p["start"], "y": 1, "yref": "paper", "text": _e(p["name"]), "showarrow": False, "xanchor": "left", "yanchor": "bottom",
-             "font": {"size": 10}}
+        # the four-phase experiment's phases: numbered where they start (a phase may last 0.15 s of a 4 s plot:
+        # its name would run into the next one's), named in full in the title
+        notes = [
+            {"x": p["start"], "y": 1, "yref": "paper", "text": _e(p["name"].split(":")[0]), "hovertext": _e(p["name"]),
+             "showarrow": False, "xanchor": "left", "yanchor": "bottom", "font": {"size": 10}}
             for p in sd["phases"]
         ] if len(sd["phases"]) > 1 else []  # fmt: skip
         title = f"Scenario {run.name}: tip against its reference (payload {sd['payload']:g}, {sd['controller']})"
+        named = {}
+        if notes:  # the phases' names under the title (plotly's markup; each name escaped)
+            sub = "; ".join(_e(p["name"]) for p in sd["phases"])
+            named = {"title": {"text": f"{_e(title)}<br><sub>{sub}</sub>"}, "margin": {"l": 70, "r": 40, "t": 80, "b": 55}}
         out.append(
             _fig(
                 f"s{k}-tip",
@@ -341,7 +347,7 @@ def _scenario_figures(runs, d: dict) -> str:
                 [_line(t, ref, "tip reference"), _line(t, tip, "θ_n (tip)")],
                 "t (s)",
                 "tip angle (rad)",
-                extra={"shapes": shapes, "annotations": notes},
+                extra={"shapes": shapes, "annotations": notes, **named},
             )
         )
         out.append(
@@ -384,7 +390,8 @@ def _current_limit(d: dict) -> float:
 def _table(headers, rows) -> str:
     h = "".join(f"<th>{_e(x)}</th>" for x in headers)
     body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
+    # a wide table scrolls inside its own box (the page never scrolls sideways), its header row with it
+    return f'<div class="tbl"><table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table></div>'
 
 
 def _num(x) -> str:
@@ -405,7 +412,8 @@ CSS = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;mar
 h1{font-size:1.5em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;margin:1em 0;font-size:.9em}
 td,th{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:top}th{background:#f3f3f3}
 .pass{color:#1a7f37;font-weight:bold}.fail{color:#c62828;font-weight:bold}.fig{margin:1em 0}figcaption{font-size:.85em;color:#555}
-.meta{color:#555;font-size:.9em}.warn{background:#fff4e5;padding:.5em;border-left:4px solid #f0a020}"""
+.meta{color:#555;font-size:.9em}.warn{background:#fff4e5;padding:.5em;border-left:4px solid #f0a020}
+.tbl{overflow-x:auto;max-width:100%}.tbl table{margin:0}.tbl{margin:1em 0}"""
 
 
 def page_head(d: dict, version: str, when: datetime, asset_prefix: str = "../") -> str:

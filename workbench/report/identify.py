@@ -16,6 +16,14 @@ from workbench.spec.units import declared_units
 __all__ = ["identify_to_dict", "identify_page"]
 
 
+#: What the frequency-response figure compares, said on it: the model is the arm alone, friction out; the
+#: record's own current also carries the Coulomb friction the closed inner loop fights, so its peaks differ.
+FRF_NOTE = (
+    "the model: the arm from the current with Coulomb friction taken out (σ·CF/K removed from the recorded current, "
+    "as the fit does); grey: the current as recorded, friction in it, which moves and flattens the peaks: not a bad fit"
+)
+
+
 def _unit(kind: str, torque: str = "the file's torque unit") -> str:
     """A fitted output's unit: rad for the angles, the design's declared torque unit for the root moment."""
     return torque if kind == "moment" else "rad"
@@ -122,7 +130,10 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
         figs.append(
             _fig(
                 f"frf-{j}", f"current → {kind}: |G| (dotted: identified natural frequencies {', '.join(f'{w:.4g}' for w in wn)} rad/s)",
-                tr, "frequency (Hz)", f"|G| (dB, {_unit(kind, torque)}/A)", log_x=True, extra={"shapes": shapes},
+                tr, "frequency (Hz)", f"|G| (dB, {_unit(kind, torque)}/A)", log_x=True,
+                extra={"shapes": shapes, "margin": {"l": 70, "r": 40, "t": 80, "b": 55}, "title": {"text": _e(
+                    f"current → {kind}: |G| (dotted: identified natural frequencies {', '.join(f'{w:.4g}' for w in wn)} rad/s)"
+                ) + "<br><sub>" + _e(FRF_NOTE) + "</sub>"}},
             )
         )  # fmt: skip
     tp = ident.curves.get("tip")
