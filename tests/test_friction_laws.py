@@ -21,11 +21,15 @@ def test_the_laws():
     np.testing.assert_array_equal(friction_sign(w, 0, 0.3), np.nan_to_num(np.sign(w)))  # the paper's relay
     np.testing.assert_array_equal(friction_sign(w, 1, 0.3), [-1, -1, 0, 0, 0, 1, 1, 0])  # a deadband
     np.testing.assert_allclose(friction_sign(w, 2, 1.0), [-1, -0.5, -0.1, 0, 0.1, 0.5, 1, np.nan])  # saturated linear
+    e = np.array([0.01, -0.01, 0.0005, -0.002, 0.004, 0.0, 0.0, 0.0])  # the error law: near rest, (θ_mr − θ_m)/width
+    np.testing.assert_allclose(friction_sign(w, 3, 0.3, e, 0.002), [-1, -1, 0.25, -1, 1, 1, 1, 0])
     for law in range(len(FRICTION_LAWS)):  # scalars (the compiled engine's) give the arrays' numbers
-        assert [float(friction_sign(float(x), law, 0.3)) for x in w[:-1]] == list(friction_sign(w[:-1], law, 0.3))
+        assert [float(friction_sign(float(x), law, 0.3, float(y), 0.002)) for x, y in zip(w[:-1], e[:-1], strict=True)] == list(
+            friction_sign(w[:-1], law, 0.3, e[:-1], 0.002)
+        )
 
 
-@pytest.mark.parametrize("law", ["deadband", "smooth"])
+@pytest.mark.parametrize("law", ["deadband", "smooth", "error"])
 def test_the_engine_runs_the_controller_objects_law(cli, tmp_path, law):
     # The compiled loop with a remedy and a counting encoder, against the numpy controller objects
     # (InnerLoop.step, ArmBatch.step) driven by the recorded θ_mr: the same current at every tick.
@@ -52,12 +56,13 @@ def test_the_engine_runs_the_controller_objects_law(cli, tmp_path, law):
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
-def test_the_exported_c_runs_the_same_law(cli, tmp_path):
+@pytest.mark.parametrize("law", ["smooth", "error"])
+def test_the_exported_c_runs_the_same_law(cli, tmp_path, law):
     from test_export import _build, _replay, _worst
 
-    f = tmp_path / "smooth.toml"
-    text = TWO_MASS.read_text().replace("[inner]\n", '[inner]\ncompensation = "smooth"\ncompensation_width = 0.5\n', 1)
-    assert 'compensation = "smooth"' in text
+    f = tmp_path / f"{law}.toml"
+    text = TWO_MASS.read_text().replace("[inner]\n", f'[inner]\ncompensation = "{law}"\ncompensation_width = 0.5\n', 1)
+    assert f'compensation = "{law}"' in text
     kept, in_check = [], False  # without its checks: export needs passing ones, and the remedy moves the residuals
     for line in text.splitlines():
         if line.startswith("["):
@@ -77,3 +82,19 @@ def test_the_exported_c_runs_the_same_law(cli, tmp_path):
     exe = _build(tmp_path / "c" / "feliu-two-mass", m["prefix"])
     rows = _replay(exe, "nominal-133g", tmp_path / "rep" / "feliu-two-mass" / "scenario-nominal-133g.csv")
     assert len(rows) > 500 and _worst(rows) <= 1e-9
+
+
+def test_the_error_law_ends_the_single_mass_hunting():
+    # Issue 29, item 4's done-when: the single-mass arm's motor hunts 24 mrad peak-to-peak at the end of
+    # nominal-54g with the paper's relay; with the error law (default width: two counts of the 1 mrad exact
+    # encoder) it is inside the width: measured 0.99 mrad (24× less), the tip's 0.74 → 0.24 mrad.
+    import workbench
+    from workbench.sim.scenario import run_scenario
+
+    pp = {}
+    for law in ("sign", "error"):
+        spec = workbench.load_design(DESIGNS / "feliu-single-mass.toml", {"inner.compensation": law})
+        res = workbench.design(spec, optimise=False)
+        run = run_scenario(res, next(sc for sc in spec.scenarios if sc.name == "nominal-54g"), trace=False)
+        pp[law] = float(run.figures["residual_motor_pp"][0])
+    assert pp["sign"] > 0.02 and pp["error"] <= pp["sign"] / 10 and pp["error"] <= 2e-3, pp

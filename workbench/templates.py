@@ -140,6 +140,8 @@ delay = 1                       # computation delay, samples
 A = [17.442, -2.442]            # A(z) = a0 + a1·z⁻¹, A/rad: the paper's
 B = [6.667, -5.667]             # B(z) = b0 + b1·z⁻¹, B(1) = 1 (θ_m follows θ_mr)
 step = 0.1                      # rad, the step the inner loop's figures use
+compensation = "error"          # (4)'s friction term near rest from θ_mr − θ_m, not sgn ω̂_m: no stick–slip hunting
+                                 # (README, "The friction limit cycle"; "sign" is the paper's)
 {kappa_line}
 [[scenario]]                     # `verify` closes the loops in simulation (friction, limit, sampling, delays)
 name = "move"
@@ -158,8 +160,7 @@ noise = 0.0001                  # rad on the measured Θ
 {amplitude_line}
 [default_checks]                 # every design gets them (README, "Verdicts"): margins ×2 and 30° at θ_mr and at the
                                  # current, the current saturated at most 5 % of a run, θ_m still within 1 mrad at the end
-{margin_note}[default_checks.off]             # each one turned off says why
-limit_cycle = "near rest the motor hunts by stick–slip (the stiction holds it, the undamped beam rings against it); no law of (4) removes it (README, 'The friction limit cycle')"
+{margin_note}# [default_checks.off]           # a check turned off says why, e.g. limit_cycle = "…"
 
 [[check]]
 name = "the whole sampled loop is stable"

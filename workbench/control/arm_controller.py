@@ -73,6 +73,14 @@ def compensation_width(spec) -> float:
     return 2.0 * q / spec.inner.period
 
 
+def compensation_error_width(spec) -> float:
+    """The ``error`` law's width (rad of θ_mr − θ_m) near rest: the file's ``[inner] compensation_error_width``,
+    else two encoder counts (two milliradians with an exact encoder)."""
+    if spec.inner.compensation_error_width > 0:
+        return float(spec.inner.compensation_error_width)
+    return 2.0 * (spec.sensors.encoder_resolution or EXACT_ENCODER_COUNT)
+
+
 def inner_loop(spec) -> InnerLoop:
     """Fig. 3 with the compensation (4) from the nominal model of ``spec`` (a flexible arm's design)."""
     arm, motor, inner = spec.arm, spec.motor, spec.inner
@@ -85,6 +93,7 @@ def inner_loop(spec) -> InnerLoop:
         torque_constant=float(motor.torque_constant),
         friction=inner.compensation,
         width=compensation_width(spec),
+        error_width=compensation_error_width(spec),
     )
     return InnerLoop(
         period=inner.period,

@@ -40,7 +40,9 @@ class Compensation:
         K, torque per ampere.
     friction
         The friction term's law (:data:`~workbench.control.laws.FRICTION_LAWS`: ``sign``, the paper's;
-        ``deadband``; ``smooth``) and its ``width`` (rad/s of ω̂_m; unused by ``sign``).
+        ``deadband``; ``smooth``; ``error``) and its ``width`` (rad/s of ω̂_m; unused by ``sign``).
+    error_width
+        rad: the ``error`` law's width of the position error θ_mr − θ_m near rest.
     """
 
     coupling: tuple[float, ...]
@@ -49,18 +51,20 @@ class Compensation:
     torque_constant: float
     friction: str = "sign"
     width: float = 0.0
+    error_width: float = 1.0
 
     @property
     def friction_code(self) -> int:
         return laws.FRICTION_LAWS.index(self.friction)
 
     def as_row(self) -> np.ndarray:
-        """(ℋ, h_{n+1}, CF, K, the friction law's code, its width): the layout the compiled engine and
-        the C export read."""
+        """(ℋ, h_{n+1}, CF, K, the friction law's code, its width, its error width): the layout the compiled
+        engine and the C export read."""
         return np.array(
-            [*self.coupling, self.motor_coupling, self.coulomb, self.torque_constant, self.friction_code, self.width],
+            [*self.coupling, self.motor_coupling, self.coulomb, self.torque_constant, self.friction_code, self.width,
+             self.error_width],
             dtype=float,
-        )
+        )  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,7 +139,9 @@ class InnerLoop:
         theta_m = np.asarray(theta_m, dtype=float)
         prev = state.theta_m_prev
         c = self.compensation
-        sign = laws.friction_sign((theta_m - prev) / self.period, c.friction_code, c.width)
+        sign = laws.friction_sign(
+            (theta_m - prev) / self.period, c.friction_code, c.width, np.asarray(theta_mr, dtype=float) - theta_m, c.error_width
+        )
         torque = laws.compensation_torque(c.motor_coupling, c.coulomb, theta_m, sign)
         for j, hj in enumerate(c.coupling):
             torque = torque + np.asarray(Theta, dtype=float)[:, j] * hj

@@ -15,7 +15,7 @@ from __future__ import annotations
 __all__ = ["fig3_error", "fig3_current", "gc27", "compensation_torque", "friction_sign", "FRICTION_LAWS"]
 
 #: The friction term of (4), by ``[inner] compensation``: its code is its index (the engine's and the C's).
-FRICTION_LAWS = ("sign", "deadband", "smooth")
+FRICTION_LAWS = ("sign", "deadband", "smooth", "error")
 
 
 def fig3_error(b0, b1, theta_mr, theta_m, theta_m_prev):
@@ -35,13 +35,18 @@ def gc27(K, z0, zp, e, e_prev, y_prev):
     return K * e - K * z0 * e_prev + zp * y_prev
 
 
-def friction_sign(w_hat, law, width):
+def friction_sign(w_hat, law, width, error=0.0, error_width=1.0):
     """What multiplies CF in (4), from the motor's velocity estimate ω̂_m (``law``: the index in
     :data:`FRICTION_LAWS`; ``width``, rad/s):
 
     * 0, ``sign``: sgn ω̂_m (the paper's);
     * 1, ``deadband``: sgn ω̂_m where |ω̂_m| > width, else 0 (no compensation near rest);
-    * 2, ``smooth``: ω̂_m/width saturated to ±1 (a linear law near rest).
+    * 2, ``smooth``: ω̂_m/width saturated to ±1 (a linear law near rest);
+    * 3, ``error``: sgn ω̂_m where |ω̂_m| > width; near rest, the inner loop's position error
+      ``error`` = θ_mr − θ_m over ``error_width`` (rad), saturated to ±1: the compensation pushes the
+      way the loop wants the motor to go, so the stiction it cannot see in ω̂_m (the motor is stuck)
+      is cancelled from the first count of error, not once the loop's own gain has built up CF
+      (the dead zone ±CF/(K·A(1)) in which the motor otherwise sticks and hunts).
 
     The relay of ``sign`` flips with every sign change of ω̂_m near rest, where the
     backward difference of θ_m is dominated by the loop's own hunting: without friction in the arm it
@@ -52,6 +57,11 @@ def friction_sign(w_hat, law, width):
         return sgn
     if law == 1:
         return sgn * (abs(w_hat) > width)
+    if law == 3:
+        x = error / error_width
+        near = 0.5 * (abs(x + 1.0) - abs(x - 1.0))
+        moving = abs(w_hat) > width
+        return sgn * moving + near * (1.0 - moving)
     x = w_hat / width
     return 0.5 * (abs(x + 1.0) - abs(x - 1.0))
 

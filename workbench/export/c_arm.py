@@ -91,7 +91,7 @@ typedef struct {{
     {prefix}_real a_lp;       /* the estimator's low-pass pole exp(-a T_i) (0: none) */
     {prefix}_real f_row[{PREFIX}_N + 1];     /* f = f_row[:n].Theta + f_row[n].theta_m (tip row of (1)) */
     {prefix}_real A[2], B[2]; /* A(z), B(z) of Fig. 3 (A/rad) */
-    {prefix}_real comp[{PREFIX}_N + 5];      /* (4): H (n), h_{{n+1}}, CF, K, the friction law (0 sign, 1 deadband, 2 smooth), its width (rad/s) */
+    {prefix}_real comp[{PREFIX}_N + 6];      /* (4): H (n), h_{{n+1}}, CF, K, the friction law (0 sign, 1 deadband, 2 smooth, 3 error), its width (rad/s), its error width (rad) */
     {prefix}_real current_limit;             /* A */
     {prefix}_real m_nom;      /* the nominal tip mass */
     {prefix}_real gain[2 * {PREFIX}_N];      /* Lambda (13): Theta gains, then Theta-dot gains */
@@ -632,6 +632,10 @@ void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_output
     if (p->comp[N + 3] == 1 && !(fabs((double)w_hat) > (double)p->comp[N + 4])) sg = 0;  /* a deadband */
     if (p->comp[N + 3] == 2) {{                                                          /* saturated linear */
         real x = w_hat / p->comp[N + 4];
+        sg = (real)(0.5 * (fabs((double)(x + 1)) - fabs((double)(x - 1))));
+    }}
+    if (p->comp[N + 3] == 3 && !(fabs((double)w_hat) > (double)p->comp[N + 4])) {{  /* near rest: the loop's position error */
+        real x = (s->theta_mr - th_m) / p->comp[N + 5];
         sg = (real)(0.5 * (fabs((double)(x + 1)) - fabs((double)(x - 1))));
     }}
     real ic = p->comp[N] * th_m + p->comp[N + 1] * sg;

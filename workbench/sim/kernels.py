@@ -635,7 +635,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
     c = cfg.compensation
     w_hat = (th_m - s.th_m_prev[b]) / cfg.Ti
     s.th_m_prev[b] = th_m
-    sg = _friction_sign(w_hat, c[n + 3], c[n + 4])
+    sg = _friction_sign(w_hat, c[n + 3], c[n + 4], s.theta_mr[b] - th_m, c[n + 5])
     ic = _compensation_torque(c[n], c[n + 1], th_m, sg)
     for j in range(n):
         ic += Th_f[j] * c[j]

@@ -234,7 +234,8 @@ class InnerSpec:
         "sign",
         choices=FRICTION_LAWS,
         doc="the friction term of (4): CF·sgn ω̂_m (the paper's relay), zero below a velocity (deadband), "
-        "or CF·sat(ω̂_m/width) (smooth): the remedies for the motor's limit cycle",
+        "CF·sat(ω̂_m/width) (smooth), or near rest CF·sat((θ_mr − θ_m)/error width) (error): the remedies for the "
+        "motor's limit cycle",
     )
     coupling_gain: float = rule(
         "number",
@@ -249,6 +250,12 @@ class InnerSpec:
         nonnegative=True,
         doc="rad/s: the deadband's or the smooth law's width (0: two encoder counts per sample, "
         "2·[sensors] encoder_resolution/period, or 2 mrad per sample with an exact encoder)",
+    )
+    compensation_error_width: float = rule(
+        "number",
+        0.0,
+        nonnegative=True,
+        doc="rad: the error law's width of θ_mr − θ_m near rest (0: two encoder counts, 2 mrad with an exact encoder)",
     )
     use: str = rule(
         "string", "file", choices=("file", "optimised"),
