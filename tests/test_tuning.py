@@ -50,3 +50,52 @@ def test_tune_needs_a_tune_table(cli):
 def test_the_help_names_the_table(cli):
     r = cli("design", "--help")
     assert r.code == 0 and "--tune" in r.out and "[tune]" in r.out  # escaped for rich: the table's name is printed
+
+
+def test_r1_and_the_outer_period_tune_the_two_mass_arm(cli, tmp_path):
+    # The paper's two-mass design has 12.4° at θ_mr; with R1's tip entry, R2 and the outer period as tunables the
+    # goals (25°, ×2, ρ ≤ 0.995) are met: measured R2 4.48 and the outer loop at 3 ms (29.8° at θ_mr).
+    f = tmp_path / "two.toml"
+    f.write_text(
+        (DESIGNS / "feliu-two-mass.toml").read_text()
+        + '\n[tune]\nphase_margin = 25.0\nmax_spectral_radius = 0.995\ntunables = ["R1.1", "R2", "outer.period"]\n'
+    )
+    r = cli("design", f, "--tune", "--json", "--out", str(tmp_path / "o"))
+    assert r.code == 0, r.err
+    t = json.loads(r.out)["tune"]
+    assert t["met"] and t["start"]["outer.period"] == 0.006 and t["values"]["outer.period"] in (0.003, 0.006, 0.009, 0.012)
+    assert t["values"] != t["start"] and t["achieved"]["reference.phase_margin"] >= 25.0
+
+
+def test_the_simulated_goals_and_the_damping(cli):
+    # A scenario's peak current (the amplifier's 3 A by default) and residual are goals too: the shipped
+    # three-mass arm meets them where it stands (one evaluation, the figures reached reported); a damping
+    # no pole of this loop reaches is exit 4, named with its best value.
+    r = cli("design", THREE, "--tune", "--set", "tune.scenario=move", "--set", "tune.max_residual=0.001", "--json")
+    assert r.code == 0, r.err
+    t = json.loads(r.out)["tune"]
+    assert t["met"] and t["evaluations"] == 1 and 0 < t["achieved"]["peak_current"] <= 3.0 and t["achieved"]["residual"] <= 1e-3
+    r = cli("design", THREE, "--tune", "--set", "tune.min_damping=0.99", "--set", 'tune.tunables=["R2"]')
+    assert r.code == 4 and r.err.count("\n") == 1 and "min_damping reaches" in r.err and "(its goal: ζ ≥ 0.99)" in r.err, r.err
+
+
+def test_an_unmet_simulated_goal_is_measured_not_assumed():
+    # The achievement of a scenario's goals is the engine's figure: a peak current bound below what the move
+    # needs is missed by exactly that ratio.
+    import workbench
+    from workbench.sim.scenario import run_scenario
+    from workbench.synthesis.tuning import _achievement, _goals
+
+    spec = workbench.load_design(THREE, {"tune.scenario": "move", "tune.max_peak_current": 0.2})
+    reached, ach = _achievement(spec, _goals(spec))
+    peak = float(run_scenario(workbench.design(spec, optimise=False), spec.scenarios[0], trace=False).figures["peak_current"][0])
+    assert reached["peak_current"] == peak and ach["peak_current"] == 0.2 / peak < 1
+
+
+def test_the_scenario_goal_names_a_scenario(cli):
+    r = cli("design", THREE, "--set", "tune.scenario=nope")
+    assert r.code == 2 and r.err.count("\n") == 1 and "tune.scenario" in r.err and "'nope' is not a scenario" in r.err, r.err
+    r = cli("design", THREE, "--set", "tune.max_residual=0.01")
+    assert r.code == 2 and "scenario" in r.err and "is missing" in r.err, r.err
+    r = cli("design", THREE, "--set", 'tune.tunables=["R1.9"]')
+    assert r.code == 2 and "R1.9 is past R1's diagonal" in r.err, r.err

@@ -670,6 +670,9 @@ class DefaultChecksSpec:
 
 #: What ``[tune] tunables`` may name (:mod:`workbench.synthesis.tuning`).
 TUNABLES = ("R2", "inner.A", "inner.B", "inner.coupling_gain")
+#: Tunables a file may name besides: R1's diagonal entries ("R1.0", …, "R1.<2n−1>", each on a log scale)
+#: and the outer period (a whole number of inner periods, 1 to 4).
+MORE_TUNABLES = ("outer.period",)
 
 
 @validated("tune")
@@ -680,6 +683,19 @@ class TuneSpec:
     gain_margin: float = rule("number", 2.0, positive=True, doc="×: the least gain margin, both ways, at θ_mr and at the current")
     phase_margin: float = rule("number", 30.0, positive=True, doc="degrees: the least phase margin at both break points")
     max_spectral_radius: float = rule("number", 0.99, positive=True, doc="the largest |z| of the loop's poles")
+    min_damping: float = rule(
+        "number", 0.0, nonnegative=True, doc="ζ: the least damping of the loop's poles (s = ln z/T_o; 0: no goal)"
+    )
+    max_time_constant: float = rule(
+        "number", 0.0, nonnegative=True, doc="s: the slowest mode's time constant −T_o/ln ρ at most (0: no goal)"
+    )
+    scenario: str = rule("string", "", doc="a scenario whose simulated figures are goals too (max_peak_current, max_residual)")
+    max_peak_current: float = rule(
+        "number", 0.0, nonnegative=True, doc="A: the scenario's peak commanded current (0 with a scenario: the amplifier's limit)"
+    )
+    max_residual: float = rule(
+        "number", 0.0, nonnegative=True, doc="rad: the scenario's residual tip error over its last window (0: no goal)"
+    )
     tunables: tuple[str, ...] = TUNABLES
 
     def _check(self) -> None:
@@ -687,7 +703,15 @@ class TuneSpec:
             raise RuleError("gain_margin", f"{self.gain_margin:g} is not above 1", "a factor above 1, e.g. 2", "tune")
         if self.max_spectral_radius >= 1:
             raise RuleError("max_spectral_radius", f"{self.max_spectral_radius:g} is not below 1", "a radius below 1", "tune")
-        _distinct_names(self.tunables, TUNABLES, "tunables", "tunables", "some of " + ", ".join(TUNABLES), "tune")
+        if not self.scenario and (self.max_peak_current or self.max_residual):
+            raise RuleError(
+                "scenario", "is missing", "the scenario whose max_peak_current / max_residual the goals bound", "tune"
+            )
+        allowed = (*TUNABLES, *MORE_TUNABLES, *(f"R1.{i}" for i in range(64)))
+        _distinct_names(
+            self.tunables, allowed, "tunables", "tunables",
+            "some of " + ", ".join((*TUNABLES, *MORE_TUNABLES)) + ", R1.<i> (R1's diagonal entry i)", "tune",
+        )  # fmt: skip
 
 
 @validated("")
@@ -715,6 +739,13 @@ class DesignSpec(_WithValues):
     def _check(self) -> None:
         if self.inner is not None and self.motor is None:
             raise RuleError("motor", "is missing", "a [motor] table when [inner] is given")
+        if self.tune is not None:
+            names = [sc.name for sc in self.scenarios]
+            if self.tune.scenario and self.tune.scenario not in names:
+                raise RuleError("tune.scenario", f"'{self.tune.scenario}' is not a scenario", "one of " + ", ".join(names))
+            for t in self.tune.tunables:
+                if t.startswith("R1.") and int(t[3:]) >= 2 * self.arm.n:
+                    raise RuleError("tune.tunables", f"{t} is past R1's diagonal", f"R1.0 to R1.{2 * self.arm.n - 1}")
         if self.tune is not None and (self.inner is None or self.outer.pd is not None):
             raise RuleError("tune", "tunes the general scheme's whole sampled loop", "[motor] and [inner] tables, no [outer.pd]")
         if self.outer.method == "sampled" and (self.inner is None or self.outer.pd is not None):

@@ -6,9 +6,16 @@ and at the current, and |z|max ≤ ρ_max — each as an achievement a_i ≥ 1:
 
     GM/g,  1/(g·GM_low),  PM/φ,  (1 − ρ)/(1 − ρ_max)
 
+and, when the file asks: every pole's damping ≥ ζ_min (ζ/ζ_min, s = ln z/T_o), the slowest time
+constant ≤ τ_max (τ_max/τ), and on a named scenario simulated on the compiled engine its peak current
+≤ i_max (the amplifier's limit by default; i_max/peak) and its residual tip error ≤ r_max (r_max/r)
+— the simulated goals only on a loop that is stable (an unstable one misses them).
+
 (:func:`workbench.analysis.loop.stability_margins`: exact on the period map, not on a frequency
 grid). Tunables (``tunables``): ``R2`` (log), ``inner.A`` (the scale of A(z): its gain, its zero
-kept), ``inner.B`` (b0, with B(1) kept), ``inner.coupling_gain`` (κ of (4), in [0, 1.5]). With
+kept), ``inner.B`` (b0, with B(1) kept), ``inner.coupling_gain`` (κ of (4), in [0, 1.5]), ``R1.<i>``
+(R1's diagonal entry i, log), ``outer.period`` (k·T_i, k = 1 … 4: a whole number of inner periods,
+searched on the grid; Nelder–Mead moves it in steps of one). With
 ``[outer] method = "sampled"`` Λ is redesigned on the loop at every point (so R2 is a tunable of
 the cost, not a gain). The optimiser maximises the least achievement t = min_i a_i — nonsmooth where
 two goals trade, so not by gradients: a deterministic grid over the tunables ranks the starts, then
@@ -92,7 +99,22 @@ def _apply(spec, tunables, x):
     inner, outer = spec.inner, spec.outer
     values = {}
     for name, v in zip(tunables, x, strict=True):
-        if name == "R2":
+        if name.startswith("R1."):  # one entry of R1's diagonal, on a log scale; a zero entry grows from 0
+            i = int(name[3:])
+            R1 = np.array(outer.R1, dtype=float)
+            w = float(np.diag(np.atleast_2d(spec.outer.R1))[i] if np.ndim(spec.outer.R1) == 2 else spec.outer.R1[i])
+            new = w * float(np.exp(v)) if w > 0 else max(0.0, 1e-3 * float(np.expm1(v)))
+            if R1.ndim == 2:
+                R1[i, i] = new
+            else:
+                R1[i] = new
+            outer = dataclasses.replace(outer, R1=R1)
+            values[name] = new
+        elif name == "outer.period":  # a whole number of inner periods, 1 to 4
+            k = int(np.clip(np.rint(v), 1, 4))
+            outer = dataclasses.replace(outer, period=float(k * spec.inner.period))
+            values[name] = outer.period
+        elif name == "R2":
             outer = dataclasses.replace(outer, R2=float(spec.outer.R2 * np.exp(v)))
             values[name] = outer.R2
         elif name == "inner.A":
@@ -113,7 +135,8 @@ def _apply(spec, tunables, x):
 
 def _achievement(spec, goals, observer=None) -> tuple[dict, dict]:
     """(goal → value reached, goal → achievement) of the design ``spec`` (its loop on the nominal arm, with
-    the Kalman filter ``observer`` of its sensors, if any: the tunables do not move it)."""
+    the Kalman filter ``observer`` of its sensors, if any: the tunables do not move it; with a scenario's
+    goals, that scenario simulated on the compiled engine with the design of these values)."""
     from types import SimpleNamespace
 
     from workbench.analysis.loop import sampled_loop, stability_margins
@@ -122,7 +145,7 @@ def _achievement(spec, goals, observer=None) -> tuple[dict, dict]:
     from workbench.synthesis.lqr import outer_lqr
     from workbench.synthesis.pipeline import _sampled_outer
 
-    g, phi, rho_max = goals
+    g, phi, rho_max = goals["gain_margin"], goals["phase_margin"], goals["max_spectral_radius"]
     plant = beam_model(spec.arm)
     outer = outer_lqr(plant, spec.outer.R1, spec.outer.R2, file=spec.path)
     if spec.outer.method == "sampled":
@@ -140,6 +163,35 @@ def _achievement(spec, goals, observer=None) -> tuple[dict, dict]:
             f"{at}.gain_margin_low": 1 / (g * gml) if gml > 0 else np.inf,
             f"{at}.phase_margin": pm / phi,
         }
+    if goals.get("min_damping"):  # every pole's ζ (s = ln z / T_o; the pure delays at z = 0 have none)
+        s = L.equivalent_s_poles
+        zeta = float(np.min(-s.real / np.maximum(np.abs(s), 1e-300))) if s.size else 1.0
+        reached["min_damping"] = zeta
+        ach["min_damping"] = zeta / goals["min_damping"]
+    if goals.get("max_time_constant"):
+        tau = L.slowest_time_constant
+        reached["max_time_constant"] = tau
+        ach["max_time_constant"] = goals["max_time_constant"] / tau if tau > 0 else np.inf
+    if goals.get("scenario") and min(ach.values()) > 0 and L.stable:  # the simulated goals, on a loop that is stable
+        from workbench.sim.scenario import run_scenario
+        from workbench.synthesis.pipeline import design
+
+        res = design(spec, optimise=False)
+        sc = next(x for x in spec.scenarios if x.name == goals["scenario"])
+        f = run_scenario(res, sc, trace=False).figures
+        peak, resid = float(f["peak_current"][0]), float(f["residual_tip_error"][0])
+        if goals.get("max_peak_current"):
+            reached["peak_current"] = peak
+            ach["peak_current"] = goals["max_peak_current"] / peak if peak > 0 else np.inf
+        if goals.get("max_residual"):
+            reached["residual"] = resid
+            ach["residual"] = (
+                goals["max_residual"] / resid if np.isfinite(resid) and resid > 0 else (np.inf if resid == 0 else 0.0)
+            )
+    elif goals.get("scenario"):
+        for k in ("peak_current", "residual"):
+            if goals.get("max_peak_current" if k == "peak_current" else "max_residual"):
+                reached[k], ach[k] = float("nan"), 0.0  # an unstable loop: its scenario is not simulated, the goal not met
     return reached, ach
 
 
@@ -153,10 +205,10 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
     """
     ts = spec.tune
     tunables = tuple(ts.tunables)
-    goals = (ts.gain_margin, ts.phase_margin, ts.max_spectral_radius)
-    x0 = np.array(
-        [{"R2": 0.0, "inner.A": 0.0, "inner.B": 1.0, "inner.coupling_gain": spec.inner.coupling_gain}[t] for t in tunables]
-    )
+    goals = _goals(spec)
+    start = {"R2": 0.0, "inner.A": 0.0, "inner.B": 1.0, "inner.coupling_gain": spec.inner.coupling_gain,
+             "outer.period": round(spec.outer.period / spec.inner.period)}  # fmt: skip
+    x0 = np.array([0.0 if t.startswith("R1.") else start[t] for t in tunables])
     from workbench.synthesis.observer import arm_observer
 
     observer = arm_observer(spec)  # the arm's model and its sensors: no tunable moves it, designed once
@@ -179,13 +231,14 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
         return cache[key]
 
     try:
-        grid = [np.array(p) for p in itertools.product(*(_GRID[t] for t in tunables))]
+        grid = [np.array(p) for p in itertools.product(*(_GRID.get(t, (-1.5, 0.0, 1.5)) for t in tunables))]
         starts = sorted([x0, *grid], key=lambda x: -least(x))
         if progress:
             progress("tuning: the grid", 0.3)
         best = starts[0]
         for i, s0 in enumerate(starts[:2]):
-            step = np.array([0.3 if t in ("R2", "inner.A") else 0.15 for t in tunables])
+            step = np.array([0.3 if t in ("R2", "inner.A") or t.startswith("R1.") else (1.0 if t == "outer.period" else 0.15)
+                             for t in tunables])  # fmt: skip
             simplex = np.vstack([s0, s0 + np.diag(step)])
             r = optimize.minimize(
                 lambda x: -least(x), s0, method="Nelder-Mead",
@@ -203,7 +256,9 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
     start = _apply(spec, tunables, x0)[1]
     res = TuneResult(values, start, reached, ach, binding, bool(ach[binding] >= 1.0), count[0])
     if not res.met:
-        unit = "°" if binding.endswith("phase_margin") else ""
+        unit = {"peak_current": " A", "residual": " rad", "max_time_constant": " s"}.get(
+            binding, "°" if binding.endswith("phase_margin") else ""
+        )
         raise SolverError(
             f"the tuning goals cannot all be met by {', '.join(tunables)}: {binding} reaches {reached[binding]:.4g}{unit} at best "
             f"(its goal: {_goal_text(binding, goals)}), after {count[0]} loops",
@@ -213,8 +268,30 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
     return tuned, res
 
 
+def _goals(spec) -> dict:
+    """The ``[tune]`` goals by name (a zero: no such goal; a scenario without max_peak_current bounds its
+    peak current by the amplifier's limit)."""
+    ts = spec.tune
+    goals = {
+        "gain_margin": ts.gain_margin, "phase_margin": ts.phase_margin, "max_spectral_radius": ts.max_spectral_radius,
+        "min_damping": ts.min_damping, "max_time_constant": ts.max_time_constant, "scenario": ts.scenario,
+        "max_peak_current": ts.max_peak_current, "max_residual": ts.max_residual,
+    }  # fmt: skip
+    if ts.scenario and not ts.max_peak_current:
+        goals["max_peak_current"] = float(spec.motor.current_limit)
+    return goals
+
+
 def _goal_text(name: str, goals) -> str:
-    g, phi, rho = goals
+    g, phi, rho = goals["gain_margin"], goals["phase_margin"], goals["max_spectral_radius"]
+    if name == "min_damping":
+        return f"ζ ≥ {goals['min_damping']:g}"
+    if name == "max_time_constant":
+        return f"≤ {goals['max_time_constant']:g} s"
+    if name == "peak_current":
+        return f"≤ {goals['max_peak_current']:g} A on scenario {goals['scenario']}"
+    if name == "residual":
+        return f"≤ {goals['max_residual']:g} rad on scenario {goals['scenario']}"
     if name.endswith("gain_margin_low"):
         return f"≤ ×{1 / g:.3g}"
     if name.endswith("gain_margin"):
