@@ -99,3 +99,14 @@ def test_the_scenario_goal_names_a_scenario(cli):
     assert r.code == 2 and "scenario" in r.err and "is missing" in r.err, r.err
     r = cli("design", THREE, "--set", 'tune.tunables=["R1.9"]')
     assert r.code == 2 and "R1.9 is past R1's diagonal" in r.err, r.err
+
+
+def test_verify_says_which_goal_binds(reports):
+    # The shipped three-mass arm's [tune] goals as its design stands, in verify's JSON and on its page: all met,
+    # the current's phase margin binding (35.4° against 30°), the values reached the loop's own margins.
+    d = json.loads((reports / "three-mass-arm" / "verify.json").read_text())
+    t = d["tune_goals"]
+    assert t["met"] and t["binding"] == "current.phase_margin"
+    assert t["achieved"]["current.phase_margin"] == d["loop"]["margins"]["current"]["phase_margin"]
+    page = (reports / "three-mass-arm" / "index.html").read_text()
+    assert "Tuning goals ([tune], as the design stands: every goal met)" in page and "current.phase_margin (binds)" in page

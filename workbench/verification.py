@@ -313,11 +313,35 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
             "limit_cycle": limit_cycle_bound(spec), "reason": dc.reason, "off": dict(dc.off),
         }
     } if spec.inner is not None else {}  # fmt: skip
+    if spec.tune is not None and spec.inner is not None and res.pd is None:
+        verdicts["tune_goals"] = _tune_goals(spec, scen)
     return _finish(
         spec, res,
         {**design_quantities(res), **adaptation, "scenarios": scen, **({"identification": idents} if idents else {}), **verdicts},
         runs, arm_curves(res, survey), warns, excitations, default_checks(spec),
     )  # fmt: skip
+
+
+def _tune_goals(spec, scen: list[dict]) -> dict:
+    """The file's ``[tune]`` goals as the design stands (verify does not tune): each goal's value reached,
+    its achievement a ≥ 1 (met), and the goal that binds (the smallest a) — the scenario's figures the ones
+    this verify simulated."""
+    from workbench.synthesis.tuning import _achievement, _goals
+
+    goals = _goals(spec)
+    loop_goals = {**goals, "scenario": ""}  # the scenario's figures are the run's, not simulated again
+    reached, ach = _achievement(spec, loop_goals)
+    if goals["scenario"]:
+        f = next(x for x in scen if x["name"] == goals["scenario"])
+        if goals.get("max_peak_current"):
+            reached["peak_current"] = f["peak_current"]
+            ach["peak_current"] = goals["max_peak_current"] / f["peak_current"] if f["peak_current"] else float("inf")
+        if goals.get("max_residual"):
+            r = f["residual_tip_error"]
+            reached["residual"] = r
+            ach["residual"] = 0.0 if r is None else (goals["max_residual"] / r if r > 0 else float("inf"))
+    binding = min(ach, key=ach.get)
+    return clean({"achieved": reached, "achievement": ach, "binding": binding, "met": bool(ach[binding] >= 1.0)})
 
 
 @dataclass(frozen=True, eq=False)

@@ -454,7 +454,23 @@ def page_head(d: dict, version: str, when: datetime, asset_prefix: str = "../") 
 run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
 {warn}
 <h2>Checks ({sum(c["passed"] for c in checks)}/{len(checks)} pass)</h2>
-{_table(["result", "check", "quantity", "value", "limit", "where"], crow) if crow else "<p>No checks declared.</p>"}"""
+{_table(["result", "check", "quantity", "value", "limit", "where"], crow) if crow else "<p>No checks declared.</p>"}{_tune_section(d)}"""
+
+
+def _tune_section(d: dict) -> str:
+    """The file's [tune] goals as the design stands: reached, the achievement (≥ 1 met), the binding one."""
+    t = d.get("tune_goals")
+    if not t:
+        return ""
+    rows = [
+        ('<span class="pass">met</span>' if a is None or a >= 1 else '<span class="fail">missed</span>',
+         _e(k) + (" (binds)" if k == t["binding"] else ""), _num(t["achieved"].get(k)), "∞" if a is None else _num(a))
+        for k, a in t["achievement"].items()
+    ]  # fmt: skip
+    head = "every goal met" if t["met"] else f"goal {_e(t['binding'])} missed"
+    return f"\n<h2>Tuning goals ([tune], as the design stands: {head})</h2>\n" + _table(
+        ["", "goal", "reached", "achievement"], rows
+    )
 
 
 def paper_section(d: dict) -> str:
