@@ -236,3 +236,22 @@ def test_the_heat_maps_are_drawn_whole_in_chromium(cli, tmp_path):
     assert sorted(x[0] for x in maps) == ["sw-map-passed-plot", "sw-map-stable-plot"]
     assert all(rows == 4 and cols == 4 and filled == 16 for _, rows, cols, filled in maps), maps
     assert shutil.which(CHROMIUM)
+
+
+def test_a_design_and_a_sweep_do_not_import_python_control():
+    # Issue 28, item 3: the LQR (13) by scipy's Riccati solver (python-control's own path without slycot), the
+    # references' realisations written out: a design and a sweep import neither python-control nor matplotlib
+    # (a second of a fresh command) nor scipy.signal.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, workbench\n"
+        f"spec = workbench.load_design({str(TWO)!r})\n"
+        "workbench.design(spec)\n"
+        "from workbench.sweeps import sweep\n"
+        "sweep(spec, 'adaptive-54g', [('payload', 0.07, 0.35)], 8, jobs=1)\n"
+        "print(sorted(m for m in ('control', 'matplotlib', 'scipy.signal') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True).stdout
+    assert out.strip() == "[]", out

@@ -6,7 +6,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-__all__ = ["in_s_squared", "from_roots", "trim", "taylor_ratio", "chop", "polymul", "match_roots"]
+__all__ = ["in_s_squared", "from_roots", "trim", "taylor_ratio", "chop", "polymul", "match_roots", "companion"]
 
 
 def match_roots(ref, roots) -> np.ndarray:
@@ -83,3 +83,29 @@ def polymul(*ps: np.ndarray) -> np.ndarray:
         out = np.polymul(out, p)
         mag = np.polymul(mag, np.abs(p))
     return chop(out, mag)
+
+
+def companion(num, den) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """num(s)/den(s) (deg num ≤ deg den, leading zeros of num allowed) as (A, B, C, D) in controllable
+    companion form: scipy's ``signal.tf2ss`` arithmetic, written out so that the engine's references need not
+    import scipy.signal (a second of a fresh command), and without its dropping a leading numerator
+    coefficient below 1e-14 as noise (a Taylor rest's may be genuinely that small)."""
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
+    a = den / den[0]
+    m = a.size - 1
+    if num.size > m + 1:
+        num = np.trim_zeros(num, "f")
+        if num.size > m + 1:
+            raise ValueError("improper transfer function")
+    r = np.zeros(m + 1)
+    r[m + 1 - num.size :] = num / den[0]
+    D = r[0]
+    c = r[1:] - D * a[1:]
+    A = np.zeros((m, m))
+    B = np.zeros((m, 1))
+    if m:
+        A[0] = -a[1:]
+        A[1:, :-1] = np.eye(m - 1)
+        B[0, 0] = 1.0
+    return A, B, c[None, :], np.array([[D]])

@@ -17,10 +17,10 @@ inputs): this is how the improper ĝ_n of (11) becomes a bounded θ̂_mr.
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from workbench.control.profiles import Profile, make_profile
 from workbench.plants.motor import zoh
+from workbench.polynomials import companion
 
 __all__ = ["Profile", "make_profile", "filter_profile"]  # the first two: workbench.control.profiles
 
@@ -57,7 +57,7 @@ def _filter_profile(num: np.ndarray, den: np.ndarray, profile: Profile, t: np.nd
     if len(num) > len(den_r):
         raise ValueError("G(s)/s^r is improper: the profile is not smooth enough for this filter")
     # peel off the polynomial (direct) part for accuracy, realise the strictly proper rest
-    A, B, C, D = signal.tf2ss(num, den_r)
+    A, B, C, D = companion(num, den_r)
     dt = float(t[1] - t[0])
     Phi, Gam = zoh(A, B, dt)
     u = profile.top_at(t)

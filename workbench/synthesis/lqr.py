@@ -136,13 +136,15 @@ def outer_lqr(model: BeamModel, R1: np.ndarray, R2: float, file: str | None = No
     Minimises ∫ (xᵀR1x + R2·θ_mr²) dt subject to (14); the gain is
     Λ = R2⁻¹BᵀX with X the stabilising solution of the Riccati equation.
     """
-    import control as ct
+    from scipy import linalg
 
     A, B = np.asarray(model.A), np.asarray(model.B)
     check_stabilisable(A, B, np.asarray(R1), file)
-    try:
-        K, X, E = ct.lqr(A, B, np.asarray(R1), np.array([[R2]]))
-    except Exception as exc:  # slycot/scipy raise various types for ill-posed problems
+    R = np.array([[R2]], dtype=float)
+    try:  # python-control's lqr without slycot, written out: a design does not import python-control
+        X = linalg.solve_continuous_are(A, B, np.asarray(R1, dtype=float), R)
+        K = np.linalg.solve(R, B.T @ X)
+    except Exception as exc:  # scipy raises various types for ill-posed problems
         raise DesignError(f"the Riccati equation of (13) has no stabilising solution: {exc}", file=file, key="outer.R1") from None
     K = np.asarray(K, dtype=float).ravel()
     X = np.asarray(X, dtype=float)

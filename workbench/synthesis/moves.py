@@ -17,27 +17,9 @@ from scipy import linalg
 from workbench.control.moves import MoveGenerator, ReferenceFilter, chain_matrices
 from workbench.control.profiles import PROFILE_ORDER
 from workbench.plants.motor import zoh
+from workbench.polynomials import companion
 
 __all__ = ["move_generator", "reference_filter"]
-
-
-def _companion(R: np.ndarray, den: np.ndarray) -> tuple:
-    """R(s)/den(s) (deg R ≤ deg den) in controllable companion form, written out (scipy's ``tf2ss``
-    drops a leading coefficient below 1e-14 as noise; a Taylor rest's may be genuinely that small)."""
-    a = den / den[0]
-    m = a.size - 1
-    r = np.zeros(m + 1)
-    r[m + 1 - R.size :] = R / den[0]
-    D = r[0]
-    c = r[1:] - D * a[1:]  # the strictly proper part's numerator, degree < m
-    A = np.zeros((m, m))
-    if m:
-        A[0] = -a[1:]
-        A[1:, :-1] = np.eye(m - 1)
-    B = np.zeros((m, 1))
-    if m:
-        B[0, 0] = 1.0
-    return A, B, c[None, :], np.array([[D]])
 
 
 def reference_filter(num, den, order: int, Ti: float) -> ReferenceFilter:
@@ -60,7 +42,7 @@ def reference_filter(num, den, order: int, Ti: float) -> ReferenceFilter:
     rest = np.polysub(num, np.polymul(den, g[::-1]))[::-1]  # N − den·Σ g_k s^k, ascending: its r lowest vanish
     R = np.trim_zeros(rest[order:][::-1], "f")
     m = den.size - 1
-    A, B, C, D = _companion(R if R.size else np.zeros(1), den)
+    A, B, C, D = companion(R if R.size else np.zeros(1), den)
     if m:  # balanced: the companion form's states span decades
         _, (scale, _) = linalg.matrix_balance(np.block([[A, B], [C, np.zeros((1, 1))]]), permute=False, separate=True)
         t = scale[:m] / scale[m]
