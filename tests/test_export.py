@@ -165,6 +165,7 @@ double shim_tick(void *s, double theta_m, const double *Theta) {
     int j;
     in.theta_m = theta_m;
     for (j = 0; j < UPPER_N; j++) in.Theta[j] = Theta[j];
+    if (PREFIX_play_scenario((PREFIX_state *)s)) return 1e300;  /* the scenario's run-time moves; refused: the test fails */
     PREFIX_step((PREFIX_state *)s, &in, &out);
     return out.current;
 }

@@ -134,26 +134,6 @@ def test_bad_moves_are_one_line(cli, tmp_path, moves, extra, line):
     assert "scenario.run-time-moves" in r.err and not (tmp_path / "out").exists()
 
 
-SHIM = r"""
-#include <stdlib.h>
-#include "PREFIX.h"
-void *shim_new(const char *name) {
-    PREFIX_state *s = malloc(sizeof *s);
-    PREFIX_init(s, PREFIX_scenario(name), NULL);
-    return s;
-}
-double shim_tick(void *s, double theta_m, const double *Theta) {
-    PREFIX_inputs in;
-    PREFIX_outputs out;
-    int j;
-    in.theta_m = theta_m;
-    for (j = 0; j < UPPER_N; j++) in.Theta[j] = Theta[j];
-    if (PREFIX_play_scenario((PREFIX_state *)s)) return 1e300;  /* a refused move: the test fails */
-    PREFIX_step((PREFIX_state *)s, &in, &out);
-    return out.current;
-}
-"""
-
 #: The move API's answers: busy, bad goals and times, after a fault, on a table scenario; a hold.
 API = r"""
 #include <math.h>
@@ -187,6 +167,8 @@ int main(void) {
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc (on every machine here and in CI)")
 def test_a_held_out_arm_runs_three_moves_commanded_at_run_time(cli, tmp_path):
     import ctypes
+
+    from test_export import SHIM
 
     from workbench.metrics import overshoot, settling_time
     from workbench.sim.arm import arm_batch

@@ -93,6 +93,16 @@ def _per_outer_step(u: np.ndarray, L: int, ko: int, D: float) -> np.ndarray:
     return np.where(i[None, :] < M, u[:, np.minimum(i, M - 1)], D)
 
 
+def _not_smooth(spec, sc) -> DesignError:
+    """A profile whose order the feedforward filters ĝ_n (11) need more derivatives of than it has."""
+    return DesignError(
+        f"the {sc.profile} profile is not smooth enough for ĝ_n (11) of this arm",
+        file=spec.path,
+        key=f"scenario.{sc.name}.profile",
+        expected="'quasi-parabolic' (derivatives bounded to the 4th order, Fig. 6)",
+    )
+
+
 def loop_config(
     ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0, encoder: float = 0.0,
     strain_noise: float = 0.0, acceleration_noise: float = 0.0,
@@ -254,12 +264,7 @@ def run_scenario(
         try:
             gen = move_generator(None if minphase else ff, sc.profile, sc.transition, Ti, To)
         except ValueError:
-            raise DesignError(
-                f"the {sc.profile} profile is not smooth enough for ĝ_n (11) of this arm",
-                file=spec.path,
-                key=f"scenario.{sc.name}.profile",
-                expected="'quasi-parabolic' (derivatives bounded to the 4th order, Fig. 6)",
-            ) from None
+            raise _not_smooth(spec, sc) from None
         commands = tuple((int(round(t / Ti)), float(g), float(T)) for t, g, T in sc.moves)
         online = move_references(gen, [Move(k + lead, g, T) for k, g, T in commands], len(tg))
     if online is not None:
@@ -277,12 +282,7 @@ def run_scenario(
             ref_Th_p = np.stack([filter_profile(r.num, r.den, prof, tg) for r in ff.reference_prime], axis=1)
             ref_Th_s = np.stack([filter_profile(r.num, r.den, prof, tg) for r in ff.reference_second], axis=1)
         except ValueError:
-            raise DesignError(
-                f"the {sc.profile} profile is not smooth enough for ĝ_n (11) of this arm",
-                file=spec.path,
-                key=f"scenario.{sc.name}.profile",
-                expected="'quasi-parabolic' (derivatives bounded to the 4th order, Fig. 6)",
-            ) from None
+            raise _not_smooth(spec, sc) from None
     else:
         pdr = prof.derivatives(tg)  # P_p, Ṗ_p, P̈_p
         ref_tip = pdr[0]
