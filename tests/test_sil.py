@@ -31,7 +31,7 @@ def _consistent(d: dict) -> None:
     assert d["missed"] == 0 or d["missed_ticks"], d
     # the amplifier's rule: no miss, the engine's run to the last bits that the plant's arithmetic carries
     assert d["equal_to_verify"] == (d["tip_deviation"] <= 1e-9)
-    if d["missed"] == 0:
+    if d["missed"] == 0 and not d["quantised"]:
         assert d["equal_to_verify"], d["tip_deviation"]
 
 

@@ -12,7 +12,11 @@ The amplifier's rule decides what a late tick does: tick k's current applies ove
 was written before deadline k+1 (the engine's timing, its computation delays inside ``step``); a tick
 that finishes later is a **missed deadline**, and over that period the amplifier holds the current
 before. With no miss the run is the engine's, and the tip equals verify's trace (to 1e-9 rad); with
-misses, it shows what they cost.
+misses, it shows what they cost. Except with a counting encoder (``[sensors] encoder_resolution``): the C's
+arithmetic is the engine's to the last bits only (gcc does not contract to fused multiply-adds as numba
+does, 1e-14 A on the current), and a last-bit difference at a count's edge flips the count: the loop is
+discontinuous, and the runs part some time in (the golden outputs' exception for such designs, for the
+same reason). ``equal_to_verify`` is then not expected; ``quantised`` says so.
 
 The figures are this machine's, with its load beside them: a shared 2-core machine is not a real-time
 target (without ``SCHED_FIFO`` any other process can take the core for a whole period).
@@ -52,6 +56,7 @@ class SilResult:
     faults: int
     tip_deviation: float  # max |tip − verify's tip|, rad
     equal_to_verify: bool  # the deviation ≤ 1e-9 rad
+    quantised: bool  # the encoder counts (module doc): the C's last bits may flip a count, and the runs part
     scheduling: str
     memory_locked: bool
     load_before: tuple
@@ -201,7 +206,7 @@ def _run(vr, run, spec, exe: Path, sensors, stall, progress, arm_batch) -> SilRe
         design=spec.meta.name, scenario=run.name, ticks=N, period_s=Ti, wake=_stats(rows[:, 1]), sensors=_stats(rows[:, 2]),
         done=_stats(rows[:, 3]), step=_stats(rows[:, 3] - rows[:, 2]), missed=int(late.sum()),
         missed_ticks=tuple(int(k) for k in np.flatnonzero(late)[:20]), faults=int(np.sum(rows[:, 4] != 0)),
-        tip_deviation=dev, equal_to_verify=bool(dev <= 1e-9),
+        tip_deviation=dev, equal_to_verify=bool(dev <= 1e-9), quantised=bool(sens.encoder_resolution > 0),
         scheduling="SCHED_FIFO 80" if head[0] else "SCHED_OTHER (SCHED_FIFO not permitted here)",
         memory_locked=bool(head[1]), load_before=tuple(load_before), load_after=tuple(load_after), cpus=os.cpu_count() or 0,
         plant_us=_stats(plant_ns),

@@ -811,4 +811,6 @@ def sil_table(console: Console, d: dict) -> None:
         f"load {d['load_before'][0]:.2f} before, {d['load_after'][0]:.2f} after, on {d['cpus']} CPUs"
     )
     same = "equal to verify's" if d["equal_to_verify"] else "differs from verify's"
+    if not d["equal_to_verify"] and d.get("quantised") and not d["missed"]:
+        same += " (the encoder counts: the C's last bits flip a count, and the runs part)"
     console.print(f"tip: {same} (max {d['tip_deviation']:.3g} rad)" + (f"; faults: {d['faults']} ticks" if d["faults"] else ""))
