@@ -123,12 +123,15 @@ class SweepResult:
         out = csv.writer(buf, lineterminator="\n")  # a check's name may hold a comma, a quote or a newline
         figs = list(self.figures)
         out.writerow([*self.names, *figs, *(f"check:{c}" for c in self.checks), "passed"])
-        for i in range(len(self.passed)):
-            row = [repr(float(x)) for x in self.params[i]]
-            row += [_cell(self.figures[f][i]) for f in figs]
-            row += [str(bool(self.checks[c][i])).lower() for c in self.checks]
-            row.append(str(bool(self.passed[i])).lower())
-            out.writerow(row)
+        # column by column (a column's cells formatted in one pass over its Python floats), then the rows
+        flags = lambda a: ["true" if x else "false" for x in np.asarray(a, dtype=bool).tolist()]  # noqa: E731
+        cols = [[repr(x) for x in np.asarray(self.params[:, j], dtype=float).tolist()] for j in range(self.params.shape[1])]
+        for f in figs:
+            a = np.asarray(self.figures[f])
+            cols.append(flags(a) if a.dtype == bool else [repr(x) if np.isfinite(x) else "" for x in a.astype(float).tolist()])
+        cols += [flags(self.checks[c]) for c in self.checks]
+        cols.append(flags(self.passed))
+        out.writerows(zip(*cols, strict=True))
         return buf.getvalue()
 
 
@@ -137,12 +140,6 @@ def _py(v):
         return bool(v)
     v = float(v)
     return v if np.isfinite(v) else None
-
-
-def _cell(v) -> str:
-    if isinstance(v, np.bool_ | bool):
-        return str(bool(v)).lower()
-    return repr(float(v)) if np.isfinite(v) else ""
 
 
 def samples(varies: list[tuple[str, float, float]], n: int, grid: bool, seed: int) -> np.ndarray:
