@@ -255,3 +255,27 @@ def test_a_design_and_a_sweep_do_not_import_python_control():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True).stdout
     assert out.strip() == "[]", out
+
+
+def test_the_csv_is_the_row_by_row_one():
+    # The sweep's CSV written column by column is the row-by-row writer's to the byte: floats by repr,
+    # a non-finite figure an empty cell, flags true/false, a check's name quoted where it must be.
+    import csv
+    import io
+
+    from workbench.sweeps import SweepResult
+
+    rng = np.random.default_rng(1)
+    figs = {"max_tip_error": rng.random(50), "stable": rng.random(50) > 0.5}
+    figs["max_tip_error"][::7] = np.nan
+    checks = {'tip, "quoted"': rng.random(50) > 0.3}
+    sw = SweepResult("d", "s", ["payload", "coulomb"], rng.random((50, 2)), figs, checks, rng.random(50) > 0.2, 1.0)
+    buf = io.StringIO()
+    out = csv.writer(buf, lineterminator="\n")
+    out.writerow(["payload", "coulomb", "max_tip_error", "stable", 'check:tip, "quoted"', "passed"])
+    for i in range(50):
+        e = figs["max_tip_error"][i]
+        out.writerow([repr(float(sw.params[i, 0])), repr(float(sw.params[i, 1])), repr(float(e)) if np.isfinite(e) else "",
+                      str(bool(figs["stable"][i])).lower(), str(bool(checks['tip, "quoted"'][i])).lower(),
+                      str(bool(sw.passed[i])).lower()])  # fmt: skip
+    assert sw.csv() == buf.getvalue()

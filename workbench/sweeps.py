@@ -118,6 +118,7 @@ class SweepResult:
 
     def csv(self) -> str:
         import csv
+        from math import isfinite
 
         buf = io.StringIO()
         out = csv.writer(buf, lineterminator="\n")  # a check's name may hold a comma, a quote or a newline
@@ -128,7 +129,7 @@ class SweepResult:
         cols = [[repr(x) for x in np.asarray(self.params[:, j], dtype=float).tolist()] for j in range(self.params.shape[1])]
         for f in figs:
             a = np.asarray(self.figures[f])
-            cols.append(flags(a) if a.dtype == bool else [repr(x) if np.isfinite(x) else "" for x in a.astype(float).tolist()])
+            cols.append(flags(a) if a.dtype == bool else [repr(x) if isfinite(x) else "" for x in a.astype(float).tolist()])
         cols += [flags(self.checks[c]) for c in self.checks]
         cols.append(flags(self.passed))
         out.writerows(zip(*cols, strict=True))
