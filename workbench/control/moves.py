@@ -14,7 +14,8 @@ outer grid):
 which is :func:`workbench.sim.profiles.filter_profile`'s G(s)/s^r driven through a zero-order
 hold by the same top derivative, rearranged so that holding a goal costs nothing: at a move's
 last tick c is set to (goal, 0, …, 0) exactly, the chain of integrators never integrates
-round-off, and each x_f settles to H_f(0)'s response to the goal. The C export runs this
+round-off, and each x_f decays to 0 (H_f is stable and driven by u alone, 0 at rest): the output is
+g_f0·goal = G_f(0)·goal. The C export runs this
 recursion in its ``step`` (``<prefix>_move``), the engine builds a scenario's references with
 :func:`move_references` from the same numbers: the two are equal to round-off (a test).
 
