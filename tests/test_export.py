@@ -173,6 +173,21 @@ int shim_fault(void *s) { return ((PREFIX_state *)s)->fault; }
 """
 
 
+def shim_library(folder, prefix: str):
+    """The exported library of ``prefix`` in ``folder`` with :data:`SHIM`, compiled and loaded through ctypes."""
+    import ctypes
+
+    (folder / "shim.c").write_text(SHIM.replace("UPPER", prefix.upper()).replace("PREFIX", prefix))
+    subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", "shim.c", "-lm", "-o", "lib.so"], cwd=folder,
+                   check=True)  # fmt: skip
+    so = ctypes.CDLL(str(folder / "lib.so"))
+    so.shim_new.restype = ctypes.c_void_p
+    so.shim_tick.restype = ctypes.c_double
+    so.shim_tick.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
+    so.shim_fault.argtypes = [ctypes.c_void_p]
+    return so
+
+
 CLOSED = {
     # kept, re-placed by Ackermann in C, (35)/(36), the QP feedforward re-solved in C at the estimate
     "feliu-two-mass": ("nominal-133g", "adaptive-133g", "adaptive-133g-rule", "adaptive-54g-qp"),
@@ -197,15 +212,7 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
     assert r.code == 0, r.err
     m = json.loads(r.out)
     lib = tmp_path / "c" / design
-    (lib / "shim.c").write_text(SHIM.replace("UPPER", m["prefix"].upper()).replace("PREFIX", m["prefix"]))
-    subprocess.run(
-        ["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{m['prefix']}.c", "shim.c", "-lm", "-o", "lib.so"], cwd=lib, check=True
-    )
-    so = ctypes.CDLL(str(lib / "lib.so"))
-    so.shim_new.restype = ctypes.c_void_p
-    so.shim_tick.restype = ctypes.c_double
-    so.shim_tick.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
-    so.shim_fault.argtypes = [ctypes.c_void_p]
+    so = shim_library(lib, m["prefix"])
     spec = workbench.load_design(_without_optimiser(design, tmp_path))
     result = workbench.design(spec, optimise=False)
     arm, motor, n = spec.arm, spec.motor, spec.arm.n

@@ -168,7 +168,7 @@ int main(void) {
 def test_a_held_out_arm_runs_three_moves_commanded_at_run_time(cli, tmp_path):
     import ctypes
 
-    from test_export import SHIM
+    from test_export import shim_library
 
     from workbench.metrics import overshoot, settling_time
     from workbench.sim.arm import arm_batch
@@ -209,14 +209,7 @@ def test_a_held_out_arm_runs_three_moves_commanded_at_run_time(cli, tmp_path):
     assert (started, busy, moving) == ("0", "1", "0") and held == later and 0 < float(held) < 0.2
     assert (nan, negative, long_, far, faulted, tables) == ("2", "2", "2", "2", "3", "4")
     # closed around the engine's arm through ctypes: the tip is verify's at every tick, and so are its figures
-    (folder / "shim.c").write_text(SHIM.replace("UPPER", P).replace("PREFIX", prefix))
-    subprocess.run(
-        ["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", "shim.c", "-lm", "-o", "lib.so"], cwd=folder, check=True
-    )
-    so = ctypes.CDLL(str(folder / "lib.so"))
-    so.shim_new.restype = ctypes.c_void_p
-    so.shim_tick.restype = ctypes.c_double
-    so.shim_tick.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
+    so = shim_library(folder, prefix)
     spec = workbench.load_design(f)
     arm, motor, n = spec.arm, spec.motor, spec.arm.n
     sc = next(s for s in spec.scenarios if s.name == "three-moves")
