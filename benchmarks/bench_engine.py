@@ -18,7 +18,8 @@
     import inside the design, and the whole command).
 
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
-against ``python -c "import control"``. Prints per-simulation times and ratios.
+against ``python -c "import control"``. Prints per-simulation times and ratios, then issue 28's targets,
+each against its bound, met or not.
 """
 
 from __future__ import annotations
@@ -173,8 +174,32 @@ def main() -> None:
     wall, command = _sweep_cli()
     print(f"  workbench sweep --samples 10000 in a fresh process (best of 3): wall_s {wall:.2f} s, whole command {command:.2f} s")
     print("CLI start-up and design (best of 5):")
-    for k, v in cli_times().items():
+    cli = cli_times()
+    for k, v in cli.items():
         print(f"  {k:40s} {v:6.3f} s")
+    lib2 = sweep_wall[2][0]
+    control = cli['python -c "import control"']
+    targets(
+        [
+            ("python-control / engine per simulation, batch 10,000", pc / per[10_000], ">=", 1000.0, "x"),
+            ("fresh sweep command / library call (2 workers)", command / lib2, "<=", 1.3, "x"),
+            ("fresh sweep command - (import control + library call)", command - (control + lib2), "<=", 0.0, "s"),
+            ("workbench --help", cli["workbench --help"], "<=", 0.3, "s"),
+            ("workbench design / import control", cli["workbench design feliu-two-mass"] / control, "<=", 1.5, "x"),
+        ]
+    )
+
+
+def targets(rows) -> None:
+    """Issue 28's targets, each measured in this run against its bound (the benchmark is the judge; the
+    roofline, the million samples and the Hwang sweep are measured elsewhere or not yet: said so)."""
+    print("Targets (issue 28), measured in this run:")
+    for name, value, op, bound, unit in rows:
+        met = value >= bound if op == ">=" else value <= bound
+        print(f"  {name:56s} {value:9.3g} {unit}  (target {op} {bound:g} {unit})  {'met' if met else 'NOT met'}")
+    for name in ("the engine's step within 3x of this machine's roofline", "1,000,000 samples: linear, < 1 GiB, <= 60 s",
+                 "a 1,000-sample Hwang sweep <= 10 s"):  # fmt: skip
+        print(f"  {name:56s} not measured by this script")
 
 
 if __name__ == "__main__":
