@@ -45,6 +45,7 @@ _GRID = {
     "inner.A": (-0.7, -0.35, 0.0),
     "inner.B": (0.45, 1.0),
     "inner.coupling_gain": (0.35, 0.55, 0.75, 1.0),
+    "outer.period": (1.0, 2.0, 3.0, 4.0),  # k inner periods
 }
 
 
