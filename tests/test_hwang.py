@@ -102,9 +102,9 @@ def test_reference_derivatives_and_frame_derivatives():
     np.testing.assert_allclose((Rp.r - Rm.r) / (2 * h), R0.dr, atol=1e-8)
     np.testing.assert_allclose((Rp.dr - Rm.dr) / (2 * h), R0.ddr, atol=1e-7)
     phi = np.array([0.3, 2.0])
-    J0, dJ, ddJ = frame_derivatives(phi, tr.alpha, tr.beta)
-    Jp, dJp, _ = frame_derivatives(phi + h, tr.alpha, tr.beta)
-    Jm, dJm, _ = frame_derivatives(phi - h, tr.alpha, tr.beta)
+    J0, dJ, ddJ = frame_derivatives(phi, tr.path.alpha, tr.path.beta)
+    Jp, dJp, _ = frame_derivatives(phi + h, tr.path.alpha, tr.path.beta)
+    Jm, dJm, _ = frame_derivatives(phi - h, tr.path.alpha, tr.path.beta)
     np.testing.assert_allclose((Jp - Jm) / (2 * h), dJ, atol=1e-9)
     np.testing.assert_allclose((dJp - dJm) / (2 * h), ddJ, atol=1e-9)
 

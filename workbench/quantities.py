@@ -180,10 +180,13 @@ def manipulator_quantities(res) -> dict:
             "gravity_at_start": np.asarray(F["g"](q0)).ravel(),
         },
         "trajectory": {
-            "radius": tr.radius,
-            "center": tr.center,
-            "alpha_deg": np.degrees(tr.alpha),
-            "beta_deg": np.degrees(tr.beta),
+            "kind": tr.kind,
+            "summary": tr.path.summary(),
+            **tr.path.describe(),
+            "length": tr.length,
+            "profile": tr.profile,
+            "max_curvature": float(np.max(tr.path.curvature(ref.s))),
+            "max_acceleration": tr.max_acceleration,
             "duration": tr.duration,
             "ramp": tr.ramp,
             "hold": tr.hold,
@@ -219,6 +222,12 @@ def manipulator_quantities(res) -> dict:
         "warnings": list(res.warnings),
     }
     return clean(d)
+
+
+def speed_text(tr: dict) -> str:
+    """The speed along a manipulator's path in words (its trajectory JSON)."""
+    ramps = "" if tr["profile"] == "minimum-jerk" else f", {tr['ramp']:.4g} s ramps"
+    return f"{tr['profile']} profile over {tr['length']:.4g} m in {tr['duration']:.4g} s{ramps}, top speed {tr['cruise_speed']:.4g} m/s"
 
 
 def lookup(d: Any, key: str) -> Any:

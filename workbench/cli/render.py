@@ -417,6 +417,8 @@ def retune_table(console: Console, adaptation: dict) -> None:
 
 
 def _manipulator_tables(console: Console, d: dict) -> None:
+    from workbench.quantities import speed_text
+
     a, dy, tr, m = d["arm"], d["dynamics"], d["trajectory"], d["mrac"]
     rows = [
         ("masses (kg)", fmt(a["masses"]), "Table 1"),
@@ -430,22 +432,18 @@ def _manipulator_tables(console: Console, d: dict) -> None:
     ]
     console.print(_kv("Arm: Table 1, dynamics (1)/(48)", rows))
     rows = [
+        ("path", tr["summary"], "Fig. 3" if tr["kind"] == "circle" else "design file"),
+        ("speed along it", speed_text(tr), "Fig. 4 (assumed)"),
         (
-            "circle",
-            f"radius {tr['radius']:g} m, centre {fmt(tr['center'])} m, α = {tr['alpha_deg']:.4g}°, β = {tr['beta_deg']:.4g}°",
-            "Fig. 3",
+            "peak hand acceleration; its bound (m/s²)",
+            f"{fmt(tr['peak_acceleration'], 4)}; {fmt(tr['max_acceleration'], 4)}",
+            "max_acceleration",
         ),
-        (
-            "speed along C",
-            f"one revolution in {tr['duration']:g} s, {tr['ramp']:g} s ramps, cruise {tr['cruise_speed']:.4g} m/s",
-            "Fig. 4 (assumed)",
-        ),
-        ("peak hand acceleration (m/s²)", fmt(tr["peak_acceleration"], 4), ""),
         ("start joint angles (°), elbow " + tr["elbow"], fmt(tr["start_joint_angles_deg"], 5), "(3)"),
-        ("max κ(J) on C; peak |q̇_i| (rad/s)", f"{tr['max_condition_number']:.4g}; {fmt(tr['peak_joint_rates'], 4)}", "(4)"),
-        ("J_s at the start", fmt(tr["frame_at_start"], 4), "(49)"),
+        ("max κ(J) on the path; peak |q̇_i| (rad/s)", f"{tr['max_condition_number']:.4g}; {fmt(tr['peak_joint_rates'], 4)}", "(4)"),
+        ("J_s at the start", fmt(tr["frame_at_start"], 4), "(49)" if tr["kind"] == "circle" else "rotation-minimising"),
     ]
-    console.print(_kv("Trajectory C and its moving frame", rows))
+    console.print(_kv("Trajectory and its moving frame", rows))
     g = m["gains"]
     rows = [
         ("A_1, A_2, Γ_1, Γ_2 (diagonals)", f"{fmt(m['A1'])}, {fmt(m['A2'])}, {fmt(m['Gamma1'])}, {fmt(m['Gamma2'])}", "(50)"),

@@ -6,8 +6,8 @@ the moving frame J_s (49) of the path, the trajectory coordinates δr_s, δṙ_s
 (38) with I_e of (18) and A_p of (17) —, the controller (19) and the torques (11), and the
 integrals of the adaptation advanced by one period. casadi writes it as C (``<prefix>_law.c``);
 this module writes the fixed-size state, ``init``/``step`` and one ``const`` parameter set per
-scenario with its reference table per controller period (φ, φ̇, A_p1, A_p2, t: the path the
-engine precomputes), and the replay harness.
+scenario with its reference table per controller period (t, r_d, ṙ_d, J_s, J̇_s of the path and
+A_p1, A_p2 of (17): what the engine precomputes, the same for every path shape), and the replay harness.
 
 casadi's generated C leaves some parameters unused; each generated function gets ``(void)``
 casts so that the library compiles with ``-Wall -Wextra -Werror -pedantic``.
@@ -42,12 +42,14 @@ typedef {real} {prefix}_real;
 
 #define {PREFIX}_SZ_W {sz_w}     /* casadi's work vector for the law */
 #define {PREFIX}_SZ_IW {sz_iw}
+#define {PREFIX}_NREF {nref}     /* reals per period in the reference table */
 
 typedef struct {{
     long L;                      /* periods in the reference table; past its end the last row holds */
     {prefix}_real par[6];        /* load at the hand (kg), length unit u (m), adapt (0/1), full law (0/1),
                                     load known to g(q) (0/1), load time (s): as the engine ran the scenario */
-    const {prefix}_real *ref;    /* L x 21 row-major: phi, phi-dot, A_p1 (9), A_p2 (9) of (17), t */
+    const {prefix}_real *ref;    /* L x {PREFIX}_NREF row-major: t, r_d (3), r_d-dot (3), J_s (9), J_s-dot (9)
+                                    of the path, A_p1 (9), A_p2 (9) of (17) */
     {prefix}_real torque_limit[3];  /* N m per joint */
     {prefix}_real q_range, dq_max;  /* |q_j| (rad), |q-dot_j| (rad/s) beyond these: a fault */
 }} {prefix}_params;
@@ -113,7 +115,7 @@ static int check(const {prefix}_state *s, const {prefix}_inputs *in) {{
 
 void {prefix}_step({prefix}_state *s, const {prefix}_inputs *in, {prefix}_outputs *out) {{
     const {prefix}_params *p = s->p;
-    const {real} *ref = p->ref + 21 * (s->k < p->L ? s->k : p->L - 1);
+    const {real} *ref = p->ref + {PREFIX}_NREF * (s->k < p->L ? s->k : p->L - 1);
     {real} x[6], a_next[21], zm_next[6], T[3];
     const {real} *arg[5];
     {real} *res[3];
@@ -234,8 +236,9 @@ parameters and its reference table along the path are `const` data); links only 
 {prefix}_step(&s, &in, &out);     /* out.torque: the joint torques T of (11), N m */
 ```
 
-`step` computes, in order: the hand r = f(q), ṙ = J·q̇ (2), (4); the moving frame J_s (49) at the
-path's φ, φ̇ (the reference table, one row per period: φ, φ̇, A_p1, A_p2 of (17), t); δr_s, δṙ_s;
+`step` computes, in order: the hand r = f(q), ṙ = J·q̇ (2), (4); reads the path's r_d, ṙ_d and its
+moving frame J_s, J̇_s (the reference table, one row of {PREFIX}_NREF reals per period: t, r_d, ṙ_d,
+J_s, J̇_s, A_p1, A_p2 of (17)); δr_s, δṙ_s;
 at the first call the reference model's start (the arm's own, e = 0); the error from the reference
 model (40)–(45), v of (25); the gains of the scenario's law (fixed (32), simplified (47), full (38)
 with I_e of (18)); the controller (19) and the torques (11); then it advances the integrals of the
@@ -294,7 +297,7 @@ def _array(name: str, values: np.ndarray, real: str) -> str:
 
 def manipulator_c_sources(vr, prefix: str, precision: str, version: str):
     """The C files of a manipulator's verify result: (files, the scenarios exported, those not exported)."""
-    from workbench.sim.manipulator import UNITS, controller_functions, controller_references
+    from workbench.sim.manipulator import NREF, UNITS, controller_functions, controller_references
 
     design = vr.design
     spec = design.spec
@@ -321,7 +324,7 @@ def manipulator_c_sources(vr, prefix: str, precision: str, version: str):
     sz_iw = max(law.sz_iw(), start.sz_iw())
     fmt = {
         "prefix": prefix, "PREFIX": P, "guard": f"{P}_H", "design": spec.meta.name, "version": version, "source": c_comment(spec.path),
-        "real": real, "period": spec.controller.period, "sz_w": sz_w, "sz_iw": sz_iw, "limit_note": limit_note,
+        "real": real, "period": spec.controller.period, "sz_w": sz_w, "sz_iw": sz_iw, "limit_note": limit_note, "nref": NREF,
     }  # fmt: skip
     files = {
         "README.md": _README.format(**fmt, first=scs[0].name, scenarios=", ".join(f"`{s.name}` ({s.law})" for s in scs)),

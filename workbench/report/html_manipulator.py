@@ -11,6 +11,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
+from workbench.quantities import speed_text
 from workbench.report.html import _e, _fig, _line, _num, _table, export_section, page_head, paper_section
 from workbench.report.html import _thin as _thin_n
 
@@ -187,11 +188,18 @@ def _study_figure(d: dict) -> str:
     )
 
 
+def d_traj(spec) -> dict:
+    tr = spec.trajectory
+    return {"profile": tr.profile, "length": tr.length, "duration": tr.duration, "ramp": tr.ramp, "cruise_speed": tr.cruise_speed}
+
+
 def _assumptions(spec) -> list[str]:
     tr, ad, c = spec.trajectory, spec.adaptation, spec.controller
     return [
         f"Hand point {_num(list(spec.arm.hand))} m in frame 3 (Fig. 2, the arm's drawing, is missing).",
-        f"Speed along C: one revolution in {tr.duration:g} s, cosine ramps of {tr.ramp:g} s (Fig. 4 is missing).",
+        f"The path: {_e(tr.path.summary())}."
+        + (" (Fig. 3.)" if tr.kind == "circle" else " (The design file's; Hwang's example is the circle of Fig. 3.)"),
+        f"Speed along it: {_e(speed_text(d_traj(spec)))} (Fig. 4, the paper's, is missing).",
         f"(51) read as G_jp = {ad.G_p:g}·I, G_ji = {ad.G_i:g}·I (the paper prints only their ratio).",
         f"The controller's length unit: {_e(ad.length_unit)} (the paper does not say; the adaptive parts of (47) scale with its square).",
         f"The controller samples at {1e3 * c.period:g} ms with a zero-order hold; the arm is integrated by RK4, {c.substeps} steps per period.",

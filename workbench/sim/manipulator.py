@@ -72,33 +72,27 @@ class ManipulatorBatch:
     blowup_time: np.ndarray  # first time the member diverged (NaN: never)
 
 
-def _rot(alpha: float, beta: float):
-    ca_, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
-    return np.array([[ca_, -sa, 0], [sa, ca_, 0], [0, 0, 1]]) @ np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+#: What the controller reads per period (row of the reference table): t, r_d (3), ṙ_d (3), J_s (9),
+#: J̇_s (9) row-major — the path's samples (workbench.paths), the same for every shape — and
+#: A_p1 (9), A_p2 (9) of (17) (zeros unless the full law (38) runs).
+REF_LAYOUT = (("t", 1), ("r_d", 3), ("dr_d", 3), ("J_s", 9), ("dJ_s", 9), ("A_p1", 9), ("A_p2", 9))
+NREF = sum(n for _, n in REF_LAYOUT)
 
 
-def _frame(ca, phi, dphi, R):
-    """J_s(φ) (49) and J̇_s as casadi expressions."""
-    c, s = ca.cos(phi), ca.sin(phi)
-    Rd = ca.DM(R)
-    t = Rd @ ca.vertcat(c, s, 0)
-    n = Rd @ ca.vertcat(-s, c, 0)
-    b = Rd @ ca.DM([0, 0, 1])
-    Js = ca.horzcat(t, n, b).T
-    dt = Rd @ ca.vertcat(-s, c, 0)
-    dn = Rd @ ca.vertcat(-c, -s, 0)
-    dJs = ca.horzcat(dt, dn, ca.DM.zeros(3)).T * dphi
-    return Js, dJs
+def _ref_parts(ca, ref):
+    """The reference row's pieces as casadi expressions: t, r_d, ṙ_d, J_s, J̇_s, A_p1, A_p2."""
+    out, i = [], 0
+    for name, n in REF_LAYOUT:
+        x = ref[i : i + n]
+        out.append(ca.reshape(x, 3, 3).T if n == 9 else x)
+        i += n
+    return out
 
 
-def _trajectory_state(ca, arm, q, dq, phi, dphi, traj, R):
-    """δr_s, δṙ_s (SI) and the pieces the controller reuses."""
+def _trajectory_state(ca, arm, q, dq, rd, drd, Js, dJs):
+    """δr_s = J_s(r − r_d), δṙ_s = J_s(ṙ − ṙ_d) + J̇_s(r − r_d) (SI) and the pieces the controller reuses."""
     r = arm.r
     J = ca.jacobian(r, arm.q)
-    Js, dJs = _frame(ca, phi, dphi, R)
-    Rd = ca.DM(R)
-    rd = ca.DM(traj.center) + traj.radius * (Rd @ ca.vertcat(ca.sin(phi), -ca.cos(phi), 0))
-    drd = traj.radius * (Rd @ ca.vertcat(ca.cos(phi), ca.sin(phi), 0)) * dphi
     sub = lambda x: ca.substitute([x], [arm.q, arm.dq], [q, dq])[0]  # noqa: E731
     r_q, J_q = sub(r), sub(J)
     dr_s = Js @ (r_q - rd)
@@ -127,24 +121,20 @@ def _step_parts(design, h: float, substeps: int, torque_limit):
     import casadi as ca
 
     arm = design.expressions
-    traj = design.spec.trajectory
     ad = design.spec.adaptation
     rm = design.reference_model
-    R = _rot(traj.alpha, traj.beta)
     k = 3
     x = ca.SX.sym("x", 6)
     a = ca.SX.sym("a", 21)
     zm = ca.SX.sym("zm", 6)
-    ref = ca.SX.sym("ref", 2 + 18 + 1)  # φ, φ̇, A_p1 (9), A_p2 (9), t
+    ref = ca.SX.sym("ref", NREF)  # REF_LAYOUT
     par = ca.SX.sym("par", 6)  # load (kg), unit u (m), adapt flag, full-law flag, load known to g (0/1), load time
     q, dq = x[:3], x[3:]
-    phi, dphi = ref[0], ref[1]
-    Ap1 = ca.reshape(ref[2:11], 3, 3).T
-    Ap2 = ca.reshape(ref[11:20], 3, 3).T
+    t_ref, rd_, drd_, Js_, dJs_, Ap1, Ap2 = _ref_parts(ca, ref)
     load, u, adapt, full, known = par[0], par[1], par[2], par[3], par[4]
-    load_on = ref[20] >= par[5]
+    load_on = t_ref >= par[5]
 
-    dr_s, ddr_s, Js, J, r_q, rd = _trajectory_state(ca, arm, q, dq, phi, dphi, traj, R)
+    dr_s, ddr_s, Js, J, r_q, rd = _trajectory_state(ca, arm, q, dq, rd_, drd_, Js_, dJs_)
     d1, d2 = dr_s / u, ddr_s / u
     e1, e2 = d1 - zm[:3], d2 - zm[3:]
     P = rm.P
@@ -264,41 +254,51 @@ def ap_along_path(design, path, ref) -> np.ndarray:
     The linearisation of the trajectory-coordinate dynamics about the desired motion,
     with the controller's gravity term −(J_sJ)^{-T}g(q) applied (so g cancels):
     δż = [δṙ_s; δr̈_s] as a function of (q, q̇), A = ∂δż/∂x·(∂δz/∂x)^{-1}, x = (q, q̇).
-    Its upper blocks are [0, I] by construction; the lower ones are A_p1, A_p2.
+    Its upper blocks are [0, I] by construction; the lower ones are A_p1, A_p2. The path enters
+    through its samples: d/dt of r_d, ṙ_d, J_s, J̇_s are ṙ_d, r̈_d, J̇_s, J̈_s (any shape).
     """
     import casadi as ca
 
     arm = design.expressions
-    traj = design.spec.trajectory
-    R = _rot(traj.alpha, traj.beta)
     q, dq = arm.q, arm.dq
-    phi, dphi, ddphi = ca.SX.sym("phi"), ca.SX.sym("dphi"), ca.SX.sym("ddphi")
+    rd, drd, ddrd = (ca.SX.sym(n, 3) for n in ("rd", "drd", "ddrd"))
+    Js, dJs, ddJs = (ca.SX.sym(n, 3, 3) for n in ("Js", "dJs", "ddJs"))
     rq, rdq, rddq, rload, tau = design.rnea
     I_expr = ca.jacobian(tau, rddq)
     c_expr = ca.substitute(tau, rddq, ca.DM.zeros(3)) - ca.substitute(tau, ca.vertcat(rdq, rddq), ca.DM.zeros(6))
     I0, c0 = (ca.substitute([x], [rq, rdq, rload], [q, dq, 0])[0] for x in (I_expr, c_expr))
     qdd = ca.solve(I0, -c0)  # g cancelled by the controller's gravity term
-    dr_s, ddr_s, *_ = _trajectory_state(ca, arm, q, dq, phi, dphi, traj, R)
+    dr_s, ddr_s, *_ = _trajectory_state(ca, arm, q, dq, rd, drd, Js, dJs)
     xs = ca.vertcat(q, dq)
     z = ca.vertcat(dr_s, ddr_s)
-    # d/dt of z along the motion: ∂z/∂x·ẋ + ∂z/∂φ·φ̇ + ∂z/∂φ̇·φ̈
-    zdot = ca.jacobian(z, xs) @ ca.vertcat(dq, qdd) + ca.jacobian(z, phi) * dphi + ca.jacobian(z, dphi) * ddphi
+    vec = lambda m: ca.reshape(m, 9, 1)  # noqa: E731
+    # d/dt of z along the motion: ∂z/∂x·ẋ + ∂z/∂(path samples)·(their rates)
+    zdot = (
+        ca.jacobian(z, xs) @ ca.vertcat(dq, qdd)
+        + ca.jacobian(z, rd) @ drd
+        + ca.jacobian(z, drd) @ ddrd
+        + ca.jacobian(z, vec(Js)) @ vec(dJs)
+        + ca.jacobian(z, vec(dJs)) @ vec(ddJs)
+    )
     A = ca.solve(ca.jacobian(z, xs).T, ca.jacobian(zdot, xs).T).T
-    f = ca.Function("Ap", [q, dq, phi, dphi, ddphi], [A[3:, :3], A[3:, 3:]]).map(path.q.shape[0])
-    A1, A2 = (np.asarray(x) for x in f(path.q.T, path.dq.T, ref.phi, ref.dphi, ref.ddphi))
     n = path.q.shape[0]
+    f = ca.Function("Ap", [q, dq, rd, drd, ddrd, vec(Js), vec(dJs), vec(ddJs)], [A[3:, :3], A[3:, 3:]]).map(n)
+    col = lambda m: m.transpose(0, 2, 1).reshape(n, 9).T  # noqa: E731  (casadi's reshape is column-major)
+    A1, A2 = (np.asarray(x) for x in f(path.q.T, path.dq.T, ref.r.T, ref.dr.T, ref.ddr.T, col(ref.Js), col(ref.dJs), col(ref.ddJs)))
     A1 = A1.reshape(3, n, 3).transpose(1, 0, 2).reshape(n, 9)
     A2 = A2.reshape(3, n, 3).transpose(1, 0, 2).reshape(n, 9)
     return np.concatenate([A1, A2], axis=1)
 
 
 def controller_references(design, with_ap: bool) -> np.ndarray:
-    """What the controller reads per period along C: (samples, 21) = φ, φ̇, A_p1, A_p2 of (17)
-    (row-major; zeros without ``with_ap``: only the full law (38) reads them), t."""
+    """What the controller reads per period along the path: (samples, :data:`NREF`) in
+    :data:`REF_LAYOUT`'s order (A_p1, A_p2 of (17) zeros without ``with_ap``: only the full law
+    (38) reads them)."""
     ref = design.reference
     t = ref.t
-    Ap = design.ap if with_ap else np.zeros((t.size, 18))
-    return np.concatenate([ref.phi[:, None], ref.dphi[:, None], Ap, t[:, None]], axis=1)
+    n = t.size
+    Ap = design.ap if with_ap else np.zeros((n, 18))
+    return np.concatenate([t[:, None], ref.r, ref.dr, ref.Js.reshape(n, 9), ref.dJs.reshape(n, 9), Ap], axis=1)
 
 
 def simulate_manipulator(

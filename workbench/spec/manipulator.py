@@ -131,15 +131,37 @@ def _positive_matrix(t: Table, name: str) -> np.ndarray:
 
 
 def _trajectory(t: Table) -> TrajectorySpec:
-    duration = t.read(TrajectorySpec, skip=("radius", "revolutions", "ramp", "hold", "elbow", "max_condition"))["duration"]
-    tr = t.build(
-        TrajectorySpec,
-        **t.read(TrajectorySpec, defaults={"ramp": duration / 4}),
-        center=t.vector("center", length=3),
-        alpha=float(np.radians(t.number("alpha_deg"))),
-        beta=float(np.radians(t.number("beta_deg"))),
-        start=float(np.radians(t.number("start_deg", default=0.0))),
-    )
+    """The path (its ``kind``'s keys, workbench.paths) and the speed along it: ``duration`` or a
+    cruise ``speed``, the ``profile`` and its ``ramp``; ``revolutions`` only on a closed path."""
+    from workbench.paths import parse_path
+    from workbench.paths.timing import duration_for_speed
+
+    path = parse_path(t)
+    rest = t.read(TrajectorySpec, skip=("duration", "speed", "ramp", "revolutions"))
+    if path.closed:
+        revs = t.number("revolutions", default=1.0, positive=True, maximum=1000.0)
+    elif t.has("revolutions"):
+        raise t.error("revolutions", f"is for closed paths; this {path.kind} is open", "no revolutions (or closed = true)")
+    else:
+        revs = 1.0
+    length = path.length * revs
+    if t.has("duration") and t.has("speed"):
+        raise t.error("speed", "is given beside duration", "the move's duration (s) or its cruise speed (m/s), not both")
+    if not (t.has("duration") or t.has("speed")):
+        raise t.error("duration", "is missing", "the move's duration (s), or speed = its cruise speed (m/s)")
+    mj = rest["profile"] == "minimum-jerk"
+    if mj and t.has("ramp"):
+        raise t.error("ramp", "does not apply to the minimum-jerk profile (it has no cruise)", "no ramp, or another profile")
+    speed = t.number("speed", required=False, positive=True)
+    if speed is None:
+        duration = t.number("duration", positive=True)
+        ramp = t.number("ramp", default=duration / 4, positive=True)
+    else:
+        ramp = t.number("ramp", default=length / speed / 3, positive=True)  # ramp = duration / 4, as with a duration
+        duration = duration_for_speed(rest["profile"], length, speed, ramp)
+    if mj:
+        ramp = duration / 4  # unused by the profile; kept so that a retimed design scales alike
+    tr = t.build(TrajectorySpec, **rest, path=path, revolutions=revs, duration=duration, speed=speed, ramp=ramp)
     t.finish()
     return tr
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.control.laws import FRICTION_LAWS
+from workbench.paths.timing import PROFILES as PATH_PROFILES
+from workbench.paths.timing import cruise_speed
 from workbench.spec.rules import RuleError, rule, validated
 
 
@@ -849,22 +851,44 @@ class ManipulatorArmSpec:
 @validated("trajectory")
 @dataclass(frozen=True, eq=False, kw_only=True)
 class TrajectorySpec:
-    """``[trajectory]``: the circle C of Fig. 3 and the speed along it (Fig. 4, assumed)."""
+    """``[trajectory]``: the path the hand follows (``kind``: workbench.paths) and the speed along it.
 
-    radius: float = rule("number", positive=True, doc="ρ, m")
-    center: np.ndarray
-    alpha: float  # rad (the file gives degrees)
-    beta: float
-    start: float  # φ at t = 0, rad
-    revolutions: float = rule("number", 1.0, positive=True, maximum=1000.0)
-    duration: float = rule("number", positive=True, doc="s, the move along C")
+    The circle C of Fig. 3 is the default kind; Fig. 4 (the speed along C) is missing, so the
+    profile is the file's (default ``cosine``).
+    """
+
+    path: object  # a workbench.paths.Path (its keys are the kind's)
+    profile: str = rule("string", "cosine", choices=PATH_PROFILES, doc="the speed along the path: s(t)")
+    revolutions: float = rule("number", 1.0, positive=True, maximum=1000.0, doc="times round a closed path")
+    duration: float = rule("number", positive=True, doc="s, the move along the path (or give speed)")
+    speed: float | None = None  # m/s, the cruise speed the file gave instead of duration (read by the loader)
     ramp: float = rule("number", positive=True, doc="s, the speed's rise and fall (default: duration / 4)")
-    hold: float = rule("number", 1.0, nonnegative=True, doc="s at rest on C after the move")
+    hold: float = rule("number", 1.0, nonnegative=True, doc="s at rest on the path after the move")
     elbow: str = rule("string", "up", choices=("up", "down"))
     max_condition: float = rule("number", 1e3, positive=True, doc="κ(J) above this is a singular pose")
+    max_acceleration: float = rule(
+        "number", 9.81, positive=True, doc="m/s², the hand's largest |r̈_d| (default 1 g, an assumption)"
+    )
+
+    @property
+    def kind(self) -> str:
+        return self.path.kind
+
+    @property
+    def length(self) -> float:
+        """The arc length of the whole move (m): the path's, times ``revolutions`` on a closed path."""
+        return self.path.length * (self.revolutions if self.path.closed else 1.0)
+
+    @property
+    def cruise_speed(self) -> float:
+        return cruise_speed(self.profile, self.length, self.duration, self.ramp)
+
+    def retimed(self, duration: float) -> TrajectorySpec:
+        """The same path with the move taking ``duration`` s (ramps scaled alike)."""
+        return dataclasses.replace(self, duration=duration, ramp=self.ramp * duration / self.duration, speed=None)
 
     def _check(self) -> None:
-        if not 2 * self.ramp <= self.duration:
+        if self.profile != "minimum-jerk" and not 2 * self.ramp <= self.duration:
             raise RuleError(
                 "ramp",
                 f"{self.ramp:g} s is more than half of duration = {self.duration:g} s",
@@ -940,15 +964,16 @@ class ManipulatorScenarioSpec:
 
     def check_against(self, tr: TrajectorySpec) -> None:
         """The rules between a scenario and the trajectory: the load comes before the run ends, the
-        initial offset is well inside the circle."""
+        initial offset is small beside the path (the circle's radius; a path's length/2π)."""
         sec = f"scenario.{self.name}"
         if self.load_time >= tr.duration + tr.hold:
             raise RuleError(
                 "load_time", f"{self.load_time:g} s is after the run ends", f"a time before {tr.duration + tr.hold:g} s", sec
             )
-        if np.linalg.norm(self.initial_offset) >= tr.radius:
+        size = tr.path.size
+        if np.linalg.norm(self.initial_offset) >= size:
             raise RuleError(
-                "initial_offset", "is as large as the circle", f"an offset (m) well below radius = {tr.radius:g} m", sec
+                "initial_offset", f"is as large as the path ({size:g} m)", f"an offset (m) well below {size:g} m", sec
             )
 
 

@@ -87,13 +87,12 @@ class ManipulatorDesign:
         return self.__dict__["_step"]
 
     def retimed(self, duration: float) -> ManipulatorDesign:
-        """The same design with one revolution in ``duration`` s (ramps scaled alike).
+        """The same design with the move taking ``duration`` s (ramps scaled alike).
 
-        The engine's step depends on C, the gains and the period, not on the speed, so
-        the retimed design shares it (compiled once).
+        The engine's step reads the path as samples, so it depends on the arm, the gains and
+        the period only: the retimed design shares it (compiled once).
         """
-        tr = self.spec.trajectory
-        spec = replace(self.spec, trajectory=replace(tr, duration=duration, ramp=tr.ramp * duration / tr.duration))
+        spec = replace(self.spec, trajectory=self.spec.trajectory.retimed(duration))
         new = manipulator_design(spec, check=False)
         if "_step" in self.__dict__:
             new.__dict__["_step"] = self.__dict__["_step"]

@@ -1,16 +1,16 @@
-"""Hwang 1985, Sec. 2 and 5: the target circle C of Fig. 3, its speed along C, its
-moving frame J_s (49), and the joint motion that follows it (inverse kinematics).
+"""Hwang 1985, Sec. 2 and 5: the desired motion along a path, its moving frame J_s (49) and
+its derivatives, and the joint motion that follows it (inverse kinematics).
+
+The path is a :class:`workbench.paths.Path` (the circle C of Fig. 3 by default): r(s) and
+J_s(s) by arc length s. The speed along it is a profile of s(t) (:mod:`workbench.paths.timing`;
+Fig. 4 is missing, so the file states it). Here they are combined by the chain rule into what the
+controller (19) reads every period: r_d = r(s(t)), ṙ_d = r'ṡ, r̈_d = r''ṡ² + r's̈, J_s(s(t)),
+J̇_s = J_s'ṡ, J̈_s = J_s''ṡ² + J_s's̈.
 
 The circle. r(φ) = c + ρ·Rz(α)·Ry(β)·(sin φ, −cos φ, 0) with c = (l_x, l_y, l_z),
-ρ = 10 cm, α = 30°, β = 60° (Fig. 3). With this parametrisation the rows of the
-printed J_s (49) are exactly the unit tangent, the principal normal (towards the
-centre) and the binormal (tests/test_mrac.py).
-
-The speed along C. Fig. 4 ("Reference velocity") is missing, so the design file
-states the profile it assumes: the path speed rises from rest to a cruise speed V
-over ``ramp`` seconds as V·(1 − cos(πt/ramp))/2, cruises, and falls back to rest
-symmetrically, so that the arc length covered in ``duration`` is the whole circle
-(``revolutions`` times). Speed and acceleration are continuous, the jerk bounded.
+ρ = 10 cm, α = 30°, β = 60° (Fig. 3), φ = φ_0 + s/ρ. With this parametrisation the rows of the
+printed J_s (49) are exactly the unit tangent, the principal normal (towards the centre) and the
+binormal (tests/test_mrac.py).
 """
 
 from __future__ import annotations
@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import DesignError
+from workbench.paths.helix import Helix
+from workbench.paths.timing import speed_profile as _profile
 
 __all__ = [
     "circle",
@@ -31,111 +33,94 @@ __all__ = [
     "JointPath",
     "joint_path",
     "inverse_kinematics",
+    "check_acceleration",
 ]
 
 
-def _R(alpha: float, beta: float) -> np.ndarray:
-    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
-    Rz = np.array([[ca, -sa, 0], [sa, ca, 0], [0, 0, 1]])
-    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    return Rz @ Ry
+def _circle(center, radius: float, alpha: float, beta: float) -> Helix:
+    return Helix(length=2 * np.pi * radius, closed=True, center=np.asarray(center, dtype=float), radius=radius, alpha=alpha, beta=beta)
 
 
 def circle(phi, center, radius: float, alpha: float, beta: float) -> np.ndarray:
     """The target C of Fig. 3: r(φ) = c + ρ·Rz(α)·Ry(β)·(sin φ, −cos φ, 0), one row per φ."""
     phi = np.atleast_1d(np.asarray(phi, dtype=float))
-    local = np.stack([np.sin(phi), -np.cos(phi), np.zeros_like(phi)], axis=1)
-    return np.asarray(center, dtype=float) + radius * local @ _R(alpha, beta).T
+    return _circle(center, radius, alpha, beta)._point(radius * phi)[0]
 
 
 def moving_frame(phi: float, alpha: float, beta: float) -> np.ndarray:
     """J_s of (49): rows tangent, principal normal (towards the centre), binormal."""
-    R = _R(alpha, beta)
-    t = R @ np.array([np.cos(phi), np.sin(phi), 0.0])
-    n = R @ np.array([-np.sin(phi), np.cos(phi), 0.0])
-    return np.stack([t, n, R[:, 2]])
+    return frame_derivatives(np.array([phi]), alpha, beta)[0][0]
 
 
 def frame_derivatives(phi: np.ndarray, alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """J_s(φ), dJ_s/dφ, d²J_s/dφ² for each φ (arrays of shape (N, 3, 3))."""
-    R = _R(alpha, beta)
-    phi = np.atleast_1d(phi)
-    c, s, z = np.cos(phi), np.sin(phi), np.zeros_like(phi)
-    b = np.broadcast_to(R[:, 2], (phi.size, 3))
-
-    def rows(t_loc, n_loc, bin_):
-        return np.stack([t_loc @ R.T, n_loc @ R.T, bin_], axis=1)
-
-    Js = rows(np.stack([c, s, z], 1), np.stack([-s, c, z], 1), b)
-    dJs = rows(np.stack([-s, c, z], 1), np.stack([-c, -s, z], 1), 0 * b)
-    ddJs = rows(np.stack([-c, -s, z], 1), np.stack([s, -c, z], 1), 0 * b)
-    return Js, dJs, ddJs
+    """J_s(φ), dJ_s/dφ, d²J_s/dφ² of the circle (49) for each φ (arrays of shape (N, 3, 3))."""
+    phi = np.atleast_1d(np.asarray(phi, dtype=float))
+    J, J1, J2 = _circle(np.zeros(3), 1.0, alpha, beta)._frame(phi)  # ρ = 1: s = φ
+    return J, J1, J2
 
 
-def speed_profile(t: np.ndarray, length: float, duration: float, ramp: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Arc length s(t), speed ṡ and acceleration s̈ of the assumed Fig. 4 profile.
-
-    ṡ = V·(1 − cos(πt/ramp))/2 for t < ramp, V while cruising, the mirror image
-    over the last ``ramp`` seconds, 0 after ``duration``; V = length/(duration − ramp).
-    """
-    t = np.asarray(t, dtype=float)
-    V = length / (duration - ramp)
-    w = np.pi / ramp
-    s = np.empty_like(t)
-    v = np.empty_like(t)
-    a = np.empty_like(t)
-    up = t < ramp
-    down = (t > duration - ramp) & (t < duration)
-    done = t >= duration
-    mid = ~(up | down | done)
-    s[up] = 0.5 * V * (t[up] - np.sin(w * t[up]) / w)
-    v[up] = 0.5 * V * (1 - np.cos(w * t[up]))
-    a[up] = 0.5 * V * w * np.sin(w * t[up])
-    s[mid] = 0.5 * V * ramp + V * (t[mid] - ramp)
-    v[mid] = V
-    a[mid] = 0.0
-    u = duration - t[down]  # time left: the mirror image of the ramp up
-    s[down] = length - 0.5 * V * (u - np.sin(w * u) / w)
-    v[down] = 0.5 * V * (1 - np.cos(w * u))
-    a[down] = -0.5 * V * w * np.sin(w * u)
-    s[done] = length
-    v[done] = 0.0
-    a[done] = 0.0
-    return s, v, a
+def speed_profile(t, length: float, duration: float, ramp: float, profile: str = "cosine"):
+    """Arc length s(t), speed ṡ and acceleration s̈ (workbench.paths.timing; ``cosine``: the
+    assumed Fig. 4 profile, ṡ = V·(1 − cos(πt/ramp))/2 up, V, the mirror image down)."""
+    return _profile(t, length, duration, ramp, profile)
 
 
 @dataclass(frozen=True, eq=False)
 class Reference:
-    """The desired motion sampled at ``t``: φ and its derivatives, r_d, ṙ_d, r̈_d, J_s."""
+    """The desired motion sampled at ``t``: s and its derivatives, r_d, ṙ_d, r̈_d, J_s, J̇_s, J̈_s."""
 
     t: np.ndarray
-    phi: np.ndarray
-    dphi: np.ndarray
-    ddphi: np.ndarray
+    s: np.ndarray  # arc length along the run (m)
+    ds: np.ndarray
+    dds: np.ndarray
     r: np.ndarray  # (N, 3)
     dr: np.ndarray
     ddr: np.ndarray
     Js: np.ndarray  # (N, 3, 3)
-    speed: float  # the cruise speed V along C, m/s
+    dJs: np.ndarray
+    ddJs: np.ndarray
+    speed: float  # the cruise (top) speed along the path, m/s
 
 
 def reference(traj, t: np.ndarray) -> Reference:
     """Sample the desired motion of a ``TrajectorySpec`` at the times ``t``."""
-    rho = traj.radius
-    length = 2 * np.pi * rho * traj.revolutions
-    s, v, a = speed_profile(t, length, traj.duration, traj.ramp)
-    phi = traj.start + s / rho
-    dphi = v / rho
-    ddphi = a / rho
-    al, be = traj.alpha, traj.beta
-    Js, dJs, ddJs = frame_derivatives(phi, al, be)
-    r = circle(phi, traj.center, rho, al, be)
-    # dr/dφ = ρ·tangent, d²r/dφ² = ρ·normal
-    dr = rho * Js[:, 0] * dphi[:, None]
-    ddr = rho * (Js[:, 0] * ddphi[:, None] + Js[:, 1] * dphi[:, None] ** 2)
+    t = np.asarray(t, dtype=float)
+    s, v, a = _profile(t, traj.length, traj.duration, traj.ramp, traj.profile)
+    r, r1, r2, _ = traj.path.point(s)
+    J, J1, J2 = traj.path.frame(s)
     return Reference(
-        t=t, phi=phi, dphi=dphi, ddphi=ddphi, r=r, dr=dr, ddr=ddr, Js=Js, speed=float(length / (traj.duration - traj.ramp))
+        t=t,
+        s=s,
+        ds=v,
+        dds=a,
+        r=r,
+        dr=r1 * v[:, None],
+        ddr=r2 * (v**2)[:, None] + r1 * a[:, None],
+        Js=J,
+        dJs=J1 * v[:, None, None],
+        ddJs=J2 * (v**2)[:, None, None] + J1 * a[:, None, None],
+        speed=float(traj.cruise_speed),
     )
+
+
+def _where(ref: Reference, k: int) -> str:
+    """Where sample ``k`` is: along the path (s, m), when (t, s) and where in space (m)."""
+    return f"s = {ref.s[k]:.4g} m (t = {ref.t[k]:.3f} s), r = {_m(ref.r[k])}"
+
+
+def check_acceleration(ref: Reference, traj, file: str, what: str = "") -> None:
+    """|r̈_d| (the curvature's κṡ² with the profile's s̈) within ``max_acceleration`` everywhere."""
+    acc = np.linalg.norm(ref.ddr, axis=1)
+    k = int(np.argmax(acc))
+    if acc[k] > traj.max_acceleration:
+        kappa = float(np.linalg.norm(traj.path.point(ref.s[k : k + 1])[2]))
+        raise DesignError(
+            f"{what}asks the hand for {acc[k]:.3g} m/s² at {_where(ref, k)}: curvature {kappa:.3g} /m × "
+            f"speed² {ref.ds[k] ** 2:.3g} m²/s² with s̈ = {ref.dds[k]:.3g} m/s²",
+            file=file,
+            key="trajectory.max_acceleration",
+            expected=f"at most {traj.max_acceleration:g} m/s²: a slower move (duration, speed), larger blends, or a stated max_acceleration",
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,7 +179,7 @@ def _branches(F, r0: np.ndarray):
 
 
 def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = "<design>") -> JointPath:
-    """Follow C in joint space (Newton from the previous sample) and check J along it.
+    """Follow the path in joint space (Newton from the previous sample) and check J along it.
 
     ``elbow`` picks the branch at the start: ``"up"`` or ``"down"`` (the elbow
     above or below the line from the shoulder to the hand), with the arm facing
@@ -205,11 +190,11 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
     sols, best = _branches(F, ref.r[0])
     if not sols:
         raise DesignError(
-            f"starts outside the reachable workspace: r(φ = {np.degrees(ref.phi[0]):.1f}°) = "
-            f"{_cm(ref.r[0])} cm is {100 * best:.3g} cm from the nearest point the hand reaches",
+            f"starts outside the reachable workspace: r(s = 0) = {_m(ref.r[0])} is {100 * best:.3g} cm "
+            "from the nearest point the hand reaches",
             file=file,
             key="trajectory",
-            expected="a circle the hand can reach (centre, radius)",
+            expected="a path the hand can reach",
         )
     q = _pick_branch(F, sols, ref.r[0], elbow)
     # predictor: Newton steps from the previous knot keep the branch (knots 5 mm of path
@@ -232,11 +217,11 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
         k = int(bad[0])
         dist = float(inverse_kinematics(F, ref.r[k : k + 1], qs[max(k - 1, 0)][None], iters=200)[1][0])
         raise DesignError(
-            f"leaves the reachable workspace at φ = {np.degrees(ref.phi[k]) % 360:.1f}° (t = {ref.t[k]:.3f} s): "
-            f"r = {_cm(ref.r[k])} cm is {100 * dist:.3g} cm from the nearest point the hand reaches",
+            f"leaves the reachable workspace at {_where(ref, k)}, {100 * dist:.3g} cm from the nearest point "
+            "the hand reaches",
             file=file,
             key="trajectory",
-            expected="a circle inside the arm's reach (centre, radius)",
+            expected="a path inside the arm's reach",
         )
     sv = np.linalg.svd(J, compute_uv=False)
     with np.errstate(divide="ignore"):
@@ -253,11 +238,10 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
             else f"det J changes sign between t = {ref.t[k]:.3f} and {ref.t[k + 1]:.3f} s"
         )
         raise DesignError(
-            f"passes a singular arm pose at φ = {np.degrees(ref.phi[k]) % 360:.1f}° (t = {ref.t[k]:.3f} s): "
-            f"the Jacobian loses rank ({how})",
+            f"passes a singular arm pose at {_where(ref, k)}: the Jacobian loses rank ({how})",
             file=file,
-            key="trajectory",
-            expected="a circle clear of the arm's singular poses (hand off the base axis, elbow not stretched)",
+            key="trajectory.max_condition",
+            expected="a path clear of the arm's singular poses (hand off the base axis, elbow not stretched)",
         )
     dqs = np.linalg.solve(J, ref.dr[..., None])[..., 0]
     jd = np.asarray(F["Jdot_dq"].map(n)(qs.T, dqs.T)).T
@@ -265,8 +249,8 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
     return JointPath(q=qs, dq=dqs, ddq=ddqs, condition=cond, branch=elbow)
 
 
-def _cm(r) -> str:
-    return "(" + ", ".join(f"{100 * x:.1f}" for x in r) + ")"
+def _m(r) -> str:
+    return "(" + ", ".join(f"{x:.3f}" for x in r) + ") m"
 
 
 def _pick_branch(F, sols, r0, elbow: str) -> np.ndarray:
