@@ -326,17 +326,17 @@ max = 100.0
 
 M_CASES = {
     "outside-workspace": (
-        "trajectory: starts outside the reachable workspace: r(φ = 0.0°) = (",
+        "trajectory: starts outside the reachable workspace: r(s = 0) = (",
         "center = [0.30, 0.30, 0.40]",
         "center = [0.90, 0.90, 0.40]",
     ),
     "leaves-workspace": (
-        "trajectory: leaves the reachable workspace at φ = ",
+        "trajectory: leaves the reachable workspace at s = ",
         ("radius = 0.10", "center = [0.30, 0.30, 0.40]"),
         ("radius = 0.20", "center = [0.35, 0.35, 0.40]"),
     ),
     "singular-pose": (
-        "trajectory: passes a singular arm pose at φ = ",
+        "trajectory: passes a singular arm pose at s = ",
         ("center = [0.30, 0.30, 0.40]", "alpha_deg = 30.0\nbeta_deg = 60.0"),
         ("center = [0.0, 0.10, 0.70]", "alpha_deg = 0.0\nbeta_deg = 0.0\nstart_deg = 270.0"),
     ),
@@ -377,6 +377,65 @@ M_CASES = {
 }
 
 
+#: The circle of M_BASE, which the path cases replace (issue 26: each bad path of its item 3).
+CIRCLE = "radius = 0.10\ncenter = [0.30, 0.30, 0.40]\nalpha_deg = 30.0\nbeta_deg = 60.0"
+SEAM = 'kind = "spline"\npoints_file = "%s"'
+P_CASES = {
+    "path-leaves-reach": (
+        "trajectory: leaves the reachable workspace at s = ",
+        'kind = "polyline"\npoints = [[0.30, 0.30, 0.40], [0.90, 0.90, 0.40]]',
+    ),
+    "path-through-singular-pose": (
+        "trajectory: passes a singular arm pose at s = ",
+        'kind = "line"\nstart = [0.10, 0.10, 0.60]\nend = [-0.10, -0.10, 0.60]',
+    ),
+    "path-repeated-waypoint": (
+        "trajectory.points[1]: repeats points[0] = (0.3, 0.3, 0.4) m",
+        'kind = "polyline"\npoints = [[0.30, 0.30, 0.40], [0.30, 0.30, 0.40], [0.35, 0.30, 0.40]]',
+    ),
+    "path-one-point": ("trajectory.points: has 1 point (expected at least 2", 'kind = "polyline"\npoints = [[0.30, 0.30, 0.40]]'),
+    "spline-three-points": (
+        "trajectory.points: has 3 points (expected at least 4",
+        'kind = "spline"\npoints = [[0.30, 0.30, 0.40], [0.32, 0.30, 0.40], [0.32, 0.33, 0.40]]',
+    ),
+    "blend-too-large": (
+        "trajectory.blend: 0.05 m needs 0.05 m of each leg at points[1] (a 90.0° corner), more than half the shorter",
+        'kind = "polyline"\npoints = [[0.25, 0.30, 0.40], [0.33, 0.30, 0.40], [0.33, 0.40, 0.40]]\nblend = 0.05',
+    ),
+    "corner-without-blend": (
+        "trajectory.blend: is 0: the tangent jumps by 90.0° at points[1]",
+        'kind = "polyline"\npoints = [[0.25, 0.30, 0.40], [0.33, 0.30, 0.40], [0.33, 0.40, 0.40]]',
+    ),
+    "path-too-fast": (
+        "trajectory.max_acceleration: asks the hand for ",
+        CIRCLE + "\nmax_acceleration = 0.5",
+    ),
+    "points-file-missing": ("trajectory.points_file: 'nowhere.csv' does not exist", SEAM % "nowhere.csv"),
+    "points-file-not-numeric": ("trajectory.points_file: 'seam-text.csv' line 3 is not numeric", SEAM % "seam-text.csv"),
+    "points-file-unknown-unit": ("trajectory.points_file: 'seam-feet.csv' gives the unit 'ft' for x", SEAM % "seam-feet.csv"),
+    "points-file-truncated": ("trajectory.points_file: 'seam-cut.csv' line 5 has 2 fields", SEAM % "seam-cut.csv"),
+    "points-file-repeats": ("trajectory.points_file: 'seam-repeat.csv' repeats the waypoint of line 3 on line 4", SEAM % "seam-repeat.csv"),
+    "points-and-file": ("trajectory.points_file: is given beside points", SEAM % "seam-cut.csv" + "\npoints = [[0.3, 0.3, 0.4]]"),
+    "duration-and-speed": ("trajectory.speed: is given beside duration", CIRCLE + "\nspeed = 0.1"),
+    "revolutions-on-open-path": (
+        "trajectory.revolutions: is for closed paths; this line is open",
+        'kind = "line"\nstart = [0.25, 0.30, 0.40]\nend = [0.35, 0.30, 0.40]\nrevolutions = 2',
+    ),
+    "unknown-path-kind": ("trajectory.kind: 'arc' is not a valid choice", 'kind = "arc"\n' + CIRCLE),
+    "helix-without-pitch": (
+        "trajectory.pitch: is 0: that is a circle",
+        'kind = "helix"\nradius = 0.05\ncenter = [0.30, 0.30, 0.40]\npitch = 0.0\nturns = 1',
+    ),
+}
+#: The waypoint files the points_file cases read (beside the design files).
+CSV_FILES = {
+    "seam-text.csv": "x [mm],y [mm],z [mm]\n300,300,400\n310,three hundred,400\n320,310,400\n330,320,400\n",
+    "seam-feet.csv": "x [ft],y [ft],z [ft]\n1,1,1.3\n1.1,1,1.3\n1.2,1.1,1.3\n1.3,1.2,1.3\n",
+    "seam-cut.csv": "x [mm],y [mm],z [mm]\n300,300,400\n310,300,400\n320,310,400\n330,32",
+    "seam-repeat.csv": "x [mm],y [mm],z [mm]\n300,300,400\n310,300,400\n310,300,400\n330,320,400\n",
+}
+
+
 def _apply(base: str, name: str, old, new) -> str:
     if old == base:
         return new
@@ -390,12 +449,16 @@ def _apply(base: str, name: str, old, new) -> str:
 def main() -> None:
     here = Path(__file__).resolve().parent / "bad_designs"
     here.mkdir(exist_ok=True)
-    for old in here.glob("*.toml"):
+    for old in [*here.glob("*.toml"), *here.glob("*.csv")]:
         old.unlink()
     for name, (expect, old, new) in CASES.items():
         (here / f"{name}.toml").write_text(f"# expect: {expect}\n{_apply(BASE, name, old, new)}")
     for name, (expect, old, new) in M_CASES.items():
         (here / f"manipulator-{name}.toml").write_text(f"# expect: {expect}\n{_apply(M_BASE, name, old, new)}")
+    for name, (expect, trajectory) in P_CASES.items():
+        (here / f"path-{name}.toml").write_text(f"# expect: {expect}\n{_apply(M_BASE, name, CIRCLE, trajectory)}")
+    for name, text in CSV_FILES.items():
+        (here / name).write_text(text)
 
 
 if __name__ == "__main__":

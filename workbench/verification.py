@@ -429,7 +429,7 @@ def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> 
 
 
 def _study(res, spec, progress=None) -> dict:
-    """Maximum deviation of the free arm over revolution times × length units (and fixed gains)."""
+    """Maximum deviation of the free arm over the move's durations × laws × length units (and fixed gains)."""
     from workbench.metrics import tracking_figures
     from workbench.sim.manipulator import simulate_manipulator
 
@@ -437,12 +437,12 @@ def _study(res, spec, progress=None) -> dict:
     rows = []
     for j, dur in enumerate(st.durations):
         rd = res.retimed(dur)
-        units = list(st.length_units) + ["m"]
-        laws = [st.law] * len(st.length_units) + ["fixed"]
+        units = [u for _ in st.laws for u in st.length_units] + ["m"]
+        laws = [law for law in st.laws for _ in st.length_units] + ["fixed"]
 
         def prog(f, j=j):
             if progress:
-                progress("study: speed and length unit", (j + f) / len(st.durations))
+                progress("study: speed, law and length unit", (j + f) / len(st.durations))
 
         b = simulate_manipulator(rd, loads=[0.0] * len(units), units=units, laws=laws, progress=prog)
         figs = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
@@ -458,4 +458,7 @@ def _study(res, spec, progress=None) -> dict:
                     "stable": figs["stable"][i],
                 }
             )
-    return {"law": st.law, "length_units": list(st.length_units), "durations": list(st.durations), "runs": rows}
+    out = {"law": st.law, "length_units": list(st.length_units), "durations": list(st.durations), "runs": rows}
+    if len(st.laws) > 1:
+        out["laws"] = list(st.laws)
+    return out

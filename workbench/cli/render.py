@@ -440,7 +440,11 @@ def _manipulator_tables(console: Console, d: dict) -> None:
             "max_acceleration",
         ),
         ("start joint angles (°), elbow " + tr["elbow"], fmt(tr["start_joint_angles_deg"], 5), "(3)"),
-        ("max κ(J) on the path; peak |q̇_i| (rad/s)", f"{tr['max_condition_number']:.4g}; {fmt(tr['peak_joint_rates'], 4)}", "(4)"),
+        (
+            "max κ(J) on the path; peak |q̇_i| (rad/s)",
+            f"{tr['max_condition_number']:.4g}; {fmt(tr['peak_joint_rates'], 4)}",
+            "(4)",
+        ),
         ("J_s at the start", fmt(tr["frame_at_start"], 4), "(49)" if tr["kind"] == "circle" else "rotation-minimising"),
     ]
     console.print(_kv("Trajectory and its moving frame", rows))
@@ -658,23 +662,25 @@ def manipulator_scenarios(console: Console, d: dict) -> None:
         grid(console, "Scenarios along C", heads, rows)
     if d.get("study"):
         st = d["study"]
+        laws = st.get("laws", [st["law"]])
+        cols = [(law, u) for law in laws for u in st["length_units"]]
         t = Table(
-            title=f"Maximum deviation (mm), free arm, law {st['law']}: speed × length unit",
+            title=f"Maximum deviation (mm), free arm, law {', '.join(laws)}: speed × length unit",
             title_justify="left",
             header_style="bold",
         )
-        t.add_column("revolution (s)")
-        t.add_column("cruise (m/s)")
-        for u in st["length_units"]:
-            t.add_column(f"unit {u}")
+        t.add_column("move (s)")
+        t.add_column("top speed (m/s)")
+        for law, u in cols:
+            t.add_column(f"unit {u}" if len(laws) == 1 else f"{law}, {u}")
         t.add_column("fixed gains")
         for dur in st["durations"]:
             rows = [r for r in st["runs"] if r["duration"] == dur]
-            cells = {r["length_unit"] if r["law"] != "fixed" else "fixed": r for r in rows}
+            cells = {(r["law"], r["length_unit"]) if r["law"] != "fixed" else "fixed": r for r in rows}
             t.add_row(
                 fmt(dur, 4),
                 fmt(rows[0]["cruise_speed"], 3),
-                *(fmt(cells[u]["max_error_mm"], 4) for u in st["length_units"]),
+                *(fmt(cells[c]["max_error_mm"], 4) for c in cols),
                 fmt(cells["fixed"]["max_error_mm"], 4),
             )
         console.print(t)

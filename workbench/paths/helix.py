@@ -73,7 +73,11 @@ class Helix(FrenetPath):
         rho, h, w = self.radius, self._h, self._w
         _, T, T1, T2 = self._point(s)
         N, N1, N2 = self._vec(-sn, c, z), self._vec(-c, -sn, z) / w, self._vec(sn, -c, z) / w**2
-        B, B1, B2 = self._vec(-h * c, -h * sn, rho + z) / w, self._vec(h * sn, -h * c, z) / w**2, self._vec(h * c, h * sn, z) / w**3
+        B, B1, B2 = (
+            self._vec(-h * c, -h * sn, rho + z) / w,
+            self._vec(h * sn, -h * c, z) / w**2,
+            self._vec(h * c, h * sn, z) / w**3,
+        )
         return np.stack([T, N, B], 1), np.stack([T1 * 1.0, N1, B1], 1), np.stack([T2, N2, B2], 1)
 
     def summary(self) -> str:

@@ -82,7 +82,9 @@ def distinct(t, name: str, P: np.ndarray, closed: bool = False) -> np.ndarray:
         i = int(same[0])
         raise t.error(f"{name}[{i + 1}]", f"repeats {name}[{i}] = {_m(P[i])}", "consecutive waypoints at least 1 µm apart")
     if closed and np.linalg.norm(P[-1] - P[0]) < 1e-6:
-        raise t.error(f"{name}[{len(P) - 1}]", "repeats the first point", "a closed path lists each point once (closed = true joins them)")
+        raise t.error(
+            f"{name}[{len(P) - 1}]", "repeats the first point", "a closed path lists each point once (closed = true joins them)"
+        )
     return P
 
 
@@ -119,7 +121,9 @@ def parse_polyline(t) -> Polyline:
         if theta > np.pi - 1e-6:
             raise t.error(f"points[{i}]", "turns the path back on itself (180°)", "corners of less than 180°")
         if blend == 0:
-            raise t.error("blend", f"is 0: the tangent jumps by {np.degrees(theta):.1f}° at points[{i}]", "a corner radius > 0 (m)")
+            raise t.error(
+                "blend", f"is 0: the tangent jumps by {np.degrees(theta):.1f}° at points[{i}]", "a corner radius > 0 (m)"
+            )
         d = blend * np.tan(theta / 2)
         shorter = min(full[(i - 1) % len(full)], full[i % len(full)]) if closed else min(full[i - 1], full[i])
         if d > 0.5 * shorter * (1 + 1e-12):

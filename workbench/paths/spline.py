@@ -131,7 +131,9 @@ def read_points_file(t, name: str) -> tuple[np.ndarray, str]:
     for j, (cell, axis) in enumerate(zip(rows[0], "xyz", strict=False)):
         m = _HEAD.match(cell)
         if not m or m.group(1) != axis:
-            raise t.error(name, f"'{rel}' column {j + 1} is headed '{cell.strip()}'", f"'{axis}' with its unit, e.g. '{axis} [mm]'")
+            raise t.error(
+                name, f"'{rel}' column {j + 1} is headed '{cell.strip()}'", f"'{axis}' with its unit, e.g. '{axis} [mm]'"
+            )
         unit = next((g for g in m.groups()[1:] if g), "m")
         if unit not in FILE_UNITS:
             raise t.error(name, f"'{rel}' gives the unit '{unit}' for {axis}", "one of " + ", ".join(FILE_UNITS))
@@ -166,7 +168,11 @@ def parse_spline(t) -> Spline:
         gap = np.linalg.norm(np.diff(P, axis=0), axis=1)
         same = np.flatnonzero(gap < 1e-6)
         if same.size:
-            raise t.error(key, f"'{src}' repeats the waypoint of line {same[0] + 2} on line {same[0] + 3}", "consecutive waypoints at least 1 µm apart")
+            raise t.error(
+                key,
+                f"'{src}' repeats the waypoint of line {same[0] + 2} on line {same[0] + 3}",
+                "consecutive waypoints at least 1 µm apart",
+            )
     else:
         P, src = waypoints(t, least=4), "inline"
     distinct(t, "points", P, closed)

@@ -29,6 +29,9 @@ def _deviation_figures(runs, d: dict) -> str:
     sc = {s["name"]: s for s in d["scenarios"]}
     free = [r for r in runs if not sc[r.name]["load"]]
     loaded = [r for r in runs if sc[r.name]["load"]]
+    loads = sorted({sc[r.name]["load"] for r in loaded})
+    kind = d["trajectory"].get("kind", "circle")
+    where = "C" if kind == "circle" else f"the {kind}"
     out = []
 
     def traces(rs):
@@ -43,7 +46,7 @@ def _deviation_figures(runs, d: dict) -> str:
         out.append(
             _fig(
                 "dev-free",
-                "Deviation |r − r_d| along C, free arm: laws (38), (47) and fixed gains (Fig. 5)",
+                f"Deviation |r − r_d| along {where}, free arm: laws (38), (47) and fixed gains (Fig. 5)",
                 traces(free),
                 "t (s)",
                 "|r − r_d| (mm)",
@@ -54,7 +57,7 @@ def _deviation_figures(runs, d: dict) -> str:
         out.append(
             _fig(
                 "dev-load",
-                "Deviation |r − r_d|, free and with the 3 kg load (Fig. 9)",
+                f"Deviation |r − r_d|, free and with the {'/'.join(f'{x:g}' for x in loads)} kg load (Fig. 9)",
                 traces(base + loaded),
                 "t (s)",
                 "|r − r_d| (mm)",
@@ -63,12 +66,87 @@ def _deviation_figures(runs, d: dict) -> str:
     return "".join(out)
 
 
-def _trajectory_figures(runs, d: dict) -> str:
+#: How many moving frames the 3-D figure draws along the path, and their arrows' length
+#: (a share of the path's largest extent).
+FRAMES_DRAWN = 12
+ARROW = 0.08
+_ARROW_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")
+
+
+def _frame_arrows(design) -> list[dict]:
+    """J_s's rows drawn as arrows (cm) at FRAMES_DRAWN points evenly spaced in s over the move."""
+    ref = design.reference
+    moving = np.flatnonzero(ref.ds > 0)
+    if not moving.size:
+        return []
+    s_at = np.linspace(ref.s[moving[0]], ref.s[moving[-1]], FRAMES_DRAWN)
+    k = np.clip(np.searchsorted(ref.s, s_at), 0, ref.s.size - 1)
+    span = float(np.max(np.ptp(ref.r, axis=0)))
+    size = ARROW * span
+    out = []
+    for row, (name, colour) in enumerate(zip(_AXES, _ARROW_COLOURS, strict=True)):
+        xs, ys, zs = [], [], []
+        for i in k:
+            a, b = ref.r[i], ref.r[i] + size * ref.Js[i, row]
+            xs += [100 * a[0], 100 * b[0], None]
+            ys += [100 * a[1], 100 * b[1], None]
+            zs += [100 * a[2], 100 * b[2], None]
+        out.append(
+            {
+                "type": "scatter3d",
+                "mode": "lines",
+                "x": xs,
+                "y": ys,
+                "z": zs,
+                "name": f"J_s {name}",
+                "line": {"color": colour, "width": 5},
+            }
+        )
+    return out
+
+
+def _path_figures(runs, design) -> str:
+    """The speed profile ṡ(t), the deviation along s, and the joint angles of the joint path (3)."""
+    ref, path = design.reference, design.path
+    kind = design.spec.trajectory.kind
+    t, v = _thin(ref.t, ref.ds)
+    out = [
+        _fig(
+            "path-speed",
+            f"Speed along the path ṡ(t): {design.spec.trajectory.profile} profile over {ref.s[-1]:.3g} m (Fig. 4 is missing)",
+            [_line(t, v, "ṡ")],
+            "t (s)",
+            "ṡ (m/s)",
+        )
+    ]
+    loads = {s.name: s.load for s in design.spec.scenarios}
+    free = [r for r in runs if not loads.get(r.name)]
+    if free:
+        traces = []
+        for r in free:
+            sr, dev = _thin(ref.s, r.deviation)
+            traces.append(_line(sr, 1e3 * dev, r.name))
+        out.append(_fig("dev-along-s", f"Deviation |r − r_d| along the {kind} (arc length s), free arm", traces, "s (m)", "|r − r_d| (mm)"))
+    tq, q = _thin(ref.t, path.q)
+    out.append(
+        _fig(
+            "joint-path",
+            "Joint angles of the joint path q_d(t) that puts the hand on the path (3)",
+            [_line(tq, np.degrees(q[:, j]), f"θ_{j + 1}") for j in range(3)],
+            "t (s)",
+            "θ (°)",
+        )
+    )
+    return "".join(out)
+
+
+def _trajectory_figures(runs, d: dict, design=None) -> str:
     if not runs:
         return ""
     out = []
     r0 = runs[0]
     _, tgt = _thin(r0.t, r0.target)
+    kind = d["trajectory"].get("kind", "circle")
     tr3 = [
         {
             "type": "scatter3d",
@@ -76,10 +154,12 @@ def _trajectory_figures(runs, d: dict) -> str:
             "x": 100 * tgt[:, 0],
             "y": 100 * tgt[:, 1],
             "z": 100 * tgt[:, 2],
-            "name": "target C",
+            "name": "target C" if kind == "circle" else f"target {kind}",
             "line": {"dash": "dash", "width": 4},
         }
     ]
+    if design is not None:
+        tr3 += _frame_arrows(design)
     for r in runs:
         _, h = _thin(r.t, r.hand)
         tr3.append(
@@ -91,11 +171,21 @@ def _trajectory_figures(runs, d: dict) -> str:
             "yaxis": {"title": {"text": "y (cm)"}},
             "zaxis": {"title": {"text": "z (cm)"}},
             "aspectmode": "data",
+            "camera": {"eye": {"x": 1.9, "y": 1.9, "z": 1.5}},
         },
         "height": 560,
         "margin": {"l": 10, "r": 10, "t": 60, "b": 10},
     }
-    out.append(_fig("traj3d", "Target and actual trajectories (Fig. 6)", tr3, "", "", extra=scene))
+    out.append(
+        _fig(
+            "traj3d",
+            "Target and actual trajectories (Fig. 6), the moving frame J_s drawn along the path",
+            tr3,
+            "",
+            "",
+            extra=scene,
+        )
+    )
     t, dr = _thin(r0.t, r0.dr_s)
     out.append(
         _fig(
@@ -157,20 +247,21 @@ def _study_figure(d: dict) -> str:
     if not st:
         return ""
     tr = []
-    for u in st["length_units"]:
-        rows = [r for r in st["runs"] if r["law"] != "fixed" and r["length_unit"] == u]
-        tr.append(
-            _line(
-                [r["duration"] for r in rows],
-                _nan(r["max_error_mm"] for r in rows),
-                f"{st['law']} law, unit {u}",
-                mode="lines+markers",
+    for law in st.get("laws", [st["law"]]):
+        for u in st["length_units"]:
+            rows = [r for r in st["runs"] if r["law"] == law and r["length_unit"] == u]
+            tr.append(
+                _line(
+                    [r["cruise_speed"] for r in rows],
+                    _nan(r["max_error_mm"] for r in rows),
+                    f"{law} law {'(47)' if law == 'simplified' else '(38)'}, unit {u}",
+                    mode="lines+markers",
+                )
             )
-        )
     rows = [r for r in st["runs"] if r["law"] == "fixed"]
     tr.append(
         _line(
-            [r["duration"] for r in rows],
+            [r["cruise_speed"] for r in rows],
             _nan(r["max_error_mm"] for r in rows),
             "fixed gains",
             mode="lines+markers",
@@ -179,9 +270,9 @@ def _study_figure(d: dict) -> str:
     )
     return _fig(
         "study",
-        "Maximum deviation against the revolution time and the controller's length unit (free arm)",
+        "Maximum deviation against the top speed along the path, per law and length unit (free arm)",
         tr,
-        "time for one revolution (s)",
+        "top speed along the path (m/s)",
         "max |r − r_d| (mm)",
         log_x=True,
         extra={"yaxis": {"type": "log", "title": {"text": "max |r − r_d| (mm)"}}},
@@ -218,12 +309,14 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
         ("P", _num(m["P"]), "(40)"),
         ("Lyapunov residual ‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", _num(m["lyapunov_residual"]), "(42)"),
         ("decay time constants on v = 0 (s)", _num(m["time_constants"]), "(45)"),
+        ("path", _e(tr["summary"]), "Fig. 3" if tr["kind"] == "circle" else "design file"),
+        ("speed along it", _e(speed_text(tr)), "Fig. 4 (assumed)"),
         (
-            "cruise speed along C (m/s); peak hand acceleration (m/s²)",
-            f"{_num(tr['cruise_speed'])}; {_num(tr['peak_acceleration'])}",
-            "Fig. 4 (assumed)",
+            "peak hand acceleration; its bound (m/s²); largest curvature (1/m)",
+            f"{_num(tr['peak_acceleration'])}; {_num(tr['max_acceleration'])}; {_num(tr['max_curvature'])}",
+            "max_acceleration",
         ),
-        ("max κ(J) on C", _num(tr["max_condition_number"]), "(4)"),
+        ("max κ(J) on the path", _num(tr["max_condition_number"]), "(4)"),
     ]
     srow = [
         (
@@ -243,22 +336,29 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
     if d.get("study"):
         st = d["study"]
         rows = []
+        cols = [(law, u) for law in st.get("laws", [st["law"]]) for u in st["length_units"]]
         for dur in st["durations"]:
             rs = [r for r in st["runs"] if r["duration"] == dur]
-            cells = {r["length_unit"] if r["law"] != "fixed" else "fixed": r for r in rs}
+            cells = {(r["law"], r["length_unit"]) if r["law"] != "fixed" else "fixed": r for r in rs}
             rows.append(
                 (
                     _num(dur),
                     _num(rs[0]["cruise_speed"]),
-                    *(_num(cells[u]["max_error_mm"]) for u in [*st["length_units"], "fixed"]),
+                    *(_num(cells[c]["max_error_mm"]) for c in [*cols, "fixed"]),
                 )
             )
-        study = "<h2>Study: speed along C and length unit</h2>" + _table(
-            ["revolution (s)", "cruise (m/s)", *(f"{st['law']}, unit {u} (mm)" for u in st["length_units"]), "fixed gains (mm)"],
+        study = "<h2>Study: speed along the path, law and length unit</h2>" + _table(
+            ["move (s)", "top speed (m/s)", *(f"{law}, unit {u} (mm)" for law, u in cols), "fixed gains (mm)"],
             rows,
         )
     assumptions = "".join(f"<li>{a}</li>" for a in _assumptions(spec))
-    figs = _deviation_figures(vr.runs, d) + _trajectory_figures(vr.runs, d) + _study_figure(d) + _adaptation_figures(vr.runs, d)
+    figs = (
+        _deviation_figures(vr.runs, d)
+        + _trajectory_figures(vr.runs, d, vr.design)
+        + _path_figures(vr.runs, vr.design)
+        + _study_figure(d)
+        + _adaptation_figures(vr.runs, d)
+    )
     links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
     sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
     return f"""{page_head(d, version, when, asset_prefix)}

@@ -82,7 +82,7 @@ NREF = sum(n for _, n in REF_LAYOUT)
 def _ref_parts(ca, ref):
     """The reference row's pieces as casadi expressions: t, r_d, ṙ_d, J_s, J̇_s, A_p1, A_p2."""
     out, i = [], 0
-    for name, n in REF_LAYOUT:
+    for _name, n in REF_LAYOUT:
         x = ref[i : i + n]
         out.append(ca.reshape(x, 3, 3).T if n == 9 else x)
         i += n
@@ -284,7 +284,9 @@ def ap_along_path(design, path, ref) -> np.ndarray:
     n = path.q.shape[0]
     f = ca.Function("Ap", [q, dq, rd, drd, ddrd, vec(Js), vec(dJs), vec(ddJs)], [A[3:, :3], A[3:, 3:]]).map(n)
     col = lambda m: m.transpose(0, 2, 1).reshape(n, 9).T  # noqa: E731  (casadi's reshape is column-major)
-    A1, A2 = (np.asarray(x) for x in f(path.q.T, path.dq.T, ref.r.T, ref.dr.T, ref.ddr.T, col(ref.Js), col(ref.dJs), col(ref.ddJs)))
+    A1, A2 = (
+        np.asarray(x) for x in f(path.q.T, path.dq.T, ref.r.T, ref.dr.T, ref.ddr.T, col(ref.Js), col(ref.dJs), col(ref.ddJs))
+    )
     A1 = A1.reshape(3, n, 3).transpose(1, 0, 2).reshape(n, 9)
     A2 = A2.reshape(3, n, 3).transpose(1, 0, 2).reshape(n, 9)
     return np.concatenate([A1, A2], axis=1)

@@ -1,8 +1,9 @@
 """Design files of manipulators (Hwang 1985) → :class:`ManipulatorDesignSpec`.
 
 Besides the schema, loading checks what makes a design impossible before anything
-is computed or written: the circle C must lie inside the arm's reach and clear of
-its singular poses (the joint path is followed along C, see
+is computed or written: the path must lie inside the arm's reach and clear of
+its singular poses, and the speed along it within the hand's ``max_acceleration``
+(the joint path is followed along it, see
 :func:`workbench.synthesis.trajectory.joint_path`).
 """
 
@@ -91,16 +92,23 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
 
 
 def _check_reachable(spec: ManipulatorDesignSpec) -> None:
-    """C inside the workspace and clear of singular poses, at every controller period
-    (the study's revolution times change the speed along C, not the poses)."""
+    """The path inside the workspace and clear of singular poses at every controller period, and
+    the hand's acceleration within ``max_acceleration`` — also at the study's shortest duration
+    (the study changes the speed along the path, not the poses)."""
     from workbench.plants.manipulator import manipulator_functions
     from workbench.synthesis.manipulator import arm_params
-    from workbench.synthesis.trajectory import joint_path, reference
+    from workbench.synthesis.trajectory import check_acceleration, joint_path, reference
 
     tr = spec.trajectory
+    h = spec.controller.period
     F = manipulator_functions(arm_params(spec.arm))
-    n = int(round((tr.duration + tr.hold) / spec.controller.period)) + 1
-    ref = reference(tr, np.arange(n) * spec.controller.period)
+    n = int(round((tr.duration + tr.hold) / h)) + 1
+    ref = reference(tr, np.arange(n) * h)
+    check_acceleration(ref, tr, spec.path)
+    if spec.study is not None and min(spec.study.durations) < tr.duration:
+        fast = tr.retimed(min(spec.study.durations))
+        m = int(round((fast.duration + fast.hold) / h)) + 1
+        check_acceleration(reference(fast, np.arange(m) * h), fast, spec.path, f"[study] duration {fast.duration:g} s ")
     joint_path(F, ref, tr.elbow, tr.max_condition, file=spec.path)
 
 
@@ -199,11 +207,21 @@ def _controller(t: Table, tr: TrajectorySpec) -> ControllerSpec:
 
 def _study(t: Table, tr: TrajectorySpec) -> StudySpec:
     durations = t.vector("durations", positive=True)
+    if t.has("laws") and t.has("law"):
+        raise t.error("laws", "is given beside law", "one adaptive law (law) or a list of them (laws)")
+    if t.has("laws"):
+        v = t.raw("laws")
+        adaptive = [x for x in LAWS if x != "fixed"]
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) and x in adaptive for x in v):
+            raise t.error("laws", f"is {v!r}", 'a list of adaptive laws, e.g. ["simplified", "full"] (fixed gains always run)')
+        laws = tuple(dict.fromkeys(v))
+    else:
+        laws = (t.string("law", default="simplified", choices=tuple(LAWS)),)
     s = t.build(
         StudySpec,
         durations=tuple(float(x) for x in durations),
         length_units=tuple(_units(t, "length_units")),
-        **t.read(StudySpec),
+        laws=laws,
     )
     t.finish()
     return s

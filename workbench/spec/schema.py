@@ -980,11 +980,17 @@ class ManipulatorScenarioSpec:
 @validated("study")
 @dataclass(frozen=True)
 class StudySpec:
-    """``[study]``: the maximum deviation over revolution times and length units (the paper states neither)."""
+    """``[study]``: the maximum deviation over the move's duration (the speed along the path) and the
+    controller's length unit (the paper states neither), for each adaptive law in ``laws`` (the file's
+    ``law`` or ``laws``: (47) ``simplified``, (38) ``full``) beside fixed gains."""
 
     durations: tuple[float, ...]
     length_units: tuple[str, ...]
-    law: str = rule("string", "simplified", choices=LAWS)
+    laws: tuple[str, ...] = ("simplified",)
+
+    @property
+    def law(self) -> str:
+        return self.laws[0]
 
     def _check(self) -> None:
         _positive_array(np.array(self.durations, dtype=float), (len(self.durations),), "durations", "study")

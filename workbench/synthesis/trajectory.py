@@ -38,7 +38,9 @@ __all__ = [
 
 
 def _circle(center, radius: float, alpha: float, beta: float) -> Helix:
-    return Helix(length=2 * np.pi * radius, closed=True, center=np.asarray(center, dtype=float), radius=radius, alpha=alpha, beta=beta)
+    return Helix(
+        length=2 * np.pi * radius, closed=True, center=np.asarray(center, dtype=float), radius=radius, alpha=alpha, beta=beta
+    )
 
 
 def circle(phi, center, radius: float, alpha: float, beta: float) -> np.ndarray:
@@ -217,8 +219,7 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
         k = int(bad[0])
         dist = float(inverse_kinematics(F, ref.r[k : k + 1], qs[max(k - 1, 0)][None], iters=200)[1][0])
         raise DesignError(
-            f"leaves the reachable workspace at {_where(ref, k)}, {100 * dist:.3g} cm from the nearest point "
-            "the hand reaches",
+            f"leaves the reachable workspace at {_where(ref, k)}, {100 * dist:.3g} cm from the nearest point the hand reaches",
             file=file,
             key="trajectory",
             expected="a path inside the arm's reach",
@@ -240,7 +241,7 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
         raise DesignError(
             f"passes a singular arm pose at {_where(ref, k)}: the Jacobian loses rank ({how})",
             file=file,
-            key="trajectory.max_condition",
+            key="trajectory",
             expected="a path clear of the arm's singular poses (hand off the base axis, elbow not stretched)",
         )
     dqs = np.linalg.solve(J, ref.dr[..., None])[..., 0]
