@@ -414,7 +414,10 @@ P_CASES = {
     "points-file-not-numeric": ("trajectory.points_file: 'seam-text.csv' line 3 is not numeric", SEAM % "seam-text.csv"),
     "points-file-unknown-unit": ("trajectory.points_file: 'seam-feet.csv' gives the unit 'ft' for x", SEAM % "seam-feet.csv"),
     "points-file-truncated": ("trajectory.points_file: 'seam-cut.csv' line 5 has 2 fields", SEAM % "seam-cut.csv"),
-    "points-file-repeats": ("trajectory.points_file: 'seam-repeat.csv' repeats the waypoint of line 3 on line 4", SEAM % "seam-repeat.csv"),
+    "points-file-repeats": (
+        "trajectory.points_file: 'seam-repeat.csv' repeats the waypoint of line 3 on line 4",
+        SEAM % "seam-repeat.csv",
+    ),
     "points-and-file": ("trajectory.points_file: is given beside points", SEAM % "seam-cut.csv" + "\npoints = [[0.3, 0.3, 0.4]]"),
     "duration-and-speed": ("trajectory.speed: is given beside duration", CIRCLE + "\nspeed = 0.1"),
     "revolutions-on-open-path": (

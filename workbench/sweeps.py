@@ -24,11 +24,10 @@ import numpy as np
 
 from workbench import kinds
 from workbench.checks import _evaluate, passes
-from workbench.errors import OptionError
+from workbench.errors import DesignError, DesignFileError, OptionError
 from workbench.quantities import clean
 from workbench.sim.scenario import run_scenario
 from workbench.spec.load import require_scenario
-from workbench.spec.rules import RuleError
 from workbench.spec.schema import DesignSpec
 
 __all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "sweep", "run_flexible_arm_chunk", "run_manipulator_chunk"]
@@ -224,17 +223,39 @@ def _manipulator_members(sc, n: int, kw: dict) -> dict:
     }
 
 
-def run_manipulator_chunk(res, sc, varies, part: np.ndarray, start: int, base_max: float | None = None) -> dict:
-    """One batch of manipulator samples (also what a Dask worker runs)."""
+def run_manipulator_chunk(res, sc, varies, part: np.ndarray, start: int, base_max: float | None = None, base_sc=None) -> dict:
+    """One batch of manipulator samples (also what a Dask worker runs).
+
+    The scenario's variables (load, load time) vary per member of one batch. A path variable (speed,
+    blend) changes the path: each sample is then designed anew (its joint path and references) on the
+    base design's compiled step, and run with its baseline scenario on the same path (the comparison
+    is at the sample's own speed or blend)."""
+    from workbench.kinds.manipulator import PATH_VARIABLES
     from workbench.metrics import baseline_comparison, tracking_figures
     from workbench.sim.manipulator import simulate_manipulator
 
     kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
-    b = simulate_manipulator(res, trace=False, **_manipulator_members(sc, len(part), kw))
-    f = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
-    if base_max is not None:
-        f.update(baseline_comparison(f["max_error_mm"], base_max))
-    return f
+    path_kw = {k: kw.pop(k) for k in PATH_VARIABLES if k in kw}
+    if not path_kw:
+        b = simulate_manipulator(res, trace=False, **_manipulator_members(sc, len(part), kw))
+        f = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
+        if base_max is not None:
+            f.update(baseline_comparison(f["max_error_mm"], base_max))
+        return f
+    rows = []
+    for i in range(len(part)):
+        d = res.varied({k: float(v[i]) for k, v in path_kw.items()})
+        members = _manipulator_members(sc, 1, {k: v[i : i + 1] for k, v in kw.items()})
+        if base_sc is not None:
+            other = _manipulator_members(base_sc, 1, {})
+            members = {k: np.concatenate([np.asarray(members[k]), np.asarray(other[k])]) for k in members}
+        b = simulate_manipulator(d, trace=False, **members)
+        f = tracking_figures(b.t, b.deviation, b.torque, b.blowup_time)
+        one = {k: np.asarray(v)[:1] for k, v in f.items()}
+        if base_sc is not None:
+            one.update(baseline_comparison(one["max_error_mm"], float(f["max_error_mm"][1])))
+        rows.append(one)
+    return {k: np.concatenate([r[k] for r in rows]) for k in rows[0]}
 
 
 def sweep(
@@ -295,12 +316,15 @@ def sweep(
             key="--scheduler",
             expected=f"a local sweep (no --scheduler) for a {kind.name} design",
         )
-    for var, lo, hi in varies:  # the same bounds as in a design file: the scenario built at either end
+    for var, lo, hi in varies:  # the same bounds as in a design file: the scenario (or the path) built at either end
         for x in (lo, hi):
             try:
-                replace(spec, scenarios=tuple(replace(s, **{var: x}) if s is sc else s for s in spec.scenarios))
-            except RuleError as exc:
-                raise OptionError(f"{var}: {exc.message}", key="--vary", expected=exc.expected) from None
+                if var in getattr(kind, "path_variables", ()):
+                    kind.variant(spec, var, x)
+                else:
+                    replace(spec, scenarios=tuple(replace(s, **{var: x}) if s is sc else s for s in spec.scenarios))
+            except (DesignFileError, DesignError) as exc:
+                raise OptionError(f"{var} = {x:g}: {exc.key}: {exc.message}", key="--vary", expected=exc.expected) from None
     t0 = time.perf_counter()
     P = samples(varies, n, grid, seed)
     N = len(P)

@@ -15,7 +15,10 @@ from dataclasses import dataclass, field
 from workbench.kinds import register
 from workbench.kinds.base import SweepPlan
 
-__all__ = ["Manipulator"]
+__all__ = ["Manipulator", "PATH_VARIABLES"]
+
+#: Sweep variables that change the path (each sample is then designed anew; the compiled step is shared).
+PATH_VARIABLES = ("speed", "blend")
 
 
 @dataclass(frozen=True)
@@ -24,8 +27,12 @@ class Manipulator:
     top_level: tuple[str, ...] = (
         "design", "arm", "trajectory", "reference_model", "adaptation", "controller", "study", "paper", "scenario", "check",
     )  # fmt: skip
-    #: ``--vary`` keys: the load at the hand (kg) and when it is put there (s).
-    sweep_variables: dict[str, str] = field(default_factory=lambda: {"load": "load", "load_time": "load_time"})
+    #: ``--vary`` keys: the load at the hand (kg) and when it is put there (s) — the scenario's —, and the
+    #: path's scalars: its top speed (m/s) and a polyline's corner radius ``blend`` (m) (:data:`PATH_VARIABLES`).
+    sweep_variables: dict[str, str] = field(
+        default_factory=lambda: {"load": "load", "load_time": "load_time", "speed": "speed", "blend": "blend"}
+    )
+    path_variables: tuple[str, ...] = PATH_VARIABLES
     #: Samples per batch (each logs its deviation at every period: ~80 kB).
     sweep_chunk: int = 100
     sweep_distributable: bool = False  # the compiled casadi step cannot be pickled
@@ -47,6 +54,34 @@ class Manipulator:
         ("peak joint rates (rad/s)", "trajectory.peak_joint_rates"),
         ("controller period (s)", "mrac.controller_period"),
     )
+
+    def variant(self, spec, var: str, x: float):
+        """``spec`` with the path's ``var`` (a :data:`PATH_VARIABLES` key) at ``x``, checked as a file
+        would be (reach, singular poses, the hand's acceleration): DesignFileError otherwise."""
+        from dataclasses import replace
+
+        from workbench.errors import DesignFileError
+        from workbench.spec.manipulator import check_path
+
+        tr = spec.trajectory
+        if var == "speed":
+            tr = tr.at_speed(x)
+        else:
+            from workbench.paths.polyline import Polyline, polyline
+
+            if not isinstance(tr.path, Polyline):
+                raise DesignFileError(
+                    f"blend is a polyline's; this path is a {tr.kind}", file=spec.path, key="trajectory.blend",
+                    expected="a polyline design, or --vary speed / load / load_time",
+                )  # fmt: skip
+
+            def error(key, message, expected=None):
+                return DesignFileError(message, file=spec.path, key=f"trajectory.{key}", expected=expected)
+
+            tr = replace(tr, path=polyline(tr.path.points, x, tr.path.closed, error))
+        new = replace(spec, trajectory=tr)
+        check_path(replace(new, study=None))  # a sample runs its scenario, not the study
+        return new
 
     def simulate(self, spec, scenario: str, optimise=False):
         from workbench.simulation import manipulator_response
@@ -84,11 +119,12 @@ class Manipulator:
         from workbench.sweeps import run_manipulator_chunk
 
         res = self.design(spec)
-        base = None
+        res.step_function()  # compiled once, here: every sample's design shares it (forked workers inherit it)
+        base, bsc = None, None
         if scenario.baseline is not None:  # each sample is compared with the declared baseline at its own values
             bsc = next(s for s in spec.scenarios if s.name == scenario.baseline)
             base = float(run_manipulator_chunk(res, bsc, [], np.zeros((1, 0)), 0)["max_error_mm"][0])
-        return SweepPlan(design=res, runner=run_manipulator_chunk, extra=(base,))
+        return SweepPlan(design=res, runner=run_manipulator_chunk, extra=(base, bsc))
 
     def base_period(self, spec) -> float:
         """The period the exported ``step`` is called at (s)."""

@@ -99,6 +99,12 @@ def parse_polyline(t) -> Polyline:
     P = waypoints(t, least=3 if closed else 2)
     distinct(t, "points", P, closed)
     blend = t.number("blend", default=0.0, nonnegative=True)
+    return polyline(P, blend, closed, t.error)
+
+
+def polyline(P: np.ndarray, blend: float, closed: bool, error) -> Polyline:
+    """The blended polyline through ``P``; ``error(key, message, expected)`` makes the exception a bad
+    corner raises (the file's table, or a sweep's option)."""
     if closed:
         M = 0.5 * (P[0] + P[1])
         route = np.vstack([M, P[1:], P[0], M])
@@ -119,15 +125,13 @@ def parse_polyline(t) -> Polyline:
         if theta < 1e-9:
             continue  # collinear: no corner
         if theta > np.pi - 1e-6:
-            raise t.error(f"points[{i}]", "turns the path back on itself (180°)", "corners of less than 180°")
+            raise error(f"points[{i}]", "turns the path back on itself (180°)", "corners of less than 180°")
         if blend == 0:
-            raise t.error(
-                "blend", f"is 0: the tangent jumps by {np.degrees(theta):.1f}° at points[{i}]", "a corner radius > 0 (m)"
-            )
+            raise error("blend", f"is 0: the tangent jumps by {np.degrees(theta):.1f}° at points[{i}]", "a corner radius > 0 (m)")
         d = blend * np.tan(theta / 2)
         shorter = min(full[(i - 1) % len(full)], full[i % len(full)]) if closed else min(full[i - 1], full[i])
         if d > 0.5 * shorter * (1 + 1e-12):
-            raise t.error(
+            raise error(
                 "blend",
                 f"{blend:g} m needs {d:.4g} m of each leg at points[{i}] (a {np.degrees(theta):.1f}° corner), "
                 f"more than half the shorter adjoining leg ({shorter:.4g} m)",

@@ -34,6 +34,13 @@ def duration_for_speed(profile: str, length: float, speed: float, ramp: float) -
     return length / speed + ramp
 
 
+def duration_for_ramp_share(profile: str, length: float, speed: float, share: float) -> float:
+    """The duration T whose top speed is ``speed`` when the ramps last ``share``·T."""
+    if profile == "minimum-jerk":
+        return MJ_PEAK * length / speed
+    return length / (speed * (1 - share))
+
+
 def speed_profile(t, length: float, duration: float, ramp: float, profile: str = "cosine"):
     """s(t), ṡ, s̈ at the times ``t`` (arrays)."""
     t = np.asarray(t, dtype=float)

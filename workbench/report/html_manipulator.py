@@ -126,7 +126,11 @@ def _path_figures(runs, design) -> str:
         for r in free:
             sr, dev = _thin(ref.s, r.deviation)
             traces.append(_line(sr, 1e3 * dev, r.name))
-        out.append(_fig("dev-along-s", f"Deviation |r − r_d| along the {kind} (arc length s), free arm", traces, "s (m)", "|r − r_d| (mm)"))
+        out.append(
+            _fig(
+                "dev-along-s", f"Deviation |r − r_d| along the {kind} (arc length s), free arm", traces, "s (m)", "|r − r_d| (mm)"
+            )
+        )
     tq, q = _thin(ref.t, path.q)
     out.append(
         _fig(

@@ -27,7 +27,7 @@ from workbench.spec.schema import (
     TrajectorySpec,
 )
 
-__all__ = ["parse_manipulator", "SCENARIO_FIGURES", "LAWS", "UNITS", "LENGTH_UNITS"]
+__all__ = ["parse_manipulator", "check_path", "SCENARIO_FIGURES", "LAWS", "UNITS", "LENGTH_UNITS"]
 
 UNITS = tuple(LENGTH_UNITS)
 #: Figures every manipulator scenario produces (the keys a check may name under scenarios.<name>.)
@@ -87,11 +87,11 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
         scenarios=scenarios,
         checks=checks,
     )
-    _check_reachable(spec)
+    check_path(spec)
     return spec
 
 
-def _check_reachable(spec: ManipulatorDesignSpec) -> None:
+def check_path(spec: ManipulatorDesignSpec) -> None:
     """The path inside the workspace and clear of singular poses at every controller period, and
     the hand's acceleration within ``max_acceleration`` — also at the study's shortest duration
     (the study changes the speed along the path, not the poses)."""

@@ -883,6 +883,13 @@ class TrajectorySpec:
     def cruise_speed(self) -> float:
         return cruise_speed(self.profile, self.length, self.duration, self.ramp)
 
+    def at_speed(self, speed: float) -> TrajectorySpec:
+        """The same path with the top speed ``speed`` (m/s): the duration that gives it, the ramps the
+        same share of it."""
+        from workbench.paths.timing import duration_for_ramp_share
+
+        return self.retimed(duration_for_ramp_share(self.profile, self.length, speed, self.ramp / self.duration))
+
     def retimed(self, duration: float) -> TrajectorySpec:
         """The same path with the move taking ``duration`` s (ramps scaled alike)."""
         return dataclasses.replace(self, duration=duration, ramp=self.ramp * duration / self.duration, speed=None)

@@ -86,6 +86,26 @@ class ManipulatorDesign:
             self.__dict__["_step"] = (compiled(step), init)
         return self.__dict__["_step"]
 
+    def varied(self, values: dict) -> ManipulatorDesign:
+        """The design with the path's sweep variables (``speed``, ``blend``) at ``values``, on this design's
+        compiled step (unchecked: the sweep checked the range's ends)."""
+        tr = self.spec.trajectory
+        if "blend" in values:
+            from workbench.paths.polyline import polyline
+
+            def error(key, message, expected=None):
+                from workbench.errors import DesignError
+
+                return DesignError(message, key=f"trajectory.{key}", expected=expected)
+
+            tr = replace(tr, path=polyline(tr.path.points, values["blend"], tr.path.closed, error))
+        if "speed" in values:
+            tr = tr.at_speed(values["speed"])
+        new = manipulator_design(replace(self.spec, trajectory=tr), check=False)
+        if "_step" in self.__dict__:
+            new.__dict__["_step"] = self.__dict__["_step"]
+        return new
+
     def retimed(self, duration: float) -> ManipulatorDesign:
         """The same design with the move taking ``duration`` s (ramps scaled alike).
 
