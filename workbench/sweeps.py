@@ -335,7 +335,11 @@ def sweep(
             key="--scenario",
             expected=f"a run within the sweep's memory budget of {MEMORY_BUDGET / 2**30:g} GiB per chunk (a shorter duration)",
         )
-    chunk = min(kind.sweep_chunk, MEMORY_BUDGET // per_sample) if chunk is None else chunk
+    if chunk is None:
+        chunk = min(kind.sweep_chunk, MEMORY_BUDGET // per_sample)
+        if any(v[0] in getattr(kind, "path_variables", ()) for v in varies):
+            # every sample is designed anew (≈ 0.5 s): small chunks keep every worker busy to the end
+            chunk = max(1, min(chunk, -(-N // (4 * _jobs(jobs, N)))))
     starts = list(range(0, N, chunk))
     workers = None
     if scheduler is None and kind.sweep_prestart_workers:  # they load the compiled engine while this process designs

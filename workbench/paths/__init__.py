@@ -184,4 +184,9 @@ def parse_path(t) -> Path:
 
 
 def _load() -> None:
-    from workbench.paths import helix, line, polyline, spline  # noqa: F401  (each registers itself; helix holds the circle)
+    """Import every module of this package: each registers its shapes (a new shape is a new module)."""
+    import importlib
+    import pkgutil
+
+    for m in pkgutil.iter_modules(__path__):
+        importlib.import_module(f"{__name__}.{m.name}")
