@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.synthesis.adaptation import pole_map, retune_gain, state_matrices
+from workbench.control.retune import pole_map, retune_gain, state_matrices
 
 LB = 1 / 453.59237  # lb per g
 

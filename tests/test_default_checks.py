@@ -89,7 +89,7 @@ def test_the_shipped_designs_say_why(reports):
         d = json.loads((reports / path.stem / "verify.json").read_text())
         dc = d.get("default_checks")
         if dc is None:
-            assert path.stem == "hwang-3dof"
+            assert "mrac" in d  # a manipulator: no motor loop, no default checks
             continue
         assert all(len(why) > 40 for why in dc["off"].values()), dc  # a reason, not a word
         page = (reports / path.stem / "index.html").read_text()

@@ -204,9 +204,9 @@ def test_the_c_controller_closes_the_loop_on_the_engines_plant(cli, reports, tmp
 
     import workbench
     from workbench.control.arm_controller import arm_controller
+    from workbench.control.profiles import make_profile
     from workbench.metrics import overshoot, settling_time
     from workbench.sim.arm import arm_batch
-    from workbench.sim.profiles import make_profile
 
     r = cli("export", _without_optimiser(design, tmp_path), "--out", "c", "--no-measure", "--json")
     assert r.code == 0, r.err

@@ -16,9 +16,8 @@ import pytest
 from conftest import DESIGNS
 
 import workbench
-from workbench.control.moves import Move, move_references
-from workbench.sim.profiles import filter_profile, make_profile
-from workbench.synthesis.moves import move_generator
+from workbench.control.moves import Move, move_generator, move_references
+from workbench.control.profiles import filter_profile, make_profile
 
 HELD_OUT_MOVES = """[[scenario]]
 name = "three-moves"

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.sim.profiles import make_profile
-from workbench.synthesis.qp_feedforward import SUB, _sampled, qp_feedforward, sampled_response, unconstrained_solution
+from workbench.control.profiles import make_profile
+from workbench.control.qp_feedforward import SUB, _sampled, qp_feedforward, sampled_response, unconstrained_solution
 
 
 def test_qp_matches_closed_form_least_squares(two_mass):
@@ -77,8 +77,8 @@ def test_the_exact_optimum_satisfies_kkt_and_beats_osqp(two_mass):
     # The engine's QP answer is the exact optimum (Goldfarb–Idnani from OSQP's active set): feasible to
     # TOL, active multipliers ≥ 0, stationary, and no costlier than OSQP's own point; from a cold start
     # and from another payload's active set the same bits.
-    from workbench.synthesis.qp_feedforward import qp_problem
-    from workbench.synthesis.qp_solver import TOL, dual_active_set
+    from workbench.control.qp_feedforward import qp_problem
+    from workbench.control.qp_solver import TOL, dual_active_set
 
     f = two_mass.spec.feedforward
     prof, nominal = _shipped_qp(two_mass, f.effort_weight)
@@ -128,8 +128,8 @@ def test_osqps_point_is_not_the_optimum_when_the_effort_weight_is_tiny(two_mass)
 def test_the_engines_qp_at_a_payload_is_posed_as_scipy_poses_it(two_mass):
     # qp_build (the kernel the exported C mirrors: the ZOH by a Taylor series) against qp_problem
     # (scipy's expm, numpy's products): the same QP to rounding.
-    from workbench.synthesis.qp_feedforward import qp_problem
-    from workbench.synthesis.qp_solver import qp_build
+    from workbench.control.qp_feedforward import qp_problem
+    from workbench.control.qp_solver import qp_build
 
     f, arm = two_mass.spec.feedforward, two_mass.spec.arm
     prof, nominal = _shipped_qp(two_mass, f.effort_weight)
@@ -144,8 +144,8 @@ def test_the_engines_qp_at_a_payload_is_posed_as_scipy_poses_it(two_mass):
 def test_no_feasible_command_is_no_optimum(two_mass):
     # The exact solver says so (None → a SolverError in the engine, the nominal commands kept in the C)
     # when no command within the bounds brings the arm to rest at the goal: 0.2 rad with |u| ≤ 0.1.
-    from workbench.synthesis.qp_feedforward import qp_problem
-    from workbench.synthesis.qp_solver import dual_active_set
+    from workbench.control.qp_feedforward import qp_problem
+    from workbench.control.qp_solver import dual_active_set
 
     prof = make_profile("quasi-parabolic", 0.2, 0.4, 0.006)
     prob = qp_problem(two_mass.spec.arm, prof, 0.006, 0.12136, motor_max=0.1, rate_max=5.0, effort_weight=1e-3)

@@ -96,8 +96,8 @@ def test_osqp_interrupted_is_an_interrupt_not_a_failed_solve(two_mass, monkeypat
 
     import osqp
 
-    from workbench.sim.profiles import make_profile
-    from workbench.synthesis.qp_feedforward import qp_feedforward
+    from workbench.control.profiles import make_profile
+    from workbench.control.qp_feedforward import qp_feedforward
 
     solve = osqp.OSQP.solve
     statuses = []

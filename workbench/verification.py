@@ -23,11 +23,11 @@ from workbench.checks import (
     limit_cycle_bound,
     validate_quantities,
 )
+from workbench.control.retune import pole_map
 from workbench.errors import collected_warnings
 from workbench.quantities import clean, design_quantities
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
-from workbench.synthesis.adaptation import pole_map
 from workbench.synthesis.pipeline import DesignResult, design
 
 __all__ = ["VerifyResult", "verify"]

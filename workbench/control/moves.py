@@ -11,7 +11,7 @@ outer grid):
     x_f ← Φ_f·x_f + γ_f·u                                the exact ZOH of H_f
     c  ← T·c + t·u                                       Taylor over one tick, exact
 
-which is :func:`workbench.sim.profiles.filter_profile`'s G(s)/s^r driven through a zero-order
+which is :func:`workbench.control.profiles.filter_profile`'s G(s)/s^r driven through a zero-order
 hold by the same top derivative, rearranged so that holding a goal costs nothing: at a move's
 last tick c is set to (goal, 0, …, 0) exactly, the chain of integrators never integrates
 round-off, and each x_f decays to 0 (H_f is stable and driven by u alone, 0 at rest): the output is
@@ -28,10 +28,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import linalg
 
-from workbench.control.profiles import make_profile
+from workbench.control.profiles import PROFILE_ORDER, make_profile
+from workbench.plants.motor import zoh
+from workbench.polynomials import companion
 
-__all__ = ["ReferenceFilter", "MoveGenerator", "Move", "move_references", "REFERENCE_FILTERS"]
+__all__ = [
+    "ReferenceFilter", "MoveGenerator", "Move", "move_references", "REFERENCE_FILTERS", "reference_filter", "move_generator",
+]  # fmt: skip
 
 #: The generator's outputs, in the order the C export stores them (the general scheme's (21) and
 #: the masses' references Θ'_r, Θ''_r; the minimum-phase loop reads P_p and P̈_p).
@@ -176,3 +181,57 @@ def move_references(gen: MoveGenerator, moves: list[Move], length: int) -> dict:
         raise ValueError(f"a move starts at index {pending[0].start}, past the run's {length}")
     res = {name: (y[:, a] if name not in ("Th_p", "Th_s") else y[:, a:b]) for name, (a, b) in rows.items()}
     return res | {"p0": p0, "p2": p2}
+
+
+# -- moved from workbench/synthesis/moves.py (issue 32: controllers built at run time belong with the controllers) --
+
+
+def reference_filter(num, den, order: int, Ti: float) -> ReferenceFilter:
+    """G(s) = num/den applied to a profile of order r, for the generator (its G(s)/s^r must be proper
+    and den(0) ≠ 0).
+
+    Raises ``ValueError`` when G needs more than r derivatives of the profile.
+    """
+    num = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    den = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    if num.size == 0:
+        num = np.zeros(1)
+    if num.size - 1 > den.size - 1 + order:
+        raise ValueError("the filter needs more derivatives than the profile has")
+    n_up, d_up = num[::-1], den[::-1]  # ascending powers of s
+    g = np.zeros(order)
+    for k in range(order):  # the Taylor series of N/den at 0, by ascending division
+        nk = n_up[k] if k < n_up.size else 0.0
+        g[k] = (nk - sum(d_up[i] * g[k - i] for i in range(1, min(k, d_up.size - 1) + 1))) / d_up[0]
+    rest = np.polysub(num, np.polymul(den, g[::-1]))[::-1]  # N − den·Σ g_k s^k, ascending: its r lowest vanish
+    R = np.trim_zeros(rest[order:][::-1], "f")
+    m = den.size - 1
+    A, B, C, D = companion(R if R.size else np.zeros(1), den)
+    if m:  # balanced: the companion form's states span decades
+        _, (scale, _) = linalg.matrix_balance(np.block([[A, B], [C, np.zeros((1, 1))]]), permute=False, separate=True)
+        t = scale[:m] / scale[m]
+        A, B, C = A * (t[None, :] / t[:, None]), B / t[:, None], C * t[None, :]
+    Phi, Gam = zoh(A, B, Ti) if m else (np.zeros((0, 0)), np.zeros((0, 1)))
+    return ReferenceFilter(
+        Phi=np.ascontiguousarray(Phi), gam=np.ascontiguousarray(Gam[:, 0]), C=np.ascontiguousarray(C[0]),
+        d=float(D[0, 0]), g=g,
+    )  # fmt: skip
+
+
+def move_generator(feedforward, profile: str, transition: float, Ti: float, To: float, *, tip: bool = True) -> MoveGenerator:
+    """The generator of ``profile`` moves for a design's ``feedforward`` (None: the minimum-phase loop,
+    which reads the profile alone); ``tip``: also the tip's reference G·P_p (11), for the figures."""
+    r = PROFILE_ORDER[profile]
+    T, t = chain_matrices(r, Ti)
+    filters: dict = {}
+    if feedforward is not None:
+        f = lambda tfs: tuple(reference_filter(x.num, x.den, r, Ti) for x in tfs)  # noqa: E731
+        filters = {
+            "ref_p": f([feedforward.g_hat_prime]),
+            "ref_s": f([feedforward.g_hat_second]),
+            "Th_p": f(feedforward.reference_prime),
+            "Th_s": f(feedforward.reference_second),
+        }
+        if tip:
+            filters["tip"] = f([feedforward.filter])
+    return MoveGenerator(profile, transition, r, Ti, To, T, t, filters)

@@ -26,6 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: The signals a sensor row can measure, in the order of the observer's selection (the file's names).
+SENSOR_SIGNALS = ("theta_m", "Theta", "root_strain", "tip_acceleration")
+
 __all__ = ["Observer"]
 
 
@@ -36,7 +39,7 @@ class Observer:
     Attributes
     ----------
     sensors
-        The measured signals, in the rows' order (names of :data:`workbench.spec.schema.SENSOR_SIGNALS`).
+        The measured signals, in the rows' order (names of :data:`workbench.control.observer.SENSOR_SIGNALS`).
     period
         T_i, s.
     A, b
@@ -77,8 +80,7 @@ class Observer:
 
     def sensor_codes(self) -> np.ndarray:
         """Each row's sensor as the compiled engine and the C export read it: 0 θ_m, 2 root strain,
-        3 tip acceleration (the index in :data:`~workbench.spec.schema.SENSOR_SIGNALS`)."""
-        from workbench.spec.schema import SENSOR_SIGNALS
+        3 tip acceleration (the index in :data:`~workbench.control.observer.SENSOR_SIGNALS`)."""
 
         return np.array([SENSOR_SIGNALS.index(s) for s in self.sensors], dtype=float)
 

@@ -9,7 +9,7 @@ breakpoints that lie on the outer sampling grid:
   is piecewise constant and bounded — "derivatives bounded up to the fourth
   order", a 4th-order parabola only at the transitions.
 
-The controller's: the engine's tables (:mod:`workbench.sim.profiles`) and the online
+The controller's: the engine's tables (:mod:`workbench.control.profiles`) and the online
 generator of run-time moves (:mod:`workbench.control.moves`) both start here.
 """
 
@@ -20,7 +20,10 @@ from math import factorial
 
 import numpy as np
 
-__all__ = ["Profile", "make_profile", "PROFILE_ORDER"]
+from workbench.plants.motor import zoh
+from workbench.polynomials import companion
+
+__all__ = ["Profile", "make_profile", "PROFILE_ORDER", "filter_profile"]
 
 #: Each profile's order: the derivative that is piecewise constant.
 PROFILE_ORDER = {"parabolic": 2, "quasi-parabolic": 4}
@@ -97,3 +100,48 @@ def make_profile(kind: str, distance: float, duration: float, grid: float, trans
         p_end = prof.derivatives(np.array([T]))[0, 0]
         return Profile(kind, 4, distance, T, np.array(b), top * distance / p_end)
     raise ValueError(kind)
+
+
+# -- moved from workbench/sim/profiles.py (issue 32: controllers built at run time belong with the controllers) --
+
+_RESPONSES: dict = {}
+
+
+def filter_profile(num: np.ndarray, den: np.ndarray, profile: Profile, t: np.ndarray) -> np.ndarray:
+    """G(s)·P_p(s) at grid times t (uniform, starting at 0), exactly.
+
+    Realises G(s)/s^r (which must be proper) and drives it with the
+    piecewise-constant r-th derivative of P_p through a zero-order hold. The same
+    inputs again (another chunk of a sweep) return a copy of the stored response.
+    """
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    key = (num.tobytes(), den.tobytes(), profile.kind, profile.order, profile.distance, profile.duration,
+           np.asarray(profile.breaks, dtype=float).tobytes(), np.asarray(profile.top, dtype=float).tobytes(),
+           np.asarray(t, dtype=float).tobytes())  # fmt: skip
+    if key not in _RESPONSES:
+        if len(_RESPONSES) > 64:
+            _RESPONSES.clear()
+        _RESPONSES[key] = _filter_profile(num, den, profile, t)
+    return _RESPONSES[key].copy()
+
+
+def _filter_profile(num: np.ndarray, den: np.ndarray, profile: Profile, t: np.ndarray) -> np.ndarray:
+    r = profile.order
+    num = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    if num.size == 0:
+        return np.zeros(np.size(t))
+    den_r = np.polymul(np.asarray(den, dtype=float), np.r_[1.0, np.zeros(r)])
+    if len(num) > len(den_r):
+        raise ValueError("G(s)/s^r is improper: the profile is not smooth enough for this filter")
+    # peel off the polynomial (direct) part for accuracy, realise the strictly proper rest
+    A, B, C, D = companion(num, den_r)
+    dt = float(t[1] - t[0])
+    Phi, Gam = zoh(A, B, dt)
+    u = profile.top_at(t)
+    x = np.zeros(A.shape[0])
+    y = np.empty(t.size)
+    for k in range(t.size):
+        y[k] = C[0] @ x + D[0, 0] * u[k]
+        x = Phi @ x + Gam[:, 0] * u[k]
+    return y

@@ -13,13 +13,18 @@ of 5.2.2); ``none`` keeps Λ. A scenario's ``retune`` names one of :data:`RETUNE
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from workbench.errors import DesignError
 from workbench.plants.beam import state_matrices
+from workbench.polynomials import match_roots
 
-__all__ = ["RetuneMethod", "RETUNE_METHODS", "state_matrices"]
+if TYPE_CHECKING:  # types only: the controllers sit below the file reader
+    from workbench.spec.schema import ArmSpec
+
+__all__ = ["RetuneMethod", "RETUNE_METHODS", "state_matrices", "retune_gain", "pole_map", "PoleMap"]
 
 
 @dataclass(frozen=True)
@@ -92,3 +97,53 @@ RETUNE_METHODS: dict[str, RetuneMethod] = {
         _Keep("none", "keep Λ"),
     )
 }
+
+
+# -- moved from workbench/synthesis/adaptation.py (issue 32: controllers built at run time belong with the controllers) --
+
+RETUNE = tuple(RETUNE_METHODS)
+
+
+def retune_gain(gain: np.ndarray, rho, method: str, arm: ArmSpec | None = None, poles=None) -> np.ndarray:
+    """Λ' for ρ = m̂_n/m_n by the retune method named ``method`` (:mod:`workbench.control.retune`).
+
+    ``rho`` a number (returns Λ', (2n,)) or an array of them (returns one row per ρ).
+    """
+    return RETUNE_METHODS[method].gains(np.asarray(gain, dtype=float), rho, arm, poles)
+
+
+@dataclass(frozen=True, eq=False)
+class PoleMap:
+    """Closed-loop poles of (14) over a payload range, per tuning method."""
+
+    payloads: np.ndarray
+    nominal: np.ndarray
+    poles: dict  # method → (len(payloads), 2n) complex
+    max_deviation: dict  # method → max over payloads and poles of |p' − p|/|p|
+
+    def to_dict(self) -> dict:
+        return {
+            "payloads": self.payloads,
+            "nominal_poles": [[float(p.real), float(p.imag)] for p in self.nominal],
+            "max_deviation": self.max_deviation,
+            "poles": {k: [[[float(p.real), float(p.imag)] for p in row] for row in v] for k, v in self.poles.items()},
+        }
+
+
+def pole_map(arm: ArmSpec, gain: np.ndarray, nominal_poles: np.ndarray, payloads: np.ndarray) -> PoleMap:
+    """Poles of A(m) − B·Λ'(m) for each payload m, with Λ' by each method."""
+    poles = {m: [] for m in RETUNE}
+    dev = {}
+    for method in RETUNE:
+        worst = 0.0
+        for m in payloads:
+            rho = m / arm.masses[-1]
+            g = retune_gain(gain, rho, method, arm, nominal_poles)
+            A, B = state_matrices(arm, m)
+            p = match_roots(nominal_poles, np.linalg.eigvals(A - B @ g[None, :]))
+            poles[method].append(p)
+            worst = max(worst, float(np.max(np.abs(p - nominal_poles) / np.abs(nominal_poles))))
+        dev[method] = worst
+    return PoleMap(
+        payloads=np.asarray(payloads), nominal=nominal_poles, poles={k: np.array(v) for k, v in poles.items()}, max_deviation=dev
+    )

@@ -1,6 +1,6 @@
 """A manipulator's controller (Hwang 1985) as a C99 library, by casadi's code generation.
 
-The controller is the engine's own expression graph (:func:`workbench.sim.manipulator.controller_functions`):
+The controller is the engine's own expression graph (:func:`workbench.control.hwang.law_functions`):
 the moving frame J_s (49) of the path, the trajectory coordinates δr_s, δṙ_s, the reference model
 (40)–(45) with its error, the gains of the scenario's law — fixed (32), simplified (47) or full
 (38) with I_e of (18) and A_p of (17) —, the controller (19) and the torques (11), and the
@@ -297,22 +297,22 @@ def _array(name: str, values: np.ndarray, real: str) -> str:
 
 def manipulator_c_sources(vr, prefix: str, precision: str, version: str):
     """The C files of a manipulator's verify result: (files, the scenarios exported, those not exported)."""
-    from workbench.sim.manipulator import NREF, UNITS, controller_functions, controller_references
+    from workbench.control.hwang import ADAPTATION_LAWS, LENGTH_UNITS, NREF, controller_references, law_functions
 
     design = vr.design
     spec = design.spec
     real = "double" if precision == "double" else "float"
-    law, _, start = controller_functions(design)
+    law, start = law_functions(design)
     law_c = _generate((_renamed(law, f"{prefix}_law"), _renamed(start, f"{prefix}_start")), f"{prefix}_law", real)
     scs = spec.scenarios
-    refs = controller_references(design, any(s.law == "full" for s in scs))  # as the engine's batch ran them
+    refs = controller_references(design, any(ADAPTATION_LAWS[s.law].full for s in scs))  # as the engine's batch ran them
     P = prefix.upper()
     limit, q_range, dq_max, limit_note = _guards(vr)
     decls, defs, cases = [], [_array(f"{prefix}_ref", refs, real)], []
     for s in scs:
         cname = s.name.replace("-", "_")
-        par = [s.load, UNITS[s.length_unit], 0.0 if s.law == "fixed" else 1.0, 1.0 if s.law == "full" else 0.0,
-               float(s.load_in_gravity), s.load_time]  # fmt: skip
+        law_s = ADAPTATION_LAWS[s.law]
+        par = [s.load, LENGTH_UNITS[s.length_unit], float(law_s.adapts), float(law_s.full), float(s.load_in_gravity), s.load_time]
         init = f".L = {refs.shape[0]}, .par = {{{', '.join(repr(float(x)) + ('' if real == 'double' else 'f') for x in par)}}}, .ref = {prefix}_ref"
         init += f", .torque_limit = {{{', '.join(repr(float(x)) for x in limit)}}}, .q_range = {q_range!r}, .dq_max = {dq_max!r}"
         decls.append(f"extern const {prefix}_params {prefix}_scenario_{cname};  /* scenario '{s.name}': law {s.law} */")

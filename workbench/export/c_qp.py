@@ -1,13 +1,13 @@
 """The QP feedforward's re-solve at the estimate, in C: what a four-phase scenario with
 ``feedforward = "qp"`` runs at its tuning tick.
 
-The same two steps as the engine (:func:`workbench.synthesis.qp_feedforward.retuned_qp`):
-the QP of :func:`~workbench.synthesis.qp_feedforward.qp_problem` posed at the estimated tip
+The same two steps as the engine (:func:`workbench.control.qp_feedforward.retuned_qp`):
+the QP of :func:`~workbench.control.qp_feedforward.qp_problem` posed at the estimated tip
 mass (the sampled beam (14) by the exact ZOH — a Taylor series with scaling and squaring
 here, scipy's Padé in the engine: both exact to rounding —, the tip's impulse responses at
 the four tracking instants of each period, P = 2(GᵀG + w·ΔᵀΔ), q = −2Gᵀr, the rest
 conditions), then solved exactly by Goldfarb–Idnani's dual active-set method from the
-nominal optimum's active set (:mod:`workbench.synthesis.qp_solver`, step for step: the same
+nominal optimum's active set (:mod:`workbench.control.qp_solver`, step for step: the same
 violated constraint, the same ratio test, the state recomputed from the working set after
 each full step), and the final KKT solve refined with double-double residuals: the same
 loops in the same order as the engine's kernels: on the same data, the same bits; the data (the
@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.synthesis.qp_solver import DEPENDENT, MAX_STEPS_PER_VARIABLE, REFINE, SUBSTEPS, TOL
+from workbench.control.qp_solver import DEPENDENT, MAX_STEPS_PER_VARIABLE, REFINE, SUBSTEPS, TOL
 
 __all__ = ["QP_HEADER", "qp_source", "c_real"]
 

@@ -14,12 +14,15 @@ polynomials in λ:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from workbench.arrays import readonly
 from workbench.polynomials import chop, in_s_squared
-from workbench.spec.reader import readonly
-from workbench.spec.schema import ArmSpec
+
+if TYPE_CHECKING:  # types only: the plants sit below the file reader
+    from workbench.spec.schema import ArmSpec
 
 __all__ = ["BeamModel", "TransferFunction", "beam_model", "state_matrices"]
 

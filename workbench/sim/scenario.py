@@ -39,8 +39,10 @@ import numpy as np
 from workbench.control.arm_controller import ArmController, arm_controller
 from workbench.control.estimator import ESTIMATE_RANGE
 from workbench.control.experiment import EXPERIMENTS, FOUR_PHASE
-from workbench.control.moves import Move, move_references
+from workbench.control.moves import Move, move_generator, move_references
 from workbench.control.outer import MinimumPhaseLoop
+from workbench.control.profiles import filter_profile, make_profile
+from workbench.control.retune import retune_gain
 from workbench.errors import DesignError
 from workbench.metrics import overshoot, rise_time, settling_time
 from workbench.sim.arm import MAX_EVENTS, arm_batch
@@ -53,9 +55,6 @@ from workbench.sim.closed_loop import (
     run_members,
     work_array,
 )
-from workbench.sim.profiles import filter_profile, make_profile
-from workbench.synthesis.adaptation import retune_gain
-from workbench.synthesis.moves import move_generator
 
 __all__ = ["ScenarioRun", "run_scenario", "BLOWUP", "loop_state", "loop_out", "loop_config"]
 
@@ -303,7 +302,7 @@ def run_scenario(
                 key=f"scenario.{sc.name}.feedforward",
                 expected="experiment = 'four-phase'",
             )
-        from workbench.synthesis.qp_feedforward import qp_feedforward, retuned_qp
+        from workbench.control.qp_feedforward import qp_feedforward, retuned_qp
 
         f = spec.feedforward
         qp_nom = qp_feedforward(

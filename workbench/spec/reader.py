@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.arrays import readonly  # noqa: F401  (the readers build read-only arrays; re-exported)
 from workbench.errors import DesignFileError
 
 __all__ = ["Table", "HUGE", "TINY", "MAX_DEPTH", "readonly"]
@@ -29,13 +30,6 @@ HUGE = 1e12
 TINY = 1e-12
 #: TOML nested deeper than this is not a design file (tomllib recurses per level).
 MAX_DEPTH = 64
-
-
-def readonly(a: np.ndarray) -> np.ndarray:
-    """Return ``a`` as a float array that cannot be written to (specs are immutable)."""
-    out = np.array(a, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 def _type_name(v: Any) -> str:

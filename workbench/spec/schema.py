@@ -60,10 +60,7 @@ PROFILES = ("parabolic", "quasi-parabolic")
 #: A flexible-arm scenario runs at most this many inner periods (50 minutes at 3 ms; a traced
 #: run keeps ~(6 + 2n) numbers per period: ~80 MB at the bound).
 MAX_STEPS = 1_000_000
-#: A manipulator scenario's laws: (38), (47), fixed gains (32).
-LAWS = ("full", "simplified", "fixed")
-#: The length units a manipulator's controller may express δr_s, δṙ_s and v in, with their size in m.
-LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+from workbench.control.hwang import LAWS, LENGTH_UNITS  # noqa: E402  (the controller's registry of laws and units)
 
 __all__ = [
     "Meta",
@@ -308,7 +305,7 @@ def _distinct_names(names, allowed, key: str, what: str, expected: str, section:
 
 #: What ``[sensors] measured`` may name: the motor encoder, every mass angle (no observer), a strain gauge at
 #: the root (the moment C_t of (3)), an accelerometer at the tip (Θ̈_n).
-SENSOR_SIGNALS = ("theta_m", "Theta", "root_strain", "tip_acceleration")
+from workbench.control.observer import SENSOR_SIGNALS  # noqa: E402  (the observer owns its signal names)
 
 
 @validated("sensors")

@@ -100,7 +100,7 @@ def _inner_steps(res) -> InnerStepCurves | None:
 def _feedforward(res) -> FeedforwardCurves | None:
     if res.pd is not None or not res.spec.scenarios:
         return None
-    from workbench.sim.profiles import filter_profile, make_profile
+    from workbench.control.profiles import filter_profile, make_profile
 
     sc = res.spec.scenarios[0]
     T = res.spec.inner.period

@@ -25,10 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
+from workbench.arrays import readonly
 from workbench.errors import DesignError
 from workbench.plants.beam import BeamModel
 from workbench.polynomials import from_roots, polymul, taylor_ratio, trim
-from workbench.spec.reader import readonly
 
 __all__ = ["Feedforward", "Rational", "optimal_feedforward", "h2_norm_squared"]
 

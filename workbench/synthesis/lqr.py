@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
+from workbench.arrays import readonly
 from workbench.errors import DesignError
 from workbench.plants.beam import BeamModel
-from workbench.spec.reader import readonly
 
 __all__ = ["LQRResult", "outer_lqr", "riccati_residual", "check_stabilisable"]
 

@@ -72,7 +72,7 @@ class ManipulatorDesign:
     @cached_property
     def ap(self) -> np.ndarray:
         """A_p1, A_p2 of (17) along the desired motion (for the full law (38))."""
-        from workbench.sim.manipulator import ap_along_path
+        from workbench.control.hwang import ap_along_path
 
         return ap_along_path(self, self.path, self.reference)
 

@@ -230,8 +230,8 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
         pd = minimum_phase_design(spec, plant)
     qp = None
     if spec.feedforward.method in ("qp", "both"):
-        from workbench.sim.profiles import make_profile
-        from workbench.synthesis.qp_feedforward import qp_feedforward
+        from workbench.control.profiles import make_profile
+        from workbench.control.qp_feedforward import qp_feedforward
 
         f = spec.feedforward
         prof = make_profile(f.profile, f.distance, f.move_time, spec.outer.period)

@@ -36,8 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, optimize
 
+from workbench.arrays import readonly
 from workbench.errors import SolverError
-from workbench.spec.reader import readonly
 from workbench.synthesis.lqr import LQRResult, _sort_poles
 
 __all__ = ["SampledLQRResult", "sampled_cost", "sampled_lqr"]

@@ -22,6 +22,7 @@ import numpy as np
 from workbench.errors import DesignError
 from workbench.paths.helix import Helix
 from workbench.paths.timing import speed_profile as _profile
+from workbench.plants.manipulator import _rJ, inverse_kinematics
 
 __all__ = [
     "circle",
@@ -134,38 +135,6 @@ class JointPath:
     ddq: np.ndarray
     condition: np.ndarray  # κ(J) along the path
     branch: str
-
-
-def _rJ(F, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """r(q) (M, 3) and J(q) (M, 3, 3) for M joint vectors at once."""
-    m = qs.shape[0]
-    r, J = (np.asarray(x) for x in F["rJ"].map(m)(qs.T))
-    return r.T, J.reshape(3, m, 3).transpose(1, 0, 2)  # casadi stacks the M Jacobians side by side
-
-
-def inverse_kinematics(F, targets: np.ndarray, q0: np.ndarray, iters: int = 60) -> tuple[np.ndarray, np.ndarray]:
-    """Damped Gauss-Newton for M targets at once: q and the remaining distance |r(q) − target|.
-
-    Where a target is out of reach the iteration settles at a nearest reachable point
-    (a local minimum of the distance), so the distance says how far out it is.
-    """
-    q = np.array(q0, dtype=float)
-    mu = np.full(q.shape[0], 1e-9)
-    r, J = _rJ(F, q)
-    err = targets - r
-    for _ in range(iters):
-        JtJ = J.transpose(0, 2, 1) @ J + mu[:, None, None] * np.eye(3)
-        step = np.linalg.solve(JtJ, (J.transpose(0, 2, 1) @ err[..., None]))[..., 0]
-        step *= np.minimum(1.0, 0.5 / np.maximum(np.linalg.norm(step, axis=1), 1e-300))[:, None]
-        rn, Jn = _rJ(F, q + step)
-        en = targets - rn
-        better = np.linalg.norm(en, axis=1) < np.linalg.norm(err, axis=1)
-        q[better] += step[better]
-        err[better], J[better] = en[better], Jn[better]
-        mu = np.where(better, mu * 0.1, mu * 10)
-        if np.all((np.linalg.norm(err, axis=1) < 1e-13) | (mu > 1e6)):
-            break
-    return q, np.linalg.norm(err, axis=1)
 
 
 def _branches(F, r0: np.ndarray):

@@ -1,6 +1,6 @@
 """The feedforward QP posed at a tip mass and solved exactly: Goldfarb–Idnani's dual active set.
 
-The QP of :mod:`workbench.synthesis.qp_feedforward`,
+The QP of :mod:`workbench.control.qp_feedforward`,
 
     min ½·uᵀP·u + qᵀu   subject to   E·u = e,   |u_k| ≤ motor_max,   |u_k − u_{k−1}| ≤ rate,
 
@@ -26,7 +26,7 @@ double (no fused multiply-add, no reassociation) — so on the same data the eng
 commands and the C's are the same numbers; across CPUs their data (the estimate) carry other
 last bits of numpy's sums, and they agree to the QP's conditioning, 1e-11 rad (tests/test_export.py). :func:`qp_build` poses the QP
 at a tip mass as the C does (the ZOH of (14) by a Taylor series with scaling and squaring;
-:func:`~workbench.synthesis.qp_feedforward.qp_problem`, with scipy, agrees to rounding).
+:func:`~workbench.control.qp_feedforward.qp_problem`, with scipy, agrees to rounding).
 
 Inequality j (0 ≤ j < 4N) is one side of row i = j mod 2N of [I; Δ]: the lower bound for
 j < 2N, the upper for j ≥ 2N; Δ's first row is u_0 − 0.

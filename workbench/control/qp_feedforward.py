@@ -11,7 +11,7 @@ subject to the sampled beam (14), |u_k| ≤ ``motor_max``, |u_k − u_{k−1}| �
 (x_N = (D·1, 0), u_{N−1} = D). Condensed: θ_n = G·u with G the sampled impulse
 response, so the QP has N variables. OSQP solves it, warm-started from the
 analytic filter sampled; the answer is the exact optimum from OSQP's active set
-(:mod:`workbench.synthesis.qp_solver`), and re-posed at a payload estimate it is
+(:mod:`workbench.control.qp_solver`), and re-posed at a payload estimate it is
 solved exactly from the nominal optimum's active set (:func:`retuned_qp`, what the
 exported C runs). The analytic filter, sampled and run through the same sampled beam,
 is reported beside it on the same cost.
@@ -31,11 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from workbench.control.profiles import Profile, filter_profile
+from workbench.control.qp_solver import SUBSTEPS
+from workbench.control.retune import state_matrices
 from workbench.errors import DesignError, SolverError
 from workbench.plants.motor import zoh
-from workbench.sim.profiles import Profile, filter_profile
-from workbench.synthesis.adaptation import state_matrices
-from workbench.synthesis.qp_solver import SUBSTEPS
 
 __all__ = [
     "QPFeedforward",
@@ -198,9 +198,9 @@ def qp_problem(arm, profile: Profile, T: float, tip_mass: float, *, motor_max: f
 
 
 def exact_optimum(prob: QPProblem, start=(), file: str | None = None):
-    """The exact optimum of ``prob`` (:func:`workbench.synthesis.qp_solver.dual_active_set`)
+    """The exact optimum of ``prob`` (:func:`workbench.control.qp_solver.dual_active_set`)
     from the active set ``start``; a problem with no feasible point is a SolverError."""
-    from workbench.synthesis.qp_solver import dual_active_set
+    from workbench.control.qp_solver import dual_active_set
 
     x = dual_active_set(prob.P, prob.q, prob.E, prob.e, prob.motor_max, prob.rate, start)
     if x is None:
@@ -212,9 +212,9 @@ def exact_optimum(prob: QPProblem, start=(), file: str | None = None):
 
 def retuned_qp(result, nominal: QPFeedforward, tip_mass: float, file: str | None = None) -> np.ndarray:
     """The phase-3 commands at the estimated tip mass: the QP re-posed there
-    (:func:`workbench.synthesis.qp_solver.qp_build`) and solved exactly from the nominal optimum's
+    (:func:`workbench.control.qp_solver.qp_build`) and solved exactly from the nominal optimum's
     active set — the exported C's computation at its tuning tick, loop for loop."""
-    from workbench.synthesis.qp_solver import dual_active_set, qp_build
+    from workbench.control.qp_solver import dual_active_set, qp_build
 
     spec = result.spec
     f, arm, T = spec.feedforward, spec.arm, spec.outer.period
@@ -246,7 +246,7 @@ def qp_feedforward(
     file: str | None = None,
 ) -> QPFeedforward:
     """Solve the QP of the module doc for ``profile`` (see there): OSQP, then the exact optimum
-    from OSQP's active set (:mod:`workbench.synthesis.qp_solver`)."""
+    from OSQP's active set (:mod:`workbench.control.qp_solver`)."""
     import osqp
 
     spec = result.spec
