@@ -113,7 +113,7 @@ def cli_times() -> dict:
 def _sweep_wall() -> dict:
     """``workbench sweep``'s own wall time (design + samples) for 10,000 samples, 1 and 2 workers."""
     import workbench
-    import workbench.sweeps as S
+    import workbench.stages.sweep as S
 
     spent = {}
     orig = S._run_local

@@ -18,7 +18,7 @@ DESIGNS = Path(__file__).resolve().parent.parent / "designs"
 @pytest.fixture(scope="module")
 def two_mass_record_ident(reports):
     """The shipped two-mass record identified (the library's result, its design text checked)."""
-    from workbench.identification import identify_file
+    from workbench.stages.identify import identify_file
 
     return identify_file(reports / "feliu-two-mass" / "scenario-identification.csv")
 
@@ -97,7 +97,7 @@ def test_a_fit_that_is_not_physical_writes_nothing(two_mass_record_ident):
     import dataclasses as dc
 
     from workbench.errors import SolverError
-    from workbench.identification.design_file import physical_design_text
+    from workbench.stages.identify import physical_design_text
 
     ident = two_mass_record_ident
     assert physical_design_text(ident) == ident.design_text  # the real fit is physical
@@ -198,7 +198,7 @@ def test_a_file_name_cannot_write_toml(cli, tmp_path, record):
 
 
 def test_jobs_are_capped_at_the_cores():
-    from workbench.sweeps import MAX_JOBS_PER_CORE, _jobs
+    from workbench.stages.sweep import MAX_JOBS_PER_CORE, _jobs
 
     assert _jobs(1000, 400) == min(400, MAX_JOBS_PER_CORE * (os.cpu_count() or 1))
 

@@ -281,7 +281,7 @@ void shim_tick(void *s, const double *q, const double *dq, double *torque) {
 
 
 def _hwang_files(vr, folder, precision="double"):
-    from workbench.export import export
+    from workbench.stages.export import export
 
     r = export(vr, precision=precision)
     folder.mkdir(parents=True)
@@ -310,7 +310,7 @@ def test_the_exported_manipulator_controller_is_the_simulated_one(hwang_verified
     # path, by casadi's code generation of the engine's own expressions: replaying every scenario CSV
     # gives the engine's torques at every period to 1e-9 relative (measured: equal). (The CLI's export
     # path is the kinds' one, exercised by the flexible arm's tests.)
-    from workbench.export import export
+    from workbench.stages.export import export
 
     folder = tmp_path / "c"
     prefix = _hwang_files(hwang_verified, folder)

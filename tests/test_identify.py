@@ -22,7 +22,7 @@ from workbench.identification.data import read_table, record
 from workbench.identification.fit import derived
 from workbench.identification.model import Physical, levers
 from workbench.spec.identification import Columns, IdentifySpec, from_verify_csv
-from workbench.spec.load import load_design
+from workbench.stages.load import load_design
 
 TWO_MASS = DESIGNS / "feliu-two-mass.toml"
 TOL = {
@@ -204,7 +204,7 @@ def test_identify_an_arm_other_than_the_design(tmp_path, signal):
     from workbench.report.traces import excitation_csv
     from workbench.sim.excitation import run_excitation
     from workbench.spec.schema import ExcitationSpec
-    from workbench.synthesis.pipeline import design
+    from workbench.stages.design import design
 
     base = load_design(TWO_MASS)
     other = base.with_values({"arm.masses": [0.15, 0.09]})
@@ -401,7 +401,7 @@ def _record_of(design_path: Path, tmp_path: Path, duration: float, **truth) -> P
     from workbench.report.traces import excitation_csv
     from workbench.sim.excitation import run_excitation
     from workbench.spec.schema import ExcitationSpec
-    from workbench.synthesis.pipeline import design
+    from workbench.stages.design import design
 
     spec = load_design(design_path)
     sc = ExcitationSpec(name="ident", payload=float(spec.arm.masses[-1]), coulomb=spec.motor.coulomb, duration=duration, **truth)

@@ -162,7 +162,7 @@ def test_a_sweep_fits_its_chunks_to_the_memory_budget(monkeypatch):
     # The chunk shrinks so that a chunk's samples fit the budget (results do not depend on it), and a
     # scenario whose one sample would not fit is refused before anything runs.
     import workbench
-    import workbench.sweeps as sw
+    import workbench.stages.sweep as sw
     from workbench import kinds
     from workbench.errors import OptionError
 

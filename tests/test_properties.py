@@ -13,8 +13,8 @@ from workbench.errors import DesignError, WorkbenchError
 from workbench.plants.beam import beam_model
 from workbench.plants.geometry import arm_matrices_from_geometry
 from workbench.sim.estimators import ESTIMATORS, estimate, estimator_init, estimator_update
-from workbench.spec.load import parse_design
 from workbench.spec.schema import ArmSpec
+from workbench.stages.load import parse_design
 from workbench.synthesis.feedforward import optimal_feedforward
 from workbench.synthesis.lqr import outer_lqr
 

@@ -77,7 +77,7 @@ def test_distributed_sweep_matches_local(tmp_path):
     pytest = __import__("pytest")
     distributed = pytest.importorskip("dask.distributed")
     import workbench
-    from workbench.sweeps import parse_vary, sweep
+    from workbench.stages.sweep import parse_vary, sweep
 
     spec = workbench.load_design(TWO)
     varies = [parse_vary("payload=0.07:0.35"), parse_vary("noise=0.0:0.0005")]
@@ -169,7 +169,7 @@ def test_vectorised_checks_agree_with_one_by_one():
     # checks._evaluate does for one value: NaN (a diverged sample) fails, a bound never holds for a flag.
     from workbench.checks import _evaluate, passes
     from workbench.spec.schema import CheckSpec
-    from workbench.sweeps import _py
+    from workbench.stages.sweep import _py
 
     def spec(**kw):
         return CheckSpec(name="c", quantity="scenarios.s.x", **kw)
@@ -190,7 +190,7 @@ def test_a_two_axis_sweep_maps_its_region_and_boundary():
     # boundaries. Nominal-133g over payload × Coulomb friction: Λ kept, the loop is unstable below
     # ~35 g (0.077 lb, the whole sampled loop's reading "none", README "Retuning"), so the stability
     # edge lies between the grid's first two payload columns, at every friction level.
-    from workbench.sweeps import sweep
+    from workbench.stages.sweep import sweep
 
     spec = workbench.load_design(TWO)
     s = sweep(spec, "nominal-133g", [("payload", 0.07, 0.35), ("coulomb", 0.1, 0.5)], 25, grid=True, jobs=1).summary()
@@ -249,7 +249,7 @@ def test_a_design_and_a_sweep_do_not_import_python_control():
         "import sys, workbench\n"
         f"spec = workbench.load_design({str(TWO)!r})\n"
         "workbench.design(spec)\n"
-        "from workbench.sweeps import sweep\n"
+        "from workbench.stages.sweep import sweep\n"
         "sweep(spec, 'adaptive-54g', [('payload', 0.07, 0.35)], 8, jobs=1)\n"
         "print(sorted(m for m in ('control', 'matplotlib', 'scipy.signal') if m in sys.modules))\n"
     )
@@ -263,7 +263,7 @@ def test_the_csv_is_the_row_by_row_one():
     import csv
     import io
 
-    from workbench.sweeps import SweepResult
+    from workbench.stages.sweep import SweepResult
 
     rng = np.random.default_rng(1)
     figs = {"max_tip_error": rng.random(50), "stable": rng.random(50) > 0.5}

@@ -33,23 +33,23 @@ __all__ = [
 
 if TYPE_CHECKING:  # pragma: no cover
     from workbench.errors import WorkbenchError
-    from workbench.identification import identify_file as identify
     from workbench.report.jsonout import design_to_dict
-    from workbench.simulation import simulate
-    from workbench.spec.load import load_design, parse_design
-    from workbench.sweeps import sweep
-    from workbench.synthesis.pipeline import design
-    from workbench.verification import verify
+    from workbench.stages.design import design
+    from workbench.stages.identify import identify_file as identify
+    from workbench.stages.load import load_design, parse_design
+    from workbench.stages.simulate import simulate
+    from workbench.stages.sweep import sweep
+    from workbench.stages.verify import verify
 
 _LAZY = {
-    "load_design": ("workbench.spec.load", "load_design"),
-    "parse_design": ("workbench.spec.load", "parse_design"),
-    "design": ("workbench.synthesis.pipeline", "design"),
+    "load_design": ("workbench.stages.load", "load_design"),
+    "parse_design": ("workbench.stages.load", "parse_design"),
+    "design": ("workbench.stages.design", "design"),
     "design_to_dict": ("workbench.report.jsonout", "design_to_dict"),
-    "verify": ("workbench.verification", "verify"),
-    "sweep": ("workbench.sweeps", "sweep"),
-    "simulate": ("workbench.simulation", "simulate"),
-    "identify": ("workbench.identification", "identify_file"),
+    "verify": ("workbench.stages.verify", "verify"),
+    "sweep": ("workbench.stages.sweep", "sweep"),
+    "simulate": ("workbench.stages.simulate", "simulate"),
+    "identify": ("workbench.stages.identify", "identify_file"),
     "WorkbenchError": ("workbench.errors", "WorkbenchError"),
 }
 

@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # types only (and a fast start: this module is imported by ev
     from workbench.synthesis.feedforward import Rational
     from workbench.synthesis.pipeline import DesignResult
 
-__all__ = ["design_quantities", "arm_quantities", "manipulator_quantities", "lookup", "clean", "cplx", "gain_margins"]
+__all__ = ["arm_quantities", "manipulator_quantities", "lookup", "clean", "cplx", "gain_margins"]
 
 
 def clean(x: Any) -> Any:
@@ -58,13 +58,6 @@ def _meta(spec: DesignSpec) -> dict:
     if m.overrides:  # --set KEY=VALUE over the file: recorded with the result
         d["overrides"] = {k: v for k, v in m.overrides}
     return d
-
-
-def design_quantities(result: DesignResult) -> dict:
-    """The design result as the JSON object of the contract (with paper comparisons)."""
-    from workbench import kinds
-
-    return kinds.of(result).quantities(result)
 
 
 def arm_quantities(result: DesignResult) -> dict:
@@ -247,16 +240,6 @@ def lookup(d: Any, key: str) -> Any:
         else:
             raise KeyError(key)
     return cur
-
-
-#: A(z), B(z) as Sec. 6.1.1 prints them.
-PAPER_INNER = ((17.442, -2.442), (6.667, -5.667))
-
-
-def inner_label(inner: dict) -> str:
-    """How to name a design's own A(z), B(z): the paper's only when they are the printed ones."""
-    ab = (tuple(inner["A"]), tuple(inner["B"]))
-    return "design file's A(z), B(z) = the paper's (Sec. 6.1.1)" if ab == PAPER_INNER else "design file's A(z), B(z)"
 
 
 def gain_margins(m: dict, num) -> str:

@@ -94,9 +94,9 @@ def run_sil(vr, scenario: str, *, stall: int = -1, progress=None, build: Path | 
     build
         Where the library and the driver are compiled (default: a temporary folder).
     """
-    from workbench.export import export
     from workbench.export.c_sil import sil_driver_c
     from workbench.sim.arm import arm_batch
+    from workbench.stages.export import export
 
     gcc = shutil.which("gcc")
     if gcc is None:

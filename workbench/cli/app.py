@@ -151,8 +151,8 @@ def design(
     """
     from workbench.cli import render
     from workbench.report.jsonout import design_to_dict, dumps
-    from workbench.spec.load import load_design
-    from workbench.synthesis.pipeline import design as run_design
+    from workbench.stages.design import design as run_design
+    from workbench.stages.load import load_design
 
     paths = _design_files(files)
     if json_out and len(paths) != 1:
@@ -207,9 +207,9 @@ def verify(
     from workbench.cli import render
     from workbench.report.jsonout import dumps
     from workbench.report.junit import junit_xml
-    from workbench.report.publish import publish_verify
-    from workbench.spec.load import load_design
-    from workbench.verification import verify as run_verify
+    from workbench.stages.load import load_design
+    from workbench.stages.publish import publish_verify
+    from workbench.stages.verify import verify as run_verify
 
     paths = _design_files(files)
     _writable(out, junit)
@@ -289,10 +289,10 @@ def sweep(
     from workbench import __version__ as version
     from workbench.cli import render
     from workbench.report.jsonout import dumps
-    from workbench.report.publish import publish_sweep
-    from workbench.spec.load import load_design
-    from workbench.sweeps import parse_vary
-    from workbench.sweeps import sweep as run_sweep
+    from workbench.stages.load import load_design
+    from workbench.stages.publish import publish_sweep
+    from workbench.stages.sweep import parse_vary
+    from workbench.stages.sweep import sweep as run_sweep
 
     varies = [parse_vary(v) for v in vary]
     _writable(out)
@@ -343,9 +343,9 @@ def compare(
     Example: workbench compare designs/feliu-two-mass.toml designs/feliu-two-mass.toml --set outer.R2=2
     """
     from workbench.cli import render
-    from workbench.compare import compare as run_compare
     from workbench.report.jsonout import dumps
-    from workbench.spec.load import load_design
+    from workbench.stages.compare import compare as run_compare
+    from workbench.stages.load import load_design
 
     spec_a, spec_b = load_design(a), load_design(b, _overrides(sets))
     console = _console(json_out)
@@ -408,12 +408,13 @@ def export(
     """
     from workbench import __version__ as version
     from workbench.cli import render
-    from workbench.export import PRECISIONS, check_exportable, check_prefix
-    from workbench.export import export as run_export
+    from workbench.export import PRECISIONS, check_prefix
     from workbench.report.jsonout import dumps
-    from workbench.report.publish import publish_verify
-    from workbench.spec.load import load_design
-    from workbench.verification import verify as run_verify
+    from workbench.stages.export import check_exportable
+    from workbench.stages.export import export as run_export
+    from workbench.stages.load import load_design
+    from workbench.stages.publish import publish_verify
+    from workbench.stages.verify import verify as run_verify
 
     paths = _design_files(files)
     if precision not in PRECISIONS:  # bad input before any work
@@ -462,7 +463,7 @@ def export(
                 "files": sorted(r.files), "scenarios": list(r.scenarios), "not_exported": r.skipped,
             }  # fmt: skip
             if measure:
-                from workbench.export.measure import measure_export
+                from workbench.stages.export import measure_export
 
                 with collected_warnings() as more:
                     manifest["measured"] = measure_export(vr, r)
@@ -532,8 +533,9 @@ def sil(
     from workbench.cli import render
     from workbench.report.jsonout import dumps
     from workbench.sil import run_sil
-    from workbench.spec.load import load_design, require_scenario
-    from workbench.verification import verify as run_verify
+    from workbench.spec.load import require_scenario
+    from workbench.stages.load import load_design
+    from workbench.stages.verify import verify as run_verify
 
     spec = load_design(file)
     reason = kinds.of(spec).export_refusal(spec)
@@ -592,9 +594,9 @@ def identify(
     """
     from workbench import __version__ as version
     from workbench.cli import render
-    from workbench.identification import identify_file
     from workbench.report.jsonout import dumps
-    from workbench.report.publish import publish_identify
+    from workbench.stages.identify import identify_file
+    from workbench.stages.publish import publish_identify
 
     _writable(out)
     console = _console(json_out)

@@ -239,12 +239,10 @@ def _overrides_line(console: Console, meta: dict) -> None:
 
 def design_tables(console: Console, d: dict) -> None:
     """Print the design result as tables, the paper's values beside the computed ones."""
-    from workbench import kinds
-
     meta = d["design"]
     console.print(f"[bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]", markup=True)
     _overrides_line(console, meta)
-    kinds.of(d).design_tables(console, d)
+    TABLES[meta["kind"]][0](console, d)
     if "tune" in d:
         _tune_tables(console, d["tune"])
 
@@ -514,7 +512,7 @@ def _inner_tables(console: Console, inner: dict) -> None:
                 figs(f"  Coulomb friction, compensated by (4) {when}{mark}", f)
             figs("  Coulomb friction, not compensated", r["friction"])
 
-    from workbench.quantities import inner_label
+    from workbench.control.inner import inner_label
 
     block(inner_label(inner), inner)
     if "optimised" in inner:
@@ -548,9 +546,7 @@ def verify_tables(console: Console, d: dict) -> None:
     status = "[green]PASS[/green]" if d["passed"] else "[red]FAIL[/red]"
     console.print(f"{status} [bold]{meta['title']}[/bold]  [dim]({meta['file']})[/dim]")
     _overrides_line(console, meta)
-    from workbench import kinds
-
-    kinds.of(d).scenario_tables(console, d)
+    TABLES[meta["kind"]][1](console, d)
     _check_table(console, d)
     for w in d.get("warnings", []):
         console.print(f"[yellow]warning:[/yellow] {w}", highlight=False)
@@ -818,3 +814,10 @@ def sil_table(console: Console, d: dict) -> None:
     if not d["equal_to_verify"] and d.get("quantised") and not d["missed"]:
         same += " (the encoder counts: the C's last bits flip a count, and the runs part)"
     console.print(f"tip: {same} (max {d['tip_deviation']:.3g} rad)" + (f"; faults: {d['faults']} ticks" if d["faults"] else ""))
+
+
+#: Each design kind's terminal tables: (design, scenarios), by the kind's name (the JSON's design.kind).
+TABLES = {
+    "flexible-arm": (flexible_arm_design_tables, flexible_arm_scenarios),
+    "manipulator": (manipulator_design_tables, manipulator_scenarios),
+}

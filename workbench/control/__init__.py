@@ -4,7 +4,8 @@ Owns: the controllers' difference equations (:mod:`~workbench.control.laws`, one
 definition used by numpy, the compiled engine and the C export) and the
 controllers as data.
 
-May import: numpy, ``workbench.errors``, ``workbench.plants`` (the nominal model the
-retuning re-places poles on). Not the simulator (``workbench.sim``),
-which runs these controllers against the plant, nor the report.
+May import: numpy, scipy, casadi, numba, ``workbench.errors``, ``workbench.polynomials``,
+``workbench.plants`` (the nominal model the retuning re-places poles on, the arm's kinematics).
+Nothing above it (``tests/test_layers.py``): not the simulator, which runs these controllers against
+the plant, nor the design routines, nor the report.
 """

@@ -153,3 +153,13 @@ class InnerLoop:
             command = v + ic
         current = np.clip(command, -self.current_limit, self.current_limit)
         return state, command, current
+
+
+#: A(z), B(z) as Sec. 6.1.1 prints them.
+PAPER_INNER = ((17.442, -2.442), (6.667, -5.667))
+
+
+def inner_label(inner: dict) -> str:
+    """How to name a design's own A(z), B(z): the paper's only when they are the printed ones."""
+    ab = (tuple(inner["A"]), tuple(inner["B"]))
+    return "design file's A(z), B(z) = the paper's (Sec. 6.1.1)" if ab == PAPER_INNER else "design file's A(z), B(z)"

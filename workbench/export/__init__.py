@@ -12,7 +12,7 @@ import keyword
 import re
 from dataclasses import dataclass
 
-__all__ = ["ExportResult", "export", "check_prefix", "check_exportable", "PRECISIONS"]
+__all__ = ["ExportResult", "check_prefix", "PRECISIONS", "c_comment", "timing_c", "interface_readme"]
 
 PRECISIONS = ("double", "float")
 _C_KEYWORDS = frozenset(
@@ -34,16 +34,6 @@ def check_prefix(prefix: str) -> None:
         )
 
 
-def check_exportable(spec) -> None:
-    """Refuse, before anything is verified, a design whose controllers cannot be exported."""
-    from workbench import kinds
-    from workbench.errors import OptionError
-
-    reason = kinds.of(spec).export_refusal(spec)
-    if reason:
-        raise OptionError(f"design '{spec.meta.name}': {reason}", key="export", expected="a flexible-arm design with scenarios")
-
-
 @dataclass(frozen=True)
 class ExportResult:
     """The C library of one design: ``files`` by name, the scenarios exported and those left out."""
@@ -54,37 +44,6 @@ class ExportResult:
     files: dict
     scenarios: tuple[str, ...]
     skipped: dict
-
-
-def export(vr, *, prefix: str | None = None, precision: str = "double", version: str = "") -> ExportResult:
-    """The controllers of a verified design (:func:`workbench.verification`) as C99 sources.
-
-    Parameters
-    ----------
-    vr
-        The verify result: its scenario runs carry the controllers the engine ran.
-    prefix
-        Names of the C functions and types (default: the design's name, '-' → '_').
-    precision
-        ``double`` or ``float`` (the type of every real of the library).
-    """
-    from workbench import kinds
-    from workbench.errors import OptionError
-
-    if precision not in PRECISIONS:
-        raise OptionError(f"'{precision}' is not a precision", key="--precision", expected="double or float")
-    prefix = prefix or vr.name.replace("-", "_")
-    check_prefix(prefix)
-    if not vr.passed:
-        failed = ", ".join(c.name for c in vr.checks if not c.passed)
-        raise OptionError(
-            f"design '{vr.name}' does not verify (failed: {failed})", key="export", expected="a design whose checks pass"
-        )
-    files, done, skipped = kinds.of(vr).export_sources(vr, prefix, precision, version)
-    r = ExportResult(vr.name, prefix, precision, files, done, skipped)
-    if "README.md" in files:
-        return r
-    return ExportResult(vr.name, prefix, precision, {**files, "README.md": interface_readme(r)}, done, skipped)
 
 
 #: Repetitions of the whole record in the replay harness's timing mode (the best repetition's median and worst tick).

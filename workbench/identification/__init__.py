@@ -17,7 +17,7 @@ from workbench.errors import DataError, DesignFileError, SolverError
 from workbench.identification import fit as F
 from workbench.identification.model import Physical, levers, structure_of
 
-__all__ = ["Identification", "identify", "identify_file", "ModeExcitation"]
+__all__ = ["Identification", "identify", "ModeExcitation"]
 
 #: A mode counts as excited when the current's density within ±15 % of it is at least this fraction of
 #: its peak over the record (the coherence there is reported, not judged: with a short record its
@@ -373,53 +373,3 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
     from workbench.identification.design_file import physical_design_text
 
     return replace(result, design_text=physical_design_text(result))
-
-
-def identify_file(
-    data, *, spec=None, design=None, masses: int | None = None, resample: bool = False, progress=None
-) -> Identification:
-    """``workbench identify`` as a function: the record ``data`` (a CSV path) identified.
-
-    Parameters
-    ----------
-    data
-        The CSV of the experiment.
-    spec
-        An identification file (``ID.toml``, :mod:`workbench.spec.identification`); without it the CSV
-        must be one that ``verify`` wrote (its header names its columns, units and design).
-    design, masses
-        Without ``spec``: the design it completes (default: the one the CSV names) and the model's
-        number of masses (it must be the design's).
-    resample
-        Interpolate a non-uniform time column onto its median step.
-
-    Returns
-    -------
-    Identification
-    """
-    from pathlib import Path
-
-    from workbench.errors import OptionError
-    from workbench.identification.data import read_table, record
-    from workbench.spec.identification import from_verify_csv, load_identification
-    from workbench.spec.load import load_design
-
-    if spec is not None and (design is not None or masses is not None):
-        raise OptionError(
-            "--design and --masses are for a CSV without --spec", key="--spec", expected="the design and structure in ID.toml"
-        )
-    tab = read_table(data)
-    if spec is not None:
-        ident = load_identification(spec, resample=resample or None)
-    else:
-        ident = from_verify_csv(tab, masses=masses, design=str(Path(design)) if design else None, resample=resample)
-    base = load_design(ident.design)
-    if getattr(base, "arm", None) is None or getattr(base.arm, "stiffness", None) is None:
-        raise OptionError(
-            f"design '{base.meta.name}' is not a flexible arm", key="--design", expected="a flexible-arm design file"
-        )
-    if masses is not None and masses != base.arm.n:
-        raise OptionError(f"{masses}: the design has {base.arm.n} masses", key="--masses", expected=f"{base.arm.n}")
-    K = float(ident.known.get("torque_constant", base.motor.torque_constant)) if base.motor is not None else 1.0
-    rec = record(tab, ident.columns, resample=ident.resample, stuck_tolerance=ident.stuck_tolerance, torque_constant=K)
-    return identify(rec, base, ident, progress=progress)

@@ -105,32 +105,3 @@ def design_text(ident, source_text: str) -> str:
         "# model; every other table is the original's (its comments describe the original's numbers).\n\n"
     )
     return head + text
-
-
-def physical_design_text(ident) -> str:
-    """The identified design file (:func:`design_text`), checked before anything is written: every fit
-    figure a number, and the design one ``workbench design`` accepts (parsed by the design files' rules
-    and designed); else :class:`~workbench.errors.SolverError` (exit 4) "the fit is not physical"."""
-    from workbench.errors import SolverError, WorkbenchError, collected_warnings
-    from workbench.spec.load import parse_design
-    from workbench.synthesis.pipeline import design
-
-    unfit = [
-        f"{part} {kind}" for part, f in ident.figures.items() for kind, v in f["outputs"].items()
-        if not np.isfinite(v.get("fit_percent", np.nan))
-    ]  # fmt: skip
-    if unfit:
-        raise SolverError(
-            f"the fit is not physical: the model's fit of {', '.join(unfit)} is not a number", file=ident.record.file,
-            expected="a record in the units its header states",
-        )  # fmt: skip
-    text = design_text(ident, Path(ident.design.path).read_text(encoding="utf-8"))
-    where = f"{identified_name(ident)}.toml"
-    try:
-        with collected_warnings():
-            design(parse_design(text, where), optimise=False)
-    except WorkbenchError as exc:
-        raise SolverError(
-            f"the fit is not physical: {exc.message}", file=where, expected="a record that excites the arm, in its units"
-        ) from None
-    return text

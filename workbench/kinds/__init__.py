@@ -7,8 +7,10 @@ object (:class:`~workbench.kinds.base.DesignKind`), and never tests the kind's
 name. Adding a kind is adding one module that defines a ``DesignKind`` and
 calls :func:`register`, and listing that module in ``_BUILT_IN``.
 
-Owns: the registry. May import: ``workbench.errors`` and ``workbench.kinds.*``;
-the kinds' own modules import what they need lazily (so ``--help`` stays fast).
+Owns: the registry. May import: ``workbench.errors``; the kinds' own modules import, lazily
+(so ``--help`` stays fast), what their hooks call: ``workbench.spec``, ``workbench.paths``,
+``workbench.synthesis``, ``workbench.export``, ``workbench.quantities``, ``workbench.report`` and
+the stage functions particular to a kind in ``workbench.stages`` (one layer with the stages).
 """
 
 from __future__ import annotations

@@ -79,7 +79,7 @@ class DesignKind(Protocol):
         design object without the paper comparison."""
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        """Design, every scenario, every check: a :class:`workbench.verification.VerifyResult`."""
+        """Design, every scenario, every check: a :class:`workbench.stages.verify.VerifyResult`."""
 
     def sweep_bytes_per_sample(self, spec, scenario) -> int:
         """The memory one sample of a sweep of ``scenario`` holds while its chunk runs (bytes)."""
@@ -99,9 +99,3 @@ class DesignKind(Protocol):
 
     def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
         """The design's HTML page (``d``: the verify JSON, ``vr``: its runs and curves)."""
-
-    def design_tables(self, console, d: dict) -> None:
-        """The design's terminal tables (the CLI layer; ``d``: the JSON form)."""
-
-    def scenario_tables(self, console, d: dict) -> None:
-        """The verify result's scenario tables (the CLI layer)."""

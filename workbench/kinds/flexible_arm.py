@@ -2,7 +2,7 @@
 
 Its file is read by :func:`workbench.spec.load.parse_flexible_arm`, designed by
 :func:`workbench.synthesis.pipeline.design_flexible_arm`, verified by
-:func:`workbench.verification.verify_flexible_arm` on the compiled engine, written as
+:func:`workbench.stages.verify.verify_flexible_arm` on the compiled engine, written as
 named quantities by :func:`workbench.quantities.arm_quantities`, drawn by
 :func:`workbench.report.html.design_page`.
 """
@@ -70,7 +70,7 @@ class FlexibleArm:
     )
 
     def simulate(self, spec, scenario: str, optimise=False):
-        from workbench.simulation import flexible_arm_response
+        from workbench.stages.simulate import flexible_arm_response
 
         return flexible_arm_response(spec, scenario, optimise)
 
@@ -90,7 +90,7 @@ class FlexibleArm:
         return arm_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        from workbench.verification import verify_flexible_arm
+        from workbench.stages.verify import verify_flexible_arm
 
         return verify_flexible_arm(spec, progress=progress, optimise=optimise)
 
@@ -102,7 +102,7 @@ class FlexibleArm:
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         from dataclasses import replace
 
-        from workbench.sweeps import run_flexible_arm_chunk
+        from workbench.stages.sweep import run_flexible_arm_chunk
 
         if scenario.feedforward != "qp" and spec.feedforward.method != "analytic":
             # the design-time QP comparison is not needed unless the scenario runs the QP
@@ -125,16 +125,6 @@ class FlexibleArm:
         from workbench.report.html import design_page
 
         return design_page(vr, d, version, when, sweep_files=sweep_files)
-
-    def design_tables(self, console, d: dict) -> None:
-        from workbench.cli.render import flexible_arm_design_tables
-
-        flexible_arm_design_tables(console, d)
-
-    def scenario_tables(self, console, d: dict) -> None:
-        from workbench.cli.render import flexible_arm_scenarios
-
-        flexible_arm_scenarios(console, d)
 
 
 register(FlexibleArm())

@@ -3,7 +3,7 @@
 
 Its file is read by :func:`workbench.spec.manipulator.parse_manipulator`, designed
 by :func:`workbench.synthesis.manipulator.manipulator_design`, verified by
-:func:`workbench.verification.verify_manipulator` on the compiled casadi step, written
+:func:`workbench.stages.verify.verify_manipulator` on the compiled casadi step, written
 named quantities by :func:`workbench.quantities.manipulator_quantities`, drawn by
 :func:`workbench.report.html_manipulator.manipulator_page`.
 """
@@ -61,7 +61,7 @@ class Manipulator:
         from dataclasses import replace
 
         from workbench.errors import DesignFileError
-        from workbench.spec.manipulator import check_path
+        from workbench.synthesis.trajectory import check_path
 
         tr = spec.trajectory
         if var == "speed":
@@ -84,14 +84,17 @@ class Manipulator:
         return new
 
     def simulate(self, spec, scenario: str, optimise=False):
-        from workbench.simulation import manipulator_response
+        from workbench.stages.simulate import manipulator_response
 
         return manipulator_response(spec, scenario, optimise)
 
     def parse(self, root, meta, file: str):
         from workbench.spec.manipulator import parse_manipulator
+        from workbench.synthesis.trajectory import check_path
 
-        return parse_manipulator(root, meta, file)
+        spec = parse_manipulator(root, meta, file)
+        check_path(spec)  # bad input: refused at load, before anything is designed or written
+        return spec
 
     def design(self, spec, *, optimise: bool | None = None, progress=None):
         from workbench.synthesis.manipulator import manipulator_design
@@ -104,7 +107,7 @@ class Manipulator:
         return manipulator_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        from workbench.verification import verify_manipulator
+        from workbench.stages.verify import verify_manipulator
 
         return verify_manipulator(spec, progress=progress, optimise=optimise)
 
@@ -116,7 +119,7 @@ class Manipulator:
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         import numpy as np
 
-        from workbench.sweeps import run_manipulator_chunk
+        from workbench.stages.sweep import run_manipulator_chunk
 
         res = self.design(spec)
         res.step_function()  # compiled once, here: every sample's design shares it (forked workers inherit it)
@@ -142,16 +145,6 @@ class Manipulator:
         from workbench.report.html_manipulator import manipulator_page
 
         return manipulator_page(vr, d, version, when, sweep_files=sweep_files)
-
-    def design_tables(self, console, d: dict) -> None:
-        from workbench.cli.render import manipulator_design_tables
-
-        manipulator_design_tables(console, d)
-
-    def scenario_tables(self, console, d: dict) -> None:
-        from workbench.cli.render import manipulator_scenarios
-
-        manipulator_scenarios(console, d)
 
 
 register(Manipulator())

@@ -15,7 +15,8 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from workbench.quantities import gain_margins, inner_label
+from workbench.control.inner import inner_label
+from workbench.quantities import gain_margins
 from workbench.spec.units import declared_units
 
 __all__ = ["design_page", "index_page", "sweep_page", "plotly_js", "export_section", "ASSET"]

@@ -9,18 +9,18 @@ from __future__ import annotations
 
 import json
 
-from workbench.quantities import clean, design_quantities
+from workbench.quantities import clean
 
 __all__ = ["design_to_dict", "verify_to_dict", "dumps"]
 
 
 def design_to_dict(result) -> dict:
     """A design result (of any kind) as the JSON object of ``workbench design --json``."""
-    return {**design_quantities(result), "paper": [r.to_dict() for r in result.paper]}
+    return {**result.quantities, "paper": [r.to_dict() for r in result.paper]}
 
 
 def verify_to_dict(vr, report: str | None = None) -> dict:
-    """A :class:`workbench.verification.VerifyResult` as the JSON object of ``workbench verify --json``;
+    """A :class:`workbench.stages.verify.VerifyResult` as the JSON object of ``workbench verify --json``;
     ``report``: the HTML page's path, when one was written."""
     return {
         **vr.quantities,

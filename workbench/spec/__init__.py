@@ -1,14 +1,13 @@
 """Design files → typed, immutable specifications.
 
 Owns: the schema (every parameter declared once, with its rule and default), the
-rules, the TOML reader and the loaders. May import: numpy, ``workbench.errors``,
-``workbench.kinds`` (which kind reads a file), ``workbench.control`` (the names of
-its registries), ``workbench.plants`` (geometry → matrices) and, for a manipulator, the joint path of
-``workbench.synthesis``: a circle out of reach or through a singular pose is bad input,
-refused at load before anything is designed (a deliberate exception).
+rules, the TOML reader and the tables' parsers. May import: numpy, ``workbench.errors``,
+``workbench.arrays``, ``workbench.paths`` (a trajectory's path), ``workbench.control`` (the names of
+its registries), ``workbench.plants`` (geometry → matrices); nothing above it. Which kind reads a
+file, and the checks that need a design routine (a manipulator's path out of reach), are the load
+stage's (``workbench.stages.load``, the kind's ``parse``).
 """
 
-from workbench.spec.load import load_design, parse_design
 from workbench.spec.schema import (
     ArmSpec,
     DesignSpec,
@@ -21,8 +20,6 @@ from workbench.spec.schema import (
 )
 
 __all__ = [
-    "load_design",
-    "parse_design",
     "ArmSpec",
     "DesignSpec",
     "InnerSpec",

@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import re
 import tomllib
-from pathlib import Path
 
 import numpy as np
 
 from workbench.errors import DesignError, DesignFileError
 from workbench.spec.reader import Table, readonly
-from workbench.spec.rules import RuleError
 from workbench.spec.schema import (
     ArmSpec,
     CheckSpec,
@@ -21,7 +18,6 @@ from workbench.spec.schema import (
     ExcitationSpec,
     FeedforwardSpec,
     InnerSpec,
-    ManipulatorDesignSpec,
     Meta,
     MotorSpec,
     OuterSpec,
@@ -32,7 +28,7 @@ from workbench.spec.schema import (
     TuneSpec,
 )
 
-__all__ = ["load_design", "parse_design", "parse_flexible_arm"]
+__all__ = ["parse_flexible_arm"]
 
 NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
 #: A design's or a scenario's name becomes a file name: at most this long.
@@ -49,32 +45,6 @@ def read_name(t: Table) -> str:
     if len(name) > MAX_NAME:
         raise t.error("name", f"is {len(name)} characters long", f"at most {MAX_NAME} (it names files)")
     return name
-
-
-def load_design(path: str | Path, overrides=None) -> DesignSpec | ManipulatorDesignSpec:
-    """Read and validate a design file, with optional ``--set`` overrides (:func:`apply_overrides`).
-
-    Parameters
-    ----------
-    path
-        A TOML design file (see README, "Design files").
-
-    Returns
-    -------
-    DesignSpec
-        The frozen, validated design.
-
-    Raises
-    ------
-    DesignFileError
-        The file cannot be read, is not TOML, or does not fit the schema.
-    DesignError
-        The arm it describes is physically impossible (e.g. no restoring force).
-    """
-    from workbench.spec.files import DESIGN_BYTES, read_text_checked
-
-    text = read_text_checked(path, DESIGN_BYTES, DesignFileError)
-    return parse_design(text, str(path), overrides)
 
 
 def require_scenario(spec, name: str, key: str) -> None:
@@ -158,37 +128,6 @@ def apply_overrides(data: dict, overrides, file: str) -> tuple:
         node[parts[-1]] = value
         out.append((key, value))
     return tuple(out)
-
-
-def parse_design(text: str, file: str = "<string>", overrides=None) -> DesignSpec | ManipulatorDesignSpec:
-    """Validate the text of a design file (see :func:`load_design`); ``overrides``: ``--set`` values
-    (:func:`apply_overrides`), validated exactly as the file's and recorded in ``meta.overrides``."""
-    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark, as some editors write
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        # tomllib's message ends with "(at line L, column C)".
-        raise DesignFileError(f"not valid TOML: {exc}", file=file) from None
-    except RecursionError:
-        raise DesignFileError(
-            "is nested too deeply to be a design file", file=file, expected="tables and arrays a few levels deep"
-        ) from None
-    from workbench import kinds
-
-    applied = apply_overrides(data, overrides, file) if overrides else ()
-    root = Table(data, "", file)
-    names = kinds.names()
-    kind = Table(data.get("design", {}), "design", file).string("kind", choices=names) if "design" in data else names[0]
-    k = kinds.get(kind)
-    root.finish(also_allowed=k.top_level)  # unknown tables first: a typo'd [armm] is not "arm is missing"
-    root._read.clear()
-    try:
-        meta = _meta(root.table("design"))
-        if applied:
-            meta = dataclasses.replace(meta, overrides=applied)
-        return k.parse(root, meta, file)
-    except RuleError as exc:  # a rule checked where a spec is built, reported against the file
-        raise exc.with_file(file) from None
 
 
 def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
@@ -428,14 +367,13 @@ def no_duplicate_names(checks: tuple[CheckSpec, ...], file: str) -> None:
             raise DesignFileError(f"'{nm}' is used twice", file=file, key=f"check[{i}].name", expected="unique check names")
 
 
-def _meta(t: Table) -> Meta:
-    from workbench import kinds
-
+def read_meta(t: Table, kinds: tuple[str, ...]) -> Meta:
+    """``[design]``: name, title, the ``kind`` (one of ``kinds``), source and units."""
     name = read_name(t)
     meta = Meta(
         name=name,
         title=t.string("title"),
-        kind=t.string("kind", choices=kinds.names()),
+        kind=t.string("kind", choices=kinds),
         source=t.string("source", default=""),
         units=t.string("units", default=""),
     )

@@ -27,7 +27,7 @@ from workbench.spec.schema import (
     TrajectorySpec,
 )
 
-__all__ = ["parse_manipulator", "check_path", "SCENARIO_FIGURES", "LAWS", "UNITS", "LENGTH_UNITS"]
+__all__ = ["parse_manipulator", "SCENARIO_FIGURES", "LAWS", "UNITS", "LENGTH_UNITS"]
 
 UNITS = tuple(LENGTH_UNITS)
 #: Figures every manipulator scenario produces (the keys a check may name under scenarios.<name>.)
@@ -87,29 +87,7 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
         scenarios=scenarios,
         checks=checks,
     )
-    check_path(spec)
     return spec
-
-
-def check_path(spec: ManipulatorDesignSpec) -> None:
-    """The path inside the workspace and clear of singular poses at every controller period, and
-    the hand's acceleration within ``max_acceleration`` — also at the study's shortest duration
-    (the study changes the speed along the path, not the poses)."""
-    from workbench.plants.manipulator import manipulator_functions
-    from workbench.synthesis.manipulator import arm_params
-    from workbench.synthesis.trajectory import check_acceleration, joint_path, reference
-
-    tr = spec.trajectory
-    h = spec.controller.period
-    F = manipulator_functions(arm_params(spec.arm))
-    n = int(round((tr.duration + tr.hold) / h)) + 1
-    ref = reference(tr, np.arange(n) * h)
-    check_acceleration(ref, tr, spec.path)
-    if spec.study is not None and min(spec.study.durations) < tr.duration:
-        fast = tr.retimed(min(spec.study.durations))
-        m = int(round((fast.duration + fast.hold) / h)) + 1
-        check_acceleration(reference(fast, np.arange(m) * h), fast, spec.path, f"[study] duration {fast.duration:g} s ")
-    joint_path(F, ref, tr.elbow, tr.max_condition, file=spec.path)
 
 
 def _arm(t: Table) -> ManipulatorArmSpec:

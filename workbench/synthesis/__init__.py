@@ -3,14 +3,15 @@
 Hwang's reference model and trajectory, and the curves a page draws.
 
 Owns: the design records (``DesignResult``, ``ManipulatorDesign``). May import:
-``workbench.spec``, ``workbench.plants``, ``workbench.control``, ``workbench.kinds``,
-``workbench.paper``, ``workbench.quantities``, ``workbench.analysis`` (the whole sampled loop
-the sampled design and the tuning work on), and ``workbench.sim`` for the inner loop's and the
-curves' simulations; never the report or the CLI.
+``workbench.errors``, ``workbench.arrays``, ``workbench.polynomials``, ``workbench.metrics``,
+``workbench.paths``, ``workbench.plants``, ``workbench.control``, ``workbench.spec``,
+``workbench.analysis`` (the whole sampled loop the sampled design and the tuning work on), and
+``workbench.sim`` for the inner loop's and the curves' simulations; nothing above it (the stages,
+the kinds, the quantities, the report, the CLI: ``tests/test_layers.py``).
 """
 
 from workbench.synthesis.feedforward import Feedforward, optimal_feedforward
 from workbench.synthesis.lqr import LQRResult, outer_lqr
-from workbench.synthesis.pipeline import DesignResult, design
+from workbench.synthesis.pipeline import DesignResult
 
-__all__ = ["Feedforward", "optimal_feedforward", "LQRResult", "outer_lqr", "DesignResult", "design"]
+__all__ = ["Feedforward", "optimal_feedforward", "LQRResult", "outer_lqr", "DesignResult"]

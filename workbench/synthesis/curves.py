@@ -85,7 +85,7 @@ def _inner_steps(res) -> InnerStepCurves | None:
     from workbench.synthesis.inner import step_responses
 
     ins, mot = res.inner.spec, res.inner.motor
-    from workbench.quantities import inner_label
+    from workbench.control.inner import inner_label
 
     rows = [(inner_label({"A": ins.A, "B": ins.B}), ins.A, ins.B)]
     if res.inner.optimised is not None:

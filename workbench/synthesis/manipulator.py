@@ -68,6 +68,7 @@ class ManipulatorDesign:
     rnea: tuple  # (q, q̇, q̈, m_L, τ) of :func:`workbench.plants.manipulator.inverse_dynamics`
     warnings: tuple[str, ...] = field(default_factory=tuple)
     paper: tuple = ()  # the paper comparison (workbench.paper.PaperRow), attached by design()
+    quantities: dict | None = None  # the named quantities (the JSON contract), built once by the design stage
 
     @cached_property
     def ap(self) -> np.ndarray:

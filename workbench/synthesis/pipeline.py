@@ -12,7 +12,7 @@ from workbench.spec.schema import DesignSpec
 from workbench.synthesis.feedforward import Feedforward, optimal_feedforward
 from workbench.synthesis.lqr import LQRResult, outer_lqr
 
-__all__ = ["DesignResult", "design", "CONDITION_BOUND", "RIGID_TOLERANCE"]
+__all__ = ["DesignResult", "design_flexible_arm", "CONDITION_BOUND", "RIGID_TOLERANCE"]
 
 #: Condition numbers past this are warned about: a relative perturbation of the
 #: data of 1e-16 (double precision) can then move results by more than 1e-8.
@@ -58,6 +58,7 @@ class DesignResult:
     warnings: tuple[str, ...] = field(default_factory=tuple)
     qp: object | None = None
     paper: tuple = ()  # the paper comparison (workbench.paper.PaperRow), attached by design()
+    quantities: dict | None = None  # the named quantities (the JSON contract), built once by the design stage
     loop: object | None = None  # the whole sampled loop (workbench.analysis.loop.LoopAnalysis), with an [inner]
     tune: object | None = None  # what `design --tune` reached (workbench.synthesis.tuning.TuneResult)
     observer: object | None = None  # the Kalman filter (workbench.control.observer.Observer) when Θ is not measured
@@ -139,48 +140,6 @@ def _loop_warnings(spec: DesignSpec, loop) -> tuple[str, ...]:
             + describe_mode(loop.loop.unstable_mode())
         )
     return tuple(out)
-
-
-def design(spec: DesignSpec, *, optimise: bool | None = None, progress=None, tune: bool = False) -> DesignResult:
-    """Compute the models, gains, filters and controllers of a design, of whatever kind.
-
-    A flexible arm gives a :class:`DesignResult` (:func:`design_flexible_arm`); a
-    manipulator a :class:`workbench.synthesis.manipulator.ManipulatorDesign`. The
-    design's kind (:mod:`workbench.kinds`) decides.
-
-    Parameters
-    ----------
-    spec
-        A validated design (:func:`workbench.load_design`).
-    optimise
-        Run the inner-loop optimisation (Sec. 6.1.1); default: as the file says
-        (``[inner] optimise``).
-    progress
-        Optional callable ``progress(stage: str, fraction: float)`` for long steps.
-    tune
-        Meet the file's ``[tune]`` goals first (:func:`workbench.synthesis.tuning.tune`) and design
-        with the tuned values (``result.tune`` says what they are: the file keeps its own).
-
-    Returns
-    -------
-    DesignResult
-    """
-    from dataclasses import replace
-
-    from workbench import kinds
-    from workbench.errors import collected_warnings
-    from workbench.paper import compare_with_paper
-
-    tuned = None
-    if tune:
-        from workbench.synthesis.tuning import tune as run_tune
-
-        spec, tuned = run_tune(spec, progress)
-    kind = kinds.of(spec)
-    with collected_warnings() as caught:
-        res = kind.design(spec, optimise=optimise, progress=progress)
-    res = replace(res, warnings=tuple(res.warnings) + tuple(caught), **({"tune": tuned} if tuned is not None else {}))
-    return replace(res, paper=compare_with_paper(kind.quantities(res), spec.paper))
 
 
 def _sampled_outer(spec: DesignSpec, plant: BeamModel, continuous: LQRResult) -> LQRResult:

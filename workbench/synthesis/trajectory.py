@@ -35,6 +35,7 @@ __all__ = [
     "joint_path",
     "inverse_kinematics",
     "check_acceleration",
+    "check_path",
 ]
 
 
@@ -244,3 +245,23 @@ def _pick_branch(F, sols, r0, elbow: str) -> np.ndarray:
         if side:
             return q
     return sols[0]
+
+
+def check_path(spec) -> None:
+    """The path inside the workspace and clear of singular poses at every controller period, and
+    the hand's acceleration within ``max_acceleration`` — also at the study's shortest duration
+    (the study changes the speed along the path, not the poses)."""
+    from workbench.plants.manipulator import manipulator_functions
+    from workbench.synthesis.manipulator import arm_params
+
+    tr = spec.trajectory
+    h = spec.controller.period
+    F = manipulator_functions(arm_params(spec.arm))
+    n = int(round((tr.duration + tr.hold) / h)) + 1
+    ref = reference(tr, np.arange(n) * h)
+    check_acceleration(ref, tr, spec.path)
+    if spec.study is not None and min(spec.study.durations) < tr.duration:
+        fast = tr.retimed(min(spec.study.durations))
+        m = int(round((fast.duration + fast.hold) / h)) + 1
+        check_acceleration(reference(fast, np.arange(m) * h), fast, spec.path, f"[study] duration {fast.duration:g} s ")
+    joint_path(F, ref, tr.elbow, tr.max_condition, file=spec.path)

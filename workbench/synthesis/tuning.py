@@ -175,9 +175,9 @@ def _achievement(spec, goals, observer=None) -> tuple[dict, dict]:
         ach["max_time_constant"] = goals["max_time_constant"] / tau if tau > 0 else np.inf
     if goals.get("scenario") and min(ach.values()) > 0 and L.stable:  # the simulated goals, on a loop that is stable
         from workbench.sim.scenario import run_scenario
-        from workbench.synthesis.pipeline import design
+        from workbench.synthesis.pipeline import design_flexible_arm
 
-        res = design(spec, optimise=False)
+        res = design_flexible_arm(spec, optimise=False)
         sc = next(x for x in spec.scenarios if x.name == goals["scenario"])
         f = run_scenario(res, sc, trace=False).figures
         peak, resid = float(f["peak_current"][0]), float(f["residual_tip_error"][0])

@@ -41,7 +41,7 @@ def flexible_arm_response(spec, scenario: str, optimise=False):
     import control as ct
 
     from workbench.sim.scenario import run_scenario
-    from workbench.synthesis.pipeline import design
+    from workbench.stages.design import design
 
     res = design(spec, optimise=optimise)
     sc = next(s for s in spec.scenarios if s.name == scenario)
@@ -65,7 +65,7 @@ def manipulator_response(spec, scenario: str, optimise=False):
 
     from workbench.metrics import tracking_figures
     from workbench.sim.manipulator import simulate_manipulator
-    from workbench.synthesis.pipeline import design
+    from workbench.stages.design import design
 
     res = design(spec)
     s = next(x for x in spec.scenarios if x.name == scenario)

@@ -1,4 +1,7 @@
-"""The exported library measured on this machine: its code and state size and the cost of ``step``.
+"""The export stage: the verified design's controllers as C (:func:`export`, by the design's kind), and the
+exported library measured on this machine (:func:`measure_export`).
+
+The library measured on this machine: its code and state size and the cost of ``step``.
 
 ``workbench export`` compiles what it wrote with gcc -std=c99 -O2 and runs the replay harness's timing
 mode (:func:`workbench.export.timing_c`) over every exported scenario's record: every tick's
@@ -17,7 +20,9 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-__all__ = ["measure", "measure_export"]
+from workbench.export import PRECISIONS, ExportResult, check_prefix, interface_readme
+
+__all__ = ["measure", "measure_export", "check_exportable", "export"]
 
 
 def measure(files: dict[str, str], prefix: str, records: dict[str, str], base_period: float) -> dict:
@@ -86,3 +91,44 @@ def measure_export(vr, r) -> dict:
     runs = {x.name: x for x in vr.runs}
     records = {name: trace_csv(runs[name]) for name in r.scenarios}
     return measure(r.files, r.prefix, records, kinds.of(vr).base_period(vr.design.spec))
+
+
+def check_exportable(spec) -> None:
+    """Refuse, before anything is verified, a design whose controllers cannot be exported."""
+    from workbench import kinds
+    from workbench.errors import OptionError
+
+    reason = kinds.of(spec).export_refusal(spec)
+    if reason:
+        raise OptionError(f"design '{spec.meta.name}': {reason}", key="export", expected="a flexible-arm design with scenarios")
+
+
+def export(vr, *, prefix: str | None = None, precision: str = "double", version: str = "") -> ExportResult:
+    """The controllers of a verified design (:func:`workbench.stages.verify`) as C99 sources.
+
+    Parameters
+    ----------
+    vr
+        The verify result: its scenario runs carry the controllers the engine ran.
+    prefix
+        Names of the C functions and types (default: the design's name, '-' → '_').
+    precision
+        ``double`` or ``float`` (the type of every real of the library).
+    """
+    from workbench import kinds
+    from workbench.errors import OptionError
+
+    if precision not in PRECISIONS:
+        raise OptionError(f"'{precision}' is not a precision", key="--precision", expected="double or float")
+    prefix = prefix or vr.name.replace("-", "_")
+    check_prefix(prefix)
+    if not vr.passed:
+        failed = ", ".join(c.name for c in vr.checks if not c.passed)
+        raise OptionError(
+            f"design '{vr.name}' does not verify (failed: {failed})", key="export", expected="a design whose checks pass"
+        )
+    files, done, skipped = kinds.of(vr).export_sources(vr, prefix, precision, version)
+    r = ExportResult(vr.name, prefix, precision, files, done, skipped)
+    if "README.md" in files:
+        return r
+    return ExportResult(vr.name, prefix, precision, {**files, "README.md": interface_readme(r)}, done, skipped)

@@ -25,10 +25,11 @@ from workbench.checks import (
 )
 from workbench.control.retune import pole_map
 from workbench.errors import collected_warnings
-from workbench.quantities import clean, design_quantities
+from workbench.quantities import clean
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
-from workbench.synthesis.pipeline import DesignResult, design
+from workbench.stages.design import design
+from workbench.synthesis.pipeline import DesignResult
 
 __all__ = ["VerifyResult", "verify"]
 
@@ -265,7 +266,7 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
             }
             d["loop"] = survey.to_dict()
         adaptation = {"adaptation": clean({"payload_range": [lo, hi], **d})}
-    validate_quantities(spec.checks, {**design_quantities(res), **adaptation}, spec.path)
+    validate_quantities(spec.checks, {**res.quantities, **adaptation}, spec.path)
     runs = []
     scen = []
     for i, sc in enumerate(spec.scenarios):
@@ -317,7 +318,7 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         verdicts["tune_goals"] = _tune_goals(spec, scen)
     return _finish(
         spec, res,
-        {**design_quantities(res), **adaptation, "scenarios": scen, **({"identification": idents} if idents else {}), **verdicts},
+        {**res.quantities, **adaptation, "scenarios": scen, **({"identification": idents} if idents else {}), **verdicts},
         runs, arm_curves(res, survey), warns, excitations, default_checks(spec),
     )  # fmt: skip
 
@@ -370,7 +371,7 @@ def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> 
     from workbench.sim.manipulator import simulate_manipulator
 
     res = design(spec, progress=progress)
-    validate_quantities(spec.checks, design_quantities(res), spec.path)
+    validate_quantities(spec.checks, res.quantities, spec.path)
     scs = spec.scenarios
     runs: list[ManipulatorRun] = []
     scen: list[dict] = []
@@ -425,7 +426,7 @@ def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> 
                 x["max_error_change_mm"] = None
                 x["max_error_ratio"] = None
     study = {"study": clean(_study(res, spec, progress))} if spec.study is not None else {}
-    return _finish(spec, res, {**design_quantities(res), "scenarios": [clean(x) for x in scen], **study}, runs)
+    return _finish(spec, res, {**res.quantities, "scenarios": [clean(x) for x in scen], **study}, runs)
 
 
 def _study(res, spec, progress=None) -> dict:

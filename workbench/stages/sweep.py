@@ -28,6 +28,7 @@ from workbench.errors import DesignError, DesignFileError, OptionError
 from workbench.quantities import clean
 from workbench.sim.scenario import run_scenario
 from workbench.spec.load import require_scenario
+from workbench.spec.rules import RuleError
 from workbench.spec.schema import DesignSpec
 
 __all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "sweep", "run_flexible_arm_chunk", "run_manipulator_chunk"]
@@ -318,13 +319,16 @@ def sweep(
         )
     for var, lo, hi in varies:  # the same bounds as in a design file: the scenario (or the path) built at either end
         for x in (lo, hi):
-            try:
-                if var in getattr(kind, "path_variables", ()):
+            if var in getattr(kind, "path_variables", ()):
+                try:
                     kind.variant(spec, var, x)
-                else:
-                    replace(spec, scenarios=tuple(replace(s, **{var: x}) if s is sc else s for s in spec.scenarios))
-            except (DesignFileError, DesignError) as exc:
-                raise OptionError(f"{var} = {x:g}: {exc.key}: {exc.message}", key="--vary", expected=exc.expected) from None
+                except (DesignFileError, DesignError) as exc:
+                    raise OptionError(f"{var} = {x:g}: {exc.key}: {exc.message}", key="--vary", expected=exc.expected) from None
+                continue
+            try:
+                replace(spec, scenarios=tuple(replace(s, **{var: x}) if s is sc else s for s in spec.scenarios))
+            except RuleError as exc:
+                raise OptionError(f"{var}: {exc.message}", key="--vary", expected=exc.expected) from None
     t0 = time.perf_counter()
     P = samples(varies, n, grid, seed)
     N = len(P)

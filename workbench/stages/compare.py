@@ -60,8 +60,8 @@ def compare(spec_a, spec_b, *, optimise: bool | None = False, progress=None, ver
     """
     from workbench import kinds
     from workbench.errors import OptionError
-    from workbench.quantities import design_quantities, lookup
-    from workbench.synthesis.pipeline import design
+    from workbench.quantities import lookup
+    from workbench.stages.design import design
 
     ka, kb = kinds.of(spec_a), kinds.of(spec_b)
     if ka.name != kb.name:
@@ -70,10 +70,10 @@ def compare(spec_a, spec_b, *, optimise: bool | None = False, progress=None, ver
         )
     if progress:
         progress("design A", 0.0)
-    da = design_quantities(design(spec_a, optimise=optimise))
+    da = design(spec_a, optimise=optimise).quantities
     if progress:
         progress("design B", 0.5)
-    db = design_quantities(design(spec_b, optimise=optimise))
+    db = design(spec_b, optimise=optimise).quantities
     rows = []
     for label, key in ka.key_figures:
         try:
@@ -89,7 +89,7 @@ def compare(spec_a, spec_b, *, optimise: bool | None = False, progress=None, ver
         rows.append((label, key, va, vb, _change(va, vb)))
     behaviour = None
     if verify:
-        from workbench.verification import verify as run_verify
+        from workbench.stages.verify import verify as run_verify
 
         qa = run_verify(spec_a, optimise=optimise).quantities
         if progress:
