@@ -66,12 +66,12 @@ def test_unknown_option_is_one_line(cli):
 
 
 def test_internal_error_exits_3_with_hint(cli, monkeypatch):
-    import workbench.synthesis.pipeline as pipeline
+    import workbench.stages.design as stage
 
     def boom(*a, **k):
         raise RuntimeError("kaboom")
 
-    monkeypatch.setattr(pipeline, "design", boom)
+    monkeypatch.setattr(stage, "design", boom)
     r = cli("design", DESIGNS / "feliu-two-mass.toml")
     assert r.code == 3
     assert "kaboom" in r.err and "--debug" in r.err and "Traceback" not in r.err

@@ -1,4 +1,4 @@
-"""Issue 29, item 5: the verdicts every flexible arm gets (``[default_checks]``, README "Verdicts"):
+"""Issue 29, item 5: the verdicts every flexible arm gets (``[default_checks]``, docs/reference/design-files.md, "Verdicts"):
 the whole loop's margins at both break points, saturation while the analysis assumes the linear
 loop, and θ_m's limit cycle; a failing default check fails verify; each one off or loosened says
 why; the reports index shows the warnings beside PASS/FAIL."""
@@ -56,7 +56,7 @@ def test_a_failing_default_check_fails_verify(cli, tmp_path):
 
 
 def test_the_tuned_three_mass_arm_passes_them_all():
-    # README "Tuning goals": tuned, the three-mass arm meets ×2 and 30° at both break points, and its motor
+    # docs/explanation/decisions.md, "Tuning goals": tuned, the three-mass arm meets ×2 and 30° at both break points, and its motor
     # no longer hunts (0 mrad at the end of both runs): no default check is off or loosened
     spec = workbench.load_design(THREE)
     assert spec.default_checks.off == () and spec.default_checks.gain_margin == 2.0 and spec.default_checks.phase_margin == 30.0

@@ -80,7 +80,7 @@ def test_the_exported_controller_is_the_simulated_one(cli, reports, tmp_path, na
         if sc.endswith("-qp"):  # phase 3's QP re-solved in C at the estimate: the engine's optimum to its conditioning.
             # The same kernels in both languages, but their data (the estimate, the model at it) carry the last bits of
             # numpy's and BLAS's sums, which move with the CPU; the shipped QP's optimum is determined by its data to
-            # ~5e-13 rad (README, "Why exact, and the effort weight"); held to 20x that (measured on other OpenBLAS
+            # ~5e-13 rad (docs/explanation/decisions.md, "Why exact, and the effort weight"); held to 20x that (measured on other OpenBLAS
             # cores: up to 6.8e-13 rad, where this machine's default kernels give the same bits).
             np.testing.assert_allclose(
                 [float(x["theta_mr_replay"]) for x in rows], [float(x["motor_ref"]) for x in rows], rtol=0, atol=1e-11

@@ -386,7 +386,7 @@ def test_design_outputs_are_unchanged(cli, path):
 def test_the_docs_stay_inside_the_repository():
     # A clone has no ../shared: README and docs/ send readers only to files of the repository.
     root = GOLDEN.parent.parent
-    for doc in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+    for doc in [root / "README.md", *sorted((root / "docs").rglob("*.md"))]:
         text = doc.read_text()
         assert "../" not in text and "NOTES.md" not in text, doc
         for target in re.findall(r"\]\(([^)#:]+)\)", text):  # relative links point at files that exist

@@ -444,7 +444,7 @@ def test_the_identification_record_is_the_controller_objects_own(two_mass_csv):
 
 
 def test_a_new_design_identified_from_its_own_record(cli, tmp_path):
-    # README "Your first design": the template's identification experiment, identified, verifies as the template does
+    # docs/tutorial.md, "Your first design": the template's identification experiment, identified, verifies as the template does
     r = cli("new", "flexible-arm", "--masses", "1")
     assert r.code == 0
     (tmp_path / "my-arm.toml").write_text(r.out)

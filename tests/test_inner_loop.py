@@ -21,7 +21,7 @@ SPEC = InnerSpec(
 
 def test_printed_controllers_static_gains_sec_6_1_1():
     # Sec. 6.1.1 prints A(z) = 17.442 − 2.442z⁻¹, B(z) = 6.667 − 5.667z⁻¹: A(1) = 15 A/rad, B(1) = 1,
-    # which is what makes the chosen interconnection sensible (README, "The inner loop"). The shipped
+    # which is what makes the chosen interconnection sensible (docs/explanation/decisions.md, "The inner loop"). The shipped
     # file carries them, and the loop they close holds θ_m = θ_mr in steady state (B(1) = 1), with
     # no friction, to 1e-9 of the step.
     from conftest import DESIGNS

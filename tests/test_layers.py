@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent / "workbench"
 
 #: Bottom to top. A package may import the packages of its own layer and of every layer below.
 LAYERS: list[set[str]] = [
-    {"errors", "arrays", "polynomials", "metrics", "paths"},
+    {"errors", "arrays", "polynomials", "metrics", "figures", "paths"},
     {"plants"},
     {"control"},
     {"spec"},
@@ -31,7 +31,7 @@ LAYERS: list[set[str]] = [
     # the orchestration: the stages dispatch through the kinds' registry, and a kind's hooks call its
     # stage functions (verify_<kind>, its sweep runner) — one layer until each kind has its own folder
     {"kinds", "stages", "sil"},
-    {"cli", "__main__", "__init__"},
+    {"cli", "__main__", "__init__", "docs"},
 ]
 LEVEL = {p: i for i, layer in enumerate(LAYERS) for p in layer}
 
@@ -111,3 +111,26 @@ def test_the_docstring_says_what_the_layer_allows(pkg):
     used = {dst for p in MODULES if _package(p) == pkg for _, dst in imports_of(p)} - {pkg, "__version__"}
     unsaid = sorted(used - said)
     assert not unsaid, f"workbench.{pkg} imports {unsaid}, which its 'May import' line does not name"
+
+
+def test_the_engine_produces_the_declared_figures_and_no_others(reports):
+    # workbench.figures is the one list: every shipped design's scenarios carry each declared figure
+    # (optional ones where the design has them), and no figure-like number that is not declared.
+    import json
+
+    from conftest import SHIPPED
+
+    from workbench.figures import ARM_LOOP_FIGURES, ARM_RUN_FIGURES, MANIPULATOR_FIGURES
+
+    described = {"name", "payload", "controller", "experiment", "estimator", "retune", "residual_window", "phases", "moves", "loop",
+                 "law", "load", "load_in_gravity", "load_time", "length_unit", "baseline"}  # fmt: skip
+    for path in SHIPPED:
+        d = json.loads((reports / path.stem / "verify.json").read_text())
+        manip = "mrac" in d
+        declared = set(MANIPULATOR_FIGURES) if manip else {f.name for f in ARM_RUN_FIGURES}
+        needed = declared - ({f.name for f in ARM_RUN_FIGURES if f.optional} if not manip else set())
+        for sc in d["scenarios"]:
+            assert needed <= set(sc), (path.stem, sc["name"], sorted(needed - set(sc)))
+            assert set(sc) - described <= declared, (path.stem, sc["name"], sorted(set(sc) - described - declared))
+            if "loop" in sc:
+                assert {f"loop.{k}" for k in sc["loop"]} >= {f.name for f in ARM_LOOP_FIGURES}

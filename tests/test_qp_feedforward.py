@@ -115,7 +115,7 @@ def test_the_exact_optimum_satisfies_kkt_and_beats_osqp(two_mass):
 
 
 def test_osqps_point_is_not_the_optimum_when_the_effort_weight_is_tiny(two_mass):
-    # The finding behind the shipped effort_weight = 1e-3 (README, "The QP feedforward"): at 1e-6 OSQP
+    # The finding behind the shipped effort_weight = 1e-3 (docs/explanation/decisions.md, "The QP feedforward"): at 1e-6 OSQP
     # stops (status "solved", eps 1e-9) 5.8e-4 rad from the exact optimum, at the same cost to 1e-9:
     # the cost is flat in those directions, so the command is not determined by it. At 1e-3 the two
     # agree to 1e-7 and the tracking cost rises by < 0.1 %.

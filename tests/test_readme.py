@@ -1,4 +1,4 @@
-"""README's library example runs as written (from the repository's root, as README says)."""
+"""The library how-to's example runs as written (from the repository's root, as the page says)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ from conftest import ROOT
 
 
 def test_the_library_example_runs_as_written(monkeypatch):
-    block = re.search(r"## Use it as a library\n\n```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S).group(1)
+    page = (ROOT / "docs" / "how-to" / "library.md").read_text()
+    block = re.search(r"# Use workbench as a Python library\n\n```python\n(.*?)```", page, re.S).group(1)
     monkeypatch.chdir(ROOT)
     names: dict = {}
-    exec(compile(block, "README.md", "exec"), names)  # noqa: S102 - the README's own code
+    exec(compile(block, "docs/how-to/library.md", "exec"), names)  # noqa: S102 - the page's own code
     assert names["vr"].passed and names["run"].controller.inner.A == (17.442, -2.442)
     assert 0 < names["sw"].summary()["passed"] <= 8
     resp = names["resp"]

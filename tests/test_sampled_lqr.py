@@ -99,7 +99,7 @@ def test_a_sampled_design_is_analysed_with_its_own_gain(cli):
     s = d["outer"]["sampled"]
     assert d["outer"]["method"] == "sampled" and s["start"] == "continuous"
     assert d["loop"]["spectral_radius"] == pytest.approx(s["spectral_radius"], rel=1e-12)
-    # the two-mass arm (README "The tip loop on the loop that runs"): the continuous (13) leaves 12.4° at θ_mr;
+    # the two-mass arm (docs/explanation/decisions.md, "The tip loop on the loop that runs"): the continuous (13) leaves 12.4° at θ_mr;
     # the same weights on the sampled loop: gain ×3.3 / 52° at θ_mr, ×2.27 / 31.6° at the current
     m = d["loop"]["margins"]
     assert m["reference"]["gain_margin"] > 3.0 and m["reference"]["phase_margin"] > 45

@@ -36,7 +36,7 @@ def test_diverging_samples_are_unstable_and_the_sweep_goes_on(cli):
     assert d["samples"] == 3 and 0 < d["stable"] < 3
     # issue 31: the unstable samples are named first, with their parameters; the worst is the worst stable one
     u = d["unstable"]
-    # the grid 0.1, 0.2, 0.3 lb: the law loses the loop from about 80 g (README "Retuning"), so the two heavier diverge
+    # the grid 0.1, 0.2, 0.3 lb: the law loses the loop from about 80 g (docs/explanation/decisions.md, "Retuning"), so the two heavier diverge
     assert u["count"] == 2 and [(x["index"], x["parameters"]["payload"]) for x in u["samples"]] == [(1, 0.2), (2, 0.3)]
     assert d["worst"]["figures"]["stable"] is True and d["worst"]["index"] not in [x["index"] for x in u["samples"]]
     r = cli("sweep", TWO, "--scenario", "adaptive-133g-rule", "--vary", "payload=0.1:0.3", "--samples", "3", "--grid")
@@ -188,7 +188,7 @@ def test_vectorised_checks_agree_with_one_by_one():
 def test_a_two_axis_sweep_maps_its_region_and_boundary():
     # Issue 20, item 10: with two axes the summary holds the pass and stability maps and their
     # boundaries. Nominal-133g over payload × Coulomb friction: Λ kept, the loop is unstable below
-    # ~35 g (0.077 lb, the whole sampled loop's reading "none", README "Retuning"), so the stability
+    # ~35 g (0.077 lb, the whole sampled loop's reading "none", docs/explanation/decisions.md, "Retuning"), so the stability
     # edge lies between the grid's first two payload columns, at every friction level.
     from workbench.stages.sweep import sweep
 

@@ -41,7 +41,9 @@ DISCRETE_POLES = {
 
 
 #: Where a default check comes from (its ``where``).
-DEFAULT_WHERE = 'default check (README, "Verdicts"); [default_checks] adjusts or turns it off, with a reason'
+DEFAULT_WHERE = (
+    'default check (docs/reference/design-files.md, "Verdicts"); [default_checks] adjusts or turns it off, with a reason'
+)
 
 
 def limit_cycle_bound(spec) -> float:

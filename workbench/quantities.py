@@ -2,7 +2,7 @@
 
 Each design kind's records become one nested mapping whose dotted keys are the JSON
 contract's (``outer.gain``, ``plant.transfer_functions.1.gain``,
-``scenarios.<name>.stable``, README "JSON contract"): the one registry that checks
+``scenarios.<name>.stable``, docs/reference/json.md, "JSON contract"): the one registry that checks
 (:mod:`workbench.checks`) and the paper comparison (:mod:`workbench.paper`) look
 quantities up in, and that the report serialises. Nothing here mutates a record, and
 no stage adds to a mapping another stage made: each builds its own.

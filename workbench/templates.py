@@ -141,7 +141,7 @@ A = [17.442, -2.442]            # A(z) = a0 + a1·z⁻¹, A/rad: the paper's
 B = [6.667, -5.667]             # B(z) = b0 + b1·z⁻¹, B(1) = 1 (θ_m follows θ_mr)
 step = 0.1                      # rad, the step the inner loop's figures use
 compensation = "error"          # (4)'s friction term near rest from θ_mr − θ_m, not sgn ω̂_m: no stick–slip hunting
-                                 # (README, "The friction limit cycle"; "sign" is the paper's)
+                                 # (docs/explanation/decisions.md, "The friction limit cycle"; "sign" is the paper's)
 {kappa_line}
 [[scenario]]                     # `verify` closes the loops in simulation (friction, limit, sampling, delays)
 name = "move"
@@ -153,19 +153,19 @@ duration = {duration}                 # s
 # moves = [[0.0, 0.2, {move_time}], [{round(duration / 2, 1)}, 0.0, {move_time}]]   # instead of distance and move_time: moves
 #                                 # commanded at run time, [t_start s, goal rad, move_time s] (`<prefix>_move` in the C)
 
-[[scenario]]                     # the arm driven for `workbench identify` (README, "Identification")
+[[scenario]]                     # the arm driven for `workbench identify` (docs/how-to/identification.md, "Identification")
 name = "identification"
 experiment = "identification"   # the inner loop closed, a chirp on θ_mr (band, amplitude from the design), the outer loop open
 noise = 0.0001                  # rad on the measured Θ
 {amplitude_line}
-[default_checks]                 # every design gets them (README, "Verdicts"): margins ×2 and 30° at θ_mr and at the
+[default_checks]                 # every design gets them (docs/reference/design-files.md, "Verdicts"): margins ×2 and 30° at θ_mr and at the
                                  # current, the current saturated at most 5 % of a run, θ_m still within 1 mrad at the end
 {margin_note}# [default_checks.off]           # a check turned off says why, e.g. limit_cycle = "…"
 
 [[check]]
 name = "the whole sampled loop is stable"
 quantity = "loop.spectral_radius"
-max = 0.9999                    # |z|max of the period map (README, "The whole sampled loop")
+max = 0.9999                    # |z|max of the period map (docs/explanation/decisions.md, "The whole sampled loop")
 
 [[check]]
 name = "the move is stable"

@@ -768,7 +768,7 @@ class LoopAnalysis:
 
     @property
     def bandwidth_ratio(self) -> float:
-        """inner/outer bandwidth: a cascade wants it well above 1 (README: warned below 3)."""
+        """inner/outer bandwidth: a cascade wants it well above 1 (docs/explanation/decisions.md: warned below 3)."""
         return self.inner_bandwidth / self.outer_bandwidth if self.outer_bandwidth > 0 else float("inf")
 
     def to_dict(self) -> dict:

@@ -147,7 +147,7 @@ def design(
 
     Example: workbench design designs/feliu-two-mass.toml --set outer.R2=2
 
-    Example: workbench design my-arm.toml --tune   (needs a \\[tune] table: README "Tuning goals")
+    Example: workbench design my-arm.toml --tune   (needs a \\[tune] table: docs/explanation/decisions.md, "Tuning goals")
     """
     from workbench.cli import render
     from workbench.report.jsonout import design_to_dict, dumps
@@ -665,7 +665,7 @@ def _on_sigint(signum, frame) -> None:
 
 
 def _report(exc: BaseException) -> int:
-    """The one error path: a line on stderr; the exit code of README's table."""
+    """The one error path: a line on stderr; the exit code of docs/reference/exit-codes.md."""
     try:  # typer ≥ 0.17 vendors click as typer._click; older typer uses click itself
         from typer._click import exceptions as cexc
     except ImportError:  # pragma: no cover

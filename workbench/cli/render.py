@@ -657,6 +657,8 @@ def manipulator_scenarios(console: Console, d: dict) -> None:
         heads = ["scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"]
         grid(console, "Scenarios along C", heads, rows)
     if d.get("study"):
+        from workbench.control.hwang import ADAPTATION_LAWS
+
         st = d["study"]
         laws = st.get("laws", [st["law"]])
         cols = [(law, u) for law in laws for u in st["length_units"]]
@@ -672,7 +674,7 @@ def manipulator_scenarios(console: Console, d: dict) -> None:
         t.add_column("fixed gains")
         for dur in st["durations"]:
             rows = [r for r in st["runs"] if r["duration"] == dur]
-            cells = {(r["law"], r["length_unit"]) if r["law"] != "fixed" else "fixed": r for r in rows}
+            cells = {(r["law"], r["length_unit"]) if ADAPTATION_LAWS[r["law"]].adapts else "fixed": r for r in rows}
             t.add_row(
                 fmt(dur, 4),
                 fmt(rows[0]["cruise_speed"], 3),

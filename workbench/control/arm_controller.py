@@ -16,6 +16,7 @@ from workbench.control.experiment import EXPERIMENTS, Schedule
 from workbench.control.inner import Compensation, InnerLoop
 from workbench.control.observer import Observer
 from workbench.control.outer import MinimumPhaseLoop, OuterLQR
+from workbench.control.registries import CONTROLLERS
 
 __all__ = ["ArmController", "arm_controller", "inner_loop", "outer_controller"]
 
@@ -136,6 +137,6 @@ def arm_controller(result, sc, move_duration: float) -> ArmController:
     )
     schedule = EXPERIMENTS[sc.experiment].schedule(sc, Ti, move_duration)
     return ArmController(
-        inner_loop(spec), outer_controller(result), est, schedule, adaptive=sc.controller == "adaptive", retune=sc.retune,
+        inner_loop(spec), outer_controller(result), est, schedule, adaptive=CONTROLLERS[sc.controller].adaptive, retune=sc.retune,
         observer=getattr(result, "observer", None),
     )  # fmt: skip

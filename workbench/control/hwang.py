@@ -30,7 +30,7 @@ import numpy as np
 from scipy import linalg
 
 __all__ = [
-    "ADAPTATION_LAWS", "AdaptationLaw", "LAWS", "LENGTH_UNITS", "REF_LAYOUT", "NREF", "law_parts", "law_functions",
+    "ADAPTATION_LAWS", "AdaptationLaw", "FIXED_GAINS", "LAWS", "LENGTH_UNITS", "REF_LAYOUT", "NREF", "law_parts", "law_functions",
     "ap_along_path", "controller_references", "law_flags",
 ]  # fmt: skip
 
@@ -54,6 +54,8 @@ ADAPTATION_LAWS = {
         AdaptationLaw("fixed", "(32): K_p = A_1, K_v = A_2, k = 0", adapts=False, full=False),
     )
 }
+#: The baseline every study and comparison runs beside the adaptive laws.
+FIXED_GAINS = "fixed"
 #: A manipulator scenario's laws, in the registry's order.
 LAWS = tuple(ADAPTATION_LAWS)
 #: The length units a manipulator's controller may express δr_s, δṙ_s and v in, with their size in m.

@@ -9,7 +9,7 @@
 saturated linear law, :func:`~workbench.control.laws.friction_sign`)
 
 with ω̂_m the backward difference of θ_m, d the computation delay in samples, and
-the amplifier's limit ±i_max (README, "The inner loop").
+the amplifier's limit ±i_max (docs/explanation/decisions.md, "The inner loop").
 """
 
 from __future__ import annotations

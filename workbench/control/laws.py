@@ -50,7 +50,7 @@ def friction_sign(w_hat, law, width, error=0.0, error_width=1.0):
 
     The relay of ``sign`` flips with every sign change of ω̂_m near rest, where the
     backward difference of θ_m is dominated by the loop's own hunting: without friction in the arm it
-    alone drives the motor's limit cycle; with it, stick–slip remains (README "The friction limit cycle"). Written with comparisons and abs only, so
+    alone drives the motor's limit cycle; with it, stick–slip remains (docs/explanation/decisions.md, "The friction limit cycle"). Written with comparisons and abs only, so
     that numpy arrays, the compiled engine's scalars and the C give the same numbers."""
     sgn = (w_hat > 0) * 1.0 - (w_hat < 0) * 1.0
     if law == 0:

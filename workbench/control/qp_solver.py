@@ -7,7 +7,7 @@ The QP of :mod:`workbench.control.qp_feedforward`,
 has N = 100–200 variables and an ill-conditioned P (its smallest eigenvalue comes from the
 effort weight alone). OSQP's answer matches the optimal cost to its tolerance, but at an
 effort weight of 1e-6 it lay 5.8e-4 rad from the optimal u (the cost cannot tell in those
-flat directions; README, "The QP feedforward"). This module computes the exact optimum: the
+flat directions; docs/explanation/decisions.md, "The QP feedforward"). This module computes the exact optimum: the
 point where the KKT conditions hold on an active set, found by the dual method of Goldfarb
 and Idnani (Math. Programming 27, 1983) — the method of embedded QP solvers: no feasible
 start needed, one violated constraint added at a time, the multipliers of the active ones

@@ -4,7 +4,7 @@
 position gains and λ'_j = ρ·λ_j for the velocity gains, applied to every gain as printed;
 ``tip-rule`` applies it to the tip's two gains only (λ_n, λ_2n: the gains of the mass whose
 value changed; the whole sampled loop shows the literal reading unstable on the two-mass
-arm from about 80 g, README "Retuning"); ``poles`` re-places all 2n
+arm from about 80 g, docs/explanation/decisions.md, "Retuning"); ``poles`` re-places all 2n
 closed-loop poles of (14) with the new tip mass at the nominal ones (the last bullet
 of 5.2.2); ``none`` keeps Λ. A scenario's ``retune`` names one of :data:`RETUNE_METHODS`
 (validated when the file is read).

@@ -41,7 +41,7 @@ class ModeExcitation:
 
 @dataclass(frozen=True, eq=False)
 class Identification:
-    """What ``identify`` found (README, "Identification"): the estimates in the design contract's keys
+    """What ``identify`` found (docs/how-to/identification.md, "Identification"): the estimates in the design contract's keys
     with their standard errors, the fit, the validation and the curves of the page."""
 
     design: object  # the DesignSpec it completes
@@ -61,7 +61,7 @@ class Identification:
     segments: tuple[int, int]  # (estimation, validation) segments
     warnings: tuple[str, ...]
     design_text: str = (
-        ""  # the identified design file, checked physical (:func:`~workbench.identification.design_file.physical_design_text`)
+        ""  # the identified design file, checked physical (:func:`~workbench.stages.identify.physical_design_text`)
     )
 
     @property
@@ -368,8 +368,4 @@ def identify(rec, design, ident, *, progress=None) -> Identification:
         standard_errors=se, standard_errors_white=se_white, design_values=design_values, modes=modes, figures=figures, curves=curves,
         segments=(int(seg_est.start.size), int(seg_val.start.size) if seg_val is not None else 0), warnings=tuple(warnings),
     )  # fmt: skip
-    from dataclasses import replace
-
-    from workbench.identification.design_file import physical_design_text
-
-    return replace(result, design_text=physical_design_text(result))
+    return result

@@ -1,6 +1,6 @@
 """Fitting the grey-box model (:mod:`workbench.identification.model`) to a record.
 
-Two stages (README, "Identification"):
+Two stages (docs/how-to/identification.md, "Identification"):
 
 1. **Frequency-domain start.** The empirical transfer functions current → each output (Welch's
    cross- over auto-spectrum, with its coherence) are matched by the sampled linear model (ZOH over

@@ -52,7 +52,7 @@ def levers(spec) -> tuple[np.ndarray, np.ndarray]:
         raise DesignError(
             f"its beam is not a clamped beam's: the coupling (3) is not the root moment of (1) "
             f"(levers ρ = {np.array2string(rho, precision=4)}, X·EI·𝒜·X⁻¹ asymmetric by {asym:.2g})",
-            file=spec.path, key="arm", expected="EI·𝒜, EI·ℬ and ℋ of one cantilever (README, 'Identification')",
+            file=spec.path, key="arm", expected="EI·𝒜, EI·ℬ and ℋ of one cantilever (docs/how-to/identification.md)",
         )  # fmt: skip
     return rho, 0.5 * (Q0 + Q0.T)
 

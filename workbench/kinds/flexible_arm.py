@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from workbench.control.registries import FEEDFORWARD_METHODS, FEEDFORWARDS
 from workbench.kinds import register
 from workbench.kinds.base import SweepPlan
 
@@ -104,7 +105,7 @@ class FlexibleArm:
 
         from workbench.stages.sweep import run_flexible_arm_chunk
 
-        if scenario.feedforward != "qp" and spec.feedforward.method != "analytic":
+        if not FEEDFORWARDS[scenario.feedforward].qp and FEEDFORWARD_METHODS[spec.feedforward.method].qp:
             # the design-time QP comparison is not needed unless the scenario runs the QP
             spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
         return SweepPlan(design=self.design(spec, optimise=False), runner=run_flexible_arm_chunk)

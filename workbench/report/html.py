@@ -16,6 +16,7 @@ from datetime import UTC, datetime
 import numpy as np
 
 from workbench.control.inner import inner_label
+from workbench.control.registries import CONTROLLERS
 from workbench.quantities import gain_margins
 from workbench.spec.units import declared_units
 
@@ -361,7 +362,7 @@ def _scenario_figures(runs, d: dict) -> str:
                 extra={"shapes": shapes},
             )
         )
-        if sd["controller"] == "adaptive":  # a nominal controller uses no estimate (the table shows "—")
+        if CONTROLLERS[sd["controller"]].adaptive:  # a nominal controller uses no estimate (the table shows "—")
             out.append(
                 _fig(
                     f"s{k}-est",
@@ -578,7 +579,7 @@ def design_page(
 {paper_section(d)}
 <h2>Scenarios</h2>
 {_table(["scenario", "payload", "controller", "estimate", "stable", "|z|max of the loop it ran", "max tip error (rad)", "final tip error (rad)", "tip error, last window (rad)", "θ_m peak-to-peak, last window (rad)", "limit cycle", "peak i commanded (A)", "time saturated (s)"], srow) if srow else "<p>No scenarios declared.</p>"}
-<p class="note">Residual oscillation (README, "Residual oscillation"): the window is each scenario's <code>residual_window</code>
+<p class="note">Residual oscillation (docs/explanation/decisions.md, "Residual oscillation"): the window is each scenario's <code>residual_window</code>
 (default the last 0.5 s); "limit cycle" means the last window swings at least 80 % of the one before. A limit cycle with a
 stable |z|max is not linear: with Coulomb friction the compensation's CF·sgn ω̂_m term (4) acts as a relay through the
 computation delay, and the motor hunts (without friction it is gone); a slowly shrinking swing with |z|max near 1 is the
@@ -670,7 +671,7 @@ def _identification_section(runs, d: dict) -> str:
         "<h2>Identification experiments</h2>"
         + _table(heads, rows)
         + '<p class="note">The inner loop closed, the outer loop open; the record is what <code>workbench identify</code> reads '
-        '(README, "Identification").</p>' + "".join(figs)
+        '(docs/how-to/identification.md, "Identification").</p>' + "".join(figs)
     )
 
 

@@ -11,6 +11,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
+from workbench.control.hwang import ADAPTATION_LAWS
 from workbench.quantities import speed_text
 from workbench.report.html import _e, _fig, _line, _num, _table, export_section, page_head, paper_section
 from workbench.report.html import _thin as _thin_n
@@ -209,7 +210,7 @@ def _adaptation_figures(runs, d: dict) -> str:
     for k, r in enumerate(runs):
         s = sc[r.name]
         t, v, kk, T, Kp = _thin(r.t, r.v, r.k, r.torque, r.Kp)
-        if s["law"] != "fixed":
+        if ADAPTATION_LAWS[s["law"]].adapts:
             out.append(
                 _fig(
                     f"m{k}-v",
@@ -262,7 +263,7 @@ def _study_figure(d: dict) -> str:
                     mode="lines+markers",
                 )
             )
-    rows = [r for r in st["runs"] if r["law"] == "fixed"]
+    rows = [r for r in st["runs"] if not ADAPTATION_LAWS[r["law"]].adapts]
     tr.append(
         _line(
             [r["cruise_speed"] for r in rows],
@@ -343,7 +344,7 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
         cols = [(law, u) for law in st.get("laws", [st["law"]]) for u in st["length_units"]]
         for dur in st["durations"]:
             rs = [r for r in st["runs"] if r["duration"] == dur]
-            cells = {(r["law"], r["length_unit"]) if r["law"] != "fixed" else "fixed": r for r in rs}
+            cells = {(r["law"], r["length_unit"]) if ADAPTATION_LAWS[r["law"]].adapts else "fixed": r for r in rs}
             rows.append(
                 (
                     _num(dur),

@@ -1,4 +1,4 @@
-"""The JSON contract (README, "JSON contract"): the records serialised, nothing computed.
+"""The JSON contract (docs/reference/json.md, "JSON contract"): the records serialised, nothing computed.
 
 ``design --json`` is :func:`design_to_dict`, ``verify --json`` :func:`verify_to_dict`;
 both only arrange what the stages computed (the named quantities, the paper rows, the

@@ -74,7 +74,7 @@ def _rows(cols, data, fmt=lambda v: repr(float(v))) -> str:
 
 
 def excitation_csv(run, torque_unit: str = "torque") -> str:
-    """An identification experiment's record (README, "Identification"): a first comment line naming
+    """An identification experiment's record (docs/how-to/identification.md, "Identification"): a first comment line naming
     its design (``# design: PATH``), then one row per inner sample with the unit of every column in
     its header: what ``workbench identify`` reads without an identification file. ``moment`` is the
     root bending moment C_t of (3) (what a calibrated root strain gauge reads), in the design's torque

@@ -1,6 +1,6 @@
 """The sampled motor-position loop of Fig. 3, batched.
 
-Interconnection (README, "The inner loop"):
+Interconnection (docs/explanation/decisions.md, "The inner loop"):
 
     e(k) = θ_mr(k) − B(z)·θ_m(k),     B(z) = b0 + b1·z⁻¹
     v(k) = A(z)·e(k),                 A(z) = a0 + a1·z⁻¹

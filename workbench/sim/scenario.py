@@ -42,6 +42,7 @@ from workbench.control.experiment import EXPERIMENTS, FOUR_PHASE
 from workbench.control.moves import Move, move_generator, move_references
 from workbench.control.outer import MinimumPhaseLoop
 from workbench.control.profiles import filter_profile, make_profile
+from workbench.control.registries import FEEDFORWARDS
 from workbench.control.retune import retune_gain
 from workbench.errors import DesignError
 from workbench.metrics import overshoot, rise_time, settling_time
@@ -294,7 +295,7 @@ def run_scenario(
         )
 
     qp_nom = None
-    if sc.feedforward == "qp":
+    if FEEDFORWARDS[sc.feedforward].qp:
         if minphase or EXPERIMENTS[sc.experiment].code != FOUR_PHASE:
             raise DesignError(
                 "the QP feedforward drives the open-loop phases of the four-phase experiment",

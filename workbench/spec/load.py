@@ -9,6 +9,7 @@ import tomllib
 import numpy as np
 
 from workbench.errors import DesignError, DesignFileError
+from workbench.figures import EXCITATION_FIGURES, SCENARIO_FIGURES, SCENARIO_FLAGS  # noqa: F401  (declared once)
 from workbench.spec.reader import Table, readonly
 from workbench.spec.schema import (
     ArmSpec,
@@ -196,33 +197,6 @@ def _default_checks(t: Table) -> DefaultChecksSpec:
     return t.build(DefaultChecksSpec, off=tuple(off), **values)
 
 
-#: Figures every scenario produces (the keys a check may name under scenarios.<name>.)
-SCENARIO_FIGURES = (
-    "stable",
-    "max_tip_error",
-    "final_tip_error",
-    "estimated_payload",
-    "payload_error",
-    "tip_settling_time",
-    "tip_overshoot",
-    "tip_rise_time",
-    "peak_current",
-    "saturation_time",
-    "residual_tip_pp",
-    "residual_motor_pp",
-    "residual_current_pp",
-    "residual_tip_error",
-    "limit_cycle",
-    "blowup_time",
-    "max_estimate_error",
-    "loop.spectral_radius",
-    "loop.stable",
-    "loop.slowest_time_constant",
-)
-#: The scenario figures that are flags (checked with expect = true/false).
-SCENARIO_FLAGS = ("stable", "limit_cycle", "loop.stable")
-
-
 def _feedforward(t: Table) -> FeedforwardSpec:
     return t.whole(FeedforwardSpec)
 
@@ -242,8 +216,6 @@ def _sensors(t: Table) -> SensorSpec:
     return _with_names(t, SensorSpec, "measured", 'e.g. ["theta_m", "root_strain"]')
 
 
-#: Figures an identification experiment produces (the keys a check may name under identification.<name>.)
-EXCITATION_FIGURES = ("stable", "peak_current", "saturation_time", "motor_rms", "current_rms", "blowup_time")
 #: The quantity heads whose second part names an element of a list by its ``name``.
 NAMED_LISTS = ("scenarios.", "identification.")
 

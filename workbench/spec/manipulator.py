@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.control.hwang import ADAPTATION_LAWS
 from workbench.errors import DesignFileError
+from workbench.figures import MANIPULATOR_FIGURES
 from workbench.spec.reader import Table, readonly
 from workbench.spec.schema import (
     LAWS,
@@ -30,17 +32,7 @@ from workbench.spec.schema import (
 __all__ = ["parse_manipulator", "SCENARIO_FIGURES", "LAWS", "UNITS", "LENGTH_UNITS"]
 
 UNITS = tuple(LENGTH_UNITS)
-#: Figures every manipulator scenario produces (the keys a check may name under scenarios.<name>.)
-SCENARIO_FIGURES = (
-    "stable",
-    "max_error_mm",
-    "rms_error_mm",
-    "final_error_mm",
-    "max_error_change_mm",
-    "max_error_ratio",
-    "peak_torque",
-    "blowup_time",
-)
+SCENARIO_FIGURES = MANIPULATOR_FIGURES  # declared once, in workbench.figures
 #: At most this many controller periods per run (memory: 25 logged signals per period and member).
 MAX_PERIODS = 200_000
 
@@ -189,7 +181,7 @@ def _study(t: Table, tr: TrajectorySpec) -> StudySpec:
         raise t.error("laws", "is given beside law", "one adaptive law (law) or a list of them (laws)")
     if t.has("laws"):
         v = t.raw("laws")
-        adaptive = [x for x in LAWS if x != "fixed"]
+        adaptive = [x for x in LAWS if ADAPTATION_LAWS[x].adapts]
         if not isinstance(v, list) or not v or not all(isinstance(x, str) and x in adaptive for x in v):
             raise t.error("laws", f"is {v!r}", 'a list of adaptive laws, e.g. ["simplified", "full"] (fixed gains always run)')
         laws = tuple(dict.fromkeys(v))

@@ -38,7 +38,7 @@ class Rule:
     minimum
         The least value of an integer.
     maximum
-        The largest value of a number or an integer (counts and durations have one: README, "Bounds").
+        The largest value of a number or an integer (counts and durations have one: docs/reference/design-files.md, "Bounds").
     choices
         The strings allowed (a sequence, or a function returning one: a registry's names).
     expected
@@ -143,6 +143,7 @@ def validated(section: str | Callable[[object], str]):
                 own(self)
 
         cls.__init__ = __init__  # dataclasses.replace builds through __init__ too
+        cls.__section__ = section  # the table it is read from (the reference pages list it)
         return cls
 
     return wrap

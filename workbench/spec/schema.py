@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.control.laws import FRICTION_LAWS
+from workbench.control.registries import CONTROLLERS, FEEDFORWARD_METHODS, FEEDFORWARDS
 from workbench.paths.timing import PROFILES as PATH_PROFILES
 from workbench.paths.timing import cruise_speed
 from workbench.spec.rules import RuleError, rule, validated
@@ -282,7 +283,7 @@ class InnerSpec:
 class FeedforwardSpec:
     """``[feedforward]``: which feedforward to compute, and the QP's bounds."""
 
-    method: str = rule("string", "analytic", choices=("analytic", "qp", "both"))
+    method: str = rule("string", "analytic", choices=tuple(FEEDFORWARD_METHODS))
     motor_max: float = rule("number", float("inf"), positive=True, unbounded=True, doc="|θ_m| bound, rad")
     rate_max: float = rule(
         "number", float("inf"), positive=True, unbounded=True, doc="|θ̇_m| bound the inner loop can follow, rad/s"
@@ -293,7 +294,7 @@ class FeedforwardSpec:
     profile: str = rule("string", "quasi-parabolic", choices=PROFILES)
 
     def _check(self) -> None:
-        if self.method != "analytic" and not (np.isfinite(self.motor_max) or np.isfinite(self.rate_max)):
+        if FEEDFORWARD_METHODS[self.method].qp and not (np.isfinite(self.motor_max) or np.isfinite(self.rate_max)):
             raise RuleError("method", f"'{self.method}' needs bounds", "motor_max and/or rate_max for the QP", "feedforward")
 
 
@@ -387,7 +388,7 @@ class ScenarioSpec:
 
     name: str
     payload: float = rule("number", positive=True, doc="the true tip mass, the file's mass unit")
-    controller: str = rule("string", choices=("nominal", "adaptive"))
+    controller: str = rule("string", choices=tuple(CONTROLLERS))
     # "identification" is read as an ExcitationSpec by the loader; it is a choice here for the message
     experiment: str = rule("string", "move", choices=lambda: (*_EXPERIMENTS(), "identification"))
     profile: str = rule("string", "quasi-parabolic", choices=PROFILES)
@@ -400,7 +401,7 @@ class ScenarioSpec:
         "string",
         "tip-rule",
         choices=_RETUNES,
-        doc='how Λ is retuned for the estimate (README, "Retuning"): stable over the payload range on the shipped arm',
+        doc='how Λ is retuned for the estimate (docs/explanation/decisions.md, "Retuning"): stable over the payload range on the shipped arm',
     )
     return_time: float = rule("number", 1.0, positive=True, doc="four-phase: length of phase 2, s")
     transition: float = rule("number", 0.2, positive=True, doc="the profile's transition, a fraction of the half-move")
@@ -410,7 +411,7 @@ class ScenarioSpec:
     lowpass: float = rule("number", 0.0, nonnegative=True, doc="rad/s (default: [sensors])")
     fit: int = rule("integer", 9, minimum=3, maximum=1001, doc="parabola points (default: [sensors])")
     seed: int = rule("integer", 0, minimum=0, doc="the noise stream")
-    feedforward: str = rule("string", "analytic", choices=("analytic", "qp"))
+    feedforward: str = rule("string", "analytic", choices=tuple(FEEDFORWARDS))
     residual_window: float = rule(
         "number", 0.5, positive=True, doc="the final window of the residual oscillation figures, s (at most half the run)"
     )
@@ -448,7 +449,7 @@ class ScenarioSpec:
         """Each move starts at or after the end of the one before, goes somewhere, and ends inside the run;
         the online generator serves a plain move with the analytic feedforward."""
         sec = f"scenario.{self.name}"
-        if self.experiment != "move" or self.feedforward != "analytic":
+        if self.experiment != "move" or FEEDFORWARDS[self.feedforward].qp:
             raise RuleError(
                 "moves", f"is given with experiment = '{self.experiment}', feedforward = '{self.feedforward}'",
                 "moves with experiment = 'move' and feedforward = 'analytic' (the run-time generator)", sec,
@@ -484,7 +485,7 @@ class ExcitationSpec:
 
     The inner loop of Fig. 3 with the compensation (4) from the nominal model stays closed and
     its reference θ_mr is a logarithmic chirp or a PRBS of ``amplitude`` over ``band``; the
-    outer loop is open (README, "Identification"). ``payload``, ``coulomb``, ``stiffness_scale``
+    outer loop is open (docs/how-to/identification.md, "Identification"). ``payload``, ``coulomb``, ``stiffness_scale``
     and the sensor noise are the true arm's, as in any scenario. 0 for ``amplitude`` or ``band``
     means "derived from the design" (:func:`workbench.sim.excitation.excitation_plan`).
     """
@@ -615,7 +616,7 @@ def _replace_at(obj, key: str, parts: list[str], value):
     return dataclasses.replace(obj, **{head: _replace_at(current, key, parts[1:], value)})
 
 
-#: The default checks every flexible arm with an [inner] gets (``[default_checks]``; README "Verdicts").
+#: The default checks every flexible arm with an [inner] gets (``[default_checks]``; docs/reference/design-files.md, "Verdicts").
 DEFAULT_CHECKS = ("margins", "saturation", "limit_cycle")
 
 
@@ -775,13 +776,13 @@ class DesignSpec(_WithValues):
             if sc.name in names[:i]:
                 raise RuleError(f"scenario[{i}].name", f"'{sc.name}' is used twice", "unique scenario names")
             f = self.feedforward
-            if sc.feedforward == "qp" and not np.isfinite(f.motor_max) and not np.isfinite(f.rate_max):
+            if FEEDFORWARDS[sc.feedforward].qp and not np.isfinite(f.motor_max) and not np.isfinite(f.rate_max):
                 raise RuleError(
                     f"scenario.{sc.name}.feedforward",
                     "asks for the QP feedforward without bounds",
                     "[feedforward] motor_max and/or rate_max",
                 )
-            if sc.controller == "adaptive" and self.sensors.observer:
+            if CONTROLLERS[sc.controller].adaptive and self.sensors.observer:
                 raise RuleError(
                     f"scenario.{sc.name}.controller",
                     "'adaptive' estimates the payload by (18)/(19) from the measured Θ, which [sensors] measured does not have",

@@ -60,7 +60,10 @@ def identify_file(
         raise OptionError(f"{masses}: the design has {base.arm.n} masses", key="--masses", expected=f"{base.arm.n}")
     K = float(ident.known.get("torque_constant", base.motor.torque_constant)) if base.motor is not None else 1.0
     rec = record(tab, ident.columns, resample=ident.resample, stuck_tolerance=ident.stuck_tolerance, torque_constant=K)
-    return identify(rec, base, ident, progress=progress)
+    from dataclasses import replace
+
+    result = identify(rec, base, ident, progress=progress)
+    return replace(result, design_text=physical_design_text(result))  # checked physical before anything is written
 
 
 def physical_design_text(ident) -> str:

@@ -23,7 +23,7 @@ def load_design(path: str | Path, overrides=None) -> DesignSpec | ManipulatorDes
     Parameters
     ----------
     path
-        A TOML design file (see README, "Design files").
+        A TOML design file (see docs/reference/design-files.md, "Design files").
 
     Returns
     -------

@@ -131,8 +131,8 @@ def publish_identify(tx: Transaction, out: Path, ident, version: str) -> dict:
         "json": str(folder / "identify.json"),
         "page": str(folder / "identify.html"),
     }
-    if not ident.design_text:  # every Identification from identify() carries its checked text
-        raise ValueError("an Identification without its checked design text (made by identify())")
+    if not ident.design_text:  # every Identification from identify_file() carries its checked text
+        raise ValueError("an Identification without its checked design text (made by identify_file())")
     tx.write_text(folder / f"{name}.toml", ident.design_text)  # checked physical by identify (the library)
     tx.write_text(folder / "arm-motor.toml", fragment(ident))
     from workbench.errors import collected_warnings

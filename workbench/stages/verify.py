@@ -23,8 +23,11 @@ from workbench.checks import (
     limit_cycle_bound,
     validate_quantities,
 )
+from workbench.control.hwang import ADAPTATION_LAWS, FIXED_GAINS
+from workbench.control.registries import CONTROLLERS
 from workbench.control.retune import pole_map
 from workbench.errors import collected_warnings
+from workbench.figures import ARM_RUN_FIGURES
 from workbench.quantities import clean
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
@@ -149,26 +152,11 @@ def _scenario_dict(sc, run: ScenarioRun, loop: dict | None = None) -> dict:
             "payload": sc.payload,
             "controller": sc.controller,
             "experiment": sc.experiment,
-            "estimator": sc.estimator if sc.controller == "adaptive" else None,
-            "retune": sc.retune if sc.controller == "adaptive" else None,
-            "estimated_payload": f["estimated_payload"],
-            "payload_error": f["payload_error"],
-            "stable": bool(f["stable"]),
-            "blowup_time": f["blowup_time"],
-            "max_tip_error": f["max_tip_error"],
-            "final_tip_error": f["final_tip_error"],
-            "tip_settling_time": f["tip_settling_time"],
-            "tip_overshoot": f["tip_overshoot"],
-            "tip_rise_time": f["tip_rise_time"],
-            "peak_current": f["peak_current"],
-            "saturation_time": f["saturation_time"],
+            "estimator": sc.estimator if CONTROLLERS[sc.controller].adaptive else None,
+            "retune": sc.retune if CONTROLLERS[sc.controller].adaptive else None,
             "residual_window": sc.residual_window,
-            "residual_tip_pp": f["residual_tip_pp"],
-            "residual_tip_error": f["residual_tip_error"],
-            "residual_motor_pp": f["residual_motor_pp"],
-            "residual_current_pp": f["residual_current_pp"],
-            "limit_cycle": bool(f["limit_cycle"]),
-            **({"max_estimate_error": f["max_estimate_error"]} if "max_estimate_error" in f else {}),
+            # the run's figures, as workbench.figures declares them (flags as booleans)
+            **{x.name: (bool(f[x.name]) if x.flag else f[x.name]) for x in ARM_RUN_FIGURES if x.name in f},
             "phases": [{"name": nm, "start": t0} for nm, t0 in run.phases],
             # run-time moves: each as commanded (the figures of settling, overshoot and rise are the last one's)
             **({"moves": [{"start": t, "goal": g, "move_time": T} for t, g, T in sc.moves]} if sc.moves else {}),
@@ -439,7 +427,7 @@ def _study(res, spec, progress=None) -> dict:
     for j, dur in enumerate(st.durations):
         rd = res.retimed(dur)
         units = [u for _ in st.laws for u in st.length_units] + ["m"]
-        laws = [law for law in st.laws for _ in st.length_units] + ["fixed"]
+        laws = [law for law in st.laws for _ in st.length_units] + [FIXED_GAINS]
 
         def prog(f, j=j):
             if progress:
@@ -453,7 +441,7 @@ def _study(res, spec, progress=None) -> dict:
                     "duration": dur,
                     "cruise_speed": rd.reference.speed,
                     "law": law,
-                    "length_unit": u if law != "fixed" else None,
+                    "length_unit": u if ADAPTATION_LAWS[law].adapts else None,
                     "max_error_mm": figs["max_error_mm"][i],
                     "rms_error_mm": figs["rms_error_mm"][i],
                     "stable": figs["stable"][i],

@@ -84,7 +84,9 @@ class InnerMetrics:
     current_limit_hit: bool
     friction_compensated: FrictionFigures | None  # with the file's compensation timing
     friction_uncompensated: FrictionFigures | None
-    friction_by_timing: dict = None  # timing → FrictionFigures, both timings of (4) (README, "The inner loop")
+    friction_by_timing: dict = (
+        None  # timing → FrictionFigures, both timings of (4) (docs/explanation/decisions.md, "The inner loop")
+    )
 
     def to_dict(self) -> dict:
         d = {

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from workbench.control.registries import FEEDFORWARD_METHODS
 from workbench.errors import DesignError
 from workbench.plants.beam import BeamModel, beam_model
 from workbench.spec.schema import DesignSpec
@@ -136,7 +137,7 @@ def _loop_warnings(spec: DesignSpec, loop) -> tuple[str, ...]:
 
         out.append(
             f"the whole sampled loop is unstable at the nominal payload: |z|max = {loop.loop.spectral_radius:.6g} "
-            f'(period map over {loop.loop.period:g} s, README "The whole sampled loop"); '
+            f'(period map over {loop.loop.period:g} s, docs/explanation/decisions.md, "The whole sampled loop"); '
             + describe_mode(loop.loop.unstable_mode())
         )
     return tuple(out)
@@ -188,7 +189,7 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
 
         pd = minimum_phase_design(spec, plant)
     qp = None
-    if spec.feedforward.method in ("qp", "both"):
+    if FEEDFORWARD_METHODS[spec.feedforward.method].qp:
         from workbench.control.profiles import make_profile
         from workbench.control.qp_feedforward import qp_feedforward
 
