@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 import workbench
-from workbench.analysis.loop import _lifted, loop_margins, retune_survey, sampled_loop
+from workbench.analysis.loop import retune_survey
+from workbench.analysis.margins import loop_margins
+from workbench.analysis.period_map import _lifted, sampled_loop
 from workbench.control.arm_controller import inner_loop, outer_controller
 
 DESIGNS = Path(__file__).resolve().parent.parent / "designs"

@@ -16,7 +16,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 import workbench
-from workbench.analysis.loop import sampled_loop
+from workbench.analysis.period_map import sampled_loop
 from workbench.control.arm_controller import inner_loop, outer_controller
 
 DESIGNS = Path(__file__).resolve().parent.parent / "designs"

@@ -13,7 +13,7 @@ import pytest
 from conftest import DESIGNS
 
 import workbench
-from workbench.analysis.loop import OuterDesignModel, outer_design_model, sampled_loop
+from workbench.analysis.period_map import OuterDesignModel, outer_design_model, sampled_loop
 from workbench.control.arm_controller import inner_loop, outer_controller
 from workbench.synthesis.lqr import LQRResult
 from workbench.synthesis.sampled_lqr import sampled_cost, sampled_lqr

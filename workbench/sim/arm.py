@@ -79,6 +79,13 @@ class ArmBatch:
         z[:, 2 : 2 + self.n] = theta0
         return ArmState(z=z, mode=np.zeros(B))
 
+    @property
+    def flows(self):
+        """The flow tables as one record for the kernels (:class:`~workbench.sim.closed_loop.ArmFlows`)."""
+        from workbench.sim.closed_loop import ArmFlows
+
+        return ArmFlows(self.coupling_row, self.E_move, self.E_stuck, self.pow_move, self.pow_stuck, self.M_move, self.M_stuck)
+
     # -- one held-current step -----------------------------------------------------
     def step(self, st: ArmState, current: np.ndarray) -> ArmState:
         """Advance every member by h with the held current (batch,).
@@ -89,21 +96,9 @@ class ArmBatch:
         """
         i = np.ascontiguousarray(np.broadcast_to(np.asarray(current, dtype=float), self.coulomb.shape))
         z, mode, size = step_kernel(
-            np.ascontiguousarray(st.z),
-            np.ascontiguousarray(st.mode, dtype=float),
-            i,
-            self.coulomb,
-            self.K,
-            self.coupling_row,
-            self.E_move,
-            self.E_stuck,
-            self.pow_move,
-            self.pow_stuck,
-            self.M_move,
-            self.M_stuck,
-            self.h,
-            MAX_EVENTS,
-        )
+            np.ascontiguousarray(st.z), np.ascontiguousarray(st.mode, dtype=float), i, self.coulomb, self.K, self.flows,
+            self.h, MAX_EVENTS,
+        )  # fmt: skip
         return ArmState(z=z, mode=mode, size=size)
 
 

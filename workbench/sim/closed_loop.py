@@ -99,6 +99,18 @@ class LoopRefs(NamedTuple):
     p2: np.ndarray
 
 
+class ArmFlows(NamedTuple):
+    """The members' flow tables of the arm (:class:`~workbench.sim.arm.ArmBatch`), one record for the kernels."""
+
+    row: np.ndarray  # (B, d) the coupling row: the torque the arm puts on the motor
+    Em: np.ndarray  # (B, d, d + 2) the exact flow over h, moving
+    Es: np.ndarray  # and stuck
+    Pm: np.ndarray  # (B, levels + 1, d + 2, d + 2) binary powers expm(M·h/2^k), moving
+    Ps: np.ndarray  # and stuck
+    Mm: np.ndarray  # (B, d + 2, d + 2) the generators, moving
+    Ms: np.ndarray  # and stuck
+
+
 class LoopMembers(NamedTuple):
     """Per-member data: the controller's tuning, noise, and the true arm."""
 
@@ -108,14 +120,8 @@ class LoopMembers(NamedTuple):
     noise: np.ndarray  # (B,)
     draws: np.ndarray  # (B, N, n) standard normal, or (B, 0, n)
     sensor_draws: np.ndarray  # (B, N, 2) standard normal for the strain gauge and the accelerometer, or (B, 0, 2)
-    CF: np.ndarray
-    row: np.ndarray
-    Em: np.ndarray
-    Es: np.ndarray
-    Pm: np.ndarray
-    Ps: np.ndarray
-    Mm: np.ndarray
-    Ms: np.ndarray
+    CF: np.ndarray  # (B,) Coulomb friction
+    arm: ArmFlows  # the true arm's flow tables
 
 
 class LoopState(NamedTuple):

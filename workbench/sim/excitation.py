@@ -155,8 +155,7 @@ def run_excitation(result, sc, *, progress=None) -> ExcitationRun:
     draws = np.random.default_rng([sc.seed, 0]).standard_normal((1, N, n))
     mem = LoopMembers(
         np.array([float(arm.masses[-1])]), np.zeros((1, 2 * n)), np.zeros((1, 0)), np.array([sc.noise]), draws, np.zeros((1, 0, 2)),
-        plant.coulomb, plant.coupling_row, plant.E_move, plant.E_stuck, plant.pow_move, plant.pow_stuck, plant.M_move,
-        plant.M_stuck,
+        plant.coulomb, plant.flows,
     )  # fmt: skip
     state, out, work = loop_state(plant, ctrl, spec.sensors.fit), loop_out(1, N, n, True), work_array(plant.d)
     chunk = 2500

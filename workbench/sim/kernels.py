@@ -141,7 +141,7 @@ def _sgn(x):
 
 
 @numba.njit(cache=_CACHE)
-def step_kernel(z, mode, cur, CF, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events):
+def step_kernel(z, mode, cur, CF, K, fl, h, max_events):
     """One held-current step of every member (compiled by numba): :func:`arm_member_step` in a loop."""
     B, d = z.shape
     zo = np.empty((B, d))
@@ -149,14 +149,14 @@ def step_kernel(z, mode, cur, CF, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events)
     size = np.empty(B)
     work = np.empty((WORK_ROWS, d + 2))
     for b in range(B):
-        mo[b], size[b] = arm_member_step(z, b, mode[b], cur[b], CF[b], K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events, work)
+        mo[b], size[b] = arm_member_step(z, b, mode[b], cur[b], CF[b], K, fl, h, max_events, work)
         for j in range(d):
             zo[b, j] = work[Z1, j]
     return zo, mo, size
 
 
 @hot_inline
-def arm_member_step(z, b, md, i, cf, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_events, work):
+def arm_member_step(z, b, md, i, cf, K, fl, h, max_events, work):
     """One held-current step of member ``b`` from ``z[b]`` into ``work[Z1, :d]`` (see
     :class:`ArmBatch`); returns (mode after the step, max_j |z_j| after it, or NaN).
 
@@ -166,9 +166,11 @@ def arm_member_step(z, b, md, i, cf, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_even
     else reverses), a stuck one whose |K·i − C_t| passes CF — each located by bisection
     on the cubic Hermite fit of the switching function and two Newton steps on the exact
     flow, and finally Coulomb friction never reverses a motion (a velocity left against
-    its mode is a stop). The batch arrays are passed whole with the member's index.
+    its mode is a stop). The batch arrays are passed whole with the member's index; ``fl`` is the
+    members' flow tables (:class:`~workbench.sim.closed_loop.ArmFlows`).
     """
     d = z.shape[1]
+    row = fl.row
     z1, zu = work[Z1, :d], work[ZU]
     net = K * i
     for j in range(d):
@@ -182,15 +184,15 @@ def arm_member_step(z, b, md, i, cf, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_even
     zu[d] = i
     zu[d + 1] = md * cf
     if md == 0.0:
-        _mv(Es, b, zu, z1, d)
+        _mv(fl.Es, b, zu, z1, d)
     else:
-        _mv(Em, b, zu, z1, d)
+        _mv(fl.Em, b, zu, z1, d)
     if cf > 0.0:
         net1 = K * i
         for j in range(d):
             net1 -= row[b, j] * z1[j]
         if (md != 0.0 and md * z1[1] < 0.0) or (md == 0.0 and abs(net1) > cf):
-            md = _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work)
+            md = _events(z, b, md, i, cf, K, fl, h, max_events, work)
     big = 0.0
     for j in range(d):
         a = abs(z1[j])
@@ -202,11 +204,11 @@ def arm_member_step(z, b, md, i, cf, K, row, Em, Es, Pm, Ps, Mm, Ms, h, max_even
 
 
 @hot
-def _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work):
+def _events(z, b, md, i, cf, K, fl, h, max_events, work):
     """The friction events of a step whose flow ``work[Z1]`` crossed a switching surface
     (see :func:`arm_member_step`); returns the mode at the step's end, ``work[Z1]`` its state."""
     d = z.shape[1]
-    levels = Pm.shape[1] - 1
+    row = fl.row
     z1, z0, ze = work[Z1, :d], work[Z0, :d], work[ZE, :d]
     for j in range(d):
         z0[j] = z[b, j]
@@ -219,7 +221,7 @@ def _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work):
         breakaway = md == 0.0 and abs(net1) > cf
         if not (crossed or breakaway):
             break
-        tau = _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, rem, h, levels, work)
+        tau = _event_time(z0, z1, md, i, cf, K, fl, b, rem, h, work)
         if md != 0.0:
             ze[1] = 0.0
         net_e = K * i
@@ -232,7 +234,7 @@ def _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work):
         rem = rem - tau
         for j in range(d):
             z0[j] = ze[j]
-        _flow_t(ze, new, i, cf, rem, Mm, Ms, Pm, Ps, b, h, levels, work, z1)
+        _flow_t(ze, new, i, cf, rem, fl, b, h, work, z1)
         md = new
     if md != 0.0 and md * z1[1] < 0.0:  # a chattering point, |net| ≈ CF: a stop
         z1[1] = 0.0
@@ -241,16 +243,16 @@ def _events(z, b, md, i, cf, K, row, Pm, Ps, Mm, Ms, h, max_events, work):
 
 
 @hot
-def _taylor_terms(Mm, Ms, stuck, b, v, Mv, MMv):
+def _taylor_terms(fl, stuck, b, v, Mv, MMv):
     """Mv = M·v and MMv = M²·v (the first d rows) for the generator of the mode: the terms of
     the flow's second-order Taylor expansion at v (the generator's input rows are zero)."""
     D = v.shape[0]
     if stuck:
-        _mv(Ms, b, v, Mv, D)
-        _mv(Ms, b, Mv, MMv, D - 2)
+        _mv(fl.Ms, b, v, Mv, D)
+        _mv(fl.Ms, b, Mv, MMv, D - 2)
     else:
-        _mv(Mm, b, v, Mv, D)
-        _mv(Mm, b, Mv, MMv, D - 2)
+        _mv(fl.Mm, b, v, Mv, D)
+        _mv(fl.Mm, b, Mv, MMv, D - 2)
 
 
 @hot
@@ -261,7 +263,7 @@ def _taylor_at(v, Mv, MMv, dl, out):
 
 
 @hot
-def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, out):
+def _flow_t(z, md, i, cf, tau, fl, b, h, work, out):
     """Flow over τ ∈ [0, h] from the binary powers expm(M·h/2^k), into ``out`` (d).
 
     τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
@@ -269,6 +271,7 @@ def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, out):
     """
     d = z.shape[0]
     D = d + 2
+    levels = fl.Pm.shape[1] - 1
     v, w, Mv = work[FL_V], work[FL_W], work[FL_MV]
     for j in range(d):
         v[j] = z[j]
@@ -280,14 +283,14 @@ def _flow_t(z, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, out):
     for k in range(levels + 1):
         if rest >= wk:
             if stuck:
-                _mv4(Ps, b, k, v, w, D)
+                _mv4(fl.Ps, b, k, v, w, D)
             else:
-                _mv4(Pm, b, k, v, w, D)
+                _mv4(fl.Pm, b, k, v, w, D)
             for r in range(D):
                 v[r] = w[r]
             rest -= wk
         wk *= 0.5
-    _taylor_terms(Mm, Ms, stuck, b, v, Mv, w)
+    _taylor_terms(fl, stuck, b, v, Mv, w)
     _taylor_at(v, Mv, w, rest * h, out)
 
 
@@ -313,16 +316,14 @@ def _switch(z, md, i, cf, K, row, M, b):
 
 
 @hot
-def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels, work):
+def _event_time(z0, z1, md, i, cf, K, fl, b, hh, h, work):
     """Root τ of the switching function inside (0, hh), returned, and the state there, written
     to ``work[ZE]``: a cubic Hermite guess refined by bisection, then Newton on the flow."""
     stuck = md == 0.0
-    if stuck:
-        g0, d0 = _switch(z0, md, i, cf, K, row, Ms, b)
-        g1, d1 = _switch(z1, md, i, cf, K, row, Ms, b)
-    else:
-        g0, d0 = _switch(z0, md, i, cf, K, row, Mm, b)
-        g1, d1 = _switch(z1, md, i, cf, K, row, Mm, b)
+    row = fl.row
+    M = fl.Ms if stuck else fl.Mm
+    g0, d0 = _switch(z0, md, i, cf, K, row, M, b)
+    g1, d1 = _switch(z1, md, i, cf, K, row, M, b)
     lo = 0.0
     hi = 1.0
     s0 = _sgn(g0)
@@ -341,22 +342,19 @@ def _event_time(z0, z1, md, i, cf, K, row, Mm, Ms, Pm, Ps, b, hh, h, levels, wor
     # ~(‖M‖δ)³/6 far below rounding. Should Newton move farther, the exact flow is taken.
     d = z0.shape[0]
     v, Mv, MMv, ze = work[EV_V], work[EV_MV], work[EV_MMV], work[ZE, :d]
-    _flow_t(z0, md, i, cf, tau0, Mm, Ms, Pm, Ps, b, h, levels, work, v)
+    _flow_t(z0, md, i, cf, tau0, fl, b, h, work, v)
     v[d] = i
     v[d + 1] = md * cf
-    _taylor_terms(Mm, Ms, stuck, b, v, Mv, MMv)
+    _taylor_terms(fl, stuck, b, v, Mv, MMv)
     dl = 0.0
     for _ in range(2):
         _taylor_at(v, Mv, MMv, dl, ze)
-        if stuck:
-            g, dg = _switch(ze, md, i, cf, K, row, Ms, b)
-        else:
-            g, dg = _switch(ze, md, i, cf, K, row, Mm, b)
+        g, dg = _switch(ze, md, i, cf, K, row, M, b)
         step = g / dg if abs(dg) > 0 else 0.0
         dl = min(max(tau0 + dl - step, 0.0), hh) - tau0
     tau = tau0 + dl
     if abs(dl) > hh * 2.0**-10:
-        _flow_t(z0, md, i, cf, tau, Mm, Ms, Pm, Ps, b, h, levels, work, ze)
+        _flow_t(z0, md, i, cf, tau, fl, b, h, work, ze)
         return tau
     _taylor_at(v, Mv, MMv, dl, ze)
     return tau
@@ -468,20 +466,20 @@ def _observe(b, k, th_m, cfg, mem, s, out, zc, innov):
         elif code == 2.0:
             y = 0.0
             for j in range(d):
-                y += mem.row[b, j] * z[b, j]
+                y += mem.arm.row[b, j] * z[b, j]
             if noisy:
                 y += cfg.strain_noise * mem.sensor_draws[b, k, 0]
         else:
             rr = 1 + 2 * n
             stuck = s.mode[b] == 0.0 and mem.CF[b] > 0.0
             if stuck:
-                y = mem.Ms[b, rr, d] * ip
+                y = mem.arm.Ms[b, rr, d] * ip
                 for j in range(d):
-                    y += mem.Ms[b, rr, j] * z[b, j]
+                    y += mem.arm.Ms[b, rr, j] * z[b, j]
             else:
-                y = mem.Mm[b, rr, d] * ip + mem.Mm[b, rr, d + 1] * s.mode[b] * mem.CF[b]
+                y = mem.arm.Mm[b, rr, d] * ip + mem.arm.Mm[b, rr, d + 1] * s.mode[b] * mem.CF[b]
                 for j in range(d):
-                    y += mem.Mm[b, rr, j] * z[b, j]
+                    y += mem.arm.Mm[b, rr, j] * z[b, j]
             if noisy:
                 y += cfg.acceleration_noise * mem.sensor_draws[b, k, 1]
         if out.sensed.shape[1]:
@@ -677,8 +675,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
             out.masses[b, k, j] = z[b, 2 + j]
             out.estimated[b, k, j] = Th_f[j]
     md, size = arm_member_step(
-        z, b, s.mode[b], current, mem.CF[b], cfg.K, mem.row, mem.Em, mem.Es,
-        mem.Pm, mem.Ps, mem.Mm, mem.Ms, cfg.h, cfg.max_events, work,
+        z, b, s.mode[b], current, mem.CF[b], cfg.K, mem.arm, cfg.h, cfg.max_events, work,
     )  # fmt: skip
     if not size <= cfg.blowup:  # NaN or beyond
         s.blown[b] = True

@@ -339,8 +339,7 @@ def run_scenario(
 
     def members(use_m, gain_t, qp3):
         return LoopMembers(
-            use_m, gain_t, qp3, noise, draws, sensor_draws, plant.coulomb, plant.coupling_row, plant.E_move, plant.E_stuck,
-            plant.pow_move, plant.pow_stuck, plant.M_move, plant.M_stuck,
+            use_m, gain_t, qp3, noise, draws, sensor_draws, plant.coulomb, plant.flows,
         )  # fmt: skip
 
     state = loop_state(plant, ctrl, sc.fit)

@@ -91,7 +91,7 @@ def _finish(spec, res, quantities: dict, runs, curves=None, warnings=(), excitat
 def _scenario_loop(res, sc, run: ScenarioRun) -> dict:
     """The whole sampled loop the scenario ran after its estimate: the true payload and EI,
     the controller's tuned Λ (and m̂ of the gain block): Coulomb friction out, the limit inactive."""
-    from workbench.analysis.loop import sampled_loop
+    from workbench.analysis.period_map import sampled_loop
 
     gain, m_hat = run.tuned
     c = run.controller
@@ -122,7 +122,8 @@ def _open_loop_warnings(spec, res) -> list[str]:
         return []
     import numpy as np
 
-    from workbench.analysis.loop import describe_mode, sampled_loop
+    from workbench.analysis.loop import describe_mode
+    from workbench.analysis.period_map import sampled_loop
     from workbench.control.arm_controller import inner_loop, outer_controller
     from workbench.control.outer import OuterLQR
 

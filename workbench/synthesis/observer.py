@@ -2,7 +2,7 @@
 
 The filter (:class:`~workbench.control.observer.Observer`) runs at the inner period on the
 nominal arm (1)–(3), moving, with a zero-order hold — the model the whole-loop analysis
-samples (:func:`workbench.analysis.loop.sampled_arm`). Its gain is the steady-state Kalman
+samples (:func:`workbench.analysis.period_map.sampled_arm`). Its gain is the steady-state Kalman
 gain for
 
     z(k+1) = A·z(k) + b·(i(k) + w(k)) + G·a(k),   y(k) = C·z(k) + D·i(k−1) + v(k),

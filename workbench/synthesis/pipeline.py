@@ -145,7 +145,7 @@ def _loop_warnings(spec: DesignSpec, loop) -> tuple[str, ...]:
 
 def _sampled_outer(spec: DesignSpec, plant: BeamModel, continuous: LQRResult) -> LQRResult:
     """Λ of ``[outer] method = "sampled"`` (:mod:`workbench.synthesis.sampled_lqr`)."""
-    from workbench.analysis.loop import outer_design_model
+    from workbench.analysis.period_map import outer_design_model
     from workbench.control.arm_controller import inner_loop
     from workbench.synthesis.sampled_lqr import sampled_lqr
 

@@ -5,7 +5,7 @@ controller runs every T_o on samples, through the inner loop of Fig. 3 with its 
 delay and the compensation (4), behind its own delay, and with velocities by the backward
 difference (17). Here Λ keeps the controller's structure and meaning — θ_mr = −Λ·x̂ with
 x̂ = (Θ, (Θ − Θ(p−1))/T_o) — and minimises the same cost, ∫ (xᵀR1x + R2·θ_mr²) dt, evaluated
-exactly on that loop (:func:`workbench.analysis.loop.outer_design_model`: the ZOH arm, Fig. 3,
+exactly on that loop (:func:`workbench.analysis.period_map.outer_design_model`: the ZOH arm, Fig. 3,
 the linear part of (4), both delays as states):
 
     J(Λ) = tr(P·Σ0),  P = Φᵀ·P·Φ + W(Λ),  Φ = F − G·Λ·S,
@@ -99,7 +99,7 @@ def _lyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
 
 
 def sampled_cost(model, R1: np.ndarray, R2: float, gain, *, gradient: bool = False):
-    """J(Λ) of the module doc on ``model`` (:class:`~workbench.analysis.loop.OuterDesignModel`);
+    """J(Λ) of the module doc on ``model`` (:class:`~workbench.analysis.period_map.OuterDesignModel`);
     inf where Λ does not stabilise the loop. With ``gradient``: (J, ∂J/∂Λ)."""
     L = np.asarray(gain, dtype=float)
     Phi = model.closed(L)

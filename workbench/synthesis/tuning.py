@@ -11,7 +11,7 @@ constant ≤ τ_max (τ_max/τ), and on a named scenario simulated on the compil
 ≤ i_max (the amplifier's limit by default; i_max/peak) and its residual tip error ≤ r_max (r_max/r)
 — the simulated goals only on a loop that is stable (an unstable one misses them).
 
-(:func:`workbench.analysis.loop.stability_margins`: exact on the period map, not on a frequency
+(:func:`workbench.analysis.margins.stability_margins`: exact on the period map, not on a frequency
 grid). Tunables (``tunables``): ``R2`` (log), ``inner.A`` (the scale of A(z): its gain, its zero
 kept), ``inner.B`` (b0, with B(1) kept), ``inner.coupling_gain`` (κ of (4), in [0, 1.5]), ``R1.<i>``
 (R1's diagonal entry i, log), ``outer.period`` (k·T_i, k = 1 … 4: a whole number of inner periods,
@@ -140,7 +140,8 @@ def _achievement(spec, goals, observer=None) -> tuple[dict, dict]:
     goals, that scenario simulated on the compiled engine with the design of these values)."""
     from types import SimpleNamespace
 
-    from workbench.analysis.loop import sampled_loop, stability_margins
+    from workbench.analysis.margins import stability_margins
+    from workbench.analysis.period_map import sampled_loop
     from workbench.control.arm_controller import inner_loop, outer_controller
     from workbench.plants.beam import beam_model
     from workbench.synthesis.lqr import outer_lqr
