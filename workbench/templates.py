@@ -181,4 +181,4 @@ max = 0.006                     # rad: the motor's stick–slip near rest keeps 
 
 def manipulator_template() -> str:
     """Hwang's 3-DOF arm (Table 1, SI) along the 10 cm circle with the simplified law (47): one scenario."""
-    return resources.files("workbench").joinpath("template_manipulator.toml").read_text(encoding="utf-8")
+    return resources.files("workbench.kinds.manipulator").joinpath("template.toml").read_text(encoding="utf-8")

@@ -415,7 +415,7 @@ def retune_table(console: Console, adaptation: dict) -> None:
 
 
 def _manipulator_tables(console: Console, d: dict) -> None:
-    from workbench.quantities import speed_text
+    from workbench.kinds.manipulator.quantities import speed_text
 
     a, dy, tr, m = d["arm"], d["dynamics"], d["trajectory"], d["mrac"]
     rows = [

@@ -8,7 +8,7 @@ name. Adding a kind is adding one module that defines a ``DesignKind`` and
 calls :func:`register`, and listing that module in ``_BUILT_IN``.
 
 Owns: the registry. May import: ``workbench.errors``; the kinds' own modules import, lazily
-(so ``--help`` stays fast), what their hooks call: ``workbench.control`` (its registries), ``workbench.spec``, ``workbench.paths``,
+(so ``--help`` stays fast), what their hooks call: ``workbench.control`` (its registries), ``workbench.figures``, ``workbench.metrics``, ``workbench.sim``, ``workbench.spec``, ``workbench.paths``,
 ``workbench.synthesis``, ``workbench.export``, ``workbench.quantities``, ``workbench.report`` and
 the stage functions particular to a kind in ``workbench.stages`` (one layer with the stages).
 """

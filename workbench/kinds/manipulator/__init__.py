@@ -1,11 +1,11 @@
 """The manipulator (Hwang 1985): model-reference adaptive trajectory control of a
 3-DOF arm in a frame moving along the target path.
 
-Its file is read by :func:`workbench.spec.manipulator.parse_manipulator`, designed
+Its file is read by :func:`workbench.kinds.manipulator.parse.parse_manipulator`, designed
 by :func:`workbench.synthesis.manipulator.manipulator_design`, verified by
 :func:`workbench.stages.verify.verify_manipulator` on the compiled casadi step, written
 named quantities by :func:`workbench.quantities.manipulator_quantities`, drawn by
-:func:`workbench.report.html_manipulator.manipulator_page`.
+:func:`workbench.kinds.manipulator.page.manipulator_page`.
 """
 
 from __future__ import annotations
@@ -84,12 +84,12 @@ class Manipulator:
         return new
 
     def simulate(self, spec, scenario: str, optimise=False):
-        from workbench.stages.simulate import manipulator_response
+        from workbench.kinds.manipulator.simulate import manipulator_response
 
         return manipulator_response(spec, scenario, optimise)
 
     def parse(self, root, meta, file: str):
-        from workbench.spec.manipulator import parse_manipulator
+        from workbench.kinds.manipulator.parse import parse_manipulator
         from workbench.synthesis.trajectory import check_path
 
         spec = parse_manipulator(root, meta, file)
@@ -102,12 +102,12 @@ class Manipulator:
         return manipulator_design(spec, progress=progress)
 
     def quantities(self, result) -> dict:
-        from workbench.quantities import manipulator_quantities
+        from workbench.kinds.manipulator.quantities import manipulator_quantities
 
         return manipulator_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        from workbench.stages.verify import verify_manipulator
+        from workbench.kinds.manipulator.verify import verify_manipulator
 
         return verify_manipulator(spec, progress=progress, optimise=optimise)
 
@@ -119,7 +119,7 @@ class Manipulator:
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         import numpy as np
 
-        from workbench.stages.sweep import run_manipulator_chunk
+        from workbench.kinds.manipulator.sweep import run_manipulator_chunk
 
         res = self.design(spec)
         res.step_function()  # compiled once, here: every sample's design shares it (forked workers inherit it)
@@ -142,7 +142,7 @@ class Manipulator:
         return manipulator_c_sources(vr, prefix, precision, version)
 
     def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
-        from workbench.report.html_manipulator import manipulator_page
+        from workbench.kinds.manipulator.page import manipulator_page
 
         return manipulator_page(vr, d, version, when, sweep_files=sweep_files)
 

@@ -12,7 +12,7 @@ from datetime import UTC, datetime
 import numpy as np
 
 from workbench.control.hwang import ADAPTATION_LAWS
-from workbench.quantities import speed_text
+from workbench.kinds.manipulator.quantities import speed_text
 from workbench.report.html import _e, _fig, _line, _num, _table, export_section, page_head, paper_section
 from workbench.report.html import _thin as _thin_n
 
