@@ -140,7 +140,7 @@ def test_a_sampled_design_needs_the_loop(cli, design, method, line):
 def test_a_pole_placement_retune_on_a_sampled_design_is_warned():
     # the two-mass file's adaptive-133g re-places the poles of (14) at the estimate: with Λ designed on the
     # sampled loop those are not the loop's poles, and verify says so
-    from workbench.stages.verify import retune_warnings
+    from workbench.kinds.flexible_arm.verify import retune_warnings
 
     spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml", overrides={"outer.method": "sampled"})
     w = retune_warnings(spec, workbench.design(spec, optimise=False))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 import workbench
-from workbench.templates import MAX_TEMPLATE_MASSES, flexible_arm_template
+from workbench.kinds.flexible_arm.template import MAX_TEMPLATE_MASSES, flexible_arm_template
 
 
 def test_new_flexible_arm_verifies_as_it_stands(cli, tmp_path):

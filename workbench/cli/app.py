@@ -372,12 +372,11 @@ def new(
 
     Example: workbench new flexible-arm --masses 3 > my-arm.toml && workbench verify my-arm.toml
     """
-    from workbench.templates import KINDS, flexible_arm_template, manipulator_template
+    from workbench import kinds
 
-    if kind not in KINDS:
-        raise OptionError(f"'{kind}' is not a kind of design", key="KIND", expected=" or ".join(KINDS))
-    text = flexible_arm_template(masses, geometry) if kind == "flexible-arm" else manipulator_template()
-    sys.stdout.write(text)
+    if kind not in kinds.names():
+        raise OptionError(f"'{kind}' is not a kind of design", key="KIND", expected=" or ".join(kinds.names()))
+    sys.stdout.write(kinds.get(kind).template(masses=masses, geometry=geometry))
 
 
 @app.command()

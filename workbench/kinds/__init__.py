@@ -4,13 +4,16 @@ A design file's ``[design] kind`` names one of them. Every command reaches what
 is particular to a kind — how its file is read, how it is designed, verified,
 swept, written as JSON, drawn on a page and shown as tables — through that
 object (:class:`~workbench.kinds.base.DesignKind`), and never tests the kind's
-name. Adding a kind is adding one module that defines a ``DesignKind`` and
-calls :func:`register`, and listing that module in ``_BUILT_IN``.
+name. Adding a kind is adding one folder ``workbench/kinds/<kind>/`` whose ``__init__`` defines a
+:class:`~workbench.kinds.base.DesignKind` and calls :func:`register`, and listing it in ``_BUILT_IN``:
+everything particular to the kind lives there (docs/explanation/architecture.md, "What a kind provides").
 
 Owns: the registry. May import: ``workbench.errors``; the kinds' own modules import, lazily
-(so ``--help`` stays fast), what their hooks call: ``workbench.control`` (its registries), ``workbench.figures``, ``workbench.metrics``, ``workbench.sim``, ``workbench.spec``, ``workbench.paths``,
-``workbench.synthesis``, ``workbench.export``, ``workbench.quantities``, ``workbench.report`` and
-the stage functions particular to a kind in ``workbench.stages`` (one layer with the stages).
+(so ``--help`` stays fast), what their hooks call: ``workbench.plants``, ``workbench.control``,
+``workbench.spec``, ``workbench.paths``, ``workbench.figures``, ``workbench.metrics``,
+``workbench.analysis``, ``workbench.sim``, ``workbench.synthesis``, ``workbench.export``,
+``workbench.checks``, ``workbench.quantities``, ``workbench.report`` and the shared stage helpers
+in ``workbench.stages`` (one layer with the stages).
 """
 
 from __future__ import annotations

@@ -26,12 +26,11 @@ from workbench import kinds
 from workbench.checks import _evaluate, passes
 from workbench.errors import DesignError, DesignFileError, OptionError
 from workbench.quantities import clean
-from workbench.sim.scenario import run_scenario
 from workbench.spec.load import require_scenario
 from workbench.spec.rules import RuleError
 from workbench.spec.schema import DesignSpec
 
-__all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "sweep", "run_flexible_arm_chunk"]
+__all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "sweep"]
 
 #: The memory a chunk of samples may hold (bytes): chunks shrink to fit it (results do not
 #: depend on the chunking), and a scenario whose one sample exceeds it is refused.
@@ -203,14 +202,6 @@ def region_map(params: np.ndarray, passed: np.ndarray, stable: np.ndarray, names
         "axes": list(names), "x": xs, "y": ys, "passed": P, "stable": S,
         "boundary": edges(P), "stability_boundary": edges(S),
     }  # fmt: skip
-
-
-def run_flexible_arm_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:
-    """One batch of samples (also what a Dask worker runs)."""
-    kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
-    if not kw:
-        kw = {"payload": np.full(len(part), sc.payload)}
-    return run_scenario(res, sc, trace=False, first_member=start, **kw).figures
 
 
 def sweep(

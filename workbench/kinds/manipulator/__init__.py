@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from workbench.kinds import register
-from workbench.kinds.base import SweepPlan
+from workbench.kinds.base import DesignKind, SweepPlan
 
 __all__ = ["Manipulator", "PATH_VARIABLES"]
 
@@ -22,7 +22,7 @@ PATH_VARIABLES = ("speed", "blend")
 
 
 @dataclass(frozen=True)
-class Manipulator:
+class Manipulator(DesignKind):
     name: str = "manipulator"
     top_level: tuple[str, ...] = (
         "design", "arm", "trajectory", "reference_model", "adaptation", "controller", "study", "paper", "scenario", "check",
@@ -82,6 +82,13 @@ class Manipulator:
         new = replace(spec, trajectory=tr)
         check_path(replace(new, study=None))  # a sample runs its scenario, not the study
         return new
+
+    def template(self, *, masses: int = 2, geometry: bool = False) -> str:
+        """Hwang's 3-DOF arm (Table 1, SI) along the 10 cm circle with the simplified law (47) (``template.toml``;
+        ``masses`` and ``geometry`` are a flexible arm's)."""
+        from importlib import resources
+
+        return resources.files("workbench.kinds.manipulator").joinpath("template.toml").read_text(encoding="utf-8")
 
     def simulate(self, spec, scenario: str, optimise=False):
         from workbench.kinds.manipulator.simulate import manipulator_response

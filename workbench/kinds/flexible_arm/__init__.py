@@ -13,13 +13,13 @@ from dataclasses import dataclass, field
 
 from workbench.control.registries import FEEDFORWARD_METHODS, FEEDFORWARDS
 from workbench.kinds import register
-from workbench.kinds.base import SweepPlan
+from workbench.kinds.base import DesignKind, SweepPlan
 
 __all__ = ["FlexibleArm"]
 
 
 @dataclass(frozen=True)
-class FlexibleArm:
+class FlexibleArm(DesignKind):
     name: str = "flexible-arm"
     top_level: tuple[str, ...] = (
         "design", "arm", "outer", "motor", "inner", "paper", "sensors", "adaptation", "feedforward", "scenario", "check",
@@ -70,13 +70,19 @@ class FlexibleArm:
         ("feedforward cost J (10)", "feedforward.cost"),
     )
 
+    def template(self, *, masses: int = 2, geometry: bool = False) -> str:
+        """A commented flexible arm of ``masses`` lumped masses (``template.py``), by matrices or ``geometry``."""
+        from workbench.kinds.flexible_arm.template import flexible_arm_template
+
+        return flexible_arm_template(masses, geometry)
+
     def simulate(self, spec, scenario: str, optimise=False):
-        from workbench.stages.simulate import flexible_arm_response
+        from workbench.kinds.flexible_arm.simulate import flexible_arm_response
 
         return flexible_arm_response(spec, scenario, optimise)
 
     def parse(self, root, meta, file: str):
-        from workbench.spec.load import parse_flexible_arm
+        from workbench.kinds.flexible_arm.parse import parse_flexible_arm
 
         return parse_flexible_arm(root, meta, file)
 
@@ -86,12 +92,12 @@ class FlexibleArm:
         return design_flexible_arm(spec, optimise=optimise, progress=progress)
 
     def quantities(self, result) -> dict:
-        from workbench.quantities import arm_quantities
+        from workbench.kinds.flexible_arm.quantities import arm_quantities
 
         return arm_quantities(result)
 
     def verify(self, spec, *, progress=None, optimise: bool | None = None):
-        from workbench.stages.verify import verify_flexible_arm
+        from workbench.kinds.flexible_arm.verify import verify_flexible_arm
 
         return verify_flexible_arm(spec, progress=progress, optimise=optimise)
 
@@ -103,7 +109,7 @@ class FlexibleArm:
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         from dataclasses import replace
 
-        from workbench.stages.sweep import run_flexible_arm_chunk
+        from workbench.kinds.flexible_arm.sweep import run_flexible_arm_chunk
 
         if not FEEDFORWARDS[scenario.feedforward].qp and FEEDFORWARD_METHODS[spec.feedforward.method].qp:
             # the design-time QP comparison is not needed unless the scenario runs the QP
@@ -123,7 +129,7 @@ class FlexibleArm:
         return arm_c_sources(vr, prefix, precision, version)
 
     def page(self, vr, d: dict, version: str, when, sweep_files: tuple[str, ...]) -> str:
-        from workbench.report.html import design_page
+        from workbench.kinds.flexible_arm.page import design_page
 
         return design_page(vr, d, version, when, sweep_files=sweep_files)
 

@@ -1,25 +1,16 @@
-"""``workbench new``: commented design files that design and verify as they stand.
-
-A flexible arm of 1 to 5 lumped masses on a massless cantilever (Feliu Fig. 1), in SI,
-with the paper's motor (Sec. 6.1, converted from lb·in) and inner loop (Sec. 6.1.1), the
-LQR of (13) at 6 ms, one nominal move and the checks a control engineer starts from.
-The numbers are chosen so that the whole sampled loop is stable for every count offered
-(tests/test_templates.py verifies each): EI puts the highest mode at 40 rad/s (the paper's
-two-mass arm has 6 and 40 rad/s; one mass sits at 6 rad/s), and the move lasts long enough
-for the slowest mode. A manipulator template is Hwang's arm of Table 1 with one scenario.
-"""
+"""The flexible arm ``workbench new flexible-arm`` prints: 1–5 masses in SI with the paper's motor and
+inner loop, designed and verified as it stands."""
 
 from __future__ import annotations
 
-from importlib import resources
-
 import numpy as np
 
-__all__ = ["flexible_arm_template", "manipulator_template", "MAX_TEMPLATE_MASSES", "KINDS"]
+from workbench.errors import OptionError
 
-#: The mass counts whose template is verified to pass its checks.
 MAX_TEMPLATE_MASSES = 5
-KINDS = ("flexible-arm", "manipulator")
+__all__ = ["flexible_arm_template", "MAX_TEMPLATE_MASSES"]
+
+
 _LB_IN = 0.1129848290276167  # N·m per lb·in
 _LENGTH = 0.6  # m, hub to tip
 _MASS = 0.055  # kg per mass: the paper's 0.12136 lb
@@ -55,7 +46,6 @@ def flexible_arm_template(masses: int = 2, geometry: bool = False) -> str:
     geometry
         Give the beam by its geometry (``lengths``, ``EI``) instead of the matrices of (1), (3).
     """
-    from workbench.errors import OptionError
     from workbench.plants.geometry import arm_matrices_from_geometry
 
     if not 1 <= masses <= MAX_TEMPLATE_MASSES:
@@ -177,8 +167,3 @@ name = "the tip within 3 % of the goal over the last 0.5 s"
 quantity = "scenarios.move.residual_tip_error"
 max = 0.006                     # rad: the motor's stick–slip near rest keeps the tip moving a few mrad
 """
-
-
-def manipulator_template() -> str:
-    """Hwang's 3-DOF arm (Table 1, SI) along the 10 cm circle with the simplified law (47): one scenario."""
-    return resources.files("workbench.kinds.manipulator").joinpath("template.toml").read_text(encoding="utf-8")
