@@ -40,10 +40,10 @@ def test_the_single_mass_payload_prints_in_grams(cli, tmp_path):
 
     from rich.console import Console
 
-    from workbench.cli import render
+    from workbench.cli import tables_flexible_arm
 
     buf = StringIO()
-    render.flexible_arm_scenarios(Console(file=buf, width=200), golden)
+    tables_flexible_arm.flexible_arm_scenarios(Console(file=buf, width=200), golden)
     assert "payload (g)" in buf.getvalue() and "(lb)" not in buf.getvalue()
 
 
