@@ -85,7 +85,7 @@ def manipulator_scenarios(console: Console, d: dict) -> None:
         heads = ["scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"]
         grid(console, "Scenarios along C", heads, rows)
     if d.get("study"):
-        from workbench.control.hwang import ADAPTATION_LAWS
+        from workbench.control.registries import ADAPTATION_LAWS
 
         st = d["study"]
         laws = st.get("laws", [st["law"]])

@@ -24,50 +24,14 @@ back to newtons. The fixed parts A_1, A_2 and k do not depend on u.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from scipy import linalg
+
+from workbench.control.registries import ADAPTATION_LAWS, FIXED_GAINS, LAWS, LENGTH_UNITS, AdaptationLaw, law_flags  # noqa: F401
 
 __all__ = [
     "ADAPTATION_LAWS", "AdaptationLaw", "FIXED_GAINS", "LAWS", "LENGTH_UNITS", "REF_LAYOUT", "NREF", "law_parts", "law_functions",
     "ap_along_path", "controller_references", "law_flags",
 ]  # fmt: skip
-
-
-@dataclass(frozen=True)
-class AdaptationLaw:
-    """One of the controller's laws: whether the gains adapt (38)/(47) and whether (38)'s I_e, A_p enter."""
-
-    name: str
-    equation: str
-    adapts: bool
-    full: bool
-
-
-#: The registry of the laws a scenario names (``law = …``): the engine, the export and the tables read it.
-ADAPTATION_LAWS = {
-    law.name: law
-    for law in (
-        AdaptationLaw("full", "(38)", adapts=True, full=True),
-        AdaptationLaw("simplified", "(47)", adapts=True, full=False),
-        AdaptationLaw("fixed", "(32): K_p = A_1, K_v = A_2, k = 0", adapts=False, full=False),
-    )
-}
-#: The baseline every study and comparison runs beside the adaptive laws.
-FIXED_GAINS = "fixed"
-#: A manipulator scenario's laws, in the registry's order.
-LAWS = tuple(ADAPTATION_LAWS)
-#: The length units a manipulator's controller may express δr_s, δṙ_s and v in, with their size in m.
-LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
-
-
-def law_flags(laws) -> tuple[np.ndarray, np.ndarray]:
-    """The engine's per-member (adapt, full) flags of the laws named (registry :data:`ADAPTATION_LAWS`)."""
-    return (
-        np.array([1.0 if ADAPTATION_LAWS[x].adapts else 0.0 for x in laws]),
-        np.array([1.0 if ADAPTATION_LAWS[x].full else 0.0 for x in laws]),
-    )
 
 
 #: What the controller reads per period (row of the reference table): t, r_d (3), ṙ_d (3), J_s (9),
@@ -153,6 +117,8 @@ def law_parts(design, h: float, torque_limit) -> dict:
 
     m = load * load_on
     a_next = a + adapt * h * ca.vertcat(ca.reshape((v @ d1.T).T, 9, 1), ca.reshape((v @ d2.T).T, 9, 1), v)
+    from scipy import linalg
+
     Phi = linalg.expm(rm.A_M * h)
     zm_next = ca.DM(Phi) @ zm
     log = ca.vertcat(dr_s, ca.norm_2(r_q - rd), T, v, u * kk, ca.diag(Kp), ca.diag(Kv), r_q, q, dq)

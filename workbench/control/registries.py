@@ -9,13 +9,20 @@ pages read the flags.
   ``qp`` (the constraint-aware feedforward, re-solved when the estimate retunes).
 - :data:`FEEDFORWARD_METHODS` — ``[feedforward] method``: what the design computes (``analytic``,
   ``qp``, ``both``).
+- :data:`ADAPTATION_LAWS` — a manipulator scenario's ``law`` (Hwang 1985): ``full`` (38),
+  ``simplified`` (47), ``fixed`` gains (32); :data:`LENGTH_UNITS` its controller's length unit.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["ControllerKind", "FeedforwardKind", "CONTROLLERS", "FEEDFORWARDS", "FEEDFORWARD_METHODS"]
+import numpy as np
+
+__all__ = [
+    "ControllerKind", "FeedforwardKind", "CONTROLLERS", "FEEDFORWARDS", "FEEDFORWARD_METHODS", "AdaptationLaw", "ADAPTATION_LAWS",
+    "LAWS", "LENGTH_UNITS", "FIXED_GAINS", "law_flags",
+]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -43,3 +50,38 @@ FEEDFORWARD_METHODS = {
         FeedforwardKind("both", qp=True, analytic=True),
     )
 }
+
+
+@dataclass(frozen=True)
+class AdaptationLaw:
+    """One of the controller's laws: whether the gains adapt (38)/(47) and whether (38)'s I_e, A_p enter."""
+
+    name: str
+    equation: str
+    adapts: bool
+    full: bool
+
+
+#: The registry of the laws a scenario names (``law = …``): the engine, the export and the tables read it.
+ADAPTATION_LAWS = {
+    law.name: law
+    for law in (
+        AdaptationLaw("full", "(38)", adapts=True, full=True),
+        AdaptationLaw("simplified", "(47)", adapts=True, full=False),
+        AdaptationLaw("fixed", "(32): K_p = A_1, K_v = A_2, k = 0", adapts=False, full=False),
+    )
+}
+#: The baseline every study and comparison runs beside the adaptive laws.
+FIXED_GAINS = "fixed"
+#: A manipulator scenario's laws, in the registry's order.
+LAWS = tuple(ADAPTATION_LAWS)
+#: The length units a manipulator's controller may express δr_s, δṙ_s and v in, with their size in m.
+LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+
+
+def law_flags(laws) -> tuple[np.ndarray, np.ndarray]:
+    """The engine's per-member (adapt, full) flags of the laws named (registry :data:`ADAPTATION_LAWS`)."""
+    return (
+        np.array([1.0 if ADAPTATION_LAWS[x].adapts else 0.0 for x in laws]),
+        np.array([1.0 if ADAPTATION_LAWS[x].full else 0.0 for x in laws]),
+    )

@@ -297,7 +297,8 @@ def _array(name: str, values: np.ndarray, real: str) -> str:
 
 def manipulator_c_sources(vr, prefix: str, precision: str, version: str):
     """The C files of a manipulator's verify result: (files, the scenarios exported, those not exported)."""
-    from workbench.control.hwang import ADAPTATION_LAWS, LENGTH_UNITS, NREF, controller_references, law_functions
+    from workbench.control.hwang import NREF, controller_references, law_functions
+    from workbench.control.registries import ADAPTATION_LAWS, LENGTH_UNITS
 
     design = vr.design
     spec = design.spec

@@ -61,7 +61,7 @@ PROFILES = ("parabolic", "quasi-parabolic")
 #: A flexible-arm scenario runs at most this many inner periods (50 minutes at 3 ms; a traced
 #: run keeps ~(6 + 2n) numbers per period: ~80 MB at the bound).
 MAX_STEPS = 1_000_000
-from workbench.control.hwang import LAWS, LENGTH_UNITS  # noqa: E402  (the controller's registry of laws and units)
+from workbench.control.registries import LAWS, LENGTH_UNITS  # noqa: E402  (the controller's registry of laws and units)
 
 __all__ = [
     "Meta",

@@ -11,7 +11,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from workbench.control.hwang import ADAPTATION_LAWS
+from workbench.control.registries import ADAPTATION_LAWS
 from workbench.kinds.manipulator.quantities import speed_text
 from workbench.report.html import _e, _fig, _line, _num, _table, export_section, page_head, paper_section
 from workbench.report.html import _thin as _thin_n

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.control.hwang import ADAPTATION_LAWS
+from workbench.control.registries import ADAPTATION_LAWS
 from workbench.errors import DesignFileError
 from workbench.figures import MANIPULATOR_FIGURES
 from workbench.spec.reader import Table, readonly

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.checks import validate_quantities
-from workbench.control.hwang import ADAPTATION_LAWS, FIXED_GAINS
+from workbench.control.registries import ADAPTATION_LAWS, FIXED_GAINS
 from workbench.quantities import clean
 from workbench.stages.design import design
 from workbench.stages.verify import VerifyResult, _finish
