@@ -249,7 +249,7 @@ def sweep(
             "--vary",
             help=(
                 "KEY=LOW:HIGH; KEY one of payload, coulomb (motor.coulomb), stiffness_scale, noise (a flexible arm) "
-                "or load, load_time (a manipulator). Repeatable."
+                "or load, load_time, speed, blend (a manipulator; speed and blend change its path). Repeatable."
             ),
         ),
     ],
