@@ -380,3 +380,18 @@ def test_the_c_manipulator_controller_closes_the_loop_on_the_engines_arm(hwang_v
             np.testing.assert_allclose(x, recorded, rtol=1e-9, atol=1e-11, err_msg=f"period {k + 1}")
     fig = next(s for s in verified["scenarios"] if s["name"] == name)
     np.testing.assert_allclose(1e3 * np.max(dev), fig["max_error_mm"], rtol=1e-6)
+
+
+def test_the_exported_manipulator_follows_any_path(reports, tmp_path):
+    # Issue 26: the C reads the path as samples (t, r_d, ṙ_d, J_s, J̇_s per period), so a non-circular path
+    # exports like the circle: the blended polyline's free-arm scenarios replay to the engine's torques
+    # (1e-9 relative, as Hwang's circle).
+    import workbench
+
+    vr = workbench.verify(workbench.load_design(DESIGNS / "elbow-pick-place.toml"))
+    folder = tmp_path / "c"
+    prefix = _hwang_files(vr, folder)
+    exe = _hwang_build(folder, prefix)
+    for sc in ("free-simplified", "free-full"):
+        rows = _replay(exe, sc, reports / "elbow-pick-place" / f"scenario-{sc}.csv")
+        assert len(rows) > 6000 and _torque_deviation(rows) <= 1e-9, (sc, _torque_deviation(rows))
