@@ -16,6 +16,8 @@ U' = −(U·T')T, so the frame never twists about the tangent. It is integrated 
 reflection method of Wang, Jüttler, Zheng & Liu (ACM TOG 27(1), 2008), globally O(h⁴), on a grid
 of at most :data:`RMF_STEP` m merged with the samples asked for; its derivatives are then
 analytic in T, T', T'' (:func:`rmf_derivatives`).
+
+May import: numpy, scipy; no other workbench package (the lowest layer: ``tests/test_layers.py``).
 """
 
 from __future__ import annotations
