@@ -55,6 +55,11 @@ expect = true
 
 # name: (expected substring, old, new)  -- old → new applied to BASE once ("" old: prepend new)
 CASES = {
+    "qp-on-a-move": (
+        "scenario.s.feedforward: the QP feedforward drives the open-loop phases of the four-phase experiment",
+        ('[[scenario]]', 'experiment = "four-phase"'),
+        ('[feedforward]\nmotor_max = 1.0\n\n[[scenario]]', 'experiment = "move"\nfeedforward = "qp"'),
+    ),
     "not-toml": ("not valid TOML", 'title = "a design with one defect"', 'title = "unterminated'),
     "not-toml-table": ("line 7, column 5", "[arm]", "[arm"),  # line 1 is the expect comment
     "empty-file": ("design: is missing", BASE, ""),

@@ -38,7 +38,6 @@ import numpy as np
 
 from workbench.control.arm_controller import ArmController, arm_controller
 from workbench.control.estimator import ESTIMATE_RANGE
-from workbench.control.experiment import EXPERIMENTS, FOUR_PHASE
 from workbench.control.moves import Move, move_generator, move_references
 from workbench.control.outer import MinimumPhaseLoop
 from workbench.control.profiles import filter_profile, make_profile
@@ -247,13 +246,8 @@ def run_scenario(
     minphase = result.pd is not None
     D = sc.moves[-1][1] if sc.moves else sc.distance  # run-time moves: the last goal, where the arm is held
 
-    if minphase and EXPERIMENTS[sc.experiment].general_scheme_only:
-        raise DesignError(
-            "the four-phase experiment is for the general scheme",
-            file=spec.path,
-            key=f"scenario.{sc.name}.experiment",
-            expected="'move' for a minimum-phase design with [outer.pd]",
-        )
+    # the file's rules between the scenario and the design (the four-phase experiment on the general
+    # scheme, the QP only there) are the spec's: DesignSpec._check refuses them at load
     prof = make_profile(sc.profile, D, sc.move_time, To, sc.transition)
     # time grid of the references: long enough for the shifted phase-3 copy and the lead
     tg = np.arange(N + 2 * ko * (spec.outer.delay + 1)) * Ti
@@ -296,13 +290,6 @@ def run_scenario(
 
     qp_nom = None
     if FEEDFORWARDS[sc.feedforward].qp:
-        if minphase or EXPERIMENTS[sc.experiment].code != FOUR_PHASE:
-            raise DesignError(
-                "the QP feedforward drives the open-loop phases of the four-phase experiment",
-                file=spec.path,
-                key=f"scenario.{sc.name}.feedforward",
-                expected="experiment = 'four-phase'",
-            )
         from workbench.control.qp_feedforward import qp_feedforward, retuned_qp
 
         f = spec.feedforward

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.control.experiment import FOUR_PHASE
 from workbench.control.laws import FRICTION_LAWS
 from workbench.control.registries import CONTROLLERS, FEEDFORWARD_METHODS, FEEDFORWARDS
 from workbench.paths.timing import PROFILES as PATH_PROFILES
@@ -793,6 +794,12 @@ class DesignSpec(_WithValues):
                     f"scenario.{sc.name}.experiment",
                     "the four-phase experiment is for the general scheme",
                     "'move' for a minimum-phase design with [outer.pd]",
+                )
+            if FEEDFORWARDS[sc.feedforward].qp and (self.outer.pd is not None or _experiment(sc.experiment).code != FOUR_PHASE):
+                raise RuleError(
+                    f"scenario.{sc.name}.feedforward",
+                    "the QP feedforward drives the open-loop phases of the four-phase experiment",
+                    "experiment = 'four-phase'",
                 )
         for sc in (*self.scenarios, *self.excitations):
             steps = sc.duration / self.inner.period
