@@ -57,8 +57,8 @@ expect = true
 CASES = {
     "qp-on-a-move": (
         "scenario.s.feedforward: the QP feedforward drives the open-loop phases of the four-phase experiment",
-        ('[[scenario]]', 'experiment = "four-phase"'),
-        ('[feedforward]\nmotor_max = 1.0\n\n[[scenario]]', 'experiment = "move"\nfeedforward = "qp"'),
+        ("[[scenario]]", 'experiment = "four-phase"'),
+        ("[feedforward]\nmotor_max = 1.0\n\n[[scenario]]", 'experiment = "move"\nfeedforward = "qp"'),
     ),
     "not-toml": ("not valid TOML", 'title = "a design with one defect"', 'title = "unterminated'),
     "not-toml-table": ("line 7, column 5", "[arm]", "[arm"),  # line 1 is the expect comment

@@ -9,7 +9,8 @@ import pytest
 
 from workbench.plants.motor import coulomb_friction_step
 from workbench.spec.schema import InnerSpec, MotorSpec
-from workbench.synthesis.inner import InnerMetrics, analyse_inner, closed_loop_poles, settling_floor
+from workbench.synthesis.inner import InnerMetrics, analyse_inner, closed_loop_poles
+from workbench.synthesis.inner_optimise import settling_floor
 
 DESIGNS = Path(__file__).resolve().parent.parent / "designs"
 
@@ -129,7 +130,7 @@ def test_optimum_meets_spec_and_beats_the_paper(optimised):
 
 def test_optimum_no_worse_than_exhaustive_search(optimised):
     # The known optimum of the box: a dense 24³ grid simulated in one batch.
-    from workbench.synthesis.inner import _batch_figures, _feasible
+    from workbench.synthesis.inner_optimise import _batch_figures, _feasible
 
     _, opt, facts = optimised
     a0 = np.linspace(2.0, 20.0, 24)
@@ -152,7 +153,7 @@ def test_the_optimum_is_cached_and_can_be_run(monkeypatch, tmp_path, cli):
     import dataclasses as dc
 
     import workbench
-    from workbench.synthesis import inner as inner_mod
+    from workbench.synthesis import inner_optimise as inner_mod
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     calls = []

@@ -251,7 +251,7 @@ def test_no_controller_at_the_papers_ratio_is_reported_not_fatal(monkeypatch, tm
     # current; the design then says why instead of failing (the optimiser stubbed: this tests the wiring).
     # An empty cache of its own: the stub's results must neither be read from nor land in the real one.
     from workbench.errors import DesignError
-    from workbench.synthesis import inner as inner_mod
+    from workbench.synthesis import inner_optimise as inner_mod
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
 

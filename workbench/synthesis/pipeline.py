@@ -170,7 +170,7 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
 
         observer = arm_observer(spec)
     if spec.inner is not None:
-        from workbench.synthesis.inner import inner_loop_design
+        from workbench.synthesis.inner_optimise import inner_loop_design
 
         do_opt = spec.inner.optimise if optimise is None else optimise
         if spec.inner.use == "optimised" and not do_opt:
