@@ -384,10 +384,12 @@ def test_design_outputs_are_unchanged(cli, path):
 
 
 def test_the_docs_stay_inside_the_repository():
-    # A clone has no ../shared: README and docs/ send readers only to files of the repository.
-    root = GOLDEN.parent.parent
+    # A clone has no ../shared: README and docs/ send readers only to files of the repository. A page in
+    # docs/how-to/ links to its neighbours with ../, so what is checked is where each link lands.
+    root = GOLDEN.parent.parent.resolve()
     for doc in [root / "README.md", *sorted((root / "docs").rglob("*.md"))]:
         text = doc.read_text()
-        assert "../" not in text and "NOTES.md" not in text, doc
-        for target in re.findall(r"\]\(([^)#:]+)\)", text):  # relative links point at files that exist
-            assert (doc.parent / target).exists(), (doc, target)
+        assert "shared/" not in text and "NOTES.md" not in text, doc
+        for target in re.findall(r"\]\(([^)#:]+)(?:#[^)]*)?\)", text):  # relative links land on files of the clone
+            where = (doc.parent / target).resolve()
+            assert where.exists() and where.is_relative_to(root), (doc, target)
