@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # types only (and a fast start: this module is imported by ev
     from workbench.spec.schema import DesignSpec
     from workbench.synthesis.feedforward import Rational
 
-__all__ = ["lookup", "clean", "cplx", "gain_margins"]
+__all__ = ["lookup", "clean", "cplx", "rational", "meta_dict", "gain_margins"]
 
 
 def clean(x: Any) -> Any:
@@ -51,7 +51,7 @@ def rational(r: Rational) -> dict:
     return {"num": r.num, "den": r.den}
 
 
-def _meta(spec: DesignSpec) -> dict:
+def meta_dict(spec: DesignSpec) -> dict:
     m = spec.meta
     d = {"name": m.name, "title": m.title, "kind": m.kind, "source": m.source, "units": m.units, "file": spec.path}
     if m.overrides:  # --set KEY=VALUE over the file: recorded with the result

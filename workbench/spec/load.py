@@ -21,7 +21,7 @@ from workbench.spec.schema import (
 
 __all__ = [
     "read_name", "read_meta", "require_scenario", "parse_value", "apply_overrides", "NAMED_LISTS", "criterion_fits_figure",
-    "no_duplicate_names",
+    "no_duplicate_names", "read_check", "read_paper", "MAX_MASSES",
 ]  # fmt: skip
 
 NAME_RE = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
@@ -127,7 +127,7 @@ def apply_overrides(data: dict, overrides, file: str) -> tuple:
 NAMED_LISTS = ("scenarios.", "identification.")
 
 
-def _check(
+def read_check(
     t: Table, scenario_names: set[str], figures: tuple[str, ...] = SCENARIO_FIGURES, excitations: frozenset | set = frozenset()
 ) -> CheckSpec:
     name = t.string("name")
@@ -227,7 +227,7 @@ def read_meta(t: Table, kinds: tuple[str, ...]) -> Meta:
     return meta
 
 
-def _paper(t: Table) -> PaperValue:
+def read_paper(t: Table) -> PaperValue:
     key = t.string("key")
     raw = t.raw("value", required=True)
     if isinstance(raw, list) and raw and isinstance(raw[0], list):

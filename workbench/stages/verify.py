@@ -22,7 +22,7 @@ from workbench.errors import collected_warnings
 from workbench.spec.schema import DesignSpec
 from workbench.synthesis.pipeline import DesignResult
 
-__all__ = ["VerifyResult", "verify"]
+__all__ = ["VerifyResult", "verify", "verify_result"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,7 +63,7 @@ class VerifyResult:
         return self.design.spec.meta.name
 
 
-def _finish(spec, res, quantities: dict, runs, curves=None, warnings=(), excitations=(), defaults=()) -> VerifyResult:
+def verify_result(spec, res, quantities: dict, runs, curves=None, warnings=(), excitations=(), defaults=()) -> VerifyResult:
     """The checks on the run's quantities, and the result record; ``warnings``: the run's own,
     added to the design's, with every check key the evaluation ignores; ``defaults``: the
     default checks (:func:`workbench.checks.default_checks`), evaluated after the file's."""

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.errors import DesignError
-from workbench.spec.load import MAX_MASSES, _check, _paper, no_duplicate_names, read_name
+from workbench.spec.load import MAX_MASSES, no_duplicate_names, read_check, read_name, read_paper
 from workbench.spec.reader import Table, readonly
 from workbench.spec.schema import (
     ArmSpec,
@@ -38,7 +38,7 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     inner = _inner(inner_t) if inner_t is not None else None
     if inner is not None:  # the rules between tables (DesignSpec), before the rest is read
         root.build(DesignSpec, path=file, meta=meta, arm=arm, outer=outer, motor=motor, inner=inner)
-    paper = tuple(_paper(t) for t in root.tables("paper"))
+    paper = tuple(read_paper(t) for t in root.tables("paper"))
     sens_t = root.table("sensors", required=False)
     sensors = _sensors(sens_t) if sens_t is not None else SensorSpec()
     adapt_t = root.table("adaptation", required=False)
@@ -53,7 +53,7 @@ def parse_flexible_arm(root: Table, meta: Meta, file: str) -> DesignSpec:
     scenarios = tuple(sc for sc in read if isinstance(sc, ScenarioSpec))
     excitations = tuple(sc for sc in read if isinstance(sc, ExcitationSpec))
     names = [sc.name for sc in scenarios]
-    checks = tuple(_check(t, set(names), excitations={x.name for x in excitations}) for t in root.tables("check"))
+    checks = tuple(read_check(t, set(names), excitations={x.name for x in excitations}) for t in root.tables("check"))
     no_duplicate_names(checks, file)
     tune_t = root.table("tune", required=False)
     tune = None

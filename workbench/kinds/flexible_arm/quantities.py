@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.quantities import _meta, clean, cplx, rational
+from workbench.quantities import clean, cplx, meta_dict, rational
 from workbench.synthesis.pipeline import DesignResult
 
 __all__ = ["arm_quantities"]
@@ -16,7 +16,7 @@ def arm_quantities(result: DesignResult) -> dict:
     """A flexible arm's design quantities (the JSON contract's design object, without ``paper``)."""
     p, o, f = result.plant, result.outer, result.feedforward
     d: dict[str, Any] = {
-        "design": _meta(result.spec),
+        "design": meta_dict(result.spec),
         "plant": {
             "n": p.n,
             "masses": result.spec.arm.masses,

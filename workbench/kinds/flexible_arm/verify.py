@@ -14,7 +14,7 @@ from workbench.quantities import clean
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
 from workbench.stages.design import design
-from workbench.stages.verify import VerifyResult, _finish
+from workbench.stages.verify import VerifyResult, verify_result
 
 __all__ = ["verify_flexible_arm", "retune_warnings"]
 
@@ -208,7 +208,7 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
     } if spec.inner is not None else {}  # fmt: skip
     if spec.tune is not None and spec.inner is not None and res.pd is None:
         verdicts["tune_goals"] = _tune_goals(spec, scen)
-    return _finish(
+    return verify_result(
         spec, res,
         {**res.quantities, **adaptation, "scenarios": scen, **({"identification": idents} if idents else {}), **verdicts},
         runs, arm_curves(res, survey), warns, excitations, default_checks(spec),

@@ -39,7 +39,7 @@ MAX_PERIODS = 200_000
 
 def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSpec:
     """Validate the tables of a manipulator design (``[design]`` already read into ``meta``)."""
-    from workbench.spec.load import _check, _paper, no_duplicate_names
+    from workbench.spec.load import no_duplicate_names, read_check, read_paper
 
     arm = _arm(root.table("arm"))
     traj = _trajectory(root.table("trajectory"))
@@ -48,7 +48,7 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
     ctl = _controller(root.table("controller"), traj)
     study_t = root.table("study", required=False)
     study = _study(study_t, traj) if study_t is not None else None
-    paper = tuple(_paper(t) for t in root.tables("paper"))
+    paper = tuple(read_paper(t) for t in root.tables("paper"))
     scenarios = tuple(_scenario(t, adapt) for t in root.tables("scenario"))
     names = [sc.name for sc in scenarios]
     for i, nm in enumerate(names):
@@ -62,7 +62,7 @@ def parse_manipulator(root: Table, meta: Meta, file: str) -> ManipulatorDesignSp
                 key=f"scenario.{sc.name}.baseline",
                 expected="the name of another [[scenario]]: " + (", ".join(n for n in names if n != sc.name) or "none declared"),
             )
-    checks = tuple(_check(t, set(names), SCENARIO_FIGURES) for t in root.tables("check"))
+    checks = tuple(read_check(t, set(names), SCENARIO_FIGURES) for t in root.tables("check"))
     no_duplicate_names(checks, file)
     root.finish()
     spec = root.build(

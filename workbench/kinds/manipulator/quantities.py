@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.quantities import _meta, clean, cplx
+from workbench.quantities import clean, cplx, meta_dict
 
 __all__ = ["manipulator_quantities", "speed_text"]
 
@@ -21,7 +21,7 @@ def manipulator_quantities(res) -> dict:
     F = res.functions
     acc = np.linalg.norm(ref.ddr, axis=1)
     d: dict[str, Any] = {
-        "design": _meta(sp),
+        "design": meta_dict(sp),
         "arm": {
             "dof": 3,
             "a": sp.arm.a,

@@ -11,7 +11,7 @@ from workbench.checks import validate_quantities
 from workbench.control.registries import ADAPTATION_LAWS, FIXED_GAINS
 from workbench.quantities import clean
 from workbench.stages.design import design
-from workbench.stages.verify import VerifyResult, _finish
+from workbench.stages.verify import VerifyResult, verify_result
 
 __all__ = ["ManipulatorRun", "verify_manipulator"]
 
@@ -97,7 +97,7 @@ def verify_manipulator(spec, *, progress=None, optimise: bool | None = None) -> 
                 x["max_error_change_mm"] = None
                 x["max_error_ratio"] = None
     study = {"study": clean(_study(res, spec, progress))} if spec.study is not None else {}
-    return _finish(spec, res, {**res.quantities, "scenarios": [clean(x) for x in scen], **study}, runs)
+    return verify_result(spec, res, {**res.quantities, "scenarios": [clean(x) for x in scen], **study}, runs)
 
 
 def _study(res, spec, progress=None) -> dict:
