@@ -888,6 +888,24 @@ class TrajectorySpec:
     def cruise_speed(self) -> float:
         return cruise_speed(self.profile, self.length, self.duration, self.ramp)
 
+    def with_blend(self, blend: float, file: str = "<design>") -> TrajectorySpec:
+        """The same polyline with its corners blended by arcs of radius ``blend`` (m);
+        :class:`DesignFileError` (at ``trajectory.blend``) where the path is no polyline or a corner
+        cannot take the blend."""
+        from workbench.errors import DesignFileError
+        from workbench.paths.polyline import Polyline, polyline
+
+        if not isinstance(self.path, Polyline):
+            raise DesignFileError(
+                f"blend is a polyline's; this path is a {self.kind}", file=file, key="trajectory.blend",
+                expected="a polyline design, or --vary speed / load / load_time",
+            )  # fmt: skip
+
+        def error(key, message, expected=None):
+            return DesignFileError(message, file=file, key=f"trajectory.{key}", expected=expected)
+
+        return dataclasses.replace(self, path=polyline(self.path.points, blend, self.path.closed, error))
+
     def at_speed(self, speed: float) -> TrajectorySpec:
         """The same path with the top speed ``speed`` (m/s): the duration that gives it, the ramps the
         same share of it."""

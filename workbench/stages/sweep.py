@@ -264,7 +264,7 @@ def sweep(
         )
     for var, lo, hi in varies:  # the same bounds as in a design file: the scenario (or the path) built at either end
         for x in (lo, hi):
-            if var in getattr(kind, "path_variables", ()):
+            if var in kind.path_variables:
                 try:
                     kind.variant(spec, var, x)
                 except (DesignFileError, DesignError) as exc:
@@ -286,7 +286,7 @@ def sweep(
         )
     if chunk is None:
         chunk = min(kind.sweep_chunk, MEMORY_BUDGET // per_sample)
-        if any(v[0] in getattr(kind, "path_variables", ()) for v in varies):
+        if any(v[0] in kind.path_variables for v in varies):
             # every sample is designed anew (≈ 0.5 s): small chunks keep every worker busy to the end
             chunk = max(1, min(chunk, -(-N // (4 * _jobs(jobs, N)))))
     starts = list(range(0, N, chunk))

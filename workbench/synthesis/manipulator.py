@@ -92,14 +92,7 @@ class ManipulatorDesign:
         compiled step (unchecked: the sweep checked the range's ends)."""
         tr = self.spec.trajectory
         if "blend" in values:
-            from workbench.paths.polyline import polyline
-
-            def error(key, message, expected=None):
-                from workbench.errors import DesignError
-
-                return DesignError(message, key=f"trajectory.{key}", expected=expected)
-
-            tr = replace(tr, path=polyline(tr.path.points, values["blend"], tr.path.closed, error))
+            tr = tr.with_blend(values["blend"], self.spec.path)
         if "speed" in values:
             tr = tr.at_speed(values["speed"])
         new = manipulator_design(replace(self.spec, trajectory=tr), check=False)

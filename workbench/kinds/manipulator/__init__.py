@@ -60,25 +60,10 @@ class Manipulator(DesignKind):
         would be (reach, singular poses, the hand's acceleration): DesignFileError otherwise."""
         from dataclasses import replace
 
-        from workbench.errors import DesignFileError
         from workbench.synthesis.trajectory import check_path
 
         tr = spec.trajectory
-        if var == "speed":
-            tr = tr.at_speed(x)
-        else:
-            from workbench.paths.polyline import Polyline, polyline
-
-            if not isinstance(tr.path, Polyline):
-                raise DesignFileError(
-                    f"blend is a polyline's; this path is a {tr.kind}", file=spec.path, key="trajectory.blend",
-                    expected="a polyline design, or --vary speed / load / load_time",
-                )  # fmt: skip
-
-            def error(key, message, expected=None):
-                return DesignFileError(message, file=spec.path, key=f"trajectory.{key}", expected=expected)
-
-            tr = replace(tr, path=polyline(tr.path.points, x, tr.path.closed, error))
+        tr = tr.at_speed(x) if var == "speed" else tr.with_blend(x, spec.path)
         new = replace(spec, trajectory=tr)
         check_path(replace(new, study=None))  # a sample runs its scenario, not the study
         return new

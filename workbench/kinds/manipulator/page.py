@@ -284,18 +284,13 @@ def _study_figure(d: dict) -> str:
     )
 
 
-def d_traj(spec) -> dict:
-    tr = spec.trajectory
-    return {"profile": tr.profile, "length": tr.length, "duration": tr.duration, "ramp": tr.ramp, "cruise_speed": tr.cruise_speed}
-
-
-def _assumptions(spec) -> list[str]:
+def _assumptions(spec, d: dict) -> list[str]:
     tr, ad, c = spec.trajectory, spec.adaptation, spec.controller
     return [
         f"Hand point {_num(list(spec.arm.hand))} m in frame 3 (Fig. 2, the arm's drawing, is missing).",
         f"The path: {_e(tr.path.summary())}."
         + (" (Fig. 3.)" if tr.kind == "circle" else " (The design file's; Hwang's example is the circle of Fig. 3.)"),
-        f"Speed along it: {_e(speed_text(d_traj(spec)))} (Fig. 4, the paper's, is missing).",
+        f"Speed along it: {_e(speed_text(d['trajectory']))} (Fig. 4, the paper's, is missing).",
         f"(51) read as G_jp = {ad.G_p:g}·I, G_ji = {ad.G_i:g}·I (the paper prints only their ratio).",
         f"The controller's length unit: {_e(ad.length_unit)} (the paper does not say; the adaptive parts of (47) scale with its square).",
         f"The controller samples at {1e3 * c.period:g} ms with a zero-order hold; the arm is integrated by RK4, {c.substeps} steps per period.",
@@ -356,7 +351,7 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
             ["move (s)", "top speed (m/s)", *(f"{law}, unit {u} (mm)" for law, u in cols), "fixed gains (mm)"],
             rows,
         )
-    assumptions = "".join(f"<li>{a}</li>" for a in _assumptions(spec))
+    assumptions = "".join(f"<li>{a}</li>" for a in _assumptions(spec, d))
     figs = (
         _deviation_figures(vr.runs, d)
         + _trajectory_figures(vr.runs, d, vr.design)
