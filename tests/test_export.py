@@ -26,7 +26,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc (
 
 def _build(folder, prefix, *extra):
     exe = folder / f"replay{''.join(extra).replace('-', '_')}"
-    p = subprocess.run(["gcc", *FLAGS, *extra, f"{prefix}.c", f"{prefix}_replay.c", "-lm", "-o", str(exe)], cwd=folder,
+    p = subprocess.run(["gcc", *FLAGS, *extra, f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_replay.c", "-lm", "-o", str(exe)], cwd=folder,
                        capture_output=True, text=True)  # fmt: skip
     assert p.returncode == 0 and p.stderr == "", p.stderr  # warning-free
     return exe
@@ -178,7 +178,7 @@ def shim_library(folder, prefix: str):
     import ctypes
 
     (folder / "shim.c").write_text(SHIM.replace("UPPER", prefix.upper()).replace("PREFIX", prefix))
-    subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", "shim.c", "-lm", "-o", "lib.so"], cwd=folder,
+    subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", f"{prefix}_data.c", "shim.c", "-lm", "-o", "lib.so"], cwd=folder,
                    check=True)  # fmt: skip
     so = ctypes.CDLL(str(folder / "lib.so"))
     so.shim_new.restype = ctypes.c_void_p
@@ -292,7 +292,7 @@ def _hwang_files(vr, folder, precision="double"):
 
 def _hwang_build(folder, prefix, *extra):
     exe = folder / f"replay{''.join(extra).replace('-', '_')}"
-    srcs = [f"{prefix}.c", f"{prefix}_law.c", f"{prefix}_replay.c"]
+    srcs = [f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_law.c", f"{prefix}_replay.c"]
     p = subprocess.run(["gcc", *FLAGS, *extra, *srcs, "-lm", "-o", str(exe)], cwd=folder, capture_output=True, text=True)
     assert p.returncode == 0 and p.stderr == "", p.stderr  # warning-free, casadi's generated law included
     return exe
@@ -318,7 +318,16 @@ def test_the_exported_manipulator_controller_is_the_simulated_one(hwang_verified
     names = ["free-simplified", "free-full", "free-fixed", "loaded-3kg", "loaded-3kg-unknown", "loaded-3kg-unknown-fixed"]
     assert m["scenarios"] == names
     assert sorted(p.name for p in folder.iterdir()) == sorted(
-        ["README.md", f"{prefix}.h", f"{prefix}.c", f"{prefix}_law.c", f"{prefix}_replay.c"]
+        [
+            "README.md",
+            f"{prefix}.h",
+            f"{prefix}.c",
+            f"{prefix}_config.h",
+            f"{prefix}_data.c",
+            f"{prefix}_law.c",
+            f"{prefix}_replay.c",
+            f"{prefix}_timing.h",
+        ]
     )
     double = _hwang_build(folder, prefix)
     _hwang_build(folder, prefix, "-DNDEBUG")
@@ -352,7 +361,7 @@ def test_the_c_manipulator_controller_closes_the_loop_on_the_engines_arm(hwang_v
     folder = tmp_path / "d"
     prefix = _hwang_files(hwang_verified, folder)
     (folder / "shim.c").write_text(HWANG_SHIM.replace("PREFIX", prefix))
-    subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", f"{prefix}_law.c", "shim.c", "-lm", "-o", "lib.so"],
+    subprocess.run(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_law.c", "shim.c", "-lm", "-o", "lib.so"],
                    cwd=folder, check=True)  # fmt: skip
     so = ctypes.CDLL(str(folder / "lib.so"))
     so.shim_new.restype = ctypes.c_void_p

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -42,10 +43,14 @@ def exported(tmp_path_factory):
     return out
 
 
-def _inputs_of(header: str) -> list[str]:
-    """The inputs struct's signals, as the header declares them."""
+def _inputs_of(folder: Path, prefix: str) -> list[str]:
+    """The inputs struct's signals, as the compiler sees the header (preprocessed: the fields the design's
+    ``_config.h`` compiles in), in their order."""
+    header = subprocess.run(
+        ["gcc", "-E", "-P", "-x", "c", f"{prefix}.h"], cwd=folder, capture_output=True, text=True, check=True
+    ).stdout
     body = header[header.index("typedef struct {", header.index("_params;")) : header.index("_inputs;")]
-    return [f for f in ("theta_m", "Theta[", "root_strain", "tip_acceleration") if f" {f}" in body]
+    return [m.group(1) for m in re.finditer(r"_real (\w+\[?)", body)]
 
 
 #: The drivers' common start: the library's header and a xorshift generator (the same stream every run).
@@ -135,7 +140,9 @@ def _fill(signals: list[str]) -> str:
 
 def _san_build(folder: Path, prefix: str, main_c: str, exe: str) -> Path:
     (folder / f"{exe}.c").write_text(main_c)
-    p = subprocess.run(["gcc", *SAN, f"{prefix}.c", f"{exe}.c", "-lm", "-o", exe], cwd=folder, capture_output=True, text=True)
+    p = subprocess.run(
+        ["gcc", *SAN, f"{prefix}.c", f"{prefix}_data.c", f"{exe}.c", "-lm", "-o", exe], cwd=folder, capture_output=True, text=True
+    )
     assert p.returncode == 0, p.stderr
     return folder / exe
 
@@ -146,8 +153,7 @@ def test_a_million_hostile_ticks_under_the_sanitizers(exported, name):
     # ticks each; faults cleared now and then, on any scenario: never a NaN out, never beyond the
     # amplifier's limit, 0 A while faulted, no sanitizer report.
     folder, prefix, m, _ = exported[name]
-    header = (folder / f"{prefix}.h").read_text()
-    src = HOSTILE.replace("FILL", _fill(_inputs_of(header))).replace("UPPER", prefix.upper()).replace("PREFIX", prefix)
+    src = HOSTILE.replace("FILL", _fill(_inputs_of(folder, prefix))).replace("UPPER", prefix.upper()).replace("PREFIX", prefix)
     exe = _san_build(folder, prefix, src, "hostile")
     # a QP scenario re-solves its QP at every start's tuning tick (2 ms, 10 ms under ASan): 10,000 ticks of it
     qp = [sc for sc in m["scenarios"] if sc.endswith("-qp")]
@@ -168,7 +174,7 @@ def test_the_sensors_the_design_declares(exported):
     # and the root gauge for the observer's (no Θ).
     for name in ARMS:
         folder, prefix, _, _ = exported[name]
-        signals = _inputs_of((folder / f"{prefix}.h").read_text())
+        signals = _inputs_of(folder, prefix)
         assert signals == (["theta_m", "root_strain"] if name == "two-mass-observer" else ["theta_m", "Theta["]), name
 
 
@@ -182,7 +188,7 @@ def harnesses(exported):
     out = {}
     for name, (folder, prefix, _, _) in exported.items():
         p = subprocess.run(
-            ["gcc", *SAN, f"{prefix}.c", f"{prefix}_replay.c", "-lm", "-o", "replay_san"],
+            ["gcc", *SAN, f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_replay.c", "-lm", "-o", "replay_san"],
             cwd=folder,
             capture_output=True,
             text=True,
@@ -219,7 +225,11 @@ def test_the_observer_design_replays_the_engine(exported):
     # to 1e-9 relative (the flexible arm's rule, tests/test_export.py).
     folder, prefix, m, reports = exported["two-mass-observer"]
     exe = folder / "replay_plain"
-    subprocess.run(["gcc", "-std=c99", "-O2", f"{prefix}.c", f"{prefix}_replay.c", "-lm", "-o", str(exe)], cwd=folder, check=True)
+    subprocess.run(
+        ["gcc", "-std=c99", "-O2", f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_replay.c", "-lm", "-o", str(exe)],
+        cwd=folder,
+        check=True,
+    )
     for sc in m["scenarios"]:
         r = subprocess.run([str(exe), sc], stdin=open(reports / f"scenario-{sc}.csv"), capture_output=True, text=True, check=True)
         rows = list(csv.DictReader(r.stdout.splitlines()))
@@ -341,7 +351,16 @@ def test_an_export_replaces_the_earlier_one_whole(tmp_path):
     for prefix in ("a", "b"):
         assert CliRunner().invoke(app, [*args, "--prefix", prefix]).exit_code == 0
     folder = tmp_path / "c" / "two-mass-observer"
-    assert sorted(p.name for p in folder.iterdir()) == ["README.md", "b.c", "b.h", "b_replay.c", "export.json"]
+    assert sorted(p.name for p in folder.iterdir()) == [
+        "README.md",
+        "b.c",
+        "b.h",
+        "b_config.h",
+        "b_data.c",
+        "b_replay.c",
+        "b_timing.h",
+        "export.json",
+    ]
     p = subprocess.run("gcc -std=c99 -O2 *.c -lm -o replay", shell=True, cwd=folder, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
 
@@ -370,7 +389,7 @@ def test_the_readme_skeleton_compiles(exported, name):
     head, rest = code.split("\n", 1)
     (folder / "skeleton.c").write_text(head + "\n" + STUBS + rest + "\nint main(void) { start(); return 0; }\n")
     p = subprocess.run(
-        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wno-missing-prototypes", f"{prefix}.c", "skeleton.c", "-lm",
+        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wno-missing-prototypes", f"{prefix}.c", f"{prefix}_data.c", "skeleton.c", "-lm",
          "-o", "skeleton"],
         cwd=folder, capture_output=True, text=True,
     )  # fmt: skip
@@ -433,12 +452,54 @@ def test_hwangs_law_under_hostile_input(tmp_path):
     assert r.exit_code == 0, r.output
     m = json.loads(r.stdout)
     folder, prefix = tmp_path / "c" / "hwang-3dof", m["prefix"]
-    assert "no [controller] torque_limit: 2 times the verified peak" in (folder / f"{prefix}.h").read_text()
+    assert "no [controller] torque_limit: 2 times the verified peak" in (folder / f"{prefix}_config.h").read_text()
     (folder / "hostile.c").write_text(HWANG_HOSTILE.replace("PREFIX", prefix))
-    p = subprocess.run(["gcc", *SAN, f"{prefix}.c", f"{prefix}_law.c", "hostile.c", "-lm", "-o", "hostile"], cwd=folder,
+    p = subprocess.run(["gcc", *SAN, f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_law.c", "hostile.c", "-lm", "-o", "hostile"], cwd=folder,
                        capture_output=True, text=True)  # fmt: skip
     assert p.returncode == 0, p.stderr
     r = subprocess.run([str(folder / "hostile"), "1000000", m["scenarios"][0]], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and r.stderr == "", r.stdout + r.stderr
     ticks, faults = map(int, r.stdout.split())
     assert ticks == 1_000_000 and faults > 10_000
+
+
+def _as_wb(text: str, prefix: str) -> str:
+    """A generated file of the library ``prefix`` renamed to the fixed sources' own prefix ``wb``."""
+    text = re.sub(rf"\b{prefix}(?=[_.])", "wb", text)
+    return re.sub(rf"\b{prefix.upper()}(?=_)", "WB", text)
+
+
+def test_the_fixed_sources_compile_as_they_are(exported, tmp_path):
+    # The C logic is real files in the package (workbench/export/c/), compiled here as they are, warning-free,
+    # against each exported arm's generated config and data (renamed to the prefix wb): the papers' arms
+    # (every Θ measured; the QP compiled in for feliu-two-mass), the observer's (the root gauge), and a
+    # config with the accelerometer too (a compile of the branch no shipped design takes). An export's
+    # fixed files are the package's with the one substitution: nothing else differs.
+    from workbench.export import C_SOURCES, fixed_source
+
+    pkg = C_SOURCES / "arm"
+    flags = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O1", f"-I{pkg}", f"-I{C_SOURCES}"]
+    variants = {}
+    for name, (folder, prefix, _, _) in exported.items():
+        for fixed, written in (("wb.h", f"{prefix}.h"), ("wb.c", f"{prefix}.c"), ("wb_replay.c", f"{prefix}_replay.c")):
+            assert (folder / written).read_text() == fixed_source(f"arm/{fixed}", prefix), written
+            assert _as_wb((folder / written).read_text(), prefix) == (pkg / fixed).read_text(), written
+        variants[name] = {f: _as_wb((folder / f"{prefix}{f[2:]}").read_text(), prefix) for f in ("wb_config.h", "wb_data.c")}
+    cfg = variants["two-mass-observer"]["wb_config.h"]
+    assert "#define WB_HAS_ROOT_STRAIN 1" in cfg and "#define WB_HAS_TIP_ACCELERATION 0" in cfg
+    variants["observer-with-accelerometer"] = {
+        "wb_config.h": re.sub(r"#define WB_SENSORS (\d+)", lambda m: f"#define WB_SENSORS {int(m.group(1)) + 1}", cfg).replace(
+            "#define WB_HAS_TIP_ACCELERATION 0", "#define WB_HAS_TIP_ACCELERATION 1"
+        ),
+        "wb_data.c": variants["two-mass-observer"]["wb_data.c"],
+    }
+    assert "#define WB_QP_N 0" not in variants["feliu-two-mass"]["wb_config.h"]  # the QP's section is compiled
+    for name, files in variants.items():
+        d = tmp_path / name
+        d.mkdir()
+        for f, text in files.items():
+            (d / f).write_text(text)
+        for main in ("wb_replay.c", "wb_sil.c"):
+            srcs = [str(pkg / "wb.c"), "wb_data.c", str(pkg / main)]
+            p = subprocess.run([*flags, f"-I{d}", *srcs, "-lm", "-o", "a.out"], cwd=d, capture_output=True, text=True)
+            assert p.returncode == 0 and p.stderr == "", f"{name}, {main}: {p.stderr}"

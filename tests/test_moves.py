@@ -184,7 +184,7 @@ def test_a_held_out_arm_runs_three_moves_commanded_at_run_time(cli, tmp_path):
     folder, prefix = tmp_path / "c" / m["design"], m["prefix"]
     records = tmp_path / "reports" / m["design"]
     # replayed: the C's online generator is the engine's, to round-off (the flexible arm's rule, 1e-9)
-    p = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", f"{prefix}.c", f"{prefix}_replay.c",
+    p = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_replay.c",
                         "-lm", "-o", "replay"], cwd=folder, capture_output=True, text=True)  # fmt: skip
     assert p.returncode == 0 and p.stderr == "", p.stderr
     out = subprocess.run([str(folder / "replay"), "three-moves"], stdin=open(records / "scenario-three-moves.csv"),
@@ -200,7 +200,7 @@ def test_a_held_out_arm_runs_three_moves_commanded_at_run_time(cli, tmp_path):
     # bad goal or time 2; faulted 3; a table scenario 4
     P = prefix.upper()
     (folder / "api.c").write_text(API.replace("UPPER", P).replace("PREFIX", prefix))
-    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"{prefix}.c",
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"{prefix}.c", f"{prefix}_data.c",
                     "api.c", "-lm", "-o", "api"], cwd=folder, check=True)  # fmt: skip
     api = subprocess.run([str(folder / "api")], capture_output=True, text=True, check=True)
     assert api.stderr == ""

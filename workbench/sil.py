@@ -1,7 +1,7 @@
 """A real-time software-in-the-loop run: the exported C controller as its own process, on the clock,
 against the engine's plant in this one (``workbench sil``).
 
-The controller process (:mod:`workbench.export.c_sil`) wakes every T_i on an absolute monotonic
+The controller process (``workbench/export/c/wb_sil.c``) wakes every T_i on an absolute monotonic
 deadline, reads the sensors from a pipe, steps, and writes the current back with its timings. This
 process is the arm: the engine's own plant (:meth:`~workbench.sim.arm.ArmBatch.step`, friction events
 and all) with the scenario's true payload, friction and stiffness, read by the design's sensors as the
@@ -75,11 +75,6 @@ def _stats(x: np.ndarray) -> dict:
     return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99)), "max": float(np.max(x))}
 
 
-def _sensors_of(header: str) -> tuple[str, ...]:
-    body = header[header.index("typedef struct {", header.index("_params;")) : header.index("_inputs;")]
-    return tuple(f for f in ("theta_m", "Theta", "root_strain", "tip_acceleration") if f" {f}" in body)
-
-
 def run_sil(vr, scenario: str, *, stall: int = -1, progress=None, build: Path | None = None) -> SilResult:
     """Run ``scenario`` of a verified flexible arm ``vr`` in real time (module doc).
 
@@ -94,7 +89,8 @@ def run_sil(vr, scenario: str, *, stall: int = -1, progress=None, build: Path | 
     build
         Where the library and the driver are compiled (default: a temporary folder).
     """
-    from workbench.export.c_sil import sil_driver_c
+    from workbench.export import fixed_source
+    from workbench.export.c_arm import input_fields
     from workbench.sim.arm import arm_batch
     from workbench.stages.export import export
 
@@ -112,15 +108,16 @@ def run_sil(vr, scenario: str, *, stall: int = -1, progress=None, build: Path | 
             f"scenario '{scenario}' is not exported", key="--scenario", expected="one of " + ", ".join(lib.scenarios)
         )
     p = lib.prefix
-    sensors = _sensors_of(lib.files[f"{p}.h"])
-    n = spec.arm.n
+    sensors = input_fields(run.controller.observer)
     with tempfile.TemporaryDirectory(prefix="workbench-sil-") as tmp:
         d = Path(build) if build is not None else Path(tmp)
         d.mkdir(parents=True, exist_ok=True)
         for name, text in lib.files.items():
             (d / name).write_text(text)
-        (d / "sil.c").write_text(sil_driver_c(p, spec.meta.name, sensors, n))
-        c = subprocess.run([gcc, "-std=c99", "-O2", f"{p}.c", "sil.c", "-lm", "-o", "sil"], cwd=d, capture_output=True, text=True)
+        (d / "sil.c").write_text(fixed_source("arm/wb_sil.c", p))
+        c = subprocess.run(
+            [gcc, "-std=c99", "-O2", f"{p}.c", f"{p}_data.c", "sil.c", "-lm", "-o", "sil"], cwd=d, capture_output=True, text=True
+        )
         if c.returncode != 0:
             raise OptionError(f"the driver does not compile: {c.stderr.strip()[:200]}", key="sil")
         return _run(vr, run, spec, d / "sil", sensors, stall, progress, arm_batch)

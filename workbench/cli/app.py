@@ -397,10 +397,12 @@ def export(
 ) -> None:
     """Write the designed controllers as C99 for the real-time target, from what verify simulated.
 
-    Verifies the design (its checks must pass), then writes OUT/<name>/<prefix>.h, <prefix>.c,
+    Verifies the design (its checks must pass), then writes OUT/<name>/: the library, whose logic is
+    workbench's fixed C with the prefix replaced (<prefix>.h, <prefix>.c) and whose design is data
+    (<prefix>_config.h: sizes and options; <prefix>_data.c: each scenario's parameters and tables);
     <prefix>_replay.c (replays a scenario CSV of verify through the C controller; --time times the
-    step), README.md and export.json (with the code and state sizes and the step's cost measured
-    here), and the design's verify results and page into REPORTS/<name>/ with the export listed.
+    step); README.md and export.json (with the code and state sizes and the step's cost measured
+    here); and the design's verify results and page into REPORTS/<name>/ with the export listed.
     No FILE: every designs/*.toml that can be exported (the others are named).
 
     Example: workbench export designs/feliu-two-mass.toml --out build --precision float
@@ -485,7 +487,9 @@ def export(
     from rich.markup import escape
 
     for m in made:
-        console.print(f"[bold]{m['design']}[/bold]: {escape(m['folder'])}/{m['prefix']}.h, .c, _replay.c ({m['precision']})")
+        console.print(
+            f"[bold]{m['design']}[/bold]: {escape(m['folder'])}/{m['prefix']}.h, .c, _config.h, _data.c, _replay.c ({m['precision']})"
+        )
         console.print(f"  scenarios: {', '.join(m['scenarios'])}")
         ms = m.get("measured") or {}
         if ms.get("measured"):

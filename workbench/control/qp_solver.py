@@ -21,7 +21,7 @@ sorted working set, is refined three times with residuals in double-double arith
 it is the KKT solution to working precision.
 
 One implementation, two languages: these kernels are the exported C's
-(:mod:`workbench.export.c_qp`) line for line — the same loops in the same order, plain IEEE
+(``workbench/export/c/arm/wb.c``, its QP section) line for line — the same loops in the same order, plain IEEE
 double (no fused multiply-add, no reassociation) — so on the same data the engine's phase-3
 commands and the C's are the same numbers; across CPUs their data (the estimate) carry other
 last bits of numpy's sums, and they agree to the QP's conditioning, 1e-11 rad (tests/test_export.py). :func:`qp_build` poses the QP

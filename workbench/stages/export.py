@@ -4,7 +4,7 @@ exported library measured on this machine (:func:`measure_export`).
 The library measured on this machine: its code and state size and the cost of ``step``.
 
 ``workbench export`` compiles what it wrote with gcc -std=c99 -O2 and runs the replay harness's timing
-mode (:func:`workbench.export.timing_c`) over every exported scenario's record: every tick's
+mode (``workbench/export/c/wb_timing.h``) over every exported scenario's record: every tick's
 recorded inputs, TIMING_REPS repetitions, the best repetition's median and worst tick. The headline
 figures are the first scenario's; ``scenarios`` has each one's, and ``worst_tick`` the slowest tick of
 any (a scenario's tuning tick can be far slower than the rest: the QP feedforward's re-solve). The code size
@@ -20,7 +20,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from workbench.export import PRECISIONS, ExportResult, check_prefix, interface_readme
+from workbench.export import PRECISIONS, ExportResult, check_prefix
 
 __all__ = ["measure", "measure_export", "check_exportable", "export"]
 
@@ -128,7 +128,4 @@ def export(vr, *, prefix: str | None = None, precision: str = "double", version:
             f"design '{vr.name}' does not verify (failed: {failed})", key="export", expected="a design whose checks pass"
         )
     files, done, skipped = kinds.of(vr).export_sources(vr, prefix, precision, version)
-    r = ExportResult(vr.name, prefix, precision, files, done, skipped)
-    if "README.md" in files:
-        return r
-    return ExportResult(vr.name, prefix, precision, {**files, "README.md": interface_readme(r)}, done, skipped)
+    return ExportResult(vr.name, prefix, precision, files, done, skipped)
