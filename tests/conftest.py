@@ -59,14 +59,85 @@ def three_mass():
     return workbench.design(workbench.load_design(DESIGNS / "three-mass-arm.toml"))
 
 
-@pytest.fixture(scope="session")
-def reports(tmp_path_factory):
-    """``workbench verify`` once on every shipped design into a temporary reports folder
-    (shared by the report tests and the golden comparison)."""
+def _shared_root(tmp_path_factory) -> Path:
+    """The session's temporary folder that every xdist worker sees (the workers' own are inside it)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+def shared_once(tmp_path_factory, name: str, make) -> Path:
+    """A folder ``make(folder)`` fills once per test session, even when the session runs in several xdist
+    workers: the first to ask makes it under a lock in the session's shared temporary folder (or the
+    session's controller has started making it: :func:`pytest_configure`), the others wait on the lock (an
+    observable event, not a sleep) and read what was made. ``make`` leaves the folder whole or raises;
+    a failure is re-raised in every worker that asks."""
+    import fcntl
+
+    root = _shared_root(tmp_path_factory)
+    out, done, failed = root / name, root / f"{name}.done", root / f"{name}.failed"
+    with open(root / f"{name}.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if failed.exists():
+                raise AssertionError(failed.read_text())
+            if not done.exists():
+                _make_whole(out, done, failed, make)
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    return out
+
+
+def _make_whole(out: Path, done: Path, failed: Path, make) -> None:
+    import shutil
+
+    shutil.rmtree(out, ignore_errors=True)  # what a killed maker left
+    out.mkdir()
+    try:
+        make(out)
+    except BaseException as exc:
+        failed.write_text(f"{out.name}: {exc!r}")
+        raise
+    done.write_text("")
+
+
+@pytest.hookimpl(trylast=True)  # after the tmp_path plugin's own
+def pytest_configure(config):
+    """The whole suite on several xdist workers: the controller starts verifying the shipped designs
+    (the ``reports`` fixture's folder) at once, in the background, holding the fixture's lock, so that no
+    worker waits for it idle and numba's cache is being filled while the first tests run. A run of chosen
+    files makes the folder when a test first asks for it."""
+    import fcntl
     import subprocess
     import sys
 
-    out = tmp_path_factory.mktemp("reports")
+    if hasattr(config, "workerinput") or not isinstance(getattr(config.option, "numprocesses", None), int):
+        return
+    if config.option.numprocesses < 2 or config.args_source != pytest.Config.ArgsSource.TESTPATHS:
+        return
+    root = config._tmp_path_factory.getbasetemp()
+    lock = open(root / "reports.lock", "a")
+    fcntl.flock(lock, fcntl.LOCK_EX)  # held by the child from here on: its inherited descriptor shares the lock
+    config._reports_maker = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("make_reports.py")), str(root)],
+        pass_fds=[lock.fileno()],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    lock.close()
+
+
+def pytest_unconfigure(config):
+    maker = getattr(config, "_reports_maker", None)
+    if maker is not None and maker.poll() is None:
+        maker.kill()  # the session ended first (an interrupt, -x): nothing waits for it any more
+        maker.wait()
+
+
+def verify_shipped(out: Path) -> None:
+    """``workbench verify`` of every shipped design into ``out``."""
+    import subprocess
+    import sys
+
     # two processes on two cores: the design with the inner-loop optimisations alone, the others together
     # (both commit into one folder, one after the other, and its index lists all of them)
     slow = [p for p in SHIPPED if p.stem == "feliu-single-mass"]
@@ -85,7 +156,13 @@ def reports(tmp_path_factory):
     for p in procs:
         _, err = p.communicate(timeout=600)
         assert p.returncode == 0, err
-    return out
+
+
+@pytest.fixture(scope="session")
+def reports(tmp_path_factory):
+    """``workbench verify`` once on every shipped design into a temporary reports folder, once per session
+    (shared by the report tests and the golden comparison, in every xdist worker; read, never written)."""
+    return shared_once(tmp_path_factory, "reports", verify_shipped)
 
 
 class Run:
@@ -296,3 +373,11 @@ def replay_identification(spec, csv_path, ticks: int, encoder: float = 0.0) -> N
         ist, _, cur = il.step(ist, ref[k : k + 1], th_m, meas[k][None, :])
         assert cur[0] == pytest.approx(tab.columns["current"][k], rel=1e-12, abs=1e-15), k
         st = plant.step(st, cur)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The files whose tests read the ``reports`` fixture run last (their order among themselves, and every
+    file's own, kept): on xdist workers the others run while the controller's background verify makes it.
+    The same deterministic order in every worker, as xdist requires."""
+    late = {item.nodeid.split("::")[0] for item in items if "reports" in getattr(item, "fixturenames", ())}
+    items.sort(key=lambda item: item.nodeid.split("::")[0] in late)  # stable: the rest of the order kept

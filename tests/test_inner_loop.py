@@ -182,3 +182,51 @@ def test_the_optimum_is_cached_and_can_be_run(monkeypatch, tmp_path, cli):
     assert used.spec.inner.A == tuple(first.optimised.A) != spec.inner.A
     r = cli("design", str(DESIGNS / "feliu-single-mass.toml"), "--set", 'inner.use="optimised"', "--set", "inner.optimise=false")
     assert r.code == 2 and "inner.use" in r.err and len(r.err.strip().splitlines()) == 1
+
+
+def _numpy_linear_loop(A, B, step, delay, J, V, K, limit, period, horizon, substeps):
+    """The loop without friction written out in numpy, period by period for the whole batch (the compiled
+    kernel's reference): Fig. 3, the delay line, the clip, the exact ZOH to each fine point."""
+    from workbench.plants.motor import motor_matrices, zoh
+
+    batch, n, h = A.shape[0], int(round(horizon / period)), period / substeps
+    maps = [zoh(*motor_matrices(J, V, K), h * (j + 1)) for j in range(substeps)]
+    Phis, Gams = np.stack([m[0] for m in maps]), np.stack([m[1][:, 0] for m in maps])
+    x, th_prev, e_prev, line = np.zeros((batch, 2)), np.zeros(batch), np.zeros(batch), np.zeros((batch, delay))
+    thetas, commands = np.zeros((batch, n * substeps + 1)), np.empty((batch, n))
+    for k in range(n):
+        e = step - (B[:, 0] * x[:, 0] + B[:, 1] * th_prev)
+        v = A[:, 0] * e + A[:, 1] * e_prev
+        if delay:
+            v, line = line[:, 0].copy(), np.concatenate([line[:, 1:], v[:, None]], axis=1)
+        th_prev, e_prev = x[:, 0].copy(), e
+        i = np.clip(v, -limit, limit)
+        commands[:, k] = v
+        xs = np.einsum("sij,bj->bsi", Phis, x) + Gams[None, :, :] * i[:, None, None]
+        thetas[:, k * substeps + 1 : (k + 1) * substeps + 1] = xs[:, :, 0]
+        x = xs[:, -1, :]
+    return thetas, commands
+
+
+@pytest.mark.parametrize("delay", [0, 1, 2])
+def test_the_compiled_loop_is_the_numpy_loop(delay):
+    # The inner loop's optimisation simulates the loop without friction thousands of times; that loop is
+    # compiled (numba, without contraction). It is held here to the same loop in numpy over a batch of
+    # controllers, some of them saturating the amplifier, some unstable: every fine point and command
+    # within 1e-12 of the response's scale (a stable loop of 100 periods; measured: equal).
+    from workbench.sim.motor_loop import motor_step_responses
+
+    rng = np.random.default_rng(3)
+    A = np.column_stack([rng.uniform(5, 60, 64), rng.uniform(-40, 0, 64)])
+    B = np.column_stack([b0 := rng.uniform(0.5, 8, 64), 1 - b0])
+    m = MOTOR
+    kw = dict(step=0.1, period=0.003, delay=delay, J=m.inertia, V=m.viscous, K=m.torque_constant, current_limit=m.current_limit)
+    r = motor_step_responses(A, B, **kw, coulomb=0.0, horizon=0.3, substeps=10)
+    th, cmd = _numpy_linear_loop(A, B, 0.1, delay, m.inertia, m.viscous, m.torque_constant, m.current_limit, 0.003, 0.3, 10)
+    stable = np.max(np.abs(th), axis=1) < 1.0
+    assert 10 < stable.sum() < 64 and r.saturated.any() and not r.saturated.all()  # the batch exercises both
+    scale = np.max(np.abs(th[stable]))
+    np.testing.assert_allclose(r.theta[stable], th[stable], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(r.command[stable], cmd[stable], rtol=0, atol=1e-12 * np.max(np.abs(cmd[stable])))
+    np.testing.assert_array_equal(r.saturated, np.max(np.abs(cmd), axis=1) > m.current_limit * (1 + 1e-9))
+    np.testing.assert_array_equal(r.current, np.clip(r.command, -m.current_limit, m.current_limit))

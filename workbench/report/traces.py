@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
 __all__ = ["trace_csv", "excitation_csv"]
@@ -48,29 +46,35 @@ def _manipulator_csv(run) -> str:
     )
     # the controller's inputs and outputs exactly (17 digits, as the flexible arm's); the rest to 9
     exact = {c for c in cols if c[0] in "qT" or c.startswith("dq") or c in ("k", "t")}
-    buf = io.StringIO()
-    buf.write(",".join(cols) + "\n")
-    for row in data:
-        buf.write(",".join(_cell(c, v, exact) for c, v in zip(cols, row, strict=True)) + "\n")
-    return buf.getvalue()
+    formats = ["int" if c == "k" else "exact" if c in exact else "9g" for c in cols]
+    return _table(cols, data, formats)
 
 
-def _cell(col: str, v, exact) -> str:
-    if not np.isfinite(v):
-        return ""
-    if col == "k":
-        return str(int(v))
-    return repr(float(v)) if col in exact else f"{v:.9g}"
+def _column(values: np.ndarray, kind: str) -> list[str]:
+    """One column's cells: ``exact`` the shortest repr that reads back to the same double, ``9g`` nine
+    significant digits, ``int`` an integer; a value that is not finite (a diverged run: NaN or ±inf) is an
+    empty field, as the JSON's null. Column by column over Python floats: the same text as formatting
+    each value, several times faster (a 9,001-period manipulator run has 240,000 cells)."""
+    v = values.tolist()
+    if kind == "int":
+        out = [str(int(x)) if x == x and abs(x) != float("inf") else "" for x in v]
+    else:
+        out = list(map(repr, v)) if kind == "exact" else [format(x, ".9g") for x in v]
+        for i in np.flatnonzero(~np.isfinite(values)).tolist():
+            out[i] = ""
+    return out
 
 
-def _rows(cols, data, fmt=lambda v: repr(float(v))) -> str:
-    """CSV rows; a value that is not finite (a diverged run: NaN or ±inf) is an empty field, as
-    the JSON's null."""
-    buf = io.StringIO()
-    buf.write(",".join(cols) + "\n")
-    for row in data:
-        buf.write(",".join(fmt(v) if np.isfinite(v) else "" for v in row) + "\n")
-    return buf.getvalue()
+def _table(cols, data: np.ndarray, formats) -> str:
+    """The CSV text: the header, then one row per row of ``data`` (columns formatted by :func:`_column`)."""
+    columns = [_column(data[:, j], f) for j, f in enumerate(formats)]
+    return ",".join(cols) + "\n" + "".join(",".join(row) + "\n" for row in zip(*columns, strict=True))
+
+
+def _rows(cols, data) -> str:
+    """CSV rows, every value exactly (the shortest repr that reads back to the same double); a value that
+    is not finite is an empty field."""
+    return _table(cols, data, ["exact"] * len(cols))
 
 
 def excitation_csv(run, torque_unit: str = "torque") -> str:
@@ -91,4 +95,4 @@ def excitation_csv(run, torque_unit: str = "torque") -> str:
     )  # fmt: skip
     head = f"# design: {run.design}\n# experiment: identification '{run.name}' ({run.plan.signal}, {run.plan.amplitude:g} rad, "
     head += f"{run.plan.band[0]:.4g}-{run.plan.band[1]:.4g} Hz)\n"
-    return head + _rows(cols, data, fmt=lambda v: repr(float(v)))
+    return head + _rows(cols, data)

@@ -16,10 +16,13 @@ loop.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
+from workbench.arrays import readonly
 from workbench.control.inner import InnerState, fig3_initial, fig3_step
 from workbench.plants.motor import coulomb_friction_step, motor_matrices, zoh
 
@@ -99,23 +102,62 @@ def motor_step_responses(
     batch = A.shape[0]
     n = int(round(horizon / period))
     h = period / substeps
-    theta = np.zeros(batch)
-    omega = np.zeros(batch)
-    st = inner_controller_init(batch, delay)
     thetas = np.empty((batch, n * substeps + 1))
     currents = np.empty((batch, n))
     commands = np.empty((batch, n))
     sat = np.zeros(batch, dtype=bool)
-    thetas[:, 0] = theta
-    prev_sample = theta.copy()
+    thetas[:, 0] = 0.0
     linear = coulomb == 0.0
     hs = h * np.arange(1, substeps + 1)[None, :]  # the fine grid inside a period
-    if linear:
-        Ac, Bc = motor_matrices(J, V, K)
-        maps = [zoh(Ac, Bc, h * (j + 1)) for j in range(substeps)]
-        Phis = np.stack([m[0] for m in maps])  # (substeps, 2, 2)
-        Gams = np.stack([m[1][:, 0] for m in maps])  # (substeps, 2)
-        x = np.zeros((batch, 2))
+    if linear:  # compiled (what the optimiser runs thousands of times); tests/test_inner_loop.py holds it to numpy's
+        Phis, Gams = _fine_maps(float(J), float(V), float(K), float(h), int(substeps))
+        _linear_responses(A, B, float(step), int(delay), Phis, Gams, float(current_limit), thetas, currents, commands, sat)
+    else:
+        _responses(
+            A,
+            B,
+            step,
+            delay,
+            J,
+            V,
+            K,
+            current_limit,
+            coulomb,
+            compensate,
+            compensation_delayed,
+            hs,
+            thetas,
+            currents,
+            commands,
+            sat,
+        )
+    t = np.arange(n * substeps + 1) * h
+    return MotorStepResponse(
+        t=t, theta=thetas, t_samples=np.arange(n) * period, current=currents, command=commands, saturated=sat
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def _fine_maps(J: float, V: float, K: float, h: float, substeps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The motor's exact ZOH maps (Φ(jh), Γ(jh)) to each fine-grid point j = 1..substeps of a period:
+    (substeps, 2, 2) and (substeps, 2), read-only (kept: an optimisation asks for the same motor's
+    thousands of times)."""
+    Ac, Bc = motor_matrices(J, V, K)
+    maps = [zoh(Ac, Bc, h * (j + 1)) for j in range(substeps)]
+    return readonly(np.stack([m[0] for m in maps])), readonly(np.stack([m[1][:, 0] for m in maps]))
+
+
+def _responses(
+    A, B, step, delay, J, V, K, current_limit, coulomb, compensate, compensation_delayed, hs, thetas, currents, commands, sat
+):
+    """The general loop (Coulomb friction, its compensation (4)): one period of the whole batch at a time,
+    the motor by the closed form of :func:`coulomb_friction_step` from the period's start to each fine point."""
+    batch, n = currents.shape
+    substeps = hs.shape[1]
+    theta = np.zeros(batch)
+    omega = np.zeros(batch)
+    prev_sample = theta.copy()
+    st = inner_controller_init(batch, delay)
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(n):
             ic = 0.0
@@ -131,18 +173,56 @@ def motor_step_responses(
             sat |= np.abs(i_cmd) > current_limit * (1 + LIMIT_TOL)
             currents[:, k] = i
             commands[:, k] = i_cmd
-            if linear:
-                xs = np.einsum("sij,bj->bsi", Phis, x) + Gams[None, :, :] * i[:, None, None]
-                thetas[:, k * substeps + 1 : (k + 1) * substeps + 1] = xs[:, :, 0]
-                x = xs[:, -1, :]
-                theta = x[:, 0]
-                continue
-            # the whole period at once: with the torque held, the closed form of
-            # coulomb_friction_step holds from the period's start to any time in it
             th, om = coulomb_friction_step(theta[:, None], omega[:, None], (K * i)[:, None], hs, J, V, coulomb)
             thetas[:, k * substeps + 1 : (k + 1) * substeps + 1] = th
             theta, omega = th[:, -1], om[:, -1]
-    t = np.arange(n * substeps + 1) * h
-    return MotorStepResponse(
-        t=t, theta=thetas, t_samples=np.arange(n) * period, current=currents, command=commands, saturated=sat
-    )
+
+
+@numba.njit(cache=True)
+def _linear_responses(
+    A, B, step, delay, Phis, Gams, current_limit, thetas, currents, commands, sat
+):  # pragma: no cover - compiled
+    """The loop without friction (what the inner loop's optimisation simulates, thousands of times): Fig. 3
+    (:func:`workbench.control.laws.fig3_error`, :func:`~workbench.control.laws.fig3_current`, the delay
+    line, the amplifier's clip) and every fine point of a period from the exact ZOH maps, member by member.
+    Compiled without contraction: the same roundings as numpy's loop (tests/test_inner_loop.py)."""
+    batch, n = currents.shape
+    substeps = Gams.shape[0]
+    line = np.zeros(max(delay, 1))
+    top = current_limit * (1 + LIMIT_TOL)
+    for b in range(batch):
+        a0, a1, b0, b1 = A[b, 0], A[b, 1], B[b, 0], B[b, 1]
+        x0 = 0.0
+        x1 = 0.0
+        th_prev = 0.0
+        e_prev = 0.0
+        for j in range(delay):
+            line[j] = 0.0
+        for k in range(n):
+            e = step - (b0 * x0 + b1 * th_prev)
+            v = (a0 * e + a1 * e_prev) + 0.0
+            if delay > 0:
+                out = line[0]
+                for j in range(delay - 1):
+                    line[j] = line[j + 1]
+                line[delay - 1] = v
+                v = out
+            th_prev = x0
+            e_prev = e
+            i = v
+            if v < -current_limit:
+                i = -current_limit
+            elif v > current_limit:
+                i = current_limit
+            if abs(v) > top:
+                sat[b] = True
+            currents[b, k] = i
+            commands[b, k] = v
+            y0 = x0
+            y1 = x1
+            for s in range(substeps):
+                z0 = (Phis[s, 0, 0] * y0 + Phis[s, 0, 1] * y1) + Gams[s, 0] * i
+                z1 = (Phis[s, 1, 0] * y0 + Phis[s, 1, 1] * y1) + Gams[s, 1] * i
+                thetas[b, k * substeps + 1 + s] = z0
+                x0 = z0
+                x1 = z1
