@@ -138,10 +138,15 @@ def test_a_closed_pipe_is_not_a_failed_check(tmp_path):
 
 
 def test_a_diverged_value_is_an_empty_csv_field():
-    from workbench.report.traces import _rows
+    # Each kind of column (nine digits, exact, an integer tick): a value that is not finite is an empty field,
+    # the rest formatted as each value alone would be.
+    from workbench.report.traces import _table
 
-    text = _rows(["a", "b", "c"], np.array([[1.0, np.inf, np.nan], [-np.inf, 2.0, 3.0]]), lambda v: f"{v:.9g}")
-    assert text == "a,b,c\n1,,\n,2,3\n"
+    data = np.array([[1.0, np.inf, np.nan, 0.1 + 0.2], [-np.inf, 2.0, 3.0, -0.0], [np.pi, 1e-300, np.nan, 7.0]])
+    text = _table(["a", "b", "c", "k"], data, ["9g", "exact", "int", "int"])
+    assert text == "a,b,c,k\n1,,,0\n,2.0,3,0\n3.14159265,1e-300,,7\n"
+    exact = _table(["x"], np.array([[0.1 + 0.2], [np.nan], [-0.0]]), ["exact"])
+    assert exact == "x\n0.30000000000000004\n\n-0.0\n" and float(exact.split()[1]) == 0.1 + 0.2
 
 
 def test_numerical_warnings_go_to_the_json_not_stderr(cli, tmp_path):
