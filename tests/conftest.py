@@ -100,12 +100,23 @@ def _make_whole(out: Path, done: Path, failed: Path, make) -> None:
     done.write_text("")
 
 
+#: What a whole-suite run on xdist workers compiles first, before the workers start (each command is one
+#: process; together they fill numba's cache with the flexible arm's engine and the QP's kernels, the
+#: compiled manipulator steps, the single-mass arm's inner-loop optimum): from empty caches every worker
+#: and subprocess would otherwise compile the same kernels at the same time (measured: 90 s of CPU).
+WARM_UP = (
+    ["verify", "designs/feliu-two-mass.toml", "--no-report"],
+    ["verify", "designs/hwang-3dof.toml", "designs/hwang-taught-seam.toml", "designs/elbow-pick-place.toml", "--no-report"],
+    ["design", "designs/feliu-single-mass.toml"],
+)
+
+
 @pytest.hookimpl(trylast=True)  # after the tmp_path plugin's own
 def pytest_configure(config):
-    """The whole suite on several xdist workers: the controller starts verifying the shipped designs
-    (the ``reports`` fixture's folder) at once, in the background, holding the fixture's lock, so that no
-    worker waits for it idle and numba's cache is being filled while the first tests run. A run of chosen
-    files makes the folder when a test first asks for it."""
+    """The whole suite on several xdist workers: the controller first fills the caches (:data:`WARM_UP`,
+    in parallel, before any worker starts), then starts verifying the shipped designs (the ``reports``
+    fixture's folder) in the background, holding the fixture's lock, so that no worker waits for it idle.
+    A run of chosen files makes the folder when a test first asks for it, and warms nothing."""
     import fcntl
     import subprocess
     import sys
@@ -114,7 +125,20 @@ def pytest_configure(config):
         return
     if config.option.numprocesses < 2 or config.args_source != pytest.Config.ArgsSource.TESTPATHS:
         return
+    if config.option.keyword or config.option.markexpr:  # a chosen part of the suite
+        return
     root = config._tmp_path_factory.getbasetemp()
+    warming = [
+        subprocess.Popen(
+            [sys.executable, "-m", "workbench", *args, "--out", str(root / f"warm-{i}")],
+            cwd=ROOT,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        for i, args in enumerate(WARM_UP)
+    ]
+    for p in warming:  # a failure here shows again, with its message, in the tests that meet it
+        p.wait(timeout=900)
     lock = open(root / "reports.lock", "a")
     fcntl.flock(lock, fcntl.LOCK_EX)  # held by the child from here on: its inherited descriptor shares the lock
     config._reports_maker = subprocess.Popen(
