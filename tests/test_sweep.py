@@ -148,20 +148,44 @@ def test_worker_processes_give_the_same_results(cli):
     assert a == b and a["samples"] == 2600
 
 
-def test_ctrl_c_stops_a_parallel_sweep_and_writes_nothing(tmp_path):
+def test_ctrl_c_keeps_the_chunks_done_marked_incomplete(tmp_path):
+    import re
     import signal
 
-    from conftest import start_until
+    from conftest import run_main, start_until
 
-    # Ctrl-C once the workers have finished a first chunk (of 16): 130, and no CSV, no page.
+    import workbench
+    from workbench.stages.sweep import parse_vary, sweep
+
+    # Ctrl-C once the workers have finished a first chunk (of 16): 130, and the chunks done kept, whole rows
+    # in sample order, as sweep-<scenario>.incomplete.csv: the rows a sweep of that many samples writes
+    # (the same samples, each member's own noise stream). No complete CSV, no page.
     run = start_until(
         ["sweep", *ARGS[1:], "--samples", "40000", "--jobs", "2", "--out", "out"], tmp_path, "progress: sweep adaptive-54g"
     )
     run.proc.send_signal(signal.SIGINT)
     code, _, err = run.finish()
     assert code == 130, err
-    assert "Traceback" not in err and err.strip().splitlines()[-1] == "interrupted: nothing was written", err
-    assert not (tmp_path / "out").exists() or list((tmp_path / "out").rglob("*")) == []
+    last = err.strip().splitlines()[-1]
+    m = re.fullmatch(
+        r"interrupted: ([\d,]+) of 40,000 samples kept in (\S+) \(in sample order; the rest not run\); nothing else was written",
+        last,
+    )
+    assert "Traceback" not in err and m, err
+    kept, path = int(m.group(1).replace(",", "")), tmp_path / m.group(2)
+    assert path == tmp_path / "out" / "feliu-two-mass" / "sweep-adaptive-54g.incomplete.csv"
+    assert sorted(p.name for p in (tmp_path / "out").rglob("*") if p.is_file()) == [path.name]
+    assert 0 < kept < 40000 and kept % 2500 == 0  # whole chunks
+    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    varies = [parse_vary("payload=0.07:0.35"), parse_vary("coulomb=0.1:0.4")]
+    assert path.read_text() == sweep(spec, "adaptive-54g", varies, kept, jobs=1).csv()
+    # a complete run of the scenario afterwards replaces the incomplete one
+    r = run_main(["sweep", *ARGS[1:], "--samples", "16", "--out", "out"], tmp_path)
+    assert r[0] == 0, r[2]
+    assert sorted(p.name for p in (tmp_path / "out" / "feliu-two-mass").iterdir()) == [
+        "sweep-adaptive-54g.csv",
+        "sweep-adaptive-54g.html",
+    ]
 
 
 def test_vectorised_checks_agree_with_one_by_one():

@@ -29,7 +29,7 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-_state: dict = {"debug": False, "interrupted": False, "tx": None, "outcome": 0}
+_state: dict = {"debug": False, "interrupted": False, "tx": None, "outcome": 0, "kept": None}
 
 FilesArg = Annotated[
     list[Path] | None,
@@ -290,7 +290,7 @@ def sweep(
     from workbench.cli import render
     from workbench.report.jsonout import dumps
     from workbench.stages.load import load_design
-    from workbench.stages.publish import publish_sweep
+    from workbench.stages.publish import SweepCsv, publish_sweep, sweep_csv_path
     from workbench.stages.sweep import parse_vary
     from workbench.stages.sweep import sweep as run_sweep
 
@@ -298,21 +298,31 @@ def sweep(
     _writable(out)
     spec = load_design(file, _overrides(sets))
     console = _console(json_out)
-    with render.progress(console, enabled=not json_out) as prog:
-        res = run_sweep(
-            spec,
-            scenario,
-            varies,
-            samples,
-            grid=grid,
-            seed=seed,
-            scheduler=scheduler,
-            jobs=jobs,
-            progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
-        )
-    summary = res.summary()
-    with _outputs(Path(out)) as tx:
-        csv_path, page = publish_sweep(tx, Path(out), res, summary, version)
+    with render.progress(console, enabled=not json_out) as prog, _outputs(Path(out)) as tx:
+        csv_path = sweep_csv_path(Path(out), spec.meta.name, scenario)
+        stream = SweepCsv(tx, csv_path, [v[0] for v in varies])  # written chunk by chunk, in sample order
+        try:
+            res = run_sweep(
+                spec,
+                scenario,
+                varies,
+                samples,
+                grid=grid,
+                seed=seed,
+                scheduler=scheduler,
+                jobs=jobs,
+                progress=(lambda f: prog(f"sweep {scenario}", f)) if prog else None,
+                sink=stream.write,
+            )
+        except KeyboardInterrupt:
+            kept = stream.keep_incomplete()
+            if kept is not None:
+                _state["kept"] = f"{stream.rows:,} of {samples:,} samples kept in {kept} (in sample order; the rest not run)"
+            raise
+        finally:
+            stream.close()
+        summary = res.summary()
+        _, page = publish_sweep(tx, Path(out), res, summary, version, csv_staged=True)
     summary["csv"] = str(csv_path)
     summary["report"] = str(page)
     if json_out:
@@ -634,7 +644,7 @@ def main() -> None:
     """Console-script entry point: one error path for every command."""
     import signal
 
-    _state.update(interrupted=False, tx=None, outcome=0)
+    _state.update(interrupted=False, tx=None, outcome=0, kept=None)
     previous = signal.signal(signal.SIGINT, _on_sigint)
     try:
         _no_empty_places(sys.argv[1:])
@@ -687,7 +697,10 @@ def _report(exc: BaseException) -> int:
     if isinstance(exc, KeyboardInterrupt | typer.Abort) or _state["interrupted"]:
         tx = _state["tx"]
         done = tx is not None and tx.committed
-        sys.stderr.write("interrupted: " + ("after the results were written in full\n" if done else "nothing was written\n"))
+        if _state["kept"] and not done:  # an interrupted sweep keeps its chunks done, marked incomplete
+            sys.stderr.write(f"interrupted: {_state['kept']}; nothing else was written\n")
+        else:
+            sys.stderr.write("interrupted: " + ("after the results were written in full\n" if done else "nothing was written\n"))
         return 130
     if isinstance(exc, WorkbenchError):
         sys.stderr.write(f"error: {exc.line()}\n")

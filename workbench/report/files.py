@@ -109,6 +109,31 @@ class Transaction:
         self._staged[path] = Path(tmp)
         self._texts[path] = text
 
+    def stream(self, path: Path):
+        """A text file staged for ``path`` and written piece by piece (a sweep's CSV, chunk by chunk, never
+        held whole): the caller writes to it and closes it (flushed and synced) before the commit."""
+        path = Path(path)
+        self._mkdir(path.parent)
+        if path.parent not in self._cleaned:
+            remove_stale_temporaries(path.parent)
+            self._cleaned.add(path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
+        os.chmod(tmp, 0o644)
+        old = self._staged.pop(path, None)
+        if old is not None:
+            old.unlink(missing_ok=True)
+        self._staged[path] = Path(tmp)
+        self._texts.pop(path, None)
+        return _SyncedText(os.fdopen(fd, "w", encoding="utf-8"))
+
+    def keep_as(self, path: Path, target: Path) -> Path:
+        """Rename what is staged for ``path`` to ``target`` at once, outside this transaction (its rollback
+        then leaves it): what an interrupted run keeps, under a name that says so."""
+        tmp = self._staged.pop(Path(path))
+        self._texts.pop(Path(path), None)
+        os.replace(tmp, target)
+        return Path(target)
+
     def staged_text(self, path: Path) -> str | None:
         """What this transaction will write at ``path``, or None."""
         return self._texts.get(Path(path))
@@ -180,6 +205,32 @@ class Transaction:
                 folder.rmdir()
             except OSError:
                 pass  # not empty: something else wrote there meanwhile
+
+
+class _SyncedText:
+    """A staged text file whose ``close`` flushes and syncs it to disk (what ``write_text`` does at once)."""
+
+    def __init__(self, fh) -> None:
+        self._fh = fh
+
+    def write(self, text: str) -> int:
+        return self._fh.write(text)
+
+    def flush(self) -> None:
+        self._fh.flush()
+
+    def tell(self) -> int:
+        return self._fh.tell()
+
+    def truncate(self, size: int) -> None:
+        self._fh.flush()
+        self._fh.truncate(size)
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+            self._fh.close()
 
 
 _NOT_FOR_RESULTS = ("/proc", "/sys", "/dev")

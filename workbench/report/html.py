@@ -261,6 +261,11 @@ SWEEP_UNITS = {
 }
 
 
+#: The most samples a sweep page's scatter plots draw (a million points would make a page of ~100 MB that no
+#: browser draws; the region map bins them all).
+PAGE_POINTS = 20_000
+
+
 def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) -> str:
     """``reports/<name>/sweep-<scenario>.html``: figures of a sweep.
 
@@ -269,10 +274,14 @@ def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) ->
     pass/fail region over them.
     """
     when = when or datetime.now(UTC)
-    ok = np.asarray(sw.passed, dtype=bool)
+    N = len(sw.passed)
+    every = -(-N // PAGE_POINTS)  # the scatter plots draw every `every`-th sample: at most PAGE_POINTS
+    shown = np.arange(0, N, every)
+    ok = np.asarray(sw.passed, dtype=bool)[shown]
     figs = []
 
     def split(x, y, name_ok="passes every check", name_bad="fails a check"):
+        x, y = np.asarray(x)[shown], np.asarray(y)[shown]
         return [
             {
                 "type": "scattergl",
@@ -341,6 +350,7 @@ def sweep_page(sw, summary: dict, version: str, when: datetime | None = None) ->
 <p class="meta">{summary["samples"]} samples, {summary["stable"]} stable, {summary["passed"]} pass every check · {summary["wall_s"]:.2f} s ·
 run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)} · <a href="index.html">design report</a> · <a href="sweep-{_e(sw.scenario)}.csv">CSV</a></p>
 {_table(["check", "samples passing"], rows) if rows else ""}
+{f'<p class="meta">The scatter plots draw {shown.size:,} of the {N:,} samples (every {every}th, in sample order: for random samples a uniform subset); the counts, the worst sample and the maps are of all of them.</p>' if every > 1 else ""}
 <p>Worst sample (largest {_e(title.lower())}): #{w["index"]}: {_num(w["parameters"])}: {_num(w["figures"])}</p>
 {"".join(figs)}
 </body></html>

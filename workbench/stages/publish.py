@@ -99,14 +99,58 @@ def rebuild_index(tx: Transaction, out: Path) -> None:
     tx.write_text(Path(out) / "index.html", html.index_page(entries))
 
 
-def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str) -> tuple[Path, Path]:
-    """Write OUT/<name>/sweep-<scenario>.csv and its figures, sweep-<scenario>.html."""
+def sweep_csv_path(out: Path, design: str, scenario: str) -> Path:
+    """Where ``workbench sweep`` writes a scenario's samples: OUT/<name>/sweep-<scenario>.csv."""
+    return Path(out) / design / f"sweep-{scenario}.csv"
+
+
+class SweepCsv:
+    """The sweep CSV written chunk by chunk as the samples finish (:func:`workbench.stages.sweep.sweep`'s
+    ``sink``), never held whole: staged in ``tx`` and renamed into place with the rest at the commit.
+    Interrupted, :meth:`keep_incomplete` keeps the chunks done, whole rows only, under a name that says so."""
+
+    def __init__(self, tx: Transaction, path: Path, names: list[str]) -> None:
+        self.tx, self.path, self.names = tx, Path(path), list(names)
+        self.rows = 0
+        self._fh = tx.stream(self.path)
+        self._whole = 0  # bytes of whole chunks written
+
+    def write(self, chunk) -> None:
+        from workbench.stages.sweep import csv_header, csv_rows
+
+        text = csv_rows(chunk.params, chunk.figures, chunk.checks, chunk.passed)
+        if self.rows == 0:
+            text = csv_header(self.names, chunk.figures, chunk.checks) + text
+        self._fh.write(text)
+        self._fh.flush()
+        self._whole = self._fh.tell()
+        self.rows += len(chunk.passed)
+
+    def close(self) -> None:
+        """Flushed and synced (again: nothing)."""
+        self._fh.close()
+
+    def keep_incomplete(self) -> Path | None:
+        """After an interrupt: the chunks done, in sample order, as ``sweep-<scenario>.incomplete.csv``
+        (the complete CSV of an earlier run, if any, untouched); None when no chunk was done."""
+        self._fh.truncate(self._whole)  # a chunk being written when the interrupt came: not kept
+        self._fh.close()
+        if self.rows == 0:
+            return None
+        return self.tx.keep_as(self.path, self.path.with_name(self.path.stem + ".incomplete.csv"))
+
+
+def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str, csv_staged: bool = False) -> tuple[Path, Path]:
+    """Write OUT/<name>/sweep-<scenario>.csv (unless ``csv_staged``: a :class:`SweepCsv` wrote it) and its
+    figures, sweep-<scenario>.html; an earlier interrupted run's ``.incomplete.csv`` of the scenario goes."""
     from workbench.report import html
 
     folder = Path(out) / sw.design
-    csv_path = folder / f"sweep-{sw.scenario}.csv"
+    csv_path = sweep_csv_path(out, sw.design, sw.scenario)
     page = folder / f"sweep-{sw.scenario}.html"
-    tx.write_text(csv_path, sw.csv())
+    if not csv_staged:
+        tx.write_text(csv_path, sw.csv())
+    tx.owns(folder, f"sweep-{sw.scenario}.incomplete.csv")
     asset = Path(out) / html.ASSET
     if not asset.is_file() and tx.staged_text(asset) is None:
         tx.write_text(asset, html.plotly_js())

@@ -30,7 +30,7 @@ from workbench.spec.load import require_scenario
 from workbench.spec.rules import RuleError
 from workbench.spec.schema import DesignSpec
 
-__all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "sweep"]
+__all__ = ["MAX_SAMPLES", "parse_vary", "SweepResult", "SweepChunk", "csv_header", "csv_rows", "sweep"]
 
 #: The memory a chunk of samples may hold (bytes): chunks shrink to fit it (results do not
 #: depend on the chunking), and a scenario whose one sample exceeds it is refused.
@@ -116,23 +116,49 @@ class SweepResult:
         }
 
     def csv(self) -> str:
-        import csv
-        from math import isfinite
+        """The CSV of every sample (:func:`csv_header`, :func:`csv_rows`); ``workbench sweep`` writes the
+        same text chunk by chunk as the samples finish."""
+        return csv_header(self.names, self.figures, self.checks) + csv_rows(self.params, self.figures, self.checks, self.passed)
 
-        buf = io.StringIO()
-        out = csv.writer(buf, lineterminator="\n")  # a check's name may hold a comma, a quote or a newline
-        figs = list(self.figures)
-        out.writerow([*self.names, *figs, *(f"check:{c}" for c in self.checks), "passed"])
-        # column by column (a column's cells formatted in one pass over its Python floats), then the rows
-        flags = lambda a: ["true" if x else "false" for x in np.asarray(a, dtype=bool).tolist()]  # noqa: E731
-        cols = [[repr(x) for x in np.asarray(self.params[:, j], dtype=float).tolist()] for j in range(self.params.shape[1])]
-        for f in figs:
-            a = np.asarray(self.figures[f])
-            cols.append(flags(a) if a.dtype == bool else [repr(x) if isfinite(x) else "" for x in a.astype(float).tolist()])
-        cols += [flags(self.checks[c]) for c in self.checks]
-        cols.append(flags(self.passed))
-        out.writerows(zip(*cols, strict=True))
-        return buf.getvalue()
+
+@dataclass(frozen=True, eq=False)
+class SweepChunk:
+    """The samples ``start`` .. ``start + len(params) - 1`` of a sweep, done: what :func:`sweep` hands its
+    ``sink`` in sample order, as the chunks finish."""
+
+    start: int
+    params: np.ndarray
+    figures: dict
+    checks: dict
+    passed: np.ndarray
+
+
+def csv_header(names, figures, checks) -> str:
+    """The sweep CSV's header row: the varied quantities, the figures, ``check:<name>`` per check, ``passed``."""
+    import csv
+
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([*names, *figures, *(f"check:{c}" for c in checks), "passed"])
+    return buf.getvalue()  # a check's name may hold a comma, a quote or a newline
+
+
+def csv_rows(params: np.ndarray, figures: dict, checks: dict, passed: np.ndarray) -> str:
+    """The sweep CSV's rows of these samples: every number exactly (the shortest repr that reads back to
+    the same double), a value that is not finite an empty field, flags ``true``/``false``. Column by column
+    (a column's cells formatted in one pass over its Python floats), then the rows."""
+    import csv
+    from math import isfinite
+
+    flags = lambda a: ["true" if x else "false" for x in np.asarray(a, dtype=bool).tolist()]  # noqa: E731
+    cols = [[repr(x) for x in np.asarray(params[:, j], dtype=float).tolist()] for j in range(params.shape[1])]
+    for f in figures:
+        a = np.asarray(figures[f])
+        cols.append(flags(a) if a.dtype == bool else [repr(x) if isfinite(x) else "" for x in a.astype(float).tolist()])
+    cols += [flags(checks[c]) for c in checks]
+    cols.append(flags(passed))
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows(zip(*cols, strict=True))
+    return buf.getvalue()
 
 
 def _py(v):
@@ -216,8 +242,12 @@ def sweep(
     scheduler: str | None = None,
     jobs: int | None = None,
     chunk: int | None = None,
+    sink=None,
 ) -> SweepResult:
     """Run ``scenario`` over the samples (see module doc).
+
+    ``sink``: called with each :class:`SweepChunk` in sample order as soon as it and every chunk before
+    it are done (``workbench sweep`` writes the CSV so, never holding it whole).
 
     ``jobs``: local worker processes for the chunks (default: the machine's cores;
     1: in this process). Every member's figures are independent of how the samples
@@ -293,30 +323,39 @@ def sweep(
     workers = None
     if scheduler is None and kind.sweep_prestart_workers:  # they load the compiled engine while this process designs
         workers = _start_workers(jobs, len(starts))
+    done: list[SweepChunk] = []
+    waiting: dict[int, dict] = {}
+    skipped: list[str] = []
+
+    def deliver(j: int, part: dict) -> None:
+        """Chunk ``j`` is done (in any order): hand on every chunk that now follows the last one handed on."""
+        waiting[j] = part
+        while len(done) in waiting:
+            k = len(done)
+            figs = waiting.pop(k)
+            checks, skipped[:] = _checks(spec, scenario, figs)
+            ok = np.all(np.stack(list(checks.values())), axis=0) if checks else figs["stable"].astype(bool)
+            c = SweepChunk(starts[k], P[starts[k] : starts[k] + len(ok)], figs, checks, ok)
+            done.append(c)
+            if sink is not None:
+                sink(c)
+            if progress:  # the samples done in order (written, with a sink): a chunk done early waits its turn
+                progress(min(1.0, (starts[k] + len(ok)) / N))
+
     try:
         plan = kind.sweep_plan(spec, sc)
         work = (plan.design, sc, varies, P, starts, chunk, plan.extra)
         if scheduler is None:
-            parts = _run_local(plan.runner, work, jobs, progress, workers)
+            _run_local(plan.runner, work, jobs, workers, deliver)
         else:
-            parts = _run_distributed(scheduler, plan.runner, *work, progress)
+            _run_distributed(scheduler, plan.runner, *work, deliver)
     finally:
         if workers is not None:
             workers.terminate()
             workers.join()
-    figures = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    checks = {}
-    skipped = []
-    for ck in spec.checks:
-        parts = ck.quantity.split(".", 2)
-        if parts[0] == "scenarios" and parts[1] == scenario:
-            if parts[2] not in figures:  # the sampled-loop analysis (loop.*) runs in verify, not per sample
-                skipped.append(ck.name)
-                continue
-            vals = figures[parts[2]]
-            ok = passes(ck, vals)
-            checks[ck.name] = ok if ok is not None else np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
-    passed = np.all(np.stack(list(checks.values())), axis=0) if checks else figures["stable"].astype(bool)
+    figures = {k: np.concatenate([c.figures[k] for c in done]) for k in done[0].figures}
+    checks = {k: np.concatenate([c.checks[k] for c in done]) for k in done[0].checks}
+    passed = np.concatenate([c.passed for c in done])
     return SweepResult(
         design=spec.meta.name,
         scenario=scenario,
@@ -329,6 +368,22 @@ def sweep(
         worst_key=kind.worst_figure,
         skipped=tuple(skipped),
     )
+
+
+def _checks(spec: DesignSpec, scenario: str, figures: dict) -> tuple[dict, list[str]]:
+    """The scenario's checks on each sample of ``figures`` (name → bool array; bounds and expected values on
+    the whole array at once), and the checks not evaluated per sample (the sampled loop's ``loop.*``)."""
+    checks, skipped = {}, []
+    for ck in spec.checks:
+        parts = ck.quantity.split(".", 2)
+        if parts[0] == "scenarios" and parts[1] == scenario:
+            if parts[2] not in figures:  # the sampled-loop analysis (loop.*) runs in verify, not per sample
+                skipped.append(ck.name)
+                continue
+            vals = figures[parts[2]]
+            ok = passes(ck, vals)
+            checks[ck.name] = ok if ok is not None else np.array([_evaluate(ck, _py(v), {}).passed for v in vals])
+    return checks, skipped
 
 
 _INHERITED: tuple | None = None  # set in a worker forked after the design, by _inherit (never in the parent)
@@ -392,8 +447,9 @@ def _start_workers(jobs: int | None, chunks: int):
     return multiprocessing.get_context("fork").Pool(jobs, initializer=_warm_worker) if jobs > 1 else None
 
 
-def _run_local(runner, work: tuple, jobs: int | None, progress, workers=None) -> list[dict]:
-    """The chunks in this process, or in worker processes (one per core by default).
+def _run_local(runner, work: tuple, jobs: int | None, workers, deliver) -> None:
+    """The chunks in this process, or in worker processes (one per core by default); ``deliver(j, part)``
+    as each chunk j is done (in any order).
 
     ``workers``: a pool started before the design (flexible arms: each chunk is sent to it,
     a few kB pickled). Otherwise workers are forked now, after the design, and inherit it
@@ -403,33 +459,23 @@ def _run_local(runner, work: tuple, jobs: int | None, progress, workers=None) ->
     import multiprocessing
 
     res, sc, varies, P, starts, chunk, extra = work
-    N = len(P)
-    out: list = [None] * len(starts)
     if workers is not None:
         tasks = [(j, runner, (res, sc, varies, P[s : s + chunk], s, *extra)) for j, s in enumerate(starts)]
-        for done, (j, part) in enumerate(workers.imap_unordered(_work_sent, tasks), 1):
-            out[j] = part
-            if progress:
-                progress(done / len(starts))
-        return out
+        for j, part in workers.imap_unordered(_work_sent, tasks):
+            deliver(j, part)
+        return
     jobs = _jobs(jobs, len(starts))
     if jobs <= 1:
-        parts = []
-        for start in starts:
-            parts.append(runner(res, sc, varies, P[start : start + chunk], start, *extra))
-            if progress:
-                progress(min(1.0, (start + chunk) / N))
-        return parts
+        for j, start in enumerate(starts):
+            deliver(j, runner(res, sc, varies, P[start : start + chunk], start, *extra))
+        return
     with multiprocessing.get_context("fork").Pool(jobs, initializer=_inherit, initargs=(runner, work)) as pool:
-        for done, (j, part) in enumerate(pool.imap_unordered(_work_chunk, range(len(starts))), 1):
-            out[j] = part
-            if progress:
-                progress(done / len(starts))
-    return out
+        for j, part in pool.imap_unordered(_work_chunk, range(len(starts))):
+            deliver(j, part)
 
 
-def _run_distributed(address: str, runner, res, sc, varies, P, starts, chunk, extra, progress) -> list[dict]:
-    """The chunks on a Dask cluster, in order."""
+def _run_distributed(address: str, runner, res, sc, varies, P, starts, chunk, extra, deliver) -> None:
+    """The chunks on a Dask cluster; ``deliver(j, part)`` as each chunk j is done."""
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -445,11 +491,8 @@ def _run_distributed(address: str, runner, res, sc, varies, P, starts, chunk, ex
     try:
         res_f = client.scatter(res, broadcast=True)
         futures = [client.submit(runner, res_f, sc, varies, P[s : s + chunk], s, *extra, pure=False) for s in starts]
-        done = 0
-        for _ in as_completed(futures):
-            done += 1
-            if progress:
-                progress(done / len(futures))
-        return [f.result() for f in futures]
+        index = {f.key: j for j, f in enumerate(futures)}
+        for f in as_completed(futures):
+            deliver(index[f.key], f.result())
     finally:
         client.close()
