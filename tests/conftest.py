@@ -100,23 +100,13 @@ def _make_whole(out: Path, done: Path, failed: Path, make) -> None:
     done.write_text("")
 
 
-#: What a whole-suite run on xdist workers compiles first, before the workers start (each command is one
-#: process; together they fill numba's cache with the flexible arm's engine and the QP's kernels, the
-#: compiled manipulator steps, the single-mass arm's inner-loop optimum): from empty caches every worker
-#: and subprocess would otherwise compile the same kernels at the same time (measured: 90 s of CPU).
-WARM_UP = (
-    ["verify", "designs/feliu-two-mass.toml", "--no-report"],
-    ["verify", "designs/hwang-3dof.toml", "designs/hwang-taught-seam.toml", "designs/elbow-pick-place.toml", "--no-report"],
-    ["design", "designs/feliu-single-mass.toml"],
-)
-
-
 @pytest.hookimpl(trylast=True)  # after the tmp_path plugin's own
 def pytest_configure(config):
-    """The whole suite on several xdist workers: the controller first fills the caches (:data:`WARM_UP`,
-    in parallel, before any worker starts), then starts verifying the shipped designs (the ``reports``
-    fixture's folder) in the background, holding the fixture's lock, so that no worker waits for it idle.
-    A run of chosen files makes the folder when a test first asks for it, and warms nothing."""
+    """The whole suite on several xdist workers: the controller starts verifying the shipped designs (the
+    ``reports`` fixture's folder) at once, in the background, holding the fixture's lock, while the workers
+    run the files that do not read it (:func:`pytest_collection_modifyitems`). A run of chosen files (or
+    of ``-k``/``-m``) makes the folder when a test first asks for it. (Filling numba's cache first, before
+    the workers start, was measured too: no gain, 361 s against 351 s cold.)"""
     import fcntl
     import subprocess
     import sys
@@ -128,17 +118,6 @@ def pytest_configure(config):
     if config.option.keyword or config.option.markexpr:  # a chosen part of the suite
         return
     root = config._tmp_path_factory.getbasetemp()
-    warming = [
-        subprocess.Popen(
-            [sys.executable, "-m", "workbench", *args, "--out", str(root / f"warm-{i}")],
-            cwd=ROOT,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )  # fmt: skip
-        for i, args in enumerate(WARM_UP)
-    ]
-    for p in warming:  # a failure here shows again, with its message, in the tests that meet it
-        p.wait(timeout=900)
     lock = open(root / "reports.lock", "a")
     fcntl.flock(lock, fcntl.LOCK_EX)  # held by the child from here on: its inherited descriptor shares the lock
     config._reports_maker = subprocess.Popen(
@@ -146,6 +125,7 @@ def pytest_configure(config):
         pass_fds=[lock.fileno()],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,  # its group: the verify processes it starts go with it
     )
     lock.close()
 
@@ -153,7 +133,9 @@ def pytest_configure(config):
 def pytest_unconfigure(config):
     maker = getattr(config, "_reports_maker", None)
     if maker is not None and maker.poll() is None:
-        maker.kill()  # the session ended first (an interrupt, -x): nothing waits for it any more
+        import signal
+
+        os.killpg(maker.pid, signal.SIGKILL)  # the session ended first (an interrupt, -x): nothing waits for it
         maker.wait()
 
 

@@ -436,22 +436,20 @@ int main(int argc, char **argv) {
 )
 
 
-def test_hwangs_law_under_hostile_input(tmp_path):
+def test_hwangs_law_under_hostile_input(hwang_verified, tmp_path):
     # The probe's reproductions on the manipulator (issue 30, items 8 and 11): one NaN in q or inf in q̇
     # made every later torque NaN, 1e30 q̇ commanded 8e91 N·m, a 0.5 rad jump 2.4e6 N·m. Now each is a
     # latched fault with 0 N·m, every torque within the limit the export states (the design has none:
-    # twice the verified peak), under ASan/UBSan over 10⁶ periods.
-    from typer.testing import CliRunner
+    # twice the verified peak), under ASan/UBSan over 10⁶ periods. (The session's verify of the design, through
+    # the export stage the CLI runs.)
+    from workbench.stages.export import export
 
-    from workbench.cli.app import app
-
-    r = CliRunner().invoke(
-        app, ["export", str(DESIGNS / "hwang-3dof.toml"), "--out", str(tmp_path / "c"), "--reports", str(tmp_path / "r"),
-              "--no-measure", "--json"],
-    )  # fmt: skip
-    assert r.exit_code == 0, r.output
-    m = json.loads(r.stdout)
-    folder, prefix = tmp_path / "c" / "hwang-3dof", m["prefix"]
+    lib = export(hwang_verified)
+    folder, prefix = tmp_path / "c", lib.prefix
+    folder.mkdir()
+    for name, text in lib.files.items():
+        (folder / name).write_text(text)
+    m = {"scenarios": list(lib.scenarios)}
     assert "no [controller] torque_limit: 2 times the verified peak" in (folder / f"{prefix}_config.h").read_text()
     (folder / "hostile.c").write_text(HWANG_HOSTILE.replace("PREFIX", prefix))
     p = subprocess.run(["gcc", *SAN, f"{prefix}.c", f"{prefix}_data.c", f"{prefix}_law.c", "hostile.c", "-lm", "-o", "hostile"], cwd=folder,

@@ -278,9 +278,11 @@ def sweep(
     """Map robustness: run one scenario over many parameter samples on the batched engine.
 
     Writes OUT/<name>/sweep-<scenario>.csv (one row per sample: parameters,
-    figures, each check, passed) and its figures OUT/<name>/sweep-<scenario>.html
-    (linked from the design's report), and prints a summary (or, with --json,
-    samples, stable, passed, checks, worst, wall_s).
+    figures, each check, passed), chunk by chunk as the samples finish, and its
+    figures OUT/<name>/sweep-<scenario>.html (linked from the design's report), and
+    prints a summary (or, with --json, samples, stable, passed, checks, worst,
+    wall_s). Ctrl-C keeps the samples done, in order, as
+    sweep-<scenario>.incomplete.csv (exit 130) and writes nothing else.
 
     Example: workbench sweep designs/feliu-two-mass.toml --scenario adaptive-54g --vary payload=0.07:0.35 --vary coulomb=0.1:0.4 --samples 2000
 

@@ -86,44 +86,48 @@ class Transaction:
         folder.mkdir(parents=True, exist_ok=True)
         self._made.extend(reversed(missing))
 
-    def write_text(self, path: Path, text: str) -> None:
-        """Stage ``text`` for ``path`` (replacing what this transaction staged there before)."""
-        path = Path(path)
-        self._mkdir(path.parent)
-        if path.parent not in self._cleaned:
-            remove_stale_temporaries(path.parent)
-            self._cleaned.add(path.parent)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are for everyone to read
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        old = self._staged.pop(path, None)
-        if old is not None:
-            old.unlink(missing_ok=True)
-        self._staged[path] = Path(tmp)
-        self._texts[path] = text
-
-    def stream(self, path: Path):
-        """A text file staged for ``path`` and written piece by piece (a sweep's CSV, chunk by chunk, never
-        held whole): the caller writes to it and closes it (flushed and synced) before the commit."""
-        path = Path(path)
+    def _temporary(self, path: Path) -> tuple[int, Path]:
+        """A new temporary file beside ``path`` (its folder made, stale temporaries there removed once):
+        (its descriptor, its path), readable by everyone (mkstemp makes 0600; results are for all)."""
         self._mkdir(path.parent)
         if path.parent not in self._cleaned:
             remove_stale_temporaries(path.parent)
             self._cleaned.add(path.parent)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
         os.chmod(tmp, 0o644)
+        return fd, Path(tmp)
+
+    def _stage(self, path: Path, tmp: Path, text: str | None) -> None:
+        """``tmp`` is what this transaction writes at ``path`` (replacing what it staged there before)."""
         old = self._staged.pop(path, None)
         if old is not None:
             old.unlink(missing_ok=True)
-        self._staged[path] = Path(tmp)
-        self._texts.pop(path, None)
+        self._staged[path] = tmp
+        if text is None:
+            self._texts.pop(path, None)
+        else:
+            self._texts[path] = text
+
+    def write_text(self, path: Path, text: str) -> None:
+        """Stage ``text`` for ``path`` (replacing what this transaction staged there before)."""
+        path = Path(path)
+        fd, tmp = self._temporary(path)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+        self._stage(path, tmp, text)
+
+    def stream(self, path: Path):
+        """A text file staged for ``path`` and written piece by piece (a sweep's CSV, chunk by chunk, never
+        held whole): the caller writes to it and closes it (flushed and synced) before the commit."""
+        path = Path(path)
+        fd, tmp = self._temporary(path)
+        self._stage(path, tmp, None)
         return _SyncedText(os.fdopen(fd, "w", encoding="utf-8"))
 
     def keep_as(self, path: Path, target: Path) -> Path:

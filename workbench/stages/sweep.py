@@ -337,8 +337,8 @@ def sweep(
             ok = np.all(np.stack(list(checks.values())), axis=0) if checks else figs["stable"].astype(bool)
             c = SweepChunk(starts[k], P[starts[k] : starts[k] + len(ok)], figs, checks, ok)
             done.append(c)
-            if sink is not None:
-                sink(c)
+            if sink is not None:  # its own dicts (the same arrays): the joining below empties ours
+                sink(replace(c, figures=dict(figs), checks=dict(checks)))
             if progress:  # the samples done in order (written, with a sink): a chunk done early waits its turn
                 progress(min(1.0, (starts[k] + len(ok)) / N))
 
@@ -353,8 +353,8 @@ def sweep(
         if workers is not None:
             workers.terminate()
             workers.join()
-    figures = {k: np.concatenate([c.figures[k] for c in done]) for k in done[0].figures}
-    checks = {k: np.concatenate([c.checks[k] for c in done]) for k in done[0].checks}
+    figures = _joined([c.figures for c in done])  # each chunk's arrays let go as they are joined: memory ~1x
+    checks = _joined([c.checks for c in done])
     passed = np.concatenate([c.passed for c in done])
     return SweepResult(
         design=spec.meta.name,
@@ -368,6 +368,17 @@ def sweep(
         worst_key=kind.worst_figure,
         skipped=tuple(skipped),
     )
+
+
+def _joined(parts: list[dict]) -> dict:
+    """The chunks' arrays joined key by key, each chunk's array of a key dropped once joined (a million
+    samples' figures are ~8 MB each: never all twice)."""
+    out = {}
+    for k in list(parts[0]):
+        out[k] = np.concatenate([p[k] for p in parts])
+        for p in parts:
+            del p[k]
+    return out
 
 
 def _checks(spec: DesignSpec, scenario: str, figures: dict) -> tuple[dict, list[str]]:
