@@ -106,7 +106,7 @@ def pytest_configure(config):
     ``reports`` fixture's folder) at once, in the background, holding the fixture's lock, while the workers
     run the files that do not read it (:func:`pytest_collection_modifyitems`). A run of chosen files (or
     of ``-k``/``-m``) makes the folder when a test first asks for it. (Filling numba's cache first, before
-    the workers start, was measured too: no gain, 361 s against 351 s cold.)"""
+    the workers start, was measured too: no gain seen; docs/explanation/performance.md.)"""
     import fcntl
     import subprocess
     import sys
