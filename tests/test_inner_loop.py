@@ -211,9 +211,10 @@ def _numpy_linear_loop(A, B, step, delay, J, V, K, limit, period, horizon, subst
 @pytest.mark.parametrize("delay", [0, 1, 2])
 def test_the_compiled_loop_is_the_numpy_loop(delay):
     # The inner loop's optimisation simulates the loop without friction thousands of times; that loop is
-    # compiled (numba, without contraction). It is held here to the same loop in numpy over a batch of
-    # controllers, some of them saturating the amplifier, some unstable: every fine point and command
-    # within 1e-12 of the response's scale (a stable loop of 100 periods; measured: equal).
+    # compiled (numba, without contraction); one design's analysis runs the package's numpy loop. Over a
+    # batch of controllers, some saturating the amplifier, some unstable, both give the loop written out
+    # here: every fine point and command within 1e-12 of the response's scale (a stable loop of 100
+    # periods; measured: equal, bit for bit, the same operations in the same order).
     from workbench.sim.motor_loop import motor_step_responses
 
     rng = np.random.default_rng(3)
@@ -221,12 +222,15 @@ def test_the_compiled_loop_is_the_numpy_loop(delay):
     B = np.column_stack([b0 := rng.uniform(0.5, 8, 64), 1 - b0])
     m = MOTOR
     kw = dict(step=0.1, period=0.003, delay=delay, J=m.inertia, V=m.viscous, K=m.torque_constant, current_limit=m.current_limit)
-    r = motor_step_responses(A, B, **kw, coulomb=0.0, horizon=0.3, substeps=10)
+    r = motor_step_responses(A, B, **kw, coulomb=0.0, horizon=0.3, substeps=10, compiled=True)
+    plain = motor_step_responses(A, B, **kw, coulomb=0.0, horizon=0.3, substeps=10)  # one design's analysis: numpy
     th, cmd = _numpy_linear_loop(A, B, 0.1, delay, m.inertia, m.viscous, m.torque_constant, m.current_limit, 0.003, 0.3, 10)
     stable = np.max(np.abs(th), axis=1) < 1.0
     assert 10 < stable.sum() < 64 and r.saturated.any() and not r.saturated.all()  # the batch exercises both
-    scale = np.max(np.abs(th[stable]))
-    np.testing.assert_allclose(r.theta[stable], th[stable], rtol=0, atol=1e-12 * scale)
-    np.testing.assert_allclose(r.command[stable], cmd[stable], rtol=0, atol=1e-12 * np.max(np.abs(cmd[stable])))
+    scale, cscale = np.max(np.abs(th[stable])), np.max(np.abs(cmd[stable]))
+    for got in (r, plain):
+        np.testing.assert_allclose(got.theta[stable], th[stable], rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(got.command[stable], cmd[stable], rtol=0, atol=1e-12 * cscale)
+    np.testing.assert_array_equal(r.saturated, plain.saturated)
     np.testing.assert_array_equal(r.saturated, np.max(np.abs(cmd), axis=1) > m.current_limit * (1 + 1e-9))
     np.testing.assert_array_equal(r.current, np.clip(r.command, -m.current_limit, m.current_limit))

@@ -86,6 +86,7 @@ def motor_step_responses(
     compensation_delayed: bool = True,
     horizon: float = 0.3,
     substeps: int = 10,
+    compiled: bool = False,
 ) -> MotorStepResponse:
     """Simulate θ_mr = ``step``·u(t) for a batch of controllers (A, B: (batch, 2)).
 
@@ -95,7 +96,10 @@ def motor_step_responses(
     ``compensation_delayed`` (Sec. 6.1.1), else undelayed; the amplifier clips the total current.
     The beam is absent (its coupling torque is compensated exactly by (4)).
     Without friction the motor is linear and every fine-grid point of a period is
-    produced at once from the exact ZOH maps (same result, ten times fewer steps).
+    produced at once from the exact ZOH maps (same result, ten times fewer steps); ``compiled``
+    runs that loop as one numba kernel (the inner loop's optimisation, thousands of batches: its
+    first call in a process costs numba's start, ~0.9 s, so one design's analysis keeps numpy's
+    loop); the two give the same bits (tests/test_inner_loop.py).
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.atleast_2d(np.asarray(B, dtype=float))
@@ -109,9 +113,10 @@ def motor_step_responses(
     thetas[:, 0] = 0.0
     linear = coulomb == 0.0
     hs = h * np.arange(1, substeps + 1)[None, :]  # the fine grid inside a period
-    if linear:  # compiled (what the optimiser runs thousands of times); tests/test_inner_loop.py holds it to numpy's
+    if linear:
         Phis, Gams = _fine_maps(float(J), float(V), float(K), float(h), int(substeps))
-        _linear_responses(A, B, float(step), int(delay), Phis, Gams, float(current_limit), thetas, currents, commands, sat)
+        run = _linear_responses if compiled else _linear_responses_numpy
+        run(A, B, float(step), int(delay), Phis, Gams, float(current_limit), thetas, currents, commands, sat)
     else:
         _responses(
             A,
@@ -145,6 +150,25 @@ def _fine_maps(J: float, V: float, K: float, h: float, substeps: int) -> tuple[n
     Ac, Bc = motor_matrices(J, V, K)
     maps = [zoh(Ac, Bc, h * (j + 1)) for j in range(substeps)]
     return readonly(np.stack([m[0] for m in maps])), readonly(np.stack([m[1][:, 0] for m in maps]))
+
+
+def _linear_responses_numpy(A, B, step, delay, Phis, Gams, current_limit, thetas, currents, commands, sat):
+    """The loop without friction in numpy, period by period for the whole batch: Fig. 3, the delay line,
+    the clip, every fine point of the period from the exact ZOH maps at once."""
+    batch, n = currents.shape
+    substeps = Gams.shape[0]
+    x = np.zeros((batch, 2))
+    st = inner_controller_init(batch, delay)
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(n):
+            st, i_cmd = inner_controller_step(st, step, x[:, 0], A, B, delayed=0.0)
+            i = np.clip(i_cmd, -current_limit, current_limit)
+            sat |= np.abs(i_cmd) > current_limit * (1 + LIMIT_TOL)
+            currents[:, k] = i
+            commands[:, k] = i_cmd
+            xs = np.einsum("sij,bj->bsi", Phis, x) + Gams[None, :, :] * i[:, None, None]
+            thetas[:, k * substeps + 1 : (k + 1) * substeps + 1] = xs[:, :, 0]
+            x = xs[:, -1, :]
 
 
 def _responses(

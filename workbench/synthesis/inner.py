@@ -157,9 +157,11 @@ def step_responses(
     compensate: bool = True,
     horizon: float | None = None,
     timing: str | None = None,
+    compiled: bool = False,
 ):
     """Step responses of the loop of Fig. 3 for a batch of controllers (see :func:`motor_step_responses`);
-    ``timing`` of the compensation (4): ``"delayed"`` or ``"immediate"`` (default: the file's)."""
+    ``timing`` of the compensation (4): ``"delayed"`` or ``"immediate"`` (default: the file's);
+    ``compiled``: the loop without friction by the compiled kernel (what the optimisation runs)."""
     timing = spec.compensation_timing if timing is None else timing
     return motor_step_responses(
         A,
@@ -176,6 +178,7 @@ def step_responses(
         compensation_delayed=timing == "delayed",
         horizon=HORIZON if horizon is None else horizon,
         substeps=SUBSTEPS,
+        compiled=compiled,
     )
 
 

@@ -59,7 +59,7 @@ def _params_to_AB(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _batch_figures(P, spec: InnerSpec, motor: MotorSpec):
     A, B = _params_to_AB(P)
-    r = step_responses(A, B, spec, motor)
+    r = step_responses(A, B, spec, motor, compiled=True)
     ts = settling_time(r.t, r.theta, np.full(len(A), spec.step), band=spec.settle_band)
     os_ = overshoot(r.theta, np.full(len(A), spec.step))
     pk = np.max(np.abs(r.command), axis=1)  # what the loop asks for: within the limit, it stays linear
@@ -84,7 +84,7 @@ OVERSHOOT_TOL = 1e-9
 def _slacks(P, j_star: int, spec: InnerSpec, motor: MotorSpec) -> np.ndarray:
     """Inequality slacks (≥ 0 when met), scaled to the step, for a batch of controllers."""
     A, B = _params_to_AB(P)
-    r = step_responses(A, B, spec, motor)
+    r = step_responses(A, B, spec, motor, compiled=True)
     y = r.theta / spec.step
     band = spec.settle_band
     g_hi = (1 + band) - y[:, j_star:] - MARGIN
