@@ -67,10 +67,11 @@ def _shared_root(tmp_path_factory) -> Path:
 
 def shared_once(tmp_path_factory, name: str, make) -> Path:
     """A folder ``make(folder)`` fills once per test session, even when the session runs in several xdist
-    workers: the first to ask makes it under a lock in the session's shared temporary folder (or the
-    session's controller has started making it: :func:`pytest_configure`), the others wait on the lock (an
-    observable event, not a sleep) and read what was made. ``make`` leaves the folder whole or raises;
-    a failure is re-raised in every worker that asks."""
+    workers: the first to ask makes it under a lock in the session's shared temporary folder, the others
+    wait on the lock (an observable event, not a sleep) and read what was made. ``make`` leaves the
+    folder whole or raises; a failure is re-raised in every worker that asks. (Making the reports in the
+    background from the start, the files that read them last, was measured: slower, 394 s and 354 s with
+    the background verify niced below the workers, against 340 s; docs/explanation/performance.md.)"""
     import fcntl
 
     root = _shared_root(tmp_path_factory)
@@ -98,45 +99,6 @@ def _make_whole(out: Path, done: Path, failed: Path, make) -> None:
         failed.write_text(f"{out.name}: {exc!r}")
         raise
     done.write_text("")
-
-
-@pytest.hookimpl(trylast=True)  # after the tmp_path plugin's own
-def pytest_configure(config):
-    """The whole suite on several xdist workers: the controller starts verifying the shipped designs (the
-    ``reports`` fixture's folder) at once, in the background, holding the fixture's lock, while the workers
-    run the files that do not read it (:func:`pytest_collection_modifyitems`). A run of chosen files (or
-    of ``-k``/``-m``) makes the folder when a test first asks for it. (Filling numba's cache first, before
-    the workers start, was measured too: no gain seen; docs/explanation/performance.md.)"""
-    import fcntl
-    import subprocess
-    import sys
-
-    if hasattr(config, "workerinput") or not isinstance(getattr(config.option, "numprocesses", None), int):
-        return
-    if config.option.numprocesses < 2 or config.args_source != pytest.Config.ArgsSource.TESTPATHS:
-        return
-    if config.option.keyword or config.option.markexpr:  # a chosen part of the suite
-        return
-    root = config._tmp_path_factory.getbasetemp()
-    lock = open(root / "reports.lock", "a")
-    fcntl.flock(lock, fcntl.LOCK_EX)  # held by the child from here on: its inherited descriptor shares the lock
-    config._reports_maker = subprocess.Popen(
-        [sys.executable, str(Path(__file__).with_name("make_reports.py")), str(root)],
-        pass_fds=[lock.fileno()],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,  # its group: the verify processes it starts go with it
-    )
-    lock.close()
-
-
-def pytest_unconfigure(config):
-    maker = getattr(config, "_reports_maker", None)
-    if maker is not None and maker.poll() is None:
-        import signal
-
-        os.killpg(maker.pid, signal.SIGKILL)  # the session ended first (an interrupt, -x): nothing waits for it
-        maker.wait()
 
 
 def verify_shipped(out: Path) -> None:
@@ -379,11 +341,3 @@ def replay_identification(spec, csv_path, ticks: int, encoder: float = 0.0) -> N
         ist, _, cur = il.step(ist, ref[k : k + 1], th_m, meas[k][None, :])
         assert cur[0] == pytest.approx(tab.columns["current"][k], rel=1e-12, abs=1e-15), k
         st = plant.step(st, cur)
-
-
-def pytest_collection_modifyitems(session, config, items):
-    """The files whose tests read the ``reports`` fixture run last (their order among themselves, and every
-    file's own, kept): on xdist workers the others run while the controller's background verify makes it.
-    The same deterministic order in every worker, as xdist requires."""
-    late = {item.nodeid.split("::")[0] for item in items if "reports" in getattr(item, "fixturenames", ())}
-    items.sort(key=lambda item: item.nodeid.split("::")[0] in late)  # stable: the rest of the order kept
