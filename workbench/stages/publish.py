@@ -111,9 +111,13 @@ class SweepCsv:
 
     def __init__(self, tx: Transaction, path: Path, names: list[str]) -> None:
         self.tx, self.path, self.names = tx, Path(path), list(names)
-        self.rows = 0
         self._fh = tx.stream(self.path)
-        self._whole = 0  # bytes of whole chunks written
+        self._mark = (0, 0)  # (bytes, rows) of the whole chunks written: one store, so an interrupt sees both
+
+    @property
+    def rows(self) -> int:
+        """The samples written so far (whole chunks)."""
+        return self._mark[1]
 
     def write(self, chunk) -> None:
         from workbench.stages.sweep import csv_header, csv_rows
@@ -123,17 +127,16 @@ class SweepCsv:
             text = csv_header(self.names, chunk.figures, chunk.checks) + text
         self._fh.write(text)
         self._fh.flush()
-        self._whole = self._fh.tell()
-        self.rows += len(chunk.passed)
+        self._mark = (self._fh.tell(), self.rows + len(chunk.passed))
 
     def close(self) -> None:
-        """Flushed and synced (again: nothing)."""
+        """Flush, sync and close the staged file (a second call does nothing)."""
         self._fh.close()
 
     def keep_incomplete(self) -> Path | None:
         """After an interrupt: the chunks done, in sample order, as ``sweep-<scenario>.incomplete.csv``
         (the complete CSV of an earlier run, if any, untouched); None when no chunk was done."""
-        self._fh.truncate(self._whole)  # a chunk being written when the interrupt came: not kept
+        self._fh.truncate(self._mark[0])  # a chunk being written when the interrupt came: not kept
         self._fh.close()
         if self.rows == 0:
             return None
