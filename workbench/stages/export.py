@@ -5,7 +5,7 @@ The library measured on this machine: its code and state size and the cost of ``
 
 ``workbench export`` compiles what it wrote with gcc -std=c99 -O2 and runs the replay harness's timing
 mode (``workbench/export/c/wb_timing.h``) over every exported scenario's record: every tick's
-recorded inputs, TIMING_REPS repetitions, the best repetition's median and worst tick. The headline
+recorded inputs, WB_TIMING_REPS (200) repetitions, the best repetition's median and worst tick. The headline
 figures are the first scenario's; ``scenarios`` has each one's, and ``worst_tick`` the slowest tick of
 any (a scenario's tuning tick can be far slower than the rest: the QP feedforward's re-solve). The code size
 is ``size``'s text (code and const tables) of the library's objects (the harness not counted), the state ``sizeof`` of the
