@@ -40,7 +40,7 @@ def test_the_single_mass_payload_prints_in_grams(cli, tmp_path):
 
     from rich.console import Console
 
-    from workbench.cli import tables_flexible_arm
+    from workbench.kinds.flexible_arm import tables as tables_flexible_arm
 
     buf = StringIO()
     tables_flexible_arm.flexible_arm_scenarios(Console(file=buf, width=200), golden)

@@ -100,6 +100,14 @@ class DesignKind:
         raise NotImplementedError(f"{type(self).__name__}.page")
 
     # -- what a kind may leave out (each refuses by default) ---------------------------------------
+    def design_tables(self, console, d: dict) -> None:
+        """Draw the design (``d``: the design JSON) as tables on ``console``, which the CLI owns."""
+        console.print(f"a {self.name} design has no terminal tables: its figures are in --json", markup=False)
+
+    def scenario_tables(self, console, d: dict) -> None:
+        """Draw the scenarios' figures (``d``: the verify JSON) as tables on ``console``; the CLI adds the checks."""
+        console.print(f"a {self.name} design has no scenario tables: its figures are in --json", markup=False)
+
     def simulate(self, spec, scenario: str, optimise=False):
         """One scenario's time series as python-control ``TimeResponseData`` (:func:`workbench.simulate`)."""
         raise self._refuse("python-control response", "simulate")

@@ -10,7 +10,7 @@ from datetime import datetime
 import numpy as np
 
 from workbench.quantities import clean
-from workbench.report.html import ASSET, CSS, _e, _fig, _line, _num, _table, _thin
+from workbench.report.page_parts import ASSET, CSS, esc, figure, html_table, num, thin, trace
 from workbench.spec.units import declared_units
 
 __all__ = ["identify_to_dict", "identify_page"]
@@ -88,29 +88,29 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
     for key in e:
         held = key.startswith("motor.") and key.split(".")[1] in ident.spec.known
         rows.append(
-            (_e(key), _pm(e[key], s[key]) if not held else _num(float(e[key])) + " (held)", _num(np.ravel(dv[key]).tolist()))
+            (esc(key), _pm(e[key], s[key]) if not held else num(float(e[key])) + " (held)", num(np.ravel(dv[key]).tolist()))
         )
-    est_table = _table(["quantity", "identified ± 1σ", "the design's"], rows)
+    est_table = html_table(["quantity", "identified ± 1σ", "the design's"], rows)
     fig_rows = []
     for lab, f in ident.figures.items():
         for kind, v in f["outputs"].items():
             fig_rows.append(
                 (
-                    _e(lab),
-                    _e(kind),
+                    esc(lab),
+                    esc(kind),
                     f"{v['fit_percent']:.2f}",
-                    f"{v['residual_rms']:.3g} {_e(_unit(kind, torque))}",
+                    f"{v['residual_rms']:.3g} {esc(_unit(kind, torque))}",
                     f"{v['whiteness_outside']:.0%}",
                 )
             )
-    fit_table = _table(["part", "output", "fit (%)", "residual rms", "autocorrelation lags outside ±1.96/√N"], fig_rows)
+    fit_table = html_table(["part", "output", "fit (%)", "residual rms", "autocorrelation lags outside ±1.96/√N"], fig_rows)
     mode_rows = [
-        (_e(m.kind), str(m.index), f"{m.frequency:.4g} rad/s ({m.frequency / (2 * np.pi):.3g} Hz)", f"{m.relative_power:.2g}",
+        (esc(m.kind), str(m.index), f"{m.frequency:.4g} rad/s ({m.frequency / (2 * np.pi):.3g} Hz)", f"{m.relative_power:.2g}",
          f"{m.coherence:.2f}", "yes" if m.excited else "no")
         for m in ident.modes
     ]  # fmt: skip
     corr = ident.correlation()
-    corr_rows = [(_e(a), *(f"{c:+.2f}" for c in row)) for a, row in zip(ident.names, corr, strict=True)]
+    corr_rows = [(esc(a), *(f"{c:+.2f}" for c in row)) for a, row in zip(ident.names, corr, strict=True)]
     figs = []
     fr = ident.curves["frequency"]
     zeros = e["plant.tip_zeros"]
@@ -118,9 +118,9 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
     for j, kind in enumerate(rec.kinds):
         f = fr["freq"]
         tr = [
-            _line(f, 20 * np.log10(np.abs(fr["net"][j])), "empirical (Welch), current less σ·CF/K"),
-            _line(f, 20 * np.log10(np.abs(fr["model"][j])), "identified model (friction out)"),
-            _line(f, 20 * np.log10(np.abs(fr["measured"][j])), "empirical, the current as recorded", line={"color": "#bbb"}),
+            trace(f, 20 * np.log10(np.abs(fr["net"][j])), "empirical (Welch), current less σ·CF/K"),
+            trace(f, 20 * np.log10(np.abs(fr["model"][j])), "identified model (friction out)"),
+            trace(f, 20 * np.log10(np.abs(fr["measured"][j])), "empirical, the current as recorded", line={"color": "#bbb"}),
         ]
         shapes = [
             {"type": "line", "xref": "x", "yref": "paper", "x0": w / (2 * np.pi), "x1": w / (2 * np.pi), "y0": 0, "y1": 1,
@@ -128,12 +128,12 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
             for w in wn
         ]  # fmt: skip
         figs.append(
-            _fig(
+            figure(
                 f"frf-{j}", f"current → {kind}: |G| (dotted: identified natural frequencies {', '.join(f'{w:.4g}' for w in wn)} rad/s)",
                 tr, "frequency (Hz)", f"|G| (dB, {_unit(kind, torque)}/A)", log_x=True,
-                extra={"shapes": shapes, "margin": {"l": 70, "r": 40, "t": 80, "b": 55}, "title": {"text": _e(
+                extra={"shapes": shapes, "margin": {"l": 70, "r": 40, "t": 80, "b": 55}, "title": {"text": esc(
                     f"current → {kind}: |G| (dotted: identified natural frequencies {', '.join(f'{w:.4g}' for w in wn)} rad/s)"
-                ) + "<br><sub>" + _e(FRF_NOTE) + "</sub>"}},
+                ) + "<br><sub>" + esc(FRF_NOTE) + "</sub>"}},
             )
         )  # fmt: skip
     tp = ident.curves.get("tip")
@@ -146,22 +146,22 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
             for z in zs
         ]  # fmt: skip
         figs.append(
-            _fig(
+            figure(
                 "tip-tf", f"θ_n/θ_m (6): empirical and identified (dashed: |tip zero| {', '.join(f'{abs(complex(*z)):.5g}' for z in zs)} 1/s)",
-                [_line(f, 20 * np.log10(np.abs(tp["measured"])), "empirical (Welch, θ_m as input)"),
-                 _line(f, 20 * np.log10(np.abs(tp["model"])), "identified g_n(s)")],
+                [trace(f, 20 * np.log10(np.abs(tp["measured"])), "empirical (Welch, θ_m as input)"),
+                 trace(f, 20 * np.log10(np.abs(tp["model"])), "identified g_n(s)")],
                 "frequency (Hz)", "|θ_n/θ_m| (dB, rad/rad)", log_x=True, extra={"shapes": shapes},
             )
         )  # fmt: skip
     val = ident.curves.get("validation")
     if val is not None:
         for j, kind in enumerate(rec.kinds):
-            t, y, p = _thin(val["t"], val["measured"][:, j], val["predicted"][:, j], n=3000)
+            t, y, p = thin(val["t"], val["measured"][:, j], val["predicted"][:, j], n=3000)
             figs.append(
-                _fig(
+                figure(
                     f"val-{j}", f"validation (held-out blocks): {kind}, measured and predicted per segment",
-                    [_line(t, y, "measured"), _line(t, p, "model (each segment from its fitted initial state)"),
-                     _line(t, y - p, "residual")],
+                    [trace(t, y, "measured"), trace(t, p, "model (each segment from its fitted initial state)"),
+                     trace(t, y - p, "residual")],
                     "time (s)", f"{kind} ({_unit(kind, torque)})",
                 )
             )  # fmt: skip
@@ -169,37 +169,37 @@ def identify_page(ident, d: dict, version: str, when: datetime, asset_prefix: st
     if ac:
         N = max(1, int(ident.figures.get("estimation", {}).get("samples", 1)))
         band = 1.96 / np.sqrt(N)
-        tr = [_line(np.arange(v.size), v, k) for k, v in ac.items()]
-        tr.append(_line([0, 40], [band, band], "±1.96/√N", line={"dash": "dash", "color": "#888"}, legendgroup="band"))
+        tr = [trace(np.arange(v.size), v, k) for k, v in ac.items()]
+        tr.append(trace([0, 40], [band, band], "±1.96/√N", line={"dash": "dash", "color": "#888"}, legendgroup="band"))
         tr.append(
-            _line(
+            trace(
                 [0, 40], [-band, -band], "−1.96/√N", line={"dash": "dash", "color": "#888"}, legendgroup="band", showlegend=False
             )
         )
-        figs.append(_fig("acf", "residual autocorrelation", tr, "lag (samples)", "autocorrelation (1)"))
-    warn = "".join(f'<p class="warn">warning: {_e(w)}</p>' for w in ident.warnings)
+        figs.append(figure("acf", "residual autocorrelation", tr, "lag (samples)", "autocorrelation (1)"))
+    warn = "".join(f'<p class="warn">warning: {esc(w)}</p>' for w in ident.warnings)
     sol = d["solver"]
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
-<title>Identification of {_e(ident.design.meta.name)} — workbench</title><style>{CSS}</style>
+<title>Identification of {esc(ident.design.meta.name)} — workbench</title><style>{CSS}</style>
 <script src="{asset_prefix}{ASSET}"></script></head><body>
-<h1>Identification: {_e(ident.design.meta.name)}</h1>
-<p class="meta">data <code>{_e(rec.file)}</code>: {rec.t.size} samples at {rec.period:g} s, outputs {_e(", ".join(rec.kinds))} ·
-design completed <code>{_e(ident.design.path)}</code> · run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {_e(version)}</p>
+<h1>Identification: {esc(ident.design.meta.name)}</h1>
+<p class="meta">data <code>{esc(rec.file)}</code>: {rec.t.size} samples at {rec.period:g} s, outputs {esc(", ".join(rec.kinds))} ·
+design completed <code>{esc(ident.design.path)}</code> · run {when.strftime("%Y-%m-%d %H:%M:%S UTC")} · workbench {esc(version)}</p>
 {warn}
-<p>Structure: stiffness <code>{_e(ident.structure.stiffness)}</code>, estimated {_e(", ".join(ident.names))}; the start from {_e(ident.start_from)};
-{_e(sol["method"])}: {"converged" if sol["converged"] else "NOT converged"} ({_e(sol["message"])}, {sol["evaluations"]} evaluations),
+<p>Structure: stiffness <code>{esc(ident.structure.stiffness)}</code>, estimated {esc(", ".join(ident.names))}; the start from {esc(ident.start_from)};
+{esc(sol["method"])}: {"converged" if sol["converged"] else "NOT converged"} ({esc(sol["message"])}, {sol["evaluations"]} evaluations),
 residual variance {sol["residual_variance"]:.3g} on {sol["degrees_of_freedom"]} degrees of freedom. Standard errors: cluster-robust by segment
 (they hold when the residuals inside a segment are correlated); the white-residual ones are in the JSON (<code>standard_errors_white</code>).</p>
 <h2>Estimates</h2>
 {est_table}
-<p>Tip zeros (1/s): {_e(", ".join(f"{a:.6g}{b:+.3g}j" for a, b in zeros))}.</p>
+<p>Tip zeros (1/s): {esc(", ".join(f"{a:.6g}{b:+.3g}j" for a, b in zeros))}.</p>
 <h2>Fit and validation</h2>
 {fit_table}
 <h2>Excitation of the modes</h2>
-{_table(["mode", "#", "frequency", "current density / peak", "coherence", "excited"], mode_rows)}
+{html_table(["mode", "#", "frequency", "current density / peak", "coherence", "excited"], mode_rows)}
 <h2>Correlation of the estimates</h2>
-{_table(["", *ident.names], corr_rows)}
+{html_table(["", *ident.names], corr_rows)}
 <h2>Figures</h2>
 <p class="note">The empirical responses (Welch, the whole record) are of a loop with friction: where the motor sticks
 ({d["data"]["stuck_steps"]} of {rec.t.size} steps here) the current does not reach θ_m, and near the free resonances the closed

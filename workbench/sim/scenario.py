@@ -205,69 +205,58 @@ def loop_out(B: int, N: int, n: int, trace: bool, sensors: int = 0) -> LoopOut:
     )
 
 
-def run_scenario(
-    result, sc, *, payload=None, coulomb=None, stiffness_scale=None, noise=None, trace=True, progress=None, first_member: int = 0
-) -> ScenarioRun:
-    """Simulate scenario ``sc`` of a designed arm for a batch of true parameters.
+@dataclass(frozen=True, eq=False)
+class _References:
+    """What a scenario's loop follows on the references' time grid, and the tip's reference."""
 
-    Parameters
-    ----------
-    result
-        The :class:`~workbench.synthesis.pipeline.DesignResult`.
-    sc
-        The :class:`~workbench.spec.schema.ScenarioSpec`.
-    payload, coulomb, stiffness_scale, noise
-        Per-member true values (arrays, or scalars); default: the scenario's.
-    trace
-        Keep the time series (for reports); figures are always computed.
-    first_member
-        Global index of the first member: member b draws its noise from the stream
-        (seed, first_member + b), so results do not depend on how a sweep is chunked.
-    """
+    loop: LoopRefs
+    tip: np.ndarray  # the tip's reference on the grid (the profile, or the profile through the filter (12))
+    qp: object = None  # the nominal QP feedforward of phase 1, when the scenario runs the QP
+    online: tuple | None = None  # run-time moves: (MoveGenerator, commands)
+
+
+def _batch(result, sc, payload, coulomb, stiffness_scale, noise):
+    """The members' true parameters (each an array of the batch; default: the scenario's) and their arms."""
     spec = result.spec
-    arm, motor, inner = spec.arm, spec.motor, spec.inner
+    arm, motor = spec.arm, spec.motor
     sizes = [np.size(v) for v in (payload, coulomb, stiffness_scale, noise) if v is not None]
     B = max(sizes) if sizes else 1
     payload = _members(sc.payload if payload is None else payload, B)
     coulomb = _members(sc.coulomb if coulomb is None else coulomb, B)
     sscale = _members(sc.stiffness_scale if stiffness_scale is None else stiffness_scale, B)
     noise = _members(sc.noise if noise is None else noise, B)
-    n = arm.n
-    Ti = inner.period
-    ko = int(round(spec.outer.period / Ti))
-    To = ko * Ti
-    N = int(round(sc.duration / Ti))
     masses = np.tile(np.asarray(arm.masses, dtype=float), (B, 1))
     masses[:, -1] = payload
     plant = arm_batch(
-        masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant, coulomb, sscale, Ti
-    )
-    m_nom = float(arm.masses[-1])
-    minphase = result.pd is not None
-    D = sc.moves[-1][1] if sc.moves else sc.distance  # run-time moves: the last goal, where the arm is held
+        masses, arm.stiffness, arm.input, arm.coupling, motor.inertia, motor.viscous, motor.torque_constant, coulomb,
+        sscale, spec.inner.period,
+    )  # fmt: skip
+    return plant, payload, noise
 
-    # the file's rules between the scenario and the design (the four-phase experiment on the general
-    # scheme, the QP only there) are the spec's: DesignSpec._check refuses them at load
-    prof = make_profile(sc.profile, D, sc.move_time, To, sc.transition)
-    # time grid of the references: long enough for the shifted phase-3 copy and the lead
-    tg = np.arange(N + 2 * ko * (spec.outer.delay + 1)) * Ti
+
+def _references(result, sc, prof, tg: np.ndarray, D: float, ko: int) -> _References:
+    """The references of scenario ``sc`` on the grid ``tg``: the feedforward filters (11)/(12) of the
+    profile, the run-time moves' generator, the QP's commands, or the minimum-phase scheme's profile and
+    its derivatives (7)."""
+    spec = result.spec
+    Ti = spec.inner.period
+    minphase = result.pd is not None
     ff = result.feedforward
-    lead = spec.outer.delay * ko
+    n = spec.arm.n
     online = None
     if sc.moves:  # commanded at run time: the online generator, a move at t starting at reference index t/T_i + lead
+        lead = spec.outer.delay * ko
         try:
-            gen = move_generator(None if minphase else ff, sc.profile, sc.transition, Ti, To)
+            gen = move_generator(None if minphase else ff, sc.profile, sc.transition, Ti, ko * Ti)
         except ValueError:
             raise _not_smooth(spec, sc) from None
         commands = tuple((int(round(t / Ti)), float(g), float(T)) for t, g, T in sc.moves)
-        online = move_references(gen, [Move(k + lead, g, T) for k, g, T in commands], len(tg))
-    if online is not None:
+        refs = move_references(gen, [Move(k + lead, g, T) for k, g, T in commands], len(tg))
+        online = (gen, commands)
         if minphase:
-            pdr = (online["p0"], None, online["p2"])
-            ref_tip = online["p0"]
+            pdr, ref_tip = (refs["p0"], None, refs["p2"]), refs["p0"]
         else:
-            ref_p, ref_s, ref_tip = online["ref_p"], online["ref_s"], online["tip"]
-            ref_Th_p, ref_Th_s = online["Th_p"], online["Th_s"]
+            ref_p, ref_s, ref_tip, ref_Th_p, ref_Th_s = refs["ref_p"], refs["ref_s"], refs["tip"], refs["Th_p"], refs["Th_s"]
     elif not minphase:
         try:
             ref_p = filter_profile(ff.g_hat_prime.num, ff.g_hat_prime.den, prof, tg)
@@ -280,108 +269,94 @@ def run_scenario(
     else:
         pdr = prof.derivatives(tg)  # P_p, Ṗ_p, P̈_p
         ref_tip = pdr[0]
-    ctrl = arm_controller(result, sc, prof.duration)
-    sched = ctrl.schedule
-    k_est, k_eval = sched.k_est, sched.k_eval
-    if N <= k_eval + 4:
-        raise DesignError(
-            f"duration {sc.duration:g} s ends before the evaluated move", file=spec.path, key=f"scenario.{sc.name}.duration"
-        )
-
+    L = len(tg)
+    zeros_L = np.zeros(L)
+    if minphase:
+        return _References(LoopRefs(zeros_L, zeros_L, np.zeros((L, n)), np.zeros((L, n)), zeros_L, pdr[0], pdr[2]), ref_tip,
+                           online=online)  # fmt: skip
     qp_nom = None
     if FEEDFORWARDS[sc.feedforward].qp:
-        from workbench.control.qp_feedforward import qp_feedforward, retuned_qp
+        from workbench.control.qp_feedforward import qp_feedforward
 
         f = spec.feedforward
         qp_nom = qp_feedforward(
             result, prof, motor_max=f.motor_max, rate_max=f.rate_max, effort_weight=f.effort_weight, file=spec.path
         )
-
-    adaptive = ctrl.adaptive
-    gain = np.asarray(ctrl.outer.gain, dtype=float) if not minphase else np.zeros(2 * n)
-    L = len(tg)
-    zeros_L = np.zeros(L)
-    if minphase:
-        refs = LoopRefs(zeros_L, zeros_L, np.zeros((L, n)), np.zeros((L, n)), zeros_L, pdr[0], pdr[2])
+        cmd1 = _per_outer_step(qp_nom.u[None, :], L, ko, D)[0]  # the QP's commands per outer step, held after its horizon
     else:
-        if qp_nom is not None:  # the QP's commands per outer step, held at the goal after its horizon
-            cmd1 = _per_outer_step(qp_nom.u[None, :], L, ko, D)[0]
-        else:
-            cmd1 = ref_p + m_nom * ref_s
-        refs = LoopRefs(ref_p, ref_s, ref_Th_p, ref_Th_s, cmd1, zeros_L, zeros_L)
-    # the tip's reference for the error figures
-    tip_ref = sched.tip_reference(ref_tip, N, D)
-    W = min(int(round(sc.residual_window / Ti)), N // 2)  # the residual's window, steps
-    sens = spec.sensors
-    cfg = loop_config(
-        ctrl, n, float(D), K=float(plant.K), N=N, window=W, encoder=sens.encoder_resolution,
-        strain_noise=sens.strain_noise, acceleration_noise=sens.acceleration_noise,
-    )  # fmt: skip
+        cmd1 = ref_p + float(spec.arm.masses[-1]) * ref_s
+    return _References(LoopRefs(ref_p, ref_s, ref_Th_p, ref_Th_s, cmd1, zeros_L, zeros_L), ref_tip, qp_nom, online)
+
+
+def _draws(sc, ctrl: ArmController, sens, noise: np.ndarray, N: int, n: int, first_member: int):
+    """The noise each member draws: the mass angles' without a filter, the filter's sensors' with one.
+    Member b's streams are (seed, first_member + b) and (seed, first_member + b, 2), whatever the chunking."""
+    B = noise.shape[0]
     draws = np.zeros((B, 0, n))
-    if np.any(noise > 0) and ctrl.observer is None:  # member b's stream is (seed, first_member + b), whatever the chunking
+    if np.any(noise > 0) and ctrl.observer is None:
         draws = np.stack([np.random.default_rng([sc.seed, first_member + b]).standard_normal((N, n)) for b in range(B)])
     sensor_draws = np.zeros((B, 0, 2))
-    if ctrl.observer is not None and (sens.strain_noise > 0 or sens.acceleration_noise > 0):  # their own streams
+    if ctrl.observer is not None and (sens.strain_noise > 0 or sens.acceleration_noise > 0):
         sensor_draws = np.stack([np.random.default_rng([sc.seed, first_member + b, 2]).standard_normal((N, 2)) for b in range(B)])
+    return draws, sensor_draws
 
-    def members(use_m, gain_t, qp3):
-        return LoopMembers(
-            use_m, gain_t, qp3, noise, draws, sensor_draws, plant.coulomb, plant.flows,
-        )  # fmt: skip
 
-    state = loop_state(plant, ctrl, sc.fit)
-    out = loop_out(B, N, n, trace, len(ctrl.observer.sensors) if ctrl.observer is not None else 0)
+def _run(result, ctrl, plant, cfg, refs: _References, N: int, members, state, out, progress) -> tuple:
+    """The compiled loop over every member in two segments: up to step k_est's estimate, then (after the
+    tuning of Sec. 5.2: Λ by (35)/(36), the QP re-posed at the estimate) the rest. Returns what the
+    controller ran after the estimate, (Λ, m̂)."""
+    spec = result.spec
+    B = plant.coulomb.shape[0]
+    m_nom = float(spec.arm.masses[-1])
+    minphase = result.pd is not None
+    gain = np.asarray(ctrl.outer.gain, dtype=float) if not minphase else np.zeros(2 * spec.arm.n)
+    k_est = ctrl.schedule.k_est
     nominal = members(np.full(B, m_nom), np.tile(gain, (B, 1)), np.zeros((B, 0)))
     tuned = (nominal.gain, nominal.use_m)
-    # two segments: up to step k_est's estimate, then (after the tuning of Sec. 5.2) the rest
     segments = [(0, k_est, True, True), (k_est, N, False, False)] if k_est < N else [(0, N, True, False)]
     done, total = 0, B * N
     work = work_array(plant.d)
     for j, (k0, k1, pre_first, pre_end) in enumerate(segments):
+        seg = nominal
         if j == 1:
-            est = state.est_at
-            with np.errstate(invalid="ignore"):  # an estimate outside the stated range tunes nothing: the nominal is kept
-                usable = np.isfinite(est) & (est >= m_nom / ESTIMATE_RANGE) & (est <= m_nom * ESTIMATE_RANGE)
-            m_hat = np.where(usable, est, m_nom) if adaptive else np.full(B, m_nom)
-            gain_t = nominal.gain
-            if adaptive and not minphase:
-                gain_t = np.atleast_2d(retune_gain(gain, m_hat / m_nom, ctrl.retune, arm, result.outer.closed_loop_poles))
-            qp3 = nominal.qp3
-            if qp_nom is not None:  # the QP re-posed at the estimate, solved exactly from the nominal active set
-                tuned = [retuned_qp(result, qp_nom, float(m), file=spec.path) if adaptive else qp_nom.u for m in m_hat]
-                qp3 = np.ascontiguousarray(np.stack(tuned))
-            seg = members(m_hat, np.ascontiguousarray(gain_t), qp3)
+            seg = _tuned_members(result, ctrl, state.est_at, gain, refs.qp, nominal, members)
             tuned = (seg.gain, seg.use_m)
-        else:
-            seg = nominal
         for b0 in range(0, B, BLOCK):
             b1 = min(B, b0 + BLOCK)
-            run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, seg, state, out, work)
+            run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs.loop, seg, state, out, work)
             done += (b1 - b0) * (k1 - k0)
             if progress:
                 progress(done / total)
-    tip = out.tip
-    blown = state.blown
-    blow_t = state.blow_t
-    est_at = state.est_at
-    peak_cmd = state.peak_cmd
-    keep = {}
-    if trace:
-        keep = {
-            "motor": out.motor,
-            "motor_ref": out.motor_ref,
-            "current": out.current,
-            "estimate": out.estimate,
-            "masses": out.masses,
-            # Θ as the controller measured it (the noise added as the compiled loop adds it), or estimated it
-            "measured": out.masses + noise[:, None, None] * draws[:, :N] if draws.shape[1] else out.masses,
-        }
-        if ctrl.observer is not None:  # Θ as the filter estimated it, and what its sensors read
-            keep["measured"] = out.estimated
-            keep["sensed"] = {name: out.sensed[:, :, r] for r, name in enumerate(ctrl.observer.sensors)}
+    return tuned
 
+
+def _tuned_members(result, ctrl, est: np.ndarray, gain: np.ndarray, qp_nom, nominal: LoopMembers, members) -> LoopMembers:
+    """The members' controllers after the estimate (Sec. 5.2): an estimate outside the stated range tunes
+    nothing (the nominal is kept); a fixed controller keeps the nominal."""
+    m_nom = float(result.spec.arm.masses[-1])
+    adaptive = ctrl.adaptive
+    with np.errstate(invalid="ignore"):
+        usable = np.isfinite(est) & (est >= m_nom / ESTIMATE_RANGE) & (est <= m_nom * ESTIMATE_RANGE)
+    m_hat = np.where(usable, est, m_nom) if adaptive else np.full(est.shape, m_nom)
+    gain_t = nominal.gain
+    if adaptive and result.pd is None:
+        gain_t = np.atleast_2d(retune_gain(gain, m_hat / m_nom, ctrl.retune, result.spec.arm, result.outer.closed_loop_poles))
+    qp3 = nominal.qp3
+    if qp_nom is not None:  # the QP re-posed at the estimate, solved exactly from the nominal active set
+        from workbench.control.qp_feedforward import retuned_qp
+
+        tuned = [retuned_qp(result, qp_nom, float(m), file=result.spec.path) if adaptive else qp_nom.u for m in m_hat]
+        qp3 = np.ascontiguousarray(np.stack(tuned))
+    return members(m_hat, np.ascontiguousarray(gain_t), qp3)
+
+
+def _figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state, payload: np.ndarray, *, D: float, Ti: float, W: int,
+             k_eval: int, adaptive: bool, observer: bool) -> dict:  # fmt: skip
+    """Each member's figures from its tip (a blown-up member's NaN) and the loop's final state: a blown-up
+    member's figures are null. ``W``: the residual's window (steps); ``k_eval``: the evaluated move's start."""
+    B, N = tip.shape
+    blown = state.blown
     t_axis = np.arange(N) * Ti
-    tip[blown] = np.nan
     err = tip - tip_ref[None, :]
     ev = slice(k_eval, N)
     # the step the figures describe: the move (or the evaluated one), or the last of the moves, from its command
@@ -403,7 +378,7 @@ def run_scenario(
         ts = settling_time(t_axis[step] - t0, tip[:, step], np.full(B, D), y0=np.full(B, y0), band=0.01)
         os_ = overshoot(tip[:, step], np.full(B, D), np.full(B, y0))
         tr_ = rise_time(t_axis[step] - t0, tip[:, step], np.full(B, D), y0=np.full(B, y0))
-    est_used = est_at if adaptive else np.full(B, np.nan)
+    est_used = state.est_at if adaptive else np.full(B, np.nan)
     # residual oscillation: peak-to-peak over the last window W and the one before it
     res = state.residual
     with np.errstate(invalid="ignore"):
@@ -415,30 +390,100 @@ def run_scenario(
     # sustained: the last window swings at least 80 % of the one before, and visibly (> 1e-5 rad)
     sustained = lambda last, prev: (last > 1e-5) & (last >= 0.8 * prev)  # noqa: E731
     limit_cycle = ~blown & (sustained(motor_pp, motor_pp_prev) | sustained(tip_pp, tip_pp_prev))
+    null = lambda x: np.where(blown, np.nan, x)  # noqa: E731
     figures = {
         "stable": stable,
-        "max_tip_error": np.where(blown, np.nan, max_err),
-        "final_tip_error": np.where(blown, np.nan, final_err),
+        "max_tip_error": null(max_err),
+        "final_tip_error": null(final_err),
         "estimated_payload": est_used,
         "payload_error": np.abs(est_used - payload) / payload,
-        "tip_settling_time": np.where(blown, np.nan, ts),
-        "tip_overshoot": np.where(blown, np.nan, os_),
-        "tip_rise_time": np.where(blown, np.nan, tr_),
-        "peak_current": peak_cmd,
+        "tip_settling_time": null(ts),
+        "tip_overshoot": null(os_),
+        "tip_rise_time": null(tr_),
+        "peak_current": state.peak_cmd,
         "saturation_time": state.saturated * Ti,
-        "residual_tip_pp": np.where(blown, np.nan, tip_pp),
-        "residual_tip_error": np.where(blown, np.nan, tip_win_err),
-        "residual_motor_pp": np.where(blown, np.nan, motor_pp),
-        "residual_current_pp": np.where(blown, np.nan, current_pp),
+        "residual_tip_pp": null(tip_pp),
+        "residual_tip_error": null(tip_win_err),
+        "residual_motor_pp": null(motor_pp),
+        "residual_current_pp": null(current_pp),
         "limit_cycle": limit_cycle,
-        "blowup_time": blow_t,
+        "blowup_time": state.blow_t,
     }
-    if ctrl.observer is not None:  # the Kalman filter's worst tip estimate over the run, |Θ̂_n − Θ_n|, rad
-        figures["max_estimate_error"] = np.where(blown, np.nan, state.est_err)
+    if observer:  # the Kalman filter's worst tip estimate over the run, |Θ̂_n − Θ_n|, rad
+        figures["max_estimate_error"] = null(state.est_err)
+    return figures
+
+
+def run_scenario(
+    result, sc, *, payload=None, coulomb=None, stiffness_scale=None, noise=None, trace=True, progress=None, first_member: int = 0
+) -> ScenarioRun:
+    """Simulate scenario ``sc`` of a designed arm for a batch of true parameters.
+
+    Parameters
+    ----------
+    result
+        The :class:`~workbench.synthesis.pipeline.DesignResult`.
+    sc
+        The :class:`~workbench.spec.schema.ScenarioSpec`.
+    payload, coulomb, stiffness_scale, noise
+        Per-member true values (arrays, or scalars); default: the scenario's.
+    trace
+        Keep the time series (for reports); figures are always computed.
+    first_member
+        Global index of the first member: member b draws its noise from the stream
+        (seed, first_member + b), so results do not depend on how a sweep is chunked.
+
+    The file's rules between the scenario and the design (the four-phase experiment on the general
+    scheme, the QP only there) are the spec's: ``DesignSpec`` refuses them at load.
+    """
+    spec = result.spec
+    n, Ti = spec.arm.n, spec.inner.period
+    plant, payload, noise = _batch(result, sc, payload, coulomb, stiffness_scale, noise)
+    B = payload.shape[0]
+    ko = int(round(spec.outer.period / Ti))
+    N = int(round(sc.duration / Ti))
+    D = sc.moves[-1][1] if sc.moves else sc.distance  # run-time moves: the last goal, where the arm is held
+    prof = make_profile(sc.profile, D, sc.move_time, ko * Ti, sc.transition)
+    # time grid of the references: long enough for the shifted phase-3 copy and the lead
+    tg = np.arange(N + 2 * ko * (spec.outer.delay + 1)) * Ti
+    refs = _references(result, sc, prof, tg, float(D), ko)
+    ctrl = arm_controller(result, sc, prof.duration)
+    sched = ctrl.schedule
+    if N <= sched.k_eval + 4:
+        raise DesignError(
+            f"duration {sc.duration:g} s ends before the evaluated move", file=spec.path, key=f"scenario.{sc.name}.duration"
+        )
+    tip_ref = sched.tip_reference(refs.tip, N, D)  # the tip's reference for the error figures
+    W = min(int(round(sc.residual_window / Ti)), N // 2)  # the residual's window, steps
+    sens = spec.sensors
+    cfg = loop_config(
+        ctrl, n, float(D), K=float(plant.K), N=N, window=W, encoder=sens.encoder_resolution,
+        strain_noise=sens.strain_noise, acceleration_noise=sens.acceleration_noise,
+    )  # fmt: skip
+    draws, sensor_draws = _draws(sc, ctrl, sens, noise, N, n, first_member)
+
+    def members(use_m, gain_t, qp3):
+        return LoopMembers(use_m, gain_t, qp3, noise, draws, sensor_draws, plant.coulomb, plant.flows)
+
+    state = loop_state(plant, ctrl, sc.fit)
+    out = loop_out(B, N, n, trace, len(ctrl.observer.sensors) if ctrl.observer is not None else 0)
+    tuned = _run(result, ctrl, plant, cfg, refs, N, members, state, out, progress)
+    tip = out.tip
+    tip[state.blown] = np.nan
+    figures = _figures(sc, tip, tip_ref, state, payload, D=D, Ti=Ti, W=W, k_eval=sched.k_eval, adaptive=ctrl.adaptive,
+                       observer=ctrl.observer is not None)  # fmt: skip
     tr = None
     if trace:
-        tr = {"t": t_axis, "tip": tip, "tip_ref": tip_ref, **keep}
+        tr = {
+            "t": np.arange(N) * Ti, "tip": tip, "tip_ref": tip_ref, "motor": out.motor, "motor_ref": out.motor_ref,
+            "current": out.current, "estimate": out.estimate, "masses": out.masses,
+            # Θ as the controller measured it (the noise added as the compiled loop adds it), or estimated it
+            "measured": out.masses + noise[:, None, None] * draws[:, :N] if draws.shape[1] else out.masses,
+        }  # fmt: skip
+        if ctrl.observer is not None:  # Θ as the filter estimated it, and what its sensors read
+            tr["measured"] = out.estimated
+            tr["sensed"] = {name: out.sensed[:, :, r] for r, name in enumerate(ctrl.observer.sensors)}
     return ScenarioRun(
         name=sc.name, payload=payload, figures=figures, trace=tr, phases=[(nm, k * Ti) for nm, k in sched.phases],
-        controller=ctrl, loop=(cfg, refs), tuned=tuned, qp=qp_nom, online=(gen, commands) if sc.moves else None,
+        controller=ctrl, loop=(cfg, refs.loop), tuned=tuned, qp=refs.qp, online=refs.online,
     )  # fmt: skip

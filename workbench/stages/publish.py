@@ -27,7 +27,7 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
     Nothing is written into ``vr``: the JSON is :func:`verify_to_dict` of it, with ``export`` (the
     manifest of ``workbench export``, when this run made one) under its key ``export``.
     """
-    from workbench.report import html
+    from workbench.report import page_parts
 
     out = Path(out)
     name = vr.name
@@ -46,8 +46,8 @@ def publish_verify(tx: Transaction, out: Path, vr, version: str, report: bool = 
         tx.write_text(folder / f"scenario-{run.name}.csv", excitation_csv(run, torque))
     tx.write_text(folder / "verify.json", dumps(d))
     if report:
-        asset = out / html.ASSET
-        js = html.plotly_js()
+        asset = out / page_parts.ASSET
+        js = page_parts.plotly_js()
         if tx.staged_text(asset) is None and (not asset.is_file() or asset.stat().st_size != len(js.encode())):
             tx.write_text(asset, js)
         when = datetime.now(UTC)
@@ -146,7 +146,7 @@ class SweepCsv:
 def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str, csv_staged: bool = False) -> tuple[Path, Path]:
     """Write OUT/<name>/sweep-<scenario>.csv (unless ``csv_staged``: a :class:`SweepCsv` wrote it) and its
     figures, sweep-<scenario>.html; an earlier interrupted run's ``.incomplete.csv`` of the scenario goes."""
-    from workbench.report import html
+    from workbench.report import html, page_parts
 
     folder = Path(out) / sw.design
     csv_path = sweep_csv_path(out, sw.design, sw.scenario)
@@ -154,9 +154,9 @@ def publish_sweep(tx: Transaction, out: Path, sw, summary: dict, version: str, c
     if not csv_staged:
         tx.write_text(csv_path, sw.csv())
     tx.owns(folder, f"sweep-{sw.scenario}.incomplete.csv")
-    asset = Path(out) / html.ASSET
+    asset = Path(out) / page_parts.ASSET
     if not asset.is_file() and tx.staged_text(asset) is None:
-        tx.write_text(asset, html.plotly_js())
+        tx.write_text(asset, page_parts.plotly_js())
     tx.write_text(page, html.sweep_page(sw, summary, version))
     return csv_path, page
 
@@ -166,7 +166,7 @@ def publish_identify(tx: Transaction, out: Path, ident, version: str) -> dict:
     its [arm] and [motor] replaced), the [arm]/[motor] fragment, identify.json and identify.html.
     Returns the JSON object written (with the paths of the files)."""
     from workbench.identification.design_file import fragment, identified_name
-    from workbench.report import html
+    from workbench.report import page_parts
     from workbench.report.identify import identify_page, identify_to_dict
 
     name = identified_name(ident)
@@ -190,8 +190,8 @@ def publish_identify(tx: Transaction, out: Path, ident, version: str) -> dict:
             d["warnings"] = [*d.get("warnings", []), *caught]
             page = identify_page(ident, d, version, datetime.now(UTC))
     tx.write_text(folder / "identify.json", dumps(d))
-    asset = Path(out) / html.ASSET
+    asset = Path(out) / page_parts.ASSET
     if not asset.is_file() and tx.staged_text(asset) is None:
-        tx.write_text(asset, html.plotly_js())
+        tx.write_text(asset, page_parts.plotly_js())
     tx.write_text(folder / "identify.html", page)
     return d

@@ -1,10 +1,9 @@
 """The flexible arm (Feliu, Rattan & Brown 1989): single-link arms with lumped masses.
 
-Its file is read by :func:`workbench.spec.load.parse_flexible_arm`, designed by
-:func:`workbench.synthesis.pipeline.design_flexible_arm`, verified by
-:func:`workbench.stages.verify.verify_flexible_arm` on the compiled engine, written as
-named quantities by :func:`workbench.quantities.arm_quantities`, drawn by
-:func:`workbench.report.html.design_page`.
+Everything particular to the kind is in this folder: its file is read by ``parse.py``, designed by
+:func:`workbench.synthesis.pipeline.design_flexible_arm`, written as named quantities by
+``quantities.py``, verified on the compiled engine by ``verify.py``, swept by ``sweep.py``, drawn on
+a page by ``page.py`` and as terminal tables by ``tables.py``; ``template.py`` is ``workbench new``'s file.
 """
 
 from __future__ import annotations
@@ -132,6 +131,16 @@ class FlexibleArm(DesignKind):
         from workbench.kinds.flexible_arm.page import design_page
 
         return design_page(vr, d, version, when, sweep_files=sweep_files)
+
+    def design_tables(self, console, d: dict) -> None:
+        from workbench.kinds.flexible_arm.tables import flexible_arm_design_tables
+
+        flexible_arm_design_tables(console, d)
+
+    def scenario_tables(self, console, d: dict) -> None:
+        from workbench.kinds.flexible_arm.tables import flexible_arm_scenarios
+
+        flexible_arm_scenarios(console, d)
 
 
 register(FlexibleArm())

@@ -11,7 +11,7 @@ import numpy as np
 from workbench.control.inner import inner_label
 from workbench.control.registries import CONTROLLERS
 from workbench.quantities import gain_margins
-from workbench.report.html import _e, _fig, _line, _num, _table, _thin, export_section, page_head, paper_section
+from workbench.report.page_parts import esc, export_section, figure, html_table, num, page_head, paper_section, thin, trace
 from workbench.spec.units import declared_units
 
 __all__ = ["design_page"]
@@ -48,23 +48,23 @@ def _pz_figure(c) -> str:
                 "marker": {"symbol": "circle-open", "size": 12},
             }
         )
-    return _fig("pz", "Pole-zero map: open and closed loop", tr, "Re s (1/s)", "Im s (rad/s)")
+    return figure("pz", "Pole-zero map: open and closed loop", tr, "Re s (1/s)", "Im s (rad/s)")
 
 
 def _bode_figure(c) -> str:
     w, gn, L, F = c.w, c.tip_response, c.loop_response, c.filter_response
     mag = lambda h: 20 * np.log10(np.maximum(np.abs(h), 1e-300))  # noqa: E731
     tr = [
-        _line(w, mag(gn), "|g_n(jω)| (6)"),
-        _line(w, mag(L), "|Λ(jωI − A)⁻¹B| (loop at θ_m)"),
-        _line(w, mag(F), "|g_n·ĝ_n| (12)"),
+        trace(w, mag(gn), "|g_n(jω)| (6)"),
+        trace(w, mag(L), "|Λ(jωI − A)⁻¹B| (loop at θ_m)"),
+        trace(w, mag(F), "|g_n·ĝ_n| (12)"),
     ]
-    out = _fig(
+    out = figure(
         "bode-mag", "Bode magnitude: g_n(s), the LQR loop, the feedforward filter", tr, "ω (rad/s)", "magnitude (dB)", log_x=True
     )
     ph = lambda h: np.degrees(np.unwrap(np.angle(h)))  # noqa: E731
-    tr = [_line(w, ph(gn), "∠g_n(jω)"), _line(w, ph(L), "∠loop"), _line(w, ph(F), "∠g_n·ĝ_n")]
-    return out + _fig(
+    tr = [trace(w, ph(gn), "∠g_n(jω)"), trace(w, ph(L), "∠loop"), trace(w, ph(F), "∠g_n·ĝ_n")]
+    return out + figure(
         "bode-phase", "Bode phase: g_n(s), the LQR loop, the feedforward filter", tr, "ω (rad/s)", "phase (deg)", log_x=True
     )
 
@@ -78,10 +78,10 @@ def _loop_figures(c, mass_unit: str = "the file's mass unit") -> str:
     tr = []
     names = {"reference": "at θ_mr (SISO, T_o)", "current": "at the current (lifted, σ_max)"}
     for at, m in a.margins.items():
-        tr.append(_line(m.w, db(m.L), f"|L| {names[at]}"))
-        tr.append(_line(m.w, db(m.S), f"|S| {names[at]}"))
-        tr.append(_line(m.w, db(m.T), f"|T| {names[at]}"))
-    out = _fig(
+        tr.append(trace(m.w, db(m.L), f"|L| {names[at]}"))
+        tr.append(trace(m.w, db(m.S), f"|S| {names[at]}"))
+        tr.append(trace(m.w, db(m.T), f"|T| {names[at]}"))
+    out = figure(
         "loop-sens",
         "The whole sampled loop broken at θ_mr and at the current: |L|, |S|, |T|",
         tr,
@@ -91,14 +91,14 @@ def _loop_figures(c, mass_unit: str = "the file's mass unit") -> str:
     )
     m = a.margins.get("reference")
     if m is not None and np.iscomplexobj(m.L):
-        out += _fig(
+        out += figure(
             "loop-phase", "Phase of L broken at θ_mr (−180° is the critical line)",
-            [_line(m.w, np.degrees(np.unwrap(np.angle(m.L))), "∠L at θ_mr")], "ω (rad/s)", "phase (deg)", log_x=True,
+            [trace(m.w, np.degrees(np.unwrap(np.angle(m.L))), "∠L at θ_mr")], "ω (rad/s)", "phase (deg)", log_x=True,
         )  # fmt: skip
     z = a.loop.poles
     th = np.linspace(0, 2 * np.pi, 361)
     tr = [
-        _line(np.cos(th), np.sin(th), "|z| = 1", line={"dash": "dot", "width": 1}),
+        trace(np.cos(th), np.sin(th), "|z| = 1", line={"dash": "dot", "width": 1}),
         {
             "type": "scatter",
             "mode": "markers",
@@ -121,7 +121,7 @@ def _loop_figures(c, mass_unit: str = "the file's mass unit") -> str:
                     "marker": {"size": 4},
                 }
             )
-    out += _fig(
+    out += figure(
         "loop-z",
         "Whole sampled loop: z-plane poles (and their migration over the payload range per retune)",
         tr,
@@ -130,9 +130,9 @@ def _loop_figures(c, mass_unit: str = "the file's mass unit") -> str:
         extra={"yaxis": {"scaleanchor": "x"}},
     )
     if sv is not None:
-        tr = [_line(sv.payloads, r, k) for k, r in sv.radius.items()]
-        tr.append(_line(sv.payloads[[0, -1]], [1.0, 1.0], "|z| = 1 (stability limit)", line={"dash": "dot"}))
-        out += _fig(
+        tr = [trace(sv.payloads, r, k) for k, r in sv.radius.items()]
+        tr.append(trace(sv.payloads[[0, -1]], [1.0, 1.0], "|z| = 1 (stability limit)", line={"dash": "dot"}))
+        out += figure(
             "loop-retune",
             "|z|max of the whole sampled loop against the true payload, per retune reading",
             tr,
@@ -149,12 +149,12 @@ def _loop_rows(d: dict) -> list[tuple[str, str, str]]:
     rows = [
         (
             "whole sampled loop: |z|max, slowest τ",
-            f"{_num(loop['spectral_radius'])} ({'stable' if loop['stable'] else 'UNSTABLE'}), {_num(loop['slowest_time_constant'])} s",
+            f"{num(loop['spectral_radius'])} ({'stable' if loop['stable'] else 'UNSTABLE'}), {num(loop['slowest_time_constant'])} s",
             "period map",
         ),
         (
             "bandwidths: inner (−3 dB), tip loop, ratio",
-            f"{_num(loop['inner_bandwidth'])} rad/s, {_num(loop['outer_bandwidth'])} rad/s, {_num(loop['bandwidth_ratio'])}",
+            f"{num(loop['inner_bandwidth'])} rad/s, {num(loop['outer_bandwidth'])} rad/s, {num(loop['bandwidth_ratio'])}",
             "",
         ),
     ]
@@ -162,19 +162,19 @@ def _loop_rows(d: dict) -> list[tuple[str, str, str]]:
         rows.append(
             (
                 f"margins broken at {'θ_mr' if at == 'reference' else 'the current'}",
-                f"{gain_margins(m, lambda x, _d: _num(x))}, phase {_num(m['phase_margin'])}°, "
-                f"delay {m['delay_margin']} sample(s){'' if m.get('delay_margin_s') is None else ', ' + _num(m['delay_margin_s']) + ' s'}, "
-                f"peak |S| {_num(m['peak_sensitivity'])}, |T| {_num(m['peak_complementary'])}",
+                f"{gain_margins(m, lambda x, _d: num(x))}, phase {num(m['phase_margin'])}°, "
+                f"delay {m['delay_margin']} sample(s){'' if m.get('delay_margin_s') is None else ', ' + num(m['delay_margin_s']) + ' s'}, "
+                f"peak |S| {num(m['peak_sensitivity'])}, |T| {num(m['peak_complementary'])}",
                 "",
             )
         )
     ad = d.get("adaptation", {})
     for k, m in ad.get("loop", {}).get("methods", {}).items():
-        bad = "; ".join(f"{_num(a)}–{_num(b)}" for a, b in m["unstable_payloads"])
+        bad = "; ".join(f"{num(a)}–{num(b)}" for a, b in m["unstable_payloads"])
         rows.append(
             (
-                f"retune '{_e(k)}' over the payload range",
-                f"|z|max {_num(m['max_spectral_radius'])}" + (f": unstable at payloads {bad}" if bad else ": stable throughout"),
+                f"retune '{esc(k)}' over the payload range",
+                f"|z|max {num(m['max_spectral_radius'])}" + (f": unstable at payloads {bad}" if bad else ": stable throughout"),
                 "Sec. 5.2.2",
             )
         )
@@ -183,8 +183,8 @@ def _loop_rows(d: dict) -> list[tuple[str, str, str]]:
         slow = obs["equivalent_s_poles"][0]
         rows.append(
             (
-                f"Kalman filter on {_e(', '.join(obs['sensors']))}: |z|max, slowest pole",
-                f"{_num(obs['spectral_radius'])} at the inner period, s = {_num(slow[0])} ± {_num(abs(slow[1]))}j",
+                f"Kalman filter on {esc(', '.join(obs['sensors']))}: |z|max, slowest pole",
+                f"{num(obs['spectral_radius'])} at the inner period, s = {num(slow[0])} ± {num(abs(slow[1]))}j",
                 "[sensors] measured",
             )
         )
@@ -194,9 +194,9 @@ def _loop_rows(d: dict) -> list[tuple[str, str, str]]:
 def _inner_figure(r) -> str:
     if r is None:
         return ""
-    tr = [_line(r.t, r.theta[k], f"θ_m, {lab}") for k, lab in enumerate(r.labels)]
-    tr.append(_line([0, r.t[-1]], [r.step] * 2, "θ_mr (step)", line={"dash": "dot"}))
-    out = _fig("inner-step", "Inner loop: motor step response (Fig. 3, Sec. 6.1.1)", tr, "t (s)", "θ_m (rad)")
+    tr = [trace(r.t, r.theta[k], f"θ_m, {lab}") for k, lab in enumerate(r.labels)]
+    tr.append(trace([0, r.t[-1]], [r.step] * 2, "θ_mr (step)", line={"dash": "dot"}))
+    out = figure("inner-step", "Inner loop: motor step response (Fig. 3, Sec. 6.1.1)", tr, "t (s)", "θ_m (rad)")
     tr = [
         {
             "type": "scatter",
@@ -209,7 +209,7 @@ def _inner_figure(r) -> str:
         for k, lab in enumerate(r.labels)
     ]
     tr += _limit_lines([0, r.t[-1]], r.current_limit)
-    return out + _fig("inner-current", "Inner loop: motor current against the amplifier limit", tr, "t (s)", "i (A)")
+    return out + figure("inner-current", "Inner loop: motor current against the amplifier limit", tr, "t (s)", "i (A)")
 
 
 #: The amplifier's limit drawn the same way on every page.
@@ -219,25 +219,25 @@ LIMIT_LINE = {"dash": "dash", "color": "#7b1fa2", "width": 1}
 def _limit_lines(x, limit: float) -> list[dict]:
     """±limit: one colour and one legend entry for both lines."""
     return [
-        _line(x, [limit] * 2, f"±{limit:g} A current limit", line=LIMIT_LINE, legendgroup="limit"),
-        _line(x, [-limit] * 2, f"±{limit:g} A current limit", line=LIMIT_LINE, legendgroup="limit", showlegend=False),
+        trace(x, [limit] * 2, f"±{limit:g} A current limit", line=LIMIT_LINE, legendgroup="limit"),
+        trace(x, [-limit] * 2, f"±{limit:g} A current limit", line=LIMIT_LINE, legendgroup="limit", showlegend=False),
     ]
 
 
 def _feedforward_figures(f) -> str:
     if f is None:
         return ""
-    out = _fig(
+    out = figure(
         "fig15",
         "Reference θ_nr = g_n·ĝ_n·P_p against P_p (the paper's Fig. 15/16; captions swapped in the text)",
-        [_line(f.t, f.profile, "P_p"), _line(f.t, f.tip_reference, "θ_nr (12)")],
+        [trace(f.t, f.profile, "P_p"), trace(f.t, f.tip_reference, "θ_nr (12)")],
         "t (s)",
         "angle (rad)",
     )
-    return out + _fig(
+    return out + figure(
         "fig16",
         "The two feedforward components (21), (32), (33)",
-        [_line(f.t, f.prime, "θ̂'_mr"), _line(f.t, f.second, "θ̂''_mr (per unit tip mass)")],
+        [trace(f.t, f.prime, "θ̂'_mr"), trace(f.t, f.second, "θ̂''_mr (per unit tip mass)")],
         "t (s)",
         "rad (θ̂''_mr: rad per mass unit)",
     )
@@ -247,8 +247,8 @@ def _scenario_figures(runs, d: dict) -> str:
     out = []
     for k, run in enumerate(runs):
         tr_ = run.trace
-        t, tip, ref = _thin(tr_["t"], tr_["tip"][0], tr_["tip_ref"])
-        _, mot, mref, cur, est = _thin(tr_["t"], tr_["motor"][0], tr_["motor_ref"][0], tr_["current"][0], tr_["estimate"][0])
+        t, tip, ref = thin(tr_["t"], tr_["tip"][0], tr_["tip_ref"])
+        _, mot, mref, cur, est = thin(tr_["t"], tr_["motor"][0], tr_["motor_ref"][0], tr_["current"][0], tr_["estimate"][0])
         sd = d["scenarios"][k]
         shapes = [
             {
@@ -265,30 +265,30 @@ def _scenario_figures(runs, d: dict) -> str:
         # the four-phase experiment's phases: numbered where they start (a phase may last 0.15 s of a 4 s plot:
         # its name would run into the next one's), named in full in the title
         notes = [
-            {"x": p["start"], "y": 1, "yref": "paper", "text": _e(p["name"].split(":")[0]), "hovertext": _e(p["name"]),
+            {"x": p["start"], "y": 1, "yref": "paper", "text": esc(p["name"].split(":")[0]), "hovertext": esc(p["name"]),
              "showarrow": False, "xanchor": "left", "yanchor": "bottom", "font": {"size": 10}}
             for p in sd["phases"]
         ] if len(sd["phases"]) > 1 else []  # fmt: skip
         title = f"Scenario {run.name}: tip against its reference (payload {sd['payload']:g}, {sd['controller']})"
         named = {}
         if notes:  # the phases' names under the title (plotly's markup; each name escaped)
-            sub = "; ".join(_e(p["name"]) for p in sd["phases"])
-            named = {"title": {"text": f"{_e(title)}<br><sub>{sub}</sub>"}, "margin": {"l": 70, "r": 40, "t": 80, "b": 55}}
+            sub = "; ".join(esc(p["name"]) for p in sd["phases"])
+            named = {"title": {"text": f"{esc(title)}<br><sub>{sub}</sub>"}, "margin": {"l": 70, "r": 40, "t": 80, "b": 55}}
         out.append(
-            _fig(
+            figure(
                 f"s{k}-tip",
                 title,
-                [_line(t, ref, "tip reference"), _line(t, tip, "θ_n (tip)")],
+                [trace(t, ref, "tip reference"), trace(t, tip, "θ_n (tip)")],
                 "t (s)",
                 "tip angle (rad)",
                 extra={"shapes": shapes, "annotations": notes, **named},
             )
         )
         out.append(
-            _fig(
+            figure(
                 f"s{k}-motor",
                 f"Scenario {run.name}: motor reference θ_mr and motor angle θ_m (Fig. 18)",
-                [_line(t, mref, "θ_mr"), _line(t, mot, "θ_m")],
+                [trace(t, mref, "θ_mr"), trace(t, mot, "θ_m")],
                 "t (s)",
                 "motor angle (rad)",
                 extra={"shapes": shapes},
@@ -296,20 +296,20 @@ def _scenario_figures(runs, d: dict) -> str:
         )
         if CONTROLLERS[sd["controller"]].adaptive:  # a nominal controller uses no estimate (the table shows "—")
             out.append(
-                _fig(
+                figure(
                     f"s{k}-est",
                     f"Scenario {run.name}: payload estimate over time (Sec. 5.1)",
-                    [_line(t, est, "estimate"), _line([t[0], t[-1]], [sd["payload"]] * 2, "true payload", line={"dash": "dash"})],
+                    [trace(t, est, "estimate"), trace([t[0], t[-1]], [sd["payload"]] * 2, "true payload", line={"dash": "dash"})],
                     "t (s)",
                     f"tip mass ({declared_units(d['design'].get('units')).mass_label()})",
                     extra={"yaxis": {"range": [0, 2.5 * sd["payload"]]}},
                 )
             )
         out.append(
-            _fig(
+            figure(
                 f"s{k}-cur",
                 f"Scenario {run.name}: motor current",
-                [_line(t, cur, "i (commanded, after the limit)"), *_limit_lines([t[0], t[-1]], _current_limit(d))],
+                [trace(t, cur, "i (commanded, after the limit)"), *_limit_lines([t[0], t[-1]], _current_limit(d))],
                 "t (s)",
                 "current (A)",
             )
@@ -329,21 +329,21 @@ def design_page(
     when = when or datetime.now(UTC)
     p = d["plant"]
     mrow = [
-        ("natural frequencies (rad/s)", _num(p["natural_frequencies"]), "(1), (6)"),
-        ("tip zeros", _num(p["tip_zeros"]), "(6)"),
-        ("minimum phase", _num(p["minimum_phase"]), "Sec. 4"),
-        ("Λ", _num(d["outer"]["gain"]), "(13), (34)"),
-        ("LQR closed-loop poles", _num(d["outer"]["closed_loop_poles"]), "(34)"),
-        ("NMP zeros b_j", _num(d["feedforward"]["nmp_zeros"]), "(11)"),
-        ("α0, α1, α2", _num(d["feedforward"]["alpha"]), "(11), (12)"),
-        ("cost J of the optimum", _num(d["feedforward"]["cost"]), "(10)"),
+        ("natural frequencies (rad/s)", num(p["natural_frequencies"]), "(1), (6)"),
+        ("tip zeros", num(p["tip_zeros"]), "(6)"),
+        ("minimum phase", num(p["minimum_phase"]), "Sec. 4"),
+        ("Λ", num(d["outer"]["gain"]), "(13), (34)"),
+        ("LQR closed-loop poles", num(d["outer"]["closed_loop_poles"]), "(34)"),
+        ("NMP zeros b_j", num(d["feedforward"]["nmp_zeros"]), "(11)"),
+        ("α0, α1, α2", num(d["feedforward"]["alpha"]), "(11), (12)"),
+        ("cost J of the optimum", num(d["feedforward"]["cost"]), "(10)"),
     ]
     if "inner" in d:
         i = d["inner"]
         mrow.append(
             (
-                f"inner loop: settling, overshoot, peak i ({_e(inner_label(i))})",
-                f"{_num(i['settling_time'])} s, {100 * i['overshoot']:.2f} %, {_num(i['peak_current'])} A",
+                f"inner loop: settling, overshoot, peak i ({esc(inner_label(i))})",
+                f"{num(i['settling_time'])} s, {100 * i['overshoot']:.2f} %, {num(i['peak_current'])} A",
                 "Sec. 6.1.1",
             )
         )
@@ -352,42 +352,46 @@ def design_page(
             mrow.append(
                 (
                     "inner loop: optimised A, B",
-                    f"A = {_num(o['A'])}, B = {_num(o['B'])}: {_num(o['settling_time'])} s",
+                    f"A = {num(o['A'])}, B = {num(o['B'])}: {num(o['settling_time'])} s",
                     "Sec. 6.1.1",
                 )
             )
-            mrow.append(("inner loop: floor (any current sequence)", f"{_num(i['floor_settling_time'])} s", "LP"))
+            mrow.append(("inner loop: floor (any current sequence)", f"{num(i['floor_settling_time'])} s", "LP"))
         if "at_paper_ratio" in i and i["at_paper_ratio"]["optimised"] is not None:
             r = i["at_paper_ratio"]
             mrow.append(
                 (
-                    f"inner loop at the paper's ratio ({_num(r['current_per_rad'])} A/rad: ±{_num(r['current_limit'])} A)",
-                    f"optimised A = {_num(r['optimised']['A'])}, B = {_num(r['optimised']['B'])}: "
-                    f"{_num(r['optimised']['settling_time'])} s; floor {_num(r['floor_settling_time'])} s",
+                    f"inner loop at the paper's ratio ({num(r['current_per_rad'])} A/rad: ±{num(r['current_limit'])} A)",
+                    f"optimised A = {num(r['optimised']['A'])}, B = {num(r['optimised']['B'])}: "
+                    f"{num(r['optimised']['settling_time'])} s; floor {num(r['floor_settling_time'])} s",
                     "Sec. 6.1.1",
                 )
             )
     if "pd" in d["outer"]:
         pd = d["outer"]["pd"]
         mrow.append(
-            ("G_c(z)", f"{pd['gain']:.6g}·(1 − {pd['zero']:.5g} z⁻¹)/(1 − {pd['pole']:.5g} z⁻¹); {_e(pd['description'])}", "(27)")
+            (
+                "G_c(z)",
+                f"{pd['gain']:.6g}·(1 − {pd['zero']:.5g} z⁻¹)/(1 − {pd['pole']:.5g} z⁻¹); {esc(pd['description'])}",
+                "(27)",
+            )
         )
     mrow += _loop_rows(d)
     srow = [
         (
-            _e(s["name"]),
-            _num(s["payload"]),
-            _e(s["controller"]),
-            _num(s["estimated_payload"]),
-            _num(s["stable"]),
-            _num(s.get("loop", {}).get("spectral_radius")),
-            _num(s["max_tip_error"]),
-            _num(s["final_tip_error"]),
-            _num(s["residual_tip_error"]),
-            _num(s["residual_motor_pp"]),
+            esc(s["name"]),
+            num(s["payload"]),
+            esc(s["controller"]),
+            num(s["estimated_payload"]),
+            num(s["stable"]),
+            num(s.get("loop", {}).get("spectral_radius")),
+            num(s["max_tip_error"]),
+            num(s["final_tip_error"]),
+            num(s["residual_tip_error"]),
+            num(s["residual_motor_pp"]),
             "yes" if s["limit_cycle"] else "no",
-            _num(s["peak_current"]),
-            _num(s["saturation_time"]),
+            num(s["peak_current"]),
+            num(s["saturation_time"]),
         )
         for s in d["scenarios"]
     ]
@@ -399,15 +403,15 @@ def design_page(
         + _feedforward_figures(c.feedforward)
         + _scenario_figures(vr.runs, d)
     )
-    links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
+    links = "".join(f'<li><a href="{esc(f)}">{esc(f)}</a></li>' for f in sweep_files)
     sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
     idents = _identification_section(vr.excitations, d)
     return f"""{page_head(d, version, when, asset_prefix)}
 <h2>Model and design</h2>
-{_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
+{html_table(["quantity", "value", "eq."], [(a, b, esc(c)) for a, b, c in mrow])}
 {paper_section(d)}
 <h2>Scenarios</h2>
-{_table(["scenario", "payload", "controller", "estimate", "stable", "|z|max of the loop it ran", "max tip error (rad)", "final tip error (rad)", "tip error, last window (rad)", "θ_m peak-to-peak, last window (rad)", "limit cycle", "peak i commanded (A)", "time saturated (s)"], srow) if srow else "<p>No scenarios declared.</p>"}
+{html_table(["scenario", "payload", "controller", "estimate", "stable", "|z|max of the loop it ran", "max tip error (rad)", "final tip error (rad)", "tip error, last window (rad)", "θ_m peak-to-peak, last window (rad)", "limit cycle", "peak i commanded (A)", "time saturated (s)"], srow) if srow else "<p>No scenarios declared.</p>"}
 <p class="note">Residual oscillation (docs/explanation/decisions.md, "Residual oscillation"): the window is each scenario's <code>residual_window</code>
 (default the last 0.5 s); "limit cycle" means the last window swings at least 80 % of the one before. A limit cycle with a
 stable |z|max is not linear: with Coulomb friction the compensation's CF·sgn ω̂_m term (4) acts as a relay through the
@@ -429,25 +433,25 @@ def _identification_section(runs, d: dict) -> str:
     by = {x["name"]: x for x in d.get("identification", [])}
     rows = [
         (
-            _e(r.name), _e(r.plan.signal), f"{r.plan.amplitude:.4g}", f"{r.plan.band[0]:.3g}–{r.plan.band[1]:.3g}",
-            f"{r.plan.duration:.4g}", _e(", ".join(r.plan.derived) or "none"), _num(by[r.name]["peak_current"]),
-            _num(by[r.name]["saturation_time"]), f'<a href="scenario-{_e(r.name)}.csv">scenario-{_e(r.name)}.csv</a>',
+            esc(r.name), esc(r.plan.signal), f"{r.plan.amplitude:.4g}", f"{r.plan.band[0]:.3g}–{r.plan.band[1]:.3g}",
+            f"{r.plan.duration:.4g}", esc(", ".join(r.plan.derived) or "none"), num(by[r.name]["peak_current"]),
+            num(by[r.name]["saturation_time"]), f'<a href="scenario-{esc(r.name)}.csv">scenario-{esc(r.name)}.csv</a>',
         )
         for r in runs
     ]  # fmt: skip
     figs = []
     for r in runs:
         tr = r.trace
-        t, ref, th, i = _thin(tr["t"], tr["motor_ref"], tr["motor"], tr["current"], n=4000)
+        t, ref, th, i = thin(tr["t"], tr["motor_ref"], tr["motor"], tr["current"], n=4000)
         figs.append(
-            _fig(f"ident-{r.name}", f"identification {r.name}: θ_mr (the excitation) and θ_m", [_line(t, ref, "θ_mr"), _line(t, th, "θ_m")],
+            figure(f"ident-{r.name}", f"identification {r.name}: θ_mr (the excitation) and θ_m", [trace(t, ref, "θ_mr"), trace(t, th, "θ_m")],
                  "time (s)", "angle (rad)")
         )  # fmt: skip
         figs.append(
-            _fig(
+            figure(
                 f"ident-{r.name}-current",
                 f"identification {r.name}: the current delivered",
-                [_line(t, i, "i")],
+                [trace(t, i, "i")],
                 "time (s)",
                 "current (A)",
             )
@@ -456,7 +460,7 @@ def _identification_section(runs, d: dict) -> str:
              "time saturated (s)", "record"]  # fmt: skip
     return (
         "<h2>Identification experiments</h2>"
-        + _table(heads, rows)
+        + html_table(heads, rows)
         + '<p class="note">The inner loop closed, the outer loop open; the record is what <code>workbench identify</code> reads '
         '(docs/how-to/identification.md, "Identification").</p>' + "".join(figs)
     )

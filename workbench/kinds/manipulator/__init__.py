@@ -1,11 +1,10 @@
 """The manipulator (Hwang 1985): model-reference adaptive trajectory control of a
 3-DOF arm in a frame moving along the target path.
 
-Its file is read by :func:`workbench.kinds.manipulator.parse.parse_manipulator`, designed
-by :func:`workbench.synthesis.manipulator.manipulator_design`, verified by
-:func:`workbench.stages.verify.verify_manipulator` on the compiled casadi step, written
-named quantities by :func:`workbench.quantities.manipulator_quantities`, drawn by
-:func:`workbench.kinds.manipulator.page.manipulator_page`.
+Everything particular to the kind is in this folder: its file is read by ``parse.py``, designed by
+:func:`workbench.synthesis.manipulator.manipulator_design`, written as named quantities by
+``quantities.py``, verified on the compiled casadi step by ``verify.py``, swept by ``sweep.py``, drawn
+on a page by ``page.py`` and as terminal tables by ``tables.py``; ``template.toml`` is ``workbench new``'s file.
 """
 
 from __future__ import annotations
@@ -137,6 +136,16 @@ class Manipulator(DesignKind):
         from workbench.kinds.manipulator.page import manipulator_page
 
         return manipulator_page(vr, d, version, when, sweep_files=sweep_files)
+
+    def design_tables(self, console, d: dict) -> None:
+        from workbench.kinds.manipulator.tables import manipulator_design_tables
+
+        manipulator_design_tables(console, d)
+
+    def scenario_tables(self, console, d: dict) -> None:
+        from workbench.kinds.manipulator.tables import manipulator_scenarios
+
+        manipulator_scenarios(console, d)
 
 
 register(Manipulator())

@@ -13,8 +13,7 @@ import numpy as np
 
 from workbench.control.registries import ADAPTATION_LAWS
 from workbench.kinds.manipulator.quantities import speed_text
-from workbench.report.html import _e, _fig, _line, _num, _table, export_section, page_head, paper_section
-from workbench.report.html import _thin as _thin_n
+from workbench.report.page_parts import esc, export_section, figure, html_table, num, page_head, paper_section, thin, trace
 
 __all__ = ["manipulator_page"]
 
@@ -23,7 +22,7 @@ _AXES = ("tangent", "normal", "binormal")
 
 def _thin(t, *ys):
     """At most 600 points a trace (a run logs every controller period: ≈ 10,000)."""
-    return _thin_n(t, *ys, n=600)
+    return thin(t, *ys, n=600)
 
 
 def _deviation_figures(runs, d: dict) -> str:
@@ -40,12 +39,12 @@ def _deviation_figures(runs, d: dict) -> str:
         for r in rs:
             t, dev = _thin(r.t, r.deviation)
             s = sc[r.name]
-            tr.append(_line(t, 1e3 * dev, f"{r.name} ({s['law']}, {s['length_unit']})"))
+            tr.append(trace(t, 1e3 * dev, f"{r.name} ({s['law']}, {s['length_unit']})"))
         return tr
 
     if free:
         out.append(
-            _fig(
+            figure(
                 "dev-free",
                 f"Deviation |r − r_d| along {where}, free arm: laws (38), (47) and fixed gains (Fig. 5)",
                 traces(free),
@@ -56,7 +55,7 @@ def _deviation_figures(runs, d: dict) -> str:
     if loaded:
         base = [r for r in free if r.name in {sc[x.name]["baseline"] for x in loaded}]
         out.append(
-            _fig(
+            figure(
                 "dev-load",
                 f"Deviation |r − r_d|, free and with the {'/'.join(f'{x:g}' for x in loads)} kg load (Fig. 9)",
                 traces(base + loaded),
@@ -112,10 +111,10 @@ def _path_figures(runs, design) -> str:
     kind = design.spec.trajectory.kind
     t, v = _thin(ref.t, ref.ds)
     out = [
-        _fig(
+        figure(
             "path-speed",
             f"Speed along the path ṡ(t): {design.spec.trajectory.profile} profile over {ref.s[-1]:.3g} m (Fig. 4 is missing)",
-            [_line(t, v, "ṡ")],
+            [trace(t, v, "ṡ")],
             "t (s)",
             "ṡ (m/s)",
         )
@@ -126,18 +125,18 @@ def _path_figures(runs, design) -> str:
         traces = []
         for r in free:
             sr, dev = _thin(ref.s, r.deviation)
-            traces.append(_line(sr, 1e3 * dev, r.name))
+            traces.append(trace(sr, 1e3 * dev, r.name))
         out.append(
-            _fig(
+            figure(
                 "dev-along-s", f"Deviation |r − r_d| along the {kind} (arc length s), free arm", traces, "s (m)", "|r − r_d| (mm)"
             )
         )
     tq, q = _thin(ref.t, path.q)
     out.append(
-        _fig(
+        figure(
             "joint-path",
             "Joint angles of the joint path q_d(t) that puts the hand on the path (3)",
-            [_line(tq, np.degrees(q[:, j]), f"θ_{j + 1}") for j in range(3)],
+            [trace(tq, np.degrees(q[:, j]), f"θ_{j + 1}") for j in range(3)],
             "t (s)",
             "θ (°)",
         )
@@ -182,7 +181,7 @@ def _trajectory_figures(runs, d: dict, design=None) -> str:
         "margin": {"l": 10, "r": 10, "t": 60, "b": 10},
     }
     out.append(
-        _fig(
+        figure(
             "traj3d",
             "Target and actual trajectories (Fig. 6), the moving frame J_s drawn along the path",
             tr3,
@@ -193,10 +192,10 @@ def _trajectory_figures(runs, d: dict, design=None) -> str:
     )
     t, dr = _thin(r0.t, r0.dr_s)
     out.append(
-        _fig(
+        figure(
             "traj-frame",
             f"Scenario {r0.name}: deviation in the moving frame δr_s = J_s(r − r_d) (49)",
-            [_line(t, 1e3 * dr[:, i], f"δr_s {_AXES[i]}") for i in range(3)],
+            [trace(t, 1e3 * dr[:, i], f"δr_s {_AXES[i]}") for i in range(3)],
             "t (s)",
             "δr_s (mm)",
         )
@@ -212,30 +211,30 @@ def _adaptation_figures(runs, d: dict) -> str:
         t, v, kk, T, Kp = _thin(r.t, r.v, r.k, r.torque, r.Kp)
         if ADAPTATION_LAWS[s["law"]].adapts:
             out.append(
-                _fig(
+                figure(
                     f"m{k}-v",
                     f"Scenario {r.name}: v of (25)/(43) ({s['length_unit']}) (Fig. 7)",
-                    [_line(t, v[:, i], f"v {_AXES[i]}") for i in range(3)],
+                    [trace(t, v[:, i], f"v {_AXES[i]}") for i in range(3)],
                     "t (s)",
                     f"v ({s['length_unit']})",
                 )
             )
             out.append(
-                _fig(
+                figure(
                     f"m{k}-k",
                     f"Scenario {r.name}: k of (19) (Fig. 7) and diag K_p",
-                    [_line(t, kk[:, i], f"k {_AXES[i]} (N)") for i in range(3)]
-                    + [_line(t, Kp[:, i], f"K_p,{i + 1}{i + 1} (kg/s²)", yaxis="y2", line={"dash": "dot"}) for i in range(3)],
+                    [trace(t, kk[:, i], f"k {_AXES[i]} (N)") for i in range(3)]
+                    + [trace(t, Kp[:, i], f"K_p,{i + 1}{i + 1} (kg/s²)", yaxis="y2", line={"dash": "dot"}) for i in range(3)],
                     "t (s)",
                     "k (N)",
                     extra={"yaxis2": {"title": {"text": "K_p (kg/s²)"}, "overlaying": "y", "side": "right"}, "margin": {"r": 90}},
                 )
             )
         out.append(
-            _fig(
+            figure(
                 f"m{k}-T",
                 f"Scenario {r.name}: joint torques (Fig. 8)",
-                [_line(t, T[:, i], f"T_{i + 1}") for i in range(3)],
+                [trace(t, T[:, i], f"T_{i + 1}") for i in range(3)],
                 "t (s)",
                 "joint torque (N·m)",
             )
@@ -256,7 +255,7 @@ def _study_figure(d: dict) -> str:
         for u in st["length_units"]:
             rows = [r for r in st["runs"] if r["law"] == law and r["length_unit"] == u]
             tr.append(
-                _line(
+                trace(
                     [r["cruise_speed"] for r in rows],
                     _nan(r["max_error_mm"] for r in rows),
                     f"{law} law {'(47)' if law == 'simplified' else '(38)'}, unit {u}",
@@ -265,7 +264,7 @@ def _study_figure(d: dict) -> str:
             )
     rows = [r for r in st["runs"] if not ADAPTATION_LAWS[r["law"]].adapts]
     tr.append(
-        _line(
+        trace(
             [r["cruise_speed"] for r in rows],
             _nan(r["max_error_mm"] for r in rows),
             "fixed gains",
@@ -273,7 +272,7 @@ def _study_figure(d: dict) -> str:
             line={"dash": "dash"},
         )
     )
-    return _fig(
+    return figure(
         "study",
         "Maximum deviation against the top speed along the path, per law and length unit (free arm)",
         tr,
@@ -287,12 +286,12 @@ def _study_figure(d: dict) -> str:
 def _assumptions(spec, d: dict) -> list[str]:
     tr, ad, c = spec.trajectory, spec.adaptation, spec.controller
     return [
-        f"Hand point {_num(list(spec.arm.hand))} m in frame 3 (Fig. 2, the arm's drawing, is missing).",
-        f"The path: {_e(tr.path.summary())}."
+        f"Hand point {num(list(spec.arm.hand))} m in frame 3 (Fig. 2, the arm's drawing, is missing).",
+        f"The path: {esc(tr.path.summary())}."
         + (" (Fig. 3.)" if tr.kind == "circle" else " (The design file's; Hwang's example is the circle of Fig. 3.)"),
-        f"Speed along it: {_e(speed_text(d['trajectory']))} (Fig. 4, the paper's, is missing).",
+        f"Speed along it: {esc(speed_text(d['trajectory']))} (Fig. 4, the paper's, is missing).",
         f"(51) read as G_jp = {ad.G_p:g}·I, G_ji = {ad.G_i:g}·I (the paper prints only their ratio).",
-        f"The controller's length unit: {_e(ad.length_unit)} (the paper does not say; the adaptive parts of (47) scale with its square).",
+        f"The controller's length unit: {esc(ad.length_unit)} (the paper does not say; the adaptive parts of (47) scale with its square).",
         f"The controller samples at {1e3 * c.period:g} ms with a zero-order hold; the arm is integrated by RK4, {c.substeps} steps per period.",
         "(19)'s gravity term is −(J_sJ)^{-T}g (printed (J_sJ)^{-1}); the controller's g(q) and I(q) are the free arm's unless a scenario says the load is in g.",
     ]
@@ -304,31 +303,31 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
     when = when or datetime.now(UTC)
     m, tr, dy = d["mrac"], d["trajectory"], d["dynamics"]
     mrow = [
-        ("derived dynamics − (48): max |ΔI|, |Δc|, |Δg|", _num([dy["check_48"][k] for k in ("I", "c", "g")]), "(48)"),
-        ("reference-model eigenvalues", _num(m["eigenvalues"]), "(50)"),
-        ("P", _num(m["P"]), "(40)"),
-        ("Lyapunov residual ‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", _num(m["lyapunov_residual"]), "(42)"),
-        ("decay time constants on v = 0 (s)", _num(m["time_constants"]), "(45)"),
-        ("path", _e(tr["summary"]), "Fig. 3" if tr["kind"] == "circle" else "design file"),
-        ("speed along it", _e(speed_text(tr)), "Fig. 4 (assumed)"),
+        ("derived dynamics − (48): max |ΔI|, |Δc|, |Δg|", num([dy["check_48"][k] for k in ("I", "c", "g")]), "(48)"),
+        ("reference-model eigenvalues", num(m["eigenvalues"]), "(50)"),
+        ("P", num(m["P"]), "(40)"),
+        ("Lyapunov residual ‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", num(m["lyapunov_residual"]), "(42)"),
+        ("decay time constants on v = 0 (s)", num(m["time_constants"]), "(45)"),
+        ("path", esc(tr["summary"]), "Fig. 3" if tr["kind"] == "circle" else "design file"),
+        ("speed along it", esc(speed_text(tr)), "Fig. 4 (assumed)"),
         (
             "peak hand acceleration; its bound (m/s²); largest curvature (1/m)",
-            f"{_num(tr['peak_acceleration'])}; {_num(tr['max_acceleration'])}; {_num(tr['max_curvature'])}",
+            f"{num(tr['peak_acceleration'])}; {num(tr['max_acceleration'])}; {num(tr['max_curvature'])}",
             "max_acceleration",
         ),
-        ("max κ(J) on the path", _num(tr["max_condition_number"]), "(4)"),
+        ("max κ(J) on the path", num(tr["max_condition_number"]), "(4)"),
     ]
     srow = [
         (
-            _e(s["name"]),
-            _e(s["law"]),
-            _num(s["load"]) + (" (in g)" if s["load"] and s["load_in_gravity"] else ""),
-            _e(s["length_unit"]),
-            _num(s["stable"]),
-            _num(s["max_error_mm"]),
-            _num(s["rms_error_mm"]),
-            "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {_e(s['baseline'])}",
-            _num(s["peak_torque"]),
+            esc(s["name"]),
+            esc(s["law"]),
+            num(s["load"]) + (" (in g)" if s["load"] and s["load_in_gravity"] else ""),
+            esc(s["length_unit"]),
+            num(s["stable"]),
+            num(s["max_error_mm"]),
+            num(s["rms_error_mm"]),
+            "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {esc(s['baseline'])}",
+            num(s["peak_torque"]),
         )
         for s in d["scenarios"]
     ]
@@ -342,12 +341,12 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
             cells = {(r["law"], r["length_unit"]) if ADAPTATION_LAWS[r["law"]].adapts else "fixed": r for r in rs}
             rows.append(
                 (
-                    _num(dur),
-                    _num(rs[0]["cruise_speed"]),
-                    *(_num(cells[c]["max_error_mm"]) for c in [*cols, "fixed"]),
+                    num(dur),
+                    num(rs[0]["cruise_speed"]),
+                    *(num(cells[c]["max_error_mm"]) for c in [*cols, "fixed"]),
                 )
             )
-        study = "<h2>Study: speed along the path, law and length unit</h2>" + _table(
+        study = "<h2>Study: speed along the path, law and length unit</h2>" + html_table(
             ["move (s)", "top speed (m/s)", *(f"{law}, unit {u} (mm)" for law, u in cols), "fixed gains (mm)"],
             rows,
         )
@@ -359,16 +358,16 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
         + _study_figure(d)
         + _adaptation_figures(vr.runs, d)
     )
-    links = "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in sweep_files)
+    links = "".join(f'<li><a href="{esc(f)}">{esc(f)}</a></li>' for f in sweep_files)
     sweeps = f"<h2>Sweeps</h2><ul>{links}</ul>" if links else ""
     return f"""{page_head(d, version, when, asset_prefix)}
 <h2>What the paper leaves open, and what this design assumes</h2>
 <ul>{assumptions}</ul>
 <h2>Model and design</h2>
-{_table(["quantity", "value", "eq."], [(a, b, _e(c)) for a, b, c in mrow])}
+{html_table(["quantity", "value", "eq."], [(a, b, esc(c)) for a, b, c in mrow])}
 {paper_section(d)}
 <h2>Scenarios</h2>
-{_table(["scenario", "law", "load (kg)", "unit", "stable", "max deviation (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"], srow) if srow else "<p>No scenarios declared.</p>"}
+{html_table(["scenario", "law", "load (kg)", "unit", "stable", "max deviation (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"], srow) if srow else "<p>No scenarios declared.</p>"}
 {study}
 <h2>Figures</h2>
 {figs}

@@ -6,15 +6,15 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from workbench.cli.render import (
-    _kv,
-    _mass_unit,
-    _paper_table,
-    _x,
+from workbench.report.terminal import (
     cpx_list,
+    escaped,
     fmt,
     frequencies,
     grid,
+    kv_table,
+    mass_unit,
+    paper_table,
     poles_text,
     poly,
 )
@@ -32,7 +32,7 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
     ]
     for g in p["transfer_functions"]:
         rows.append((f"θ{g['mass']}/θm", f"({poly(g['num'])}) / ({poly(g['den'])})", "(6)"))
-    console.print(_kv("Plant: lumped-mass beam (1), (14)", rows))
+    console.print(kv_table("Plant: lumped-mass beam (1), (14)", rows))
 
     o = d["outer"]
     rows = [
@@ -59,7 +59,7 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
         pd = o["pd"]
         rows.append(("G_c(z)", f"{pd['gain']:.6g}·(1 − {pd['zero']:.4g} z⁻¹)/(1 − {pd['pole']:.4g} z⁻¹)", "(27)"))
         rows.append(("  from", pd["description"], "(27)"))
-    console.print(_kv("Outer loop", rows))
+    console.print(kv_table("Outer loop", rows))
 
     f = d["feedforward"]
     rows = [
@@ -89,7 +89,7 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
                 "",
             )
         )
-    console.print(_kv("Feedforward (11)/(12)", rows))
+    console.print(kv_table("Feedforward (11)/(12)", rows))
 
     if "inner" in d:
         _inner_tables(console, d["inner"])
@@ -98,7 +98,7 @@ def flexible_arm_design_tables(console: Console, d: dict) -> None:
     if "loop" in d:
         loop_tables(console, d["loop"])
 
-    _paper_table(console, d)
+    paper_table(console, d)
 
 
 def observer_table(console: Console, obs: dict) -> None:
@@ -111,7 +111,7 @@ def observer_table(console: Console, obs: dict) -> None:
         ("|z|max at the inner period", fmt(obs["spectral_radius"], 6), ""),
         ("slowest poles, s = ln z / T_i", poles_text(obs["equivalent_s_poles"][:2]), ""),
     ]
-    console.print(_kv(f"Kalman filter: Θ, Θ̇ estimated every {fmt(obs['period'] * 1e3, 3)} ms", rows))
+    console.print(kv_table(f"Kalman filter: Θ, Θ̇ estimated every {fmt(obs['period'] * 1e3, 3)} ms", rows))
 
 
 def loop_tables(console: Console, loop: dict) -> None:
@@ -141,7 +141,7 @@ def loop_tables(console: Console, loop: dict) -> None:
             )
         )
     console.print(
-        _kv(
+        kv_table(
             f"Whole sampled loop: period map over {loop['period'] * 1e3:g} ms ({loop['ratio']} inner periods; "
             "Coulomb friction out, current limit inactive)",
             rows,
@@ -230,10 +230,10 @@ def _inner_tables(console: Console, inner: dict) -> None:
 def flexible_arm_scenarios(console: Console, d: dict) -> None:
     """A flexible arm's scenario figures (payloads in the file's mass unit)."""
     if d["scenarios"]:
-        unit = _mass_unit(d)
+        unit = mass_unit(d)
         rows = [
             [
-                _x(s["name"]),
+                escaped(s["name"]),
                 fmt(s["payload"], 5),
                 s["controller"] + (f" ({s['retune']})" if s.get("retune") else ""),
                 fmt(s["estimated_payload"], 5),
@@ -255,7 +255,7 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
             rho = s.get("loop", {}).get("spectral_radius")
             rows.append(
                 [
-                    _x(s["name"]),
+                    escaped(s["name"]),
                     "—" if rho is None else (fmt(rho, 5) if rho < 1 else f"[red]{fmt(rho, 5)}[/red]"),
                     fmt(s["residual_window"], 3),
                     fmt(s["residual_tip_error"], 3),
@@ -271,8 +271,8 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
         grid(console, "Scenarios: the sampled loop they ran (|z|max) and what is left swinging over the last window", heads, rows)
     if d.get("identification"):
         rows = [
-            [_x(x["name"]), x["signal"], fmt(x["amplitude"], 4), f"{fmt(x['band'][0], 3)}-{fmt(x['band'][1], 3)}", fmt(x["duration"], 4),
-             fmt(x["peak_current"], 4) + (" [yellow]saturated[/yellow]" if x.get("saturation_time") else ""), _x(x["csv"])]
+            [escaped(x["name"]), x["signal"], fmt(x["amplitude"], 4), f"{fmt(x['band'][0], 3)}-{fmt(x['band'][1], 3)}", fmt(x["duration"], 4),
+             fmt(x["peak_current"], 4) + (" [yellow]saturated[/yellow]" if x.get("saturation_time") else ""), escaped(x["csv"])]
             for x in d["identification"]
         ]  # fmt: skip
         heads = ["experiment", "signal", "amplitude (rad)", "band (Hz)", "duration (s)", "peak i (A)", "record"]
@@ -283,7 +283,3 @@ def flexible_arm_scenarios(console: Console, d: dict) -> None:
         loop_tables(console, d["loop"])
     if "adaptation" in d:
         retune_table(console, d["adaptation"])
-
-
-#: What :data:`workbench.cli.render.TABLES` calls.
-design_tables, scenario_tables = flexible_arm_design_tables, flexible_arm_scenarios

@@ -5,12 +5,12 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from workbench.cli.render import (
-    _kv,
-    _paper_table,
-    _x,
+from workbench.report.terminal import (
+    escaped,
     fmt,
     grid,
+    kv_table,
+    paper_table,
     poles_text,
 )
 
@@ -20,7 +20,7 @@ __all__ = ["manipulator_design_tables", "manipulator_scenarios"]
 def manipulator_design_tables(console: Console, d: dict) -> None:
     """A manipulator design's tables (Hwang 1985)."""
     _manipulator_tables(console, d)
-    _paper_table(console, d)
+    paper_table(console, d)
 
 
 def _manipulator_tables(console: Console, d: dict) -> None:
@@ -37,7 +37,7 @@ def _manipulator_tables(console: Console, d: dict) -> None:
         ),
         ("g(q) at the start (N·m)", fmt(dy["gravity_at_start"], 5), "(1), (48)"),
     ]
-    console.print(_kv("Arm: Table 1, dynamics (1)/(48)", rows))
+    console.print(kv_table("Arm: Table 1, dynamics (1)/(48)", rows))
     rows = [
         ("path", tr["summary"], "Fig. 3" if tr["kind"] == "circle" else "design file"),
         ("speed along it", speed_text(tr), "Fig. 4 (assumed)"),
@@ -54,7 +54,7 @@ def _manipulator_tables(console: Console, d: dict) -> None:
         ),
         ("J_s at the start", fmt(tr["frame_at_start"], 4), "(49)" if tr["kind"] == "circle" else "rotation-minimising"),
     ]
-    console.print(_kv("Trajectory and its moving frame", rows))
+    console.print(kv_table("Trajectory and its moving frame", rows))
     g = m["gains"]
     rows = [
         ("A_1, A_2, Γ_1, Γ_2 (diagonals)", f"{fmt(m['A1'])}, {fmt(m['A2'])}, {fmt(m['Gamma1'])}, {fmt(m['Gamma2'])}", "(50)"),
@@ -69,7 +69,7 @@ def _manipulator_tables(console: Console, d: dict) -> None:
         ),
         ("controller length unit; period", f"{m['length_unit']}; {1e3 * m['controller_period']:g} ms", "assumed"),
     ]
-    console.print(_kv("Model-reference adaptive controller (19), (38), (47)", rows))
+    console.print(kv_table("Model-reference adaptive controller (19), (38), (47)", rows))
 
 
 def manipulator_scenarios(console: Console, d: dict) -> None:
@@ -77,9 +77,9 @@ def manipulator_scenarios(console: Console, d: dict) -> None:
         rows = []
         for s in d["scenarios"]:
             load = fmt(s["load"], 3) + (" (in g)" if s["load"] and s["load_in_gravity"] else "")
-            vs = "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {_x(s['baseline'])}"
+            vs = "—" if s["max_error_ratio"] is None else f"×{s['max_error_ratio']:.3g} of {escaped(s['baseline'])}"
             rows.append(
-                [_x(s["name"]), s["law"], load, s["length_unit"], "yes" if s["stable"] else "[red]no[/red]", fmt(s["max_error_mm"], 4),
+                [escaped(s["name"]), s["law"], load, s["length_unit"], "yes" if s["stable"] else "[red]no[/red]", fmt(s["max_error_mm"], 4),
                  fmt(s["rms_error_mm"], 4), vs, fmt(s["peak_torque"], 4)]
             )  # fmt: skip
         heads = ["scenario", "law", "load (kg)", "unit", "stable", "max dev (mm)", "rms (mm)", "vs baseline", "peak |T| (N·m)"]
@@ -110,7 +110,3 @@ def manipulator_scenarios(console: Console, d: dict) -> None:
                 fmt(cells["fixed"]["max_error_mm"], 4),
             )
         console.print(t)
-
-
-#: What :data:`workbench.cli.render.TABLES` calls.
-design_tables, scenario_tables = manipulator_design_tables, manipulator_scenarios
