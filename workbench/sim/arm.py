@@ -84,7 +84,10 @@ class ArmBatch:
         """The flow tables as one record for the kernels (:class:`~workbench.sim.closed_loop.ArmFlows`)."""
         from workbench.sim.closed_loop import ArmFlows
 
-        return ArmFlows(self.coupling_row, self.E_move, self.E_stuck, self.pow_move, self.pow_stuck, self.M_move, self.M_stuck)
+        return ArmFlows(
+            self.coupling_row, self.E_move, self.E_stuck, self.pow_move, self.pow_stuck, self.M_move, self.M_stuck,
+            float(self.K), float(self.h), MAX_EVENTS,
+        )  # fmt: skip
 
     # -- one held-current step -----------------------------------------------------
     def step(self, st: ArmState, current: np.ndarray) -> ArmState:
@@ -96,9 +99,8 @@ class ArmBatch:
         """
         i = np.ascontiguousarray(np.broadcast_to(np.asarray(current, dtype=float), self.coulomb.shape))
         z, mode, size = step_kernel(
-            np.ascontiguousarray(st.z), np.ascontiguousarray(st.mode, dtype=float), i, self.coulomb, self.K, self.flows,
-            self.h, MAX_EVENTS,
-        )  # fmt: skip
+            np.ascontiguousarray(st.z), np.ascontiguousarray(st.mode, dtype=float), i, self.coulomb, self.flows
+        )
         return ArmState(z=z, mode=mode, size=size)
 
 

@@ -71,9 +71,6 @@ class LoopConfig(NamedTuple):
     current_limit: float
     k_window: int  # the residual's windows: W = window steps from k_window, then the last W (k_window = N − 2W)
     window: int
-    K: float  # torque constant of the arm's motor
-    h: float
-    max_events: int
     blowup: float
     encoder: float = 0.0  # the motor encoder's count, rad (0: θ_m measured exactly)
     # the Kalman filter (workbench.control.observer), p sensors; p = 0: Θ measured, no filter
@@ -100,7 +97,8 @@ class LoopRefs(NamedTuple):
 
 
 class ArmFlows(NamedTuple):
-    """The members' flow tables of the arm (:class:`~workbench.sim.arm.ArmBatch`), one record for the kernels."""
+    """The members' arm (:class:`~workbench.sim.arm.ArmBatch`) as one record for the kernels: its constants and
+    flow tables."""
 
     row: np.ndarray  # (B, d) the coupling row: the torque the arm puts on the motor
     Em: np.ndarray  # (B, d, d + 2) the exact flow over h, moving
@@ -109,6 +107,9 @@ class ArmFlows(NamedTuple):
     Ps: np.ndarray  # and stuck
     Mm: np.ndarray  # (B, d + 2, d + 2) the generators, moving
     Ms: np.ndarray  # and stuck
+    K: float  # the motor's torque constant
+    h: float  # the step the flows are over (T_i)
+    max_events: int  # friction events located inside one step, at most
 
 
 class LoopMembers(NamedTuple):

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.control.estimator import ESTIMATORS, parabola_weights
-from workbench.sim.kernels import DEN, NUM, update_batch
+from workbench.sim.kernels import DEN, NUM, EstimatorParams, EstimatorRings, update_batch
 
 __all__ = [
     "ESTIMATORS",
@@ -71,18 +71,9 @@ def estimator_update(st: EstimatorState, tip: np.ndarray, force: np.ndarray) -> 
     tip = np.ascontiguousarray(np.broadcast_to(np.asarray(tip, dtype=float), st.sums.shape[:1]))
     force = np.ascontiguousarray(np.broadcast_to(np.asarray(force, dtype=float), st.sums.shape[:1]))
     update_batch(
-        KIND[st.kind],
-        st.count,
-        st.count % st.tip_hist.shape[1],
-        tip,
-        force,
-        st.T,
-        st.w2,
-        st.w1,
-        st.tip_hist,
-        st.force_hist,
-        st.sums,
-    )
+        EstimatorParams(KIND[st.kind], st.T, st.w2, st.w1), EstimatorRings(st.tip_hist, st.force_hist, st.sums),
+        st.count, st.count % st.tip_hist.shape[1], tip, force,
+    )  # fmt: skip
     return EstimatorState(st.kind, st.tip_hist, st.force_hist, st.sums, st.count + 1, st.w2, st.w1, st.T)
 
 

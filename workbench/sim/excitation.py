@@ -147,7 +147,7 @@ def run_excitation(result, sc, *, progress=None) -> ExcitationRun:
     ctrl = ArmController(
         inner_loop(spec), outer_controller(result), est, identification_schedule(N), adaptive=False, retune="none"
     )
-    cfg = loop_config(ctrl, n, 0.0, K=float(plant.K), N=N, window=0, encoder=spec.sensors.encoder_resolution)
+    cfg = loop_config(ctrl, n, 0.0, N=N, window=0, encoder=spec.sensors.encoder_resolution)
     L = N + 2 * ko * (spec.outer.delay + 1)
     zeros = np.zeros(L)
     ref = np.concatenate([excitation_signal(plan, N), np.zeros(L - N)])

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from typing import NamedTuple
 
 import numba
 import numba.core.cpu
@@ -87,6 +88,8 @@ __all__ = [
     "NUM",
     "DEN",
     "update_batch",
+    "EstimatorParams",
+    "EstimatorRings",
     "estimator_member_update",
     "member_estimate",
     "MOVE",
@@ -141,7 +144,7 @@ def _sgn(x):
 
 
 @numba.njit(cache=_CACHE)
-def step_kernel(z, mode, cur, CF, K, fl, h, max_events):
+def step_kernel(z, mode, cur, CF, fl):
     """One held-current step of every member (compiled by numba): :func:`arm_member_step` in a loop."""
     B, d = z.shape
     zo = np.empty((B, d))
@@ -149,14 +152,14 @@ def step_kernel(z, mode, cur, CF, K, fl, h, max_events):
     size = np.empty(B)
     work = np.empty((WORK_ROWS, d + 2))
     for b in range(B):
-        mo[b], size[b] = arm_member_step(z, b, mode[b], cur[b], CF[b], K, fl, h, max_events, work)
+        mo[b], size[b] = arm_member_step(z, b, mode[b], cur[b], CF[b], fl, work)
         for j in range(d):
             zo[b, j] = work[Z1, j]
     return zo, mo, size
 
 
 @hot_inline
-def arm_member_step(z, b, md, i, cf, K, fl, h, max_events, work):
+def arm_member_step(z, b, md, i, cf, fl, work):
     """One held-current step of member ``b`` from ``z[b]`` into ``work[Z1, :d]`` (see
     :class:`ArmBatch`); returns (mode after the step, max_j |z_j| after it, or NaN).
 
@@ -167,10 +170,10 @@ def arm_member_step(z, b, md, i, cf, K, fl, h, max_events, work):
     on the cubic Hermite fit of the switching function and two Newton steps on the exact
     flow, and finally Coulomb friction never reverses a motion (a velocity left against
     its mode is a stop). The batch arrays are passed whole with the member's index; ``fl`` is the
-    members' flow tables (:class:`~workbench.sim.closed_loop.ArmFlows`).
+    members' arm: its constants and flow tables (:class:`~workbench.sim.closed_loop.ArmFlows`).
     """
     d = z.shape[1]
-    row = fl.row
+    row, K = fl.row, fl.K
     z1, zu = work[Z1, :d], work[ZU]
     net = K * i
     for j in range(d):
@@ -192,7 +195,7 @@ def arm_member_step(z, b, md, i, cf, K, fl, h, max_events, work):
         for j in range(d):
             net1 -= row[b, j] * z1[j]
         if (md != 0.0 and md * z1[1] < 0.0) or (md == 0.0 and abs(net1) > cf):
-            md = _events(z, b, md, i, cf, K, fl, h, max_events, work)
+            md = _events(z, b, md, i, cf, fl, work)
     big = 0.0
     for j in range(d):
         a = abs(z1[j])
@@ -204,16 +207,16 @@ def arm_member_step(z, b, md, i, cf, K, fl, h, max_events, work):
 
 
 @hot
-def _events(z, b, md, i, cf, K, fl, h, max_events, work):
+def _events(z, b, md, i, cf, fl, work):
     """The friction events of a step whose flow ``work[Z1]`` crossed a switching surface
     (see :func:`arm_member_step`); returns the mode at the step's end, ``work[Z1]`` its state."""
     d = z.shape[1]
-    row = fl.row
+    row, K = fl.row, fl.K
     z1, z0, ze = work[Z1, :d], work[Z0, :d], work[ZE, :d]
     for j in range(d):
         z0[j] = z[b, j]
-    rem = h
-    for _ in range(max_events):
+    rem = fl.h
+    for _ in range(fl.max_events):
         net1 = K * i
         for j in range(d):
             net1 -= row[b, j] * z1[j]
@@ -221,7 +224,7 @@ def _events(z, b, md, i, cf, K, fl, h, max_events, work):
         breakaway = md == 0.0 and abs(net1) > cf
         if not (crossed or breakaway):
             break
-        tau = _event_time(z0, z1, md, i, cf, K, fl, b, rem, h, work)
+        tau = _event_time(z0, z1, md, i, cf, fl, b, rem, work)
         if md != 0.0:
             ze[1] = 0.0
         net_e = K * i
@@ -234,7 +237,7 @@ def _events(z, b, md, i, cf, K, fl, h, max_events, work):
         rem = rem - tau
         for j in range(d):
             z0[j] = ze[j]
-        _flow_t(ze, new, i, cf, rem, fl, b, h, work, z1)
+        _flow_t(ze, new, i, cf, rem, fl, b, work, z1)
         md = new
     if md != 0.0 and md * z1[1] < 0.0:  # a chattering point, |net| ≈ CF: a stop
         z1[1] = 0.0
@@ -263,14 +266,15 @@ def _taylor_at(v, Mv, MMv, dl, out):
 
 
 @hot
-def _flow_t(z, md, i, cf, tau, fl, b, h, work, out):
-    """Flow over τ ∈ [0, h] from the binary powers expm(M·h/2^k), into ``out`` (d).
+def _flow_t(z, md, i, cf, tau, fl, b, work, out):
+    """Flow over τ ∈ [0, h] (h: ``fl.h``, the step) from the binary powers expm(M·h/2^k), into ``out`` (d).
 
     τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
     b_k = 1, times I + Mδ + (Mδ)²/2 (error ~(‖M‖δ)³/6, below 1e-9 here).
     """
     d = z.shape[0]
     D = d + 2
+    h = fl.h
     levels = fl.Pm.shape[1] - 1
     v, w, Mv = work[FL_V], work[FL_W], work[FL_MV]
     for j in range(d):
@@ -316,11 +320,11 @@ def _switch(z, md, i, cf, K, row, M, b):
 
 
 @hot
-def _event_time(z0, z1, md, i, cf, K, fl, b, hh, h, work):
+def _event_time(z0, z1, md, i, cf, fl, b, hh, work):
     """Root τ of the switching function inside (0, hh), returned, and the state there, written
     to ``work[ZE]``: a cubic Hermite guess refined by bisection, then Newton on the flow."""
     stuck = md == 0.0
-    row = fl.row
+    row, K = fl.row, fl.K
     M = fl.Ms if stuck else fl.Mm
     g0, d0 = _switch(z0, md, i, cf, K, row, M, b)
     g1, d1 = _switch(z1, md, i, cf, K, row, M, b)
@@ -342,7 +346,7 @@ def _event_time(z0, z1, md, i, cf, K, fl, b, hh, h, work):
     # ~(‖M‖δ)³/6 far below rounding. Should Newton move farther, the exact flow is taken.
     d = z0.shape[0]
     v, Mv, MMv, ze = work[EV_V], work[EV_MV], work[EV_MMV], work[ZE, :d]
-    _flow_t(z0, md, i, cf, tau0, fl, b, h, work, v)
+    _flow_t(z0, md, i, cf, tau0, fl, b, work, v)
     v[d] = i
     v[d + 1] = md * cf
     _taylor_terms(fl, stuck, b, v, Mv, MMv)
@@ -354,7 +358,7 @@ def _event_time(z0, z1, md, i, cf, K, fl, b, hh, h, work):
         dl = min(max(tau0 + dl - step, 0.0), hh) - tau0
     tau = tau0 + dl
     if abs(dl) > hh * 2.0**-10:
-        _flow_t(z0, md, i, cf, tau, fl, b, h, work, ze)
+        _flow_t(z0, md, i, cf, tau, fl, b, work, ze)
         return tau
     _taylor_at(v, Mv, MMv, dl, ze)
     return tau
@@ -366,17 +370,40 @@ def _event_time(z0, z1, md, i, cf, K, fl, b, hh, h, work):
 F1, F2, F_PREV, NUM, DEN = range(5)
 
 
+class EstimatorParams(NamedTuple):
+    """An estimator's constants for the kernels (named as in ``LoopConfig``, which the closed loop passes)."""
+
+    est_kind: int  # 0 acceleration (18), 1 velocity, 2 double integral (19)
+    Ti: float  # the sampling period
+    w2: np.ndarray  # the parabola's weights for θ̈ and θ̇ at the window's centre (18)
+    w1: np.ndarray
+
+
+class EstimatorRings(NamedTuple):
+    """An estimator's state for the kernels (named as in ``LoopState``, which the closed loop passes)."""
+
+    tip_hist: np.ndarray  # (B, fit): the last samples of θ_n, sample k at column k % fit
+    force_hist: np.ndarray  # (B, fit): and of f
+    sums: np.ndarray  # (B, 5): F1, F2, F_PREV, NUM, DEN
+
+
 @numba.njit(cache=_CACHE)
-def update_batch(kind, count, pos, tip, force, T, w2, w1, tip_hist, force_hist, sums):
+def update_batch(p, rings, count, pos, tip, force):
+    """One sample (``tip``, ``force``: (B,)) of every member: :func:`estimator_member_update` in a loop."""
     for b in range(tip.shape[0]):
-        estimator_member_update(kind, count, pos, tip[b], force[b], T, w2, w1, tip_hist, force_hist, sums, b)
+        estimator_member_update(p, rings, b, count, pos, tip[b], force[b])
 
 
 @hot_inline
-def estimator_member_update(kind, count, pos, tip, force, T, w2, w1, th, fh, s, b):
-    """One sample of member ``b``: ``count`` samples seen before this one, ``pos`` = count % fit
-    its ring column; ``th``, ``fh`` the rings (B, fit), ``s`` the running sums (B, 5) (updated
-    in place). Trapezoids for ∫f and ∫∫f."""
+def estimator_member_update(p, rings, b, count, pos, tip, force):
+    """One sample (θ_n ``tip``, f ``force``) of member ``b``: ``count`` samples seen before this one,
+    ``pos`` = count % fit its ring column. ``p``: the estimator's constants (``est_kind``, the period
+    ``Ti``, the parabola weights ``w2``, ``w1`` (18): a :class:`~workbench.sim.closed_loop.LoopConfig` or
+    an :class:`EstimatorParams`); ``rings``: its state (``tip_hist``, ``force_hist`` (B, fit), the running
+    sums ``sums`` (B, 5), updated in place: a ``LoopState`` or an :class:`EstimatorRings`). Trapezoids
+    for ∫f and ∫∫f."""
+    kind, T, w2, w1 = p.est_kind, p.Ti, p.w2, p.w1
+    th, fh, s = rings.tip_hist, rings.force_hist, rings.sums
     fit = th.shape[1]
     th[b, pos] = tip
     fh[b, pos] = force
@@ -532,9 +559,7 @@ def _pre(b, k, pos, cfg, mem, s, Th_f):
     force = cfg.f_row[n] * s.th_e[b]
     for j in range(n):
         force += cfg.f_row[j] * s.Th_e[b, j]
-    estimator_member_update(
-        cfg.est_kind, k, pos, s.Th_e[b, n - 1], force, cfg.Ti, cfg.w2, cfg.w1, s.tip_hist, s.force_hist, s.sums, b
-    )
+    estimator_member_update(cfg, s, b, k, pos, s.Th_e[b, n - 1], force)
     if k == cfg.k_est:
         s.est_at[b] = member_estimate(s.sums, b)
 
@@ -674,9 +699,7 @@ def _post(b, k, outer, cfg, refs, mem, s, out, Th_f, vel, work):
         for j in range(n):
             out.masses[b, k, j] = z[b, 2 + j]
             out.estimated[b, k, j] = Th_f[j]
-    md, size = arm_member_step(
-        z, b, s.mode[b], current, mem.CF[b], cfg.K, mem.arm, cfg.h, cfg.max_events, work,
-    )  # fmt: skip
+    md, size = arm_member_step(z, b, s.mode[b], current, mem.CF[b], mem.arm, work)
     if not size <= cfg.blowup:  # NaN or beyond
         s.blown[b] = True
         s.blow_t[b] = (k + 1) * cfg.Ti

@@ -45,7 +45,7 @@ from workbench.control.registries import FEEDFORWARDS
 from workbench.control.retune import retune_gain
 from workbench.errors import DesignError
 from workbench.metrics import overshoot, rise_time, settling_time
-from workbench.sim.arm import MAX_EVENTS, arm_batch
+from workbench.sim.arm import arm_batch
 from workbench.sim.closed_loop import (
     LoopConfig,
     LoopMembers,
@@ -103,12 +103,12 @@ def _not_smooth(spec, sc) -> DesignError:
 
 
 def loop_config(
-    ctrl: ArmController, n: int, D: float, K: float, N: int = 0, window: int = 0, encoder: float = 0.0,
+    ctrl: ArmController, n: int, D: float, N: int = 0, window: int = 0, encoder: float = 0.0,
     strain_noise: float = 0.0, acceleration_noise: float = 0.0,
 ) -> LoopConfig:  # fmt: skip
-    """The compiled loop's scalars and rows, read from the controller (and the true arm's K; ``encoder``:
-    the motor encoder's count, rad, 0: exact; ``strain_noise``, ``acceleration_noise``: the true sensors'
-    noise, the filter's sensors)."""
+    """The compiled loop's scalars and rows, read from the controller (``encoder``: the motor encoder's
+    count, rad, 0: exact; ``strain_noise``, ``acceleration_noise``: the true sensors' noise, the filter's
+    sensors). The true arm's constants travel with its flow tables (``ArmFlows``)."""
     il, outer, est, sched = ctrl.inner, ctrl.outer, ctrl.estimator, ctrl.schedule
     minphase = isinstance(outer, MinimumPhaseLoop)
     ko = ctrl.outer_ratio
@@ -139,9 +139,6 @@ def loop_config(
         current_limit=il.current_limit,
         k_window=N - 2 * window if window else N,
         window=window,
-        K=K,
-        h=il.period,
-        max_events=MAX_EVENTS,
         blowup=BLOWUP,
         encoder=float(encoder),
         **_observer_config(ctrl.observer, strain_noise, acceleration_noise),
@@ -457,7 +454,7 @@ def run_scenario(
     W = min(int(round(sc.residual_window / Ti)), N // 2)  # the residual's window, steps
     sens = spec.sensors
     cfg = loop_config(
-        ctrl, n, float(D), K=float(plant.K), N=N, window=W, encoder=sens.encoder_resolution,
+        ctrl, n, float(D), N=N, window=W, encoder=sens.encoder_resolution,
         strain_noise=sens.strain_noise, acceleration_noise=sens.acceleration_noise,
     )  # fmt: skip
     draws, sensor_draws = _draws(sc, ctrl, sens, noise, N, n, first_member)
