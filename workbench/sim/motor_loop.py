@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -113,33 +114,47 @@ def motor_step_responses(
     thetas[:, 0] = 0.0
     linear = coulomb == 0.0
     hs = h * np.arange(1, substeps + 1)[None, :]  # the fine grid inside a period
+    loop = _Loop(float(step), int(delay), float(current_limit), bool(compensate), bool(compensation_delayed))
+    out = _Out(thetas, currents, commands, sat)
     if linear:
         Phis, Gams = _fine_maps(float(J), float(V), float(K), float(h), int(substeps))
         run = _linear_responses if compiled else _linear_responses_numpy
-        run(A, B, float(step), int(delay), Phis, Gams, float(current_limit), thetas, currents, commands, sat)
+        run(A, B, loop, Phis, Gams, out)
     else:
-        _responses(
-            A,
-            B,
-            step,
-            delay,
-            J,
-            V,
-            K,
-            current_limit,
-            coulomb,
-            compensate,
-            compensation_delayed,
-            hs,
-            thetas,
-            currents,
-            commands,
-            sat,
-        )
+        _responses(A, B, loop, _Motor(float(J), float(V), float(K), float(coulomb)), hs, out)
     t = np.arange(n * substeps + 1) * h
     return MotorStepResponse(
         t=t, theta=thetas, t_samples=np.arange(n) * period, current=currents, command=commands, saturated=sat
     )
+
+
+class _Loop(NamedTuple):
+    """The inner loop's settings for the step-response kernels."""
+
+    step: float  # θ_mr
+    delay: int  # the computation delay, periods
+    current_limit: float  # the amplifier's clip
+    compensate: bool  # the compensation (4) of Coulomb friction
+    compensation_delayed: bool  # (4) through the delay with A(z)'s output (Sec. 6.1.1)
+
+
+class _Motor(NamedTuple):
+    """The motor (2) with Coulomb friction."""
+
+    J: float
+    V: float
+    K: float
+    coulomb: float
+
+
+class _Out(NamedTuple):
+    """The batch's records, written in place: θ_m on the fine grid, the current and the command per
+    period, whether the amplifier clipped."""
+
+    thetas: np.ndarray  # (batch, n·substeps + 1)
+    currents: np.ndarray  # (batch, n)
+    commands: np.ndarray
+    sat: np.ndarray  # (batch,) bool
 
 
 @functools.lru_cache(maxsize=64)
@@ -152,9 +167,11 @@ def _fine_maps(J: float, V: float, K: float, h: float, substeps: int) -> tuple[n
     return readonly(np.stack([m[0] for m in maps])), readonly(np.stack([m[1][:, 0] for m in maps]))
 
 
-def _linear_responses_numpy(A, B, step, delay, Phis, Gams, current_limit, thetas, currents, commands, sat):
+def _linear_responses_numpy(A, B, loop, Phis, Gams, out):
     """The loop without friction in numpy, period by period for the whole batch: Fig. 3, the delay line,
     the clip, every fine point of the period from the exact ZOH maps at once."""
+    step, delay, current_limit = loop.step, loop.delay, loop.current_limit
+    thetas, currents, commands, sat = out
     batch, n = currents.shape
     substeps = Gams.shape[0]
     x = np.zeros((batch, 2))
@@ -171,11 +188,13 @@ def _linear_responses_numpy(A, B, step, delay, Phis, Gams, current_limit, thetas
             x = xs[:, -1, :]
 
 
-def _responses(
-    A, B, step, delay, J, V, K, current_limit, coulomb, compensate, compensation_delayed, hs, thetas, currents, commands, sat
-):
+def _responses(A, B, loop, motor, hs, out):
     """The general loop (Coulomb friction, its compensation (4)): one period of the whole batch at a time,
     the motor by the closed form of :func:`coulomb_friction_step` from the period's start to each fine point."""
+    step, delay, current_limit = loop.step, loop.delay, loop.current_limit
+    compensate, compensation_delayed = loop.compensate, loop.compensation_delayed
+    J, V, K, coulomb = motor
+    thetas, currents, commands, sat = out
     batch, n = currents.shape
     substeps = hs.shape[1]
     theta = np.zeros(batch)
@@ -203,13 +222,13 @@ def _responses(
 
 
 @numba.njit(cache=True)
-def _linear_responses(
-    A, B, step, delay, Phis, Gams, current_limit, thetas, currents, commands, sat
-):  # pragma: no cover - compiled
+def _linear_responses(A, B, loop, Phis, Gams, out):  # pragma: no cover - compiled
     """The loop without friction (what the inner loop's optimisation simulates, thousands of times): Fig. 3
     (:func:`workbench.control.laws.fig3_error`, :func:`~workbench.control.laws.fig3_current`, the delay
     line, the amplifier's clip) and every fine point of a period from the exact ZOH maps, member by member.
     Compiled without contraction: the same roundings as numpy's loop (tests/test_inner_loop.py)."""
+    step, delay, current_limit = loop.step, loop.delay, loop.current_limit
+    thetas, currents, commands, sat = out.thetas, out.currents, out.commands, out.sat
     batch, n = currents.shape
     substeps = Gams.shape[0]
     line = np.zeros(max(delay, 1))
