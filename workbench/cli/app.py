@@ -289,6 +289,7 @@ def sweep(
     Example: workbench sweep designs/hwang-3dof.toml --scenario loaded-3kg-unknown --vary load=0:6 --samples 100
     """
     from workbench import __version__ as version
+    from workbench import kinds
     from workbench.cli import render
     from workbench.report.jsonout import dumps
     from workbench.stages.load import load_design
@@ -330,7 +331,7 @@ def sweep(
     if json_out:
         sys.stdout.write(dumps(summary))
     else:
-        render.sweep_summary(console, summary)
+        render.sweep_summary(console, summary, kinds.of(spec))
 
 
 @app.command()
@@ -553,11 +554,7 @@ def sil(
     from workbench.stages.verify import verify as run_verify
 
     spec = load_design(file)
-    reason = kinds.of(spec).export_refusal(spec)
-    if spec.meta.kind != "flexible-arm":
-        reason = (
-            "the software-in-the-loop run drives a flexible arm's plant (a manipulator's law exports, but has no SIL run yet)"
-        )
+    reason = kinds.of(spec).sil_refusal(spec)
     if reason:
         raise OptionError(f"design '{spec.meta.name}': {reason}", key="sil", expected="a flexible-arm design with scenarios")
     require_scenario(spec, scenario, "--scenario")

@@ -155,8 +155,8 @@ def _check_table(console: Console, d: dict) -> None:
         grid(console, "Checks", ["check", "quantity", "value", "limit", "result"], rows)
 
 
-def sweep_summary(console: Console, s: dict) -> None:
-    """The sweep's counts and its worst sample."""
+def sweep_summary(console: Console, s: dict, kind) -> None:
+    """The sweep's counts and its worst sample (``kind``: the design's, which names what to show of it)."""
     console.print(
         f"[bold]{s['design']} / {s['scenario']}[/bold]: {s['samples']} samples in {s['wall_s']:.2f} s — "
         f"{s['stable']} stable, {s['passed']} pass every check"
@@ -178,13 +178,8 @@ def sweep_summary(console: Console, s: dict) -> None:
         console.print(f"[bold red]unstable samples: {u['count']}[/bold red]{more}: {listed}")
     w = s["worst"]
     params = ", ".join(f"{k} = {v:.5g}" for k, v in w["parameters"].items())
-    figs = ", ".join(
-        f"{k} {fmt(v, 4)}"
-        for k, v in w["figures"].items()
-        if k
-        in ("stable", "max_tip_error", "final_tip_error", "estimated_payload", "max_error_mm", "rms_error_mm", "max_error_ratio")
-    )
-    what = "max deviation" if s.get("worst_key") == "max_error_mm" else "max tip error"
+    figs = ", ".join(f"{k} {fmt(w['figures'][k], 4)}" for k in kind.sweep_shown if k in w["figures"])
+    what = kind.worst_label or s["worst_key"]
     among = " among the stable ones" if u["count"] else ""
     console.print(f"worst sample{among} (largest {what}): #{w['index']}: {params}: {figs}")
     console.print(f"[dim]wrote {s['csv']} and {s['report']}[/dim]")

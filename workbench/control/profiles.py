@@ -23,7 +23,7 @@ import numpy as np
 from workbench.plants.motor import zoh
 from workbench.polynomials import companion
 
-__all__ = ["Profile", "make_profile", "PROFILE_ORDER", "filter_profile"]
+__all__ = ["Profile", "PROFILES", "make_profile", "PROFILE_ORDER", "filter_profile"]
 
 #: Each profile's order: the derivative that is piecewise constant.
 PROFILE_ORDER = {"parabolic": 2, "quasi-parabolic": 4}
@@ -76,30 +76,42 @@ def _snap_to(x: float, grid: float) -> float:
     return max(grid, round(x / grid) * grid)
 
 
+def _parabolic(kind: str, distance: float, T: float, grid: float, transition: float) -> Profile:
+    """Constant acceleration a, then −a (the acceleration steps: a second-order profile)."""
+    h = T / 2
+    a = distance / h**2  # D = 2·(a h²/2)
+    return Profile(kind, 2, distance, T, np.array([0.0, h, T]), np.array([a, -a]))
+
+
+def _quasi_parabolic(kind: str, distance: float, T: float, grid: float, transition: float) -> Profile:
+    """The acceleration ramped in and out over ``transition`` of each half (Fig. 6: derivatives bounded
+    to the 4th order)."""
+    tr = _snap_to(transition * T / 2, grid)  # half of a ramp (each ramp is two quadratic halves)
+    if 4 * tr >= T / 2:
+        tr = _snap_to(T / 16, grid)
+    # acceleration ramp 0→1 over 2·tr: snap +1/tr², then −1/tr² (C¹ smoothstep, peak jerk 1/tr)
+    # acceleration 0→1 over 2·tr (snap +u then −u), hold, 1→0→−1 over 4·tr, hold, −1→0
+    b = [0.0, tr, 2 * tr, T / 2 - 2 * tr, T / 2 - tr, T / 2, T / 2 + tr, T / 2 + 2 * tr, T - 2 * tr, T - tr, T]
+    u = 1.0 / tr**2
+    top = np.array([u, -u, 0.0, -u, u, -u, u, 0.0, u, -u])
+    prof = Profile(kind, 4, 1.0, T, np.array(b), top)
+    p_end = prof.derivatives(np.array([T]))[0, 0]
+    return Profile(kind, 4, distance, T, np.array(b), top * distance / p_end)
+
+
+#: The motion profiles P_p a scenario's or [feedforward]'s ``profile`` names, by that name.
+PROFILES = {"parabolic": _parabolic, "quasi-parabolic": _quasi_parabolic}
+
+
 def make_profile(kind: str, distance: float, duration: float, grid: float, transition: float = 0.2) -> Profile:
     """Build P_p moving ``distance`` in ``duration`` s, breakpoints on ``grid``.
 
     ``transition``: for ``quasi-parabolic``, the fraction of the duration each
     acceleration ramp (0→a, −a→0) takes; the reversal a → −a takes twice that.
     """
-    T = _snap_to(duration, 2 * grid)
-    if kind == "parabolic":
-        h = T / 2
-        a = distance / h**2  # D = 2·(a h²/2)
-        return Profile(kind, 2, distance, T, np.array([0.0, h, T]), np.array([a, -a]))
-    if kind == "quasi-parabolic":
-        tr = _snap_to(transition * T / 2, grid)  # half of a ramp (each ramp is two quadratic halves)
-        if 4 * tr >= T / 2:
-            tr = _snap_to(T / 16, grid)
-        # acceleration ramp 0→1 over 2·tr: snap +1/tr², then −1/tr² (C¹ smoothstep, peak jerk 1/tr)
-        # acceleration 0→1 over 2·tr (snap +u then −u), hold, 1→0→−1 over 4·tr, hold, −1→0
-        b = [0.0, tr, 2 * tr, T / 2 - 2 * tr, T / 2 - tr, T / 2, T / 2 + tr, T / 2 + 2 * tr, T - 2 * tr, T - tr, T]
-        u = 1.0 / tr**2
-        top = np.array([u, -u, 0.0, -u, u, -u, u, 0.0, u, -u])
-        prof = Profile(kind, 4, 1.0, T, np.array(b), top)
-        p_end = prof.derivatives(np.array([T]))[0, 0]
-        return Profile(kind, 4, distance, T, np.array(b), top * distance / p_end)
-    raise ValueError(kind)
+    if kind not in PROFILES:
+        raise ValueError(f"unknown profile {kind!r}: one of {', '.join(PROFILES)}")
+    return PROFILES[kind](kind, distance, _snap_to(duration, 2 * grid), grid, transition)
 
 
 # -- moved from workbench/sim/profiles.py (issue 32: controllers built at run time belong with the controllers) --

@@ -9,6 +9,8 @@ pages read the flags.
   ``qp`` (the constraint-aware feedforward, re-solved when the estimate retunes).
 - :data:`FEEDFORWARD_METHODS` — ``[feedforward] method``: what the design computes (``analytic``,
   ``qp``, ``both``).
+- :data:`OUTER_METHODS` — ``[outer] method``: ``continuous`` (the LQR (13) on the arm's model (14), the
+  paper's) or ``sampled`` (the same cost minimised on the whole sampled loop that runs).
 - :data:`ADAPTATION_LAWS` — a manipulator scenario's ``law`` (Hwang 1985): ``full`` (38),
   ``simplified`` (47), ``fixed`` gains (32); :data:`LENGTH_UNITS` its controller's length unit.
 """
@@ -20,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
-    "ControllerKind", "FeedforwardKind", "CONTROLLERS", "FEEDFORWARDS", "FEEDFORWARD_METHODS", "AdaptationLaw", "ADAPTATION_LAWS",
+    "ControllerKind", "FeedforwardKind", "CONTROLLERS", "FEEDFORWARDS", "FEEDFORWARD_METHODS", "OuterMethod", "OUTER_METHODS",
+    "AdaptationLaw", "ADAPTATION_LAWS",
     "LAWS", "LENGTH_UNITS", "FIXED_GAINS", "law_flags",
 ]  # fmt: skip
 
@@ -50,6 +53,18 @@ FEEDFORWARD_METHODS = {
         FeedforwardKind("both", qp=True, analytic=True),
     )
 }
+
+
+@dataclass(frozen=True)
+class OuterMethod:
+    """How ``[outer]``'s Λ is designed."""
+
+    name: str
+    on_the_loop: bool  # Λ minimises (13)'s cost on the whole sampled loop (workbench.synthesis.sampled_lqr)
+
+
+#: What ``[outer] method`` designs Λ by.
+OUTER_METHODS = {m.name: m for m in (OuterMethod("continuous", on_the_loop=False), OuterMethod("sampled", on_the_loop=True))}
 
 
 @dataclass(frozen=True)

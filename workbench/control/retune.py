@@ -33,6 +33,8 @@ class RetuneMethod:
 
     name: str
     summary: str
+    #: Whether it re-places the poles of (14) (what a Λ designed on the whole sampled loop does not have).
+    places_poles = False
 
     def gains(self, gain: np.ndarray, rho, arm=None, poles=None) -> np.ndarray:
         raise NotImplementedError
@@ -70,6 +72,8 @@ class _TipRule(RetuneMethod):
 
 @dataclass(frozen=True)
 class _Poles(RetuneMethod):
+    places_poles = True
+
     def gains(self, gain, rho, arm=None, poles=None):
         r = np.asarray(rho, dtype=float)
         if r.ndim:

@@ -55,6 +55,10 @@ class DesignKind:
         or are forked after it (and inherit it).
     worst_figure
         The figure whose largest value is a sweep's worst sample.
+    worst_label
+        What that figure is, in words ("max tip error").
+    sweep_shown
+        The figures the terminal's line on the worst sample shows.
     key_figures
         What ``workbench compare`` puts side by side: (label with unit, dotted key of the design JSON).
     behaviour_figures
@@ -70,6 +74,8 @@ class DesignKind:
     sweep_distributable: bool = False
     sweep_prestart_workers: bool = False
     worst_figure: str = ""
+    worst_label: str = ""
+    sweep_shown: tuple[str, ...] = ()
     key_figures: tuple[tuple[str, str], ...] = ()
     behaviour_figures: tuple[tuple[str, str], ...] = ()
 
@@ -131,6 +137,10 @@ class DesignKind:
     def export_refusal(self, spec) -> str | None:
         """Why this design's controllers cannot be exported at all (checked before verifying), or None."""
         return "this kind of design has no export"
+
+    def sil_refusal(self, spec) -> str | None:
+        """Why this design cannot run software-in-the-loop (``workbench sil``), or None."""
+        return f"the software-in-the-loop run drives a flexible arm's plant; a {self.name} design has none yet"
 
     def export_sources(self, vr, prefix: str, precision: str, version: str):
         """The controllers of a verified design as C: (files by name, scenarios exported, scenarios

@@ -23,11 +23,12 @@ May import: numpy, scipy; no other workbench package (the lowest layer: ``tests/
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-__all__ = ["Path", "FrenetPath", "PATHS", "register", "parse_path", "rmf", "rmf_derivatives", "RMF_STEP"]
+__all__ = ["Path", "FrenetPath", "PATHS", "InThePaper", "in_the_paper", "register", "parse_path", "rmf", "rmf_derivatives",
+           "RMF_STEP"]  # fmt: skip
 
 #: The double reflection's largest grid step (m): its global error is O(h⁴) (measured in
 #: tests/test_paths.py: below 1e-10 rad against the exact RMF of a 3 cm arc).
@@ -39,14 +40,35 @@ STRAIGHT = 1e-9
 PATHS: dict[str, object] = {}
 
 
-def register(kind: str):
-    """Decorator: ``parse(t)`` builds the path of ``kind`` from the ``[trajectory]`` table ``t``."""
+class InThePaper(NamedTuple):
+    """Where Hwang's paper draws a shape, for the tables and pages: its figure, its symbol, its frame's
+    equation ("" where the paper has none: the shape is the design file's)."""
+
+    figure: str = ""
+    symbol: str = ""
+    frame: str = ""
+
+
+#: kind name → :class:`InThePaper`, filled by :func:`register`.
+PAPER: dict[str, InThePaper] = {}
+
+
+def register(kind: str, paper: InThePaper = InThePaper()):
+    """Decorator: ``parse(t)`` builds the path of ``kind`` from the ``[trajectory]`` table ``t``;
+    ``paper``: where the paper draws it, if it does."""
 
     def deco(parse):
         PATHS[kind] = parse
+        PAPER[kind] = paper
         return parse
 
     return deco
+
+
+def in_the_paper(kind: str) -> InThePaper:
+    """Where the paper draws the shape ``kind`` (all "" for a shape it does not)."""
+    _load()
+    return PAPER.get(kind, InThePaper())
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.paths import FrenetPath, register
+from workbench.paths import FrenetPath, InThePaper, register
 
 __all__ = ["Helix", "rotation", "parse_circle", "parse_helix"]
 
@@ -108,7 +108,7 @@ def _angles(t):
     )
 
 
-@register("circle")
+@register("circle", InThePaper(figure="Fig. 3", symbol="C", frame="(49)"))
 def parse_circle(t) -> Helix:
     """``radius``, ``center``, ``alpha_deg``, ``beta_deg`` (Fig. 3), ``start_deg`` (φ at t = 0)."""
     rho = t.number("radius", positive=True)

@@ -15,9 +15,10 @@ import numpy as np
 
 from workbench.control.experiment import FOUR_PHASE
 from workbench.control.laws import FRICTION_LAWS
-from workbench.control.registries import CONTROLLERS, FEEDFORWARD_METHODS, FEEDFORWARDS
+from workbench.control.profiles import PROFILES as _MOTION_PROFILES
+from workbench.control.registries import CONTROLLERS, FEEDFORWARD_METHODS, FEEDFORWARDS, OUTER_METHODS
 from workbench.paths.timing import PROFILES as PATH_PROFILES
-from workbench.paths.timing import cruise_speed
+from workbench.paths.timing import SPEED_PROFILES, cruise_speed
 from workbench.spec.rules import RuleError, rule, validated
 
 
@@ -58,7 +59,7 @@ def _experiment(name: str):
 
 _ESTIMATORS = _registry("workbench.control.estimator", "ESTIMATORS")
 _RETUNES = _registry("workbench.control.retune", "RETUNE_METHODS")
-PROFILES = ("parabolic", "quasi-parabolic")
+PROFILES = tuple(_MOTION_PROFILES)
 #: A flexible-arm scenario runs at most this many inner periods (50 minutes at 3 ms; a traced
 #: run keeps ~(6 + 2n) numbers per period: ~80 MB at the bound).
 MAX_STEPS = 1_000_000
@@ -185,7 +186,7 @@ class OuterSpec:
     method: str = rule(
         "string",
         "continuous",
-        choices=("continuous", "sampled"),
+        choices=tuple(OUTER_METHODS),
         doc="continuous: the LQR (13) on the arm alone (the paper's); sampled: Λ minimising the same "
         "cost on the whole sampled loop (ZOH, Fig. 3 with its delay, (4), the outer delay)",
     )
@@ -749,7 +750,7 @@ class DesignSpec(_WithValues):
                     raise RuleError("tune.tunables", f"{t} is past R1's diagonal", f"R1.0 to R1.{2 * self.arm.n - 1}")
         if self.tune is not None and (self.inner is None or self.outer.pd is not None):
             raise RuleError("tune", "tunes the general scheme's whole sampled loop", "[motor] and [inner] tables, no [outer.pd]")
-        if self.outer.method == "sampled" and (self.inner is None or self.outer.pd is not None):
+        if OUTER_METHODS[self.outer.method].on_the_loop and (self.inner is None or self.outer.pd is not None):
             raise RuleError(
                 "outer.method",
                 "'sampled' designs Λ on the whole sampled loop: it needs [motor] and [inner], and no [outer.pd]",
@@ -918,7 +919,7 @@ class TrajectorySpec:
         return dataclasses.replace(self, duration=duration, ramp=self.ramp * duration / self.duration, speed=None)
 
     def _check(self) -> None:
-        if self.profile != "minimum-jerk" and not 2 * self.ramp <= self.duration:
+        if SPEED_PROFILES[self.profile].ramps and not 2 * self.ramp <= self.duration:
             raise RuleError(
                 "ramp",
                 f"{self.ramp:g} s is more than half of duration = {self.duration:g} s",

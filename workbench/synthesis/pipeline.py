@@ -6,7 +6,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from workbench.control.registries import FEEDFORWARD_METHODS
+from workbench.control.registries import FEEDFORWARD_METHODS, OUTER_METHODS
 from workbench.errors import DesignError
 from workbench.plants.beam import BeamModel, beam_model
 from workbench.spec.schema import DesignSpec
@@ -182,7 +182,7 @@ def design_flexible_arm(spec: DesignSpec, *, optimise: bool | None = None, progr
         if spec.inner.use == "optimised":  # the loops run the optimum (Sec. 6.1.1), not the file's A(z), B(z)
             o = inner.optimised
             spec = replace(spec, inner=replace(spec.inner, A=tuple(map(float, o.A)), B=tuple(map(float, o.B))))
-    if spec.outer.method == "sampled":  # the same weights on the loop that runs (the spec ensures an [inner])
+    if OUTER_METHODS[spec.outer.method].on_the_loop:  # the same weights on the loop that runs (the spec ensures an [inner])
         outer = _sampled_outer(spec, plant, outer)
     if spec.outer.pd is not None:
         from workbench.synthesis.minphase import minimum_phase_design

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
+from workbench.control.registries import OUTER_METHODS
 from workbench.errors import DesignError, SolverError
 
 __all__ = ["TUNABLES", "TuneResult", "tune"]
@@ -150,7 +151,7 @@ def _achievement(spec, goals, observer=None) -> tuple[dict, dict]:
     g, phi, rho_max = goals["gain_margin"], goals["phase_margin"], goals["max_spectral_radius"]
     plant = beam_model(spec.arm)
     outer = outer_lqr(plant, spec.outer.R1, spec.outer.R2, file=spec.path)
-    if spec.outer.method == "sampled":
+    if OUTER_METHODS[spec.outer.method].on_the_loop:
         outer = _sampled_outer(spec, plant, outer)
     # the controllers a design of these values runs (only the tip loop's gain is needed of the design)
     ol = outer_controller(SimpleNamespace(spec=spec, pd=None, outer=outer))

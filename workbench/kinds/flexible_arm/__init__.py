@@ -41,6 +41,8 @@ class FlexibleArm(DesignKind):
     sweep_distributable: bool = True
     sweep_prestart_workers: bool = True  # the workers start numba while the parent designs
     worst_figure: str = "max_tip_error"
+    worst_label: str = "max tip error"
+    sweep_shown: tuple[str, ...] = ("stable", "max_tip_error", "final_tip_error", "estimated_payload")
     behaviour_figures: tuple[tuple[str, str], ...] = (
         ("max tip error (rad)", "max_tip_error"),
         ("settling 1 % (s)", "tip_settling_time"),
@@ -121,6 +123,9 @@ class FlexibleArm(DesignKind):
 
     def export_refusal(self, spec) -> str | None:
         return None if spec.scenarios else "it declares no [[scenario]]: there is no closed-loop controller to export"
+
+    def sil_refusal(self, spec) -> str | None:
+        return self.export_refusal(spec)
 
     def export_sources(self, vr, prefix: str, precision: str, version: str):
         from workbench.export.c_arm import arm_c_sources

@@ -8,7 +8,7 @@ import numpy as np
 
 from workbench.checks import default_checks, limit_cycle_bound, validate_quantities
 from workbench.control.registries import CONTROLLERS
-from workbench.control.retune import pole_map
+from workbench.control.retune import RETUNE_METHODS, pole_map
 from workbench.figures import ARM_RUN_FIGURES
 from workbench.quantities import clean
 from workbench.sim.scenario import ScenarioRun, run_scenario
@@ -126,10 +126,10 @@ def retune_warnings(spec: DesignSpec, res) -> list[str]:
     if res.outer.sampled is None:
         return []
     return [
-        f"scenario {sc.name}: retune 'poles' re-places the poles of (14) with Λ, but Λ was designed on the whole "
+        f"scenario {sc.name}: retune '{sc.retune}' re-places the poles of (14) with Λ, but Λ was designed on the whole "
         'sampled loop (outer.method = "sampled"), whose poles those are not'
         for sc in spec.scenarios
-        if sc.retune == "poles"
+        if RETUNE_METHODS[sc.retune].places_poles
     ]
 
 

@@ -37,6 +37,8 @@ class Manipulator(DesignKind):
     sweep_distributable: bool = False  # the compiled casadi step cannot be pickled
     sweep_prestart_workers: bool = False  # forked after the design, they inherit it
     worst_figure: str = "max_error_mm"
+    worst_label: str = "max deviation"
+    sweep_shown: tuple[str, ...] = ("stable", "max_error_mm", "rms_error_mm", "max_error_ratio")
     behaviour_figures: tuple[tuple[str, str], ...] = (
         ("max deviation from C (mm)", "max_error_mm"),
         ("rms deviation (mm)", "rms_error_mm"),

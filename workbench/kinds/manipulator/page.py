@@ -13,6 +13,7 @@ import numpy as np
 
 from workbench.control.registries import ADAPTATION_LAWS
 from workbench.kinds.manipulator.quantities import speed_text
+from workbench.paths import in_the_paper
 from workbench.report.page_parts import esc, export_section, figure, html_table, num, page_head, paper_section, thin, trace
 
 __all__ = ["manipulator_page"]
@@ -31,7 +32,7 @@ def _deviation_figures(runs, d: dict) -> str:
     loaded = [r for r in runs if sc[r.name]["load"]]
     loads = sorted({sc[r.name]["load"] for r in loaded})
     kind = d["trajectory"].get("kind", "circle")
-    where = "C" if kind == "circle" else f"the {kind}"
+    where = in_the_paper(kind).symbol or f"the {kind}"
     out = []
 
     def traces(rs):
@@ -158,7 +159,7 @@ def _trajectory_figures(runs, d: dict, design=None) -> str:
             "x": 100 * tgt[:, 0],
             "y": 100 * tgt[:, 1],
             "z": 100 * tgt[:, 2],
-            "name": "target C" if kind == "circle" else f"target {kind}",
+            "name": f"target {in_the_paper(kind).symbol or kind}",
             "line": {"dash": "dash", "width": 4},
         }
     ]
@@ -285,10 +286,11 @@ def _study_figure(d: dict) -> str:
 
 def _assumptions(spec, d: dict) -> list[str]:
     tr, ad, c = spec.trajectory, spec.adaptation, spec.controller
+    paper = in_the_paper(tr.kind)
     return [
         f"Hand point {num(list(spec.arm.hand))} m in frame 3 (Fig. 2, the arm's drawing, is missing).",
         f"The path: {esc(tr.path.summary())}."
-        + (" (Fig. 3.)" if tr.kind == "circle" else " (The design file's; Hwang's example is the circle of Fig. 3.)"),
+        + (f" ({paper.figure}.)" if paper.figure else " (The design file's; Hwang's example is the circle of Fig. 3.)"),
         f"Speed along it: {esc(speed_text(d['trajectory']))} (Fig. 4, the paper's, is missing).",
         f"(51) read as G_jp = {ad.G_p:g}·I, G_ji = {ad.G_i:g}·I (the paper prints only their ratio).",
         f"The controller's length unit: {esc(ad.length_unit)} (the paper does not say; the adaptive parts of (47) scale with its square).",
@@ -308,7 +310,7 @@ def manipulator_page(vr, d: dict, version: str, when: datetime | None = None, as
         ("P", num(m["P"]), "(40)"),
         ("Lyapunov residual ‖A_MᵀP + PA_M + 2 diag(Γ_1, Γ_2)‖/‖P‖", num(m["lyapunov_residual"]), "(42)"),
         ("decay time constants on v = 0 (s)", num(m["time_constants"]), "(45)"),
-        ("path", esc(tr["summary"]), "Fig. 3" if tr["kind"] == "circle" else "design file"),
+        ("path", esc(tr["summary"]), in_the_paper(tr["kind"]).figure or "design file"),
         ("speed along it", esc(speed_text(tr)), "Fig. 4 (assumed)"),
         (
             "peak hand acceleration; its bound (m/s²); largest curvature (1/m)",

@@ -112,7 +112,7 @@ def _trajectory(t: Table) -> TrajectorySpec:
     """The path (its ``kind``'s keys, workbench.paths) and the speed along it: ``duration`` or a
     cruise ``speed``, the ``profile`` and its ``ramp``; ``revolutions`` only on a closed path."""
     from workbench.paths import parse_path
-    from workbench.paths.timing import duration_for_speed
+    from workbench.paths.timing import SPEED_PROFILES, duration_for_speed
 
     path = parse_path(t)
     rest = t.read(TrajectorySpec, skip=("duration", "speed", "ramp", "revolutions"))
@@ -127,9 +127,11 @@ def _trajectory(t: Table) -> TrajectorySpec:
         raise t.error("speed", "is given beside duration", "the move's duration (s) or its cruise speed (m/s), not both")
     if not (t.has("duration") or t.has("speed")):
         raise t.error("duration", "is missing", "the move's duration (s), or speed = its cruise speed (m/s)")
-    mj = rest["profile"] == "minimum-jerk"
-    if mj and t.has("ramp"):
-        raise t.error("ramp", "does not apply to the minimum-jerk profile (it has no cruise)", "no ramp, or another profile")
+    ramps = SPEED_PROFILES[rest["profile"]].ramps
+    if not ramps and t.has("ramp"):
+        raise t.error(
+            "ramp", f"does not apply to the {rest['profile']} profile (it has no cruise)", "no ramp, or another profile"
+        )
     speed = t.number("speed", required=False, positive=True)
     if speed is None:
         duration = t.number("duration", positive=True)
@@ -137,7 +139,7 @@ def _trajectory(t: Table) -> TrajectorySpec:
     else:
         ramp = t.number("ramp", default=length / speed / 3, positive=True)  # ramp = duration / 4, as with a duration
         duration = duration_for_speed(rest["profile"], length, speed, ramp)
-    if mj:
+    if not ramps:
         ramp = duration / 4  # unused by the profile; kept so that a retimed design scales alike
     tr = t.build(TrajectorySpec, **rest, path=path, revolutions=revs, duration=duration, speed=speed, ramp=ramp)
     t.finish()

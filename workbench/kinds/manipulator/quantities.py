@@ -85,5 +85,7 @@ def manipulator_quantities(res) -> dict:
 
 def speed_text(tr: dict) -> str:
     """The speed along a manipulator's path in words (its trajectory JSON)."""
-    ramps = "" if tr["profile"] == "minimum-jerk" else f", {tr['ramp']:.4g} s ramps"
+    from workbench.paths.timing import SPEED_PROFILES
+
+    ramps = f", {tr['ramp']:.4g} s ramps" if SPEED_PROFILES[tr["profile"]].ramps else ""
     return f"{tr['profile']} profile over {tr['length']:.4g} m in {tr['duration']:.4g} s{ramps}, top speed {tr['cruise_speed']:.4g} m/s"

@@ -25,8 +25,10 @@ def manipulator_design_tables(console: Console, d: dict) -> None:
 
 def _manipulator_tables(console: Console, d: dict) -> None:
     from workbench.kinds.manipulator.quantities import speed_text
+    from workbench.paths import in_the_paper
 
     a, dy, tr, m = d["arm"], d["dynamics"], d["trajectory"], d["mrac"]
+    paper = in_the_paper(tr.get("kind", "circle"))
     rows = [
         ("masses (kg)", fmt(a["masses"]), "Table 1"),
         ("hand point in frame 3 (m)", fmt(a["hand"]), "assumed (Fig. 2 missing)"),
@@ -39,7 +41,7 @@ def _manipulator_tables(console: Console, d: dict) -> None:
     ]
     console.print(kv_table("Arm: Table 1, dynamics (1)/(48)", rows))
     rows = [
-        ("path", tr["summary"], "Fig. 3" if tr["kind"] == "circle" else "design file"),
+        ("path", tr["summary"], paper.figure or "design file"),
         ("speed along it", speed_text(tr), "Fig. 4 (assumed)"),
         (
             "peak hand acceleration; its bound (m/s²)",
@@ -52,7 +54,7 @@ def _manipulator_tables(console: Console, d: dict) -> None:
             f"{tr['max_condition_number']:.4g}; {fmt(tr['peak_joint_rates'], 4)}",
             "(4)",
         ),
-        ("J_s at the start", fmt(tr["frame_at_start"], 4), "(49)" if tr["kind"] == "circle" else "rotation-minimising"),
+        ("J_s at the start", fmt(tr["frame_at_start"], 4), paper.frame or "rotation-minimising"),
     ]
     console.print(kv_table("Trajectory and its moving frame", rows))
     g = m["gains"]
