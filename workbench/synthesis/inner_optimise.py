@@ -30,7 +30,6 @@ end of the horizon.
 from __future__ import annotations
 
 import numpy as np
-from scipy import optimize
 
 from workbench.errors import DesignError, SolverError
 from workbench.metrics import overshoot, settling_time
@@ -124,6 +123,8 @@ def _feasibility_solve(p0: np.ndarray, j_star: int, spec: InnerSpec, motor: Moto
 
     g_init, _ = values_and_jac(np.r_[p0 / scale, 0.0])
     z0 = np.r_[p0 / scale, float(np.min(g_init))]
+    from scipy import optimize  # here: a design that does not optimise does not pay its import (0.7 s)
+
     res = optimize.minimize(
         lambda z: -z[3],
         z0,
@@ -173,6 +174,8 @@ def settling_floor(spec: InnerSpec, motor: MotorSpec) -> float:
         rhs.append(np.full(G.shape[0] - j_star, -(r * (1 - band))))  # inside the band from j*
         rows.append(G[j_star:])
         rhs.append(np.full(G.shape[0] - j_star, r * (1 + band)))
+        from scipy import optimize
+
         res = optimize.linprog(
             np.zeros(nu),
             A_ub=np.vstack(rows),
