@@ -4,8 +4,8 @@
 
 (a) the workbench engine on the two-mass adaptive scenario (four-phase experiment:
     friction with stiction events, current saturation, 3 ms inner and 6 ms outer
-    loops, the (18) estimator) at batch sizes 1, 100 and 10,000 (payload and
-    Coulomb friction varied);
+    loops, the (18) estimator) at batch sizes 1, 100, 1,000 and 10,000 (payload and
+    Coulomb friction varied, the same members in every batch), and where a batch's time goes;
 (b) the same per-sample plant work written with python-control: a discrete
     ``nlsys`` at the inner period whose update runs the inner loop of Fig. 3, the
     compensation (4), the amplifier's limit and the same exact friction step,
@@ -35,14 +35,52 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-def engine(res, sc, B: int) -> float:
+def _members(B: int) -> dict:
+    """The first B of one draw of 10,000 members (payload and Coulomb friction): every batch runs the same ones."""
+    rng = np.random.default_rng(0)
+    p, c = rng.uniform(0.07, 0.35, 10_000), rng.uniform(0.1, 0.4, 10_000)
+    return {"payload": p[:B], "coulomb": c[:B]} if B > 1 else {}
+
+
+def engine(res, sc, B: int, repeats: int = 1) -> float:
+    """Seconds per simulation of a batch of B (the best of ``repeats`` runs)."""
     from workbench.sim.scenario import run_scenario
 
-    rng = np.random.default_rng(0)
-    kw = {"payload": rng.uniform(0.07, 0.35, B), "coulomb": rng.uniform(0.1, 0.4, B)} if B > 1 else {}
-    t0 = time.perf_counter()
-    run_scenario(res, sc, trace=False, **kw)
-    return (time.perf_counter() - t0) / B
+    kw = _members(B)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run_scenario(res, sc, trace=False, **kw)
+        best = min(best, time.perf_counter() - t0)
+    return best / B
+
+
+def split(res, sc, B: int) -> dict:
+    """Where one batch's time goes: the compiled loop, the figures, the members' arms (their flow tables)."""
+    import workbench.sim.scenario as S
+
+    spent = dict.fromkeys(("loop", "figures", "arms"), 0.0)
+    originals = {name: getattr(S, name) for name in ("run_members", "_figures", "arm_batch")}
+
+    def timed(key, fn):
+        def run(*a, **k):
+            t0 = time.perf_counter()
+            out = fn(*a, **k)
+            spent[key] += time.perf_counter() - t0
+            return out
+
+        return run
+
+    S.run_members, S._figures, S.arm_batch = (timed(k, originals[n]) for k, n in
+                                               (("loop", "run_members"), ("figures", "_figures"), ("arms", "arm_batch")))  # fmt: skip
+    try:
+        t0 = time.perf_counter()
+        S.run_scenario(res, sc, trace=False, **_members(B))
+        spent["whole"] = time.perf_counter() - t0
+    finally:
+        for name, fn in originals.items():
+            setattr(S, name, fn)
+    return spent
 
 
 def python_control_loop(res, sc) -> float:
@@ -159,11 +197,18 @@ def main() -> None:
     print(f"two-mass adaptive scenario (four-phase, {sc.duration:g} s, {steps} inner steps)")
     first = engine(res, sc, 1)  # loads the compiled arm kernel (numba's on-disk cache; compiles it the first time)
     print(f"  first simulation of the process (loads the compiled kernel): {first * 1e3:9.1f} ms")
-    per = {B: engine(res, sc, B) for B in (1, 100, 10_000)}
+    per = {B: engine(res, sc, B, repeats=2 if B == 10_000 else 5) for B in (1, 100, 1_000, 10_000)}
+    parts = {B: split(res, sc, B) for B in (1_000, 10_000)}
     pc = python_control_loop(res, sc)
     sweep_wall = _sweep_wall()
     for B, t in per.items():
         print(f"  workbench engine, batch {B:>6}: {t * 1e3:9.3f} ms per simulation ({t * B:7.2f} s wall)")
+    for B, sp in parts.items():
+        print(
+            f"  batch {B:>6} per simulation: the compiled loop {sp['loop'] / B * 1e3:.3f} ms, the figures "
+            f"{sp['figures'] / B * 1e3:.3f} ms, the arms' flow tables {sp['arms'] / B * 1e3:.3f} ms, "
+            f"the rest {(sp['whole'] - sp['loop'] - sp['figures'] - sp['arms']) / B * 1e3:.3f} ms"
+        )
     print(f"  python-control nlsys + input_output_response: {pc * 1e3:9.3f} ms per simulation")
     for B, t in per.items():
         print(f"  ratio python-control / engine at batch {B:>6}: {pc / t:8.1f}x")
@@ -182,6 +227,7 @@ def main() -> None:
     targets(
         [
             ("python-control / engine per simulation, batch 10,000", pc / per[10_000], ">=", 1000.0, "x"),
+            ("engine per simulation, batch 10,000 / batch 1,000", per[10_000] / per[1_000], "<=", 1.1, "x"),
             ("fresh sweep command / library call (2 workers)", command / lib2, "<=", 1.3, "x"),
             ("fresh sweep command - (import control + library call)", command - (control + lib2), "<=", 0.0, "s"),
             ("workbench --help", cli["workbench --help"], "<=", 0.3, "s"),

@@ -347,8 +347,24 @@ def _tuned_members(result, ctrl, est: np.ndarray, gain: np.ndarray, qp_nom, nomi
     return members(m_hat, np.ascontiguousarray(gain_t), qp3)
 
 
-def _figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state, payload: np.ndarray, *, D: float, Ti: float, W: int,
-             k_eval: int, adaptive: bool, observer: bool) -> dict:  # fmt: skip
+#: Members whose figures are computed at once: their (members, steps) temporaries stay in the cache (all
+#: 10,000 of a batch at once made 100 MB temporaries, and the figures cost 0.74 s against 0.02 s for 1,000:
+#: benchmarks/bench_batch.py).
+FIGURE_BLOCK = 256
+
+
+def _figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state: LoopState, payload: np.ndarray, **kw) -> dict:
+    """Each member's figures (:func:`_block_figures`), computed a block of members at a time."""
+    B = tip.shape[0]
+    parts = []
+    for b0 in range(0, B, FIGURE_BLOCK):
+        rows = slice(b0, min(B, b0 + FIGURE_BLOCK))
+        parts.append(_block_figures(sc, tip[rows], tip_ref, LoopState(*(f[rows] for f in state)), payload[rows], **kw))
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def _block_figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state, payload: np.ndarray, *, D: float, Ti: float,
+                   W: int, k_eval: int, adaptive: bool, observer: bool) -> dict:  # fmt: skip
     """Each member's figures from its tip (a blown-up member's NaN) and the loop's final state: a blown-up
     member's figures are null. ``W``: the residual's window (steps); ``k_eval``: the evaluated move's start."""
     B, N = tip.shape
