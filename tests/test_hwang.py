@@ -171,6 +171,21 @@ def test_compiled_and_virtual_machine_agree(monkeypatch):
     np.testing.assert_allclose(a.deviation, b.deviation, atol=1e-12)
 
 
+@pytest.mark.parametrize("trace", [True, False])
+def test_the_buffered_chunks_and_the_converted_ones_agree(monkeypatch, trace):
+    # casadi's Function.buffer (no conversion; casadi >= 3.8) and the plain call with its results converted
+    # (older casadi) run the same function on the same numbers: the same bits, traced or not.
+    import casadi as ca
+
+    kw = {"loads": [0.0, 3.0, 1.5], "units": ["cm", "mm", "m"], "laws": ["simplified", "full", "fixed"],
+          "load_times": [0.0, 0.5, 0.2], "trace": trace}  # fmt: skip
+    buffered = simulate_manipulator(SHORT, **kw)
+    monkeypatch.delattr(ca.Function, "buffer")
+    converted = simulate_manipulator(SHORT, **kw)
+    for name in ("deviation", "torque", "hand", "q", "Kp", "blowup_time"):
+        np.testing.assert_array_equal(getattr(buffered, name), getattr(converted, name), err_msg=name)
+
+
 def test_full_law_with_the_exact_model_follows_the_reference_model():
     # (38) with I_e and A_p1, A_p2 of the model: the closed loop is the reference model plus small terms, so it
     # tracks far better than (47) at the same speed (here 2 s per revolution): at least 3× smaller deviation.

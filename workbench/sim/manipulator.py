@@ -168,6 +168,60 @@ def compiled(fn, flags: tuple[str, ...] = ("-O1",)):
     return ca.external(fn.name(), str(lib))
 
 
+class _Chunks:
+    """Every member advanced :data:`CHUNK` controller periods per call of one casadi function (``step``'s
+    ``mapaccum`` over the periods, ``map`` over the members: Python is out of the inner loop).
+
+    The function returns each member's state after the chunk only, and of the log what the run keeps (all
+    of it traced; else the deviation and the torques, 4 of its 28 rows): converting casadi's every-period
+    states and whole logs to numpy cost as much as computing them (57 of 122 ms a chunk of 50 members).
+    It reads and writes numpy arrays in place through casadi's ``Function.buffer`` (casadi ≥ 3.8; no
+    conversion at all), or else is called with the arrays and its results converted.
+    """
+
+    def __init__(self, step, nm: int, trace: bool, x, a, zm, par) -> None:
+        import casadi as ca
+
+        acc = step.mapaccum("acc", CHUNK, [0, 1, 2], [0, 1, 2])
+        state = [ca.MX.sym(f"s{j}", step.size1_in(j)) for j in range(3)]
+        ref = ca.MX.sym("ref", step.size1_in(3), CHUNK)
+        p = ca.MX.sym("par", step.size1_in(4))
+        X, A, Z, L = acc(*state, ref, ca.repmat(p, 1, CHUNK))
+        kept = L if trace else L[3:7, :]
+        # the reference is the same for every member: one copy, not one per member (map's reduce_in)
+        fn = ca.Function("chunk", [*state, ref, p], [X[:, -1], A[:, -1], Z[:, -1], kept]).map("chunks", "serial", nm, [3], [])
+        self.rows = kept.size1()
+        # column-major (casadi's order) of (rows, members) is C order of (members, rows)
+        self.state = [np.ascontiguousarray(np.asarray(v, dtype=float).T) for v in (x, a, zm)]
+        self.par = np.ascontiguousarray(np.asarray(par, dtype=float).T)
+        self.log = np.empty((nm, CHUNK, self.rows))
+        self.fn = fn
+        self.buffer = fn.buffer() if hasattr(fn, "buffer") else None
+        if self.buffer is not None:
+            self.next = [np.empty_like(v) for v in self.state]
+            buf, _ = self.buffer
+            buf.set_arg(4, memoryview(self.par.reshape(-1)))
+            buf.set_res(3, memoryview(self.log.reshape(-1)))
+
+    def __call__(self, ref: np.ndarray) -> np.ndarray:
+        """Advance every member over the CHUNK periods of ``ref`` (CHUNK, reference size); returns the log
+        (members, CHUNK, rows), overwritten by the next call."""
+        ref = np.ascontiguousarray(ref, dtype=float)
+        if self.buffer is None:
+            out = self.fn(*(v.T for v in self.state), ref.T, self.par.T)
+            self.state = [np.ascontiguousarray(np.asarray(v).T) for v in out[:3]]
+            self.log[...] = np.asarray(out[3]).reshape(self.rows, -1, CHUNK).transpose(1, 2, 0)
+            return self.log
+        buf, run = self.buffer
+        for j, (now, nxt) in enumerate(zip(self.state, self.next, strict=True)):
+            buf.set_arg(j, memoryview(now.reshape(-1)))
+            buf.set_res(j, memoryview(nxt.reshape(-1)))
+        buf.set_arg(3, memoryview(ref.reshape(-1)))
+        run()
+        self.state, self.next = self.next, self.state
+        return self.log
+
+
 def simulate_manipulator(
     design,
     *,
@@ -229,26 +283,19 @@ def simulate_manipulator(
     par = np.stack([loads, u, adapt, full, known, t_on])
     logs = np.empty((nm, n, NLOG if trace else 1))
     peak = np.zeros((nm, 3))
-    # CHUNK periods per call: one casadi call advances every member CHUNK steps
-    # (mapaccum over time, map over members), so Python is out of the inner loop.
-    chunk = step.mapaccum("chunk", CHUNK, [0, 1, 2], [0, 1, 2]).map(nm)
-    pars = np.repeat(par, CHUNK, axis=1)  # member-major: CHUNK columns per member
+    run = _Chunks(step, nm, trace, x, a, zm, par)
     for i0 in range(0, n, CHUNK):
         m = min(CHUNK, n - i0)
         rr = refs[i0 : i0 + m]
         if m < CHUNK:  # pad the last chunk (the padding is discarded)
             rr = np.concatenate([rr, np.repeat(rr[-1:], CHUNK - m, axis=0)])
-        x_, a_, z_, lg = (np.asarray(v) for v in chunk(x, a, zm, rr.T, pars))
-        # the log columns are member-major, CHUNK per member; the state after the chunk is final
-        lg = lg.reshape(NLOG, nm, CHUNK).transpose(1, 2, 0)[:, :m]
+        lg = run(rr)[:, :m]  # (members, steps, logged)
         if trace:
             logs[:, i0 : i0 + m] = lg
         else:
-            logs[:, i0 : i0 + m, 0] = lg[..., 3]
+            logs[:, i0 : i0 + m, 0] = lg[..., 0]
             with np.errstate(invalid="ignore"):
-                peak = np.fmax(peak, np.max(np.abs(lg[..., 4:7]), axis=1))
-        if m == CHUNK:  # mapaccum returns the state after every step: keep each member's last
-            x, a, zm = (v.reshape(v.shape[0], nm, CHUNK)[:, :, -1] for v in (x_, a_, z_))
+                peak = np.fmax(peak, np.max(np.abs(lg[..., 1:4]), axis=1))
         if progress:
             progress(min(1.0, (i0 + m) / n))
     dev = logs[..., 3] if trace else logs[..., 0]
