@@ -17,6 +17,9 @@
     fresh process (its ``wall_s`` from ``--json``, which includes python-control's first
     import inside the design, and the whole command).
 
+(d) ``workbench sweep designs/hwang-3dof.toml`` over 1,000 loads in a fresh process (the manipulator's
+    engine: 9,001 periods a sample).
+
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
 against ``python -c "import control"``. Prints per-simulation times and ratios, then issue 28's targets,
 each against its bound, met or not.
@@ -188,6 +191,15 @@ def _sweep_cli() -> tuple[float, float]:
     return best
 
 
+def _hwang_sweep() -> float:
+    """``workbench sweep designs/hwang-3dof.toml … --samples 1000 --json`` in a fresh process: the whole command (s)."""
+    cmd = [sys.executable, "-m", "workbench", "sweep", "designs/hwang-3dof.toml", "--scenario", "loaded-3kg-unknown"]
+    cmd += ["--vary", "load=0:6", "--samples", "1000", "--json", "--out", "/tmp/wb-bench"]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     import workbench
 
@@ -218,6 +230,8 @@ def main() -> None:
         )
     wall, command = _sweep_cli()
     print(f"  workbench sweep --samples 10000 in a fresh process (best of 3): wall_s {wall:.2f} s, whole command {command:.2f} s")
+    hwang = _hwang_sweep()
+    print(f"  workbench sweep designs/hwang-3dof.toml --samples 1000 (load 0–6 kg) in a fresh process: {hwang:.1f} s")
     print("CLI start-up and design (best of 5):")
     cli = cli_times()
     for k, v in cli.items():
@@ -232,6 +246,7 @@ def main() -> None:
             ("fresh sweep command - (import control + library call)", command - (control + lib2), "<=", 0.0, "s"),
             ("workbench --help", cli["workbench --help"], "<=", 0.3, "s"),
             ("workbench design / import control", cli["workbench design feliu-two-mass"] / control, "<=", 1.5, "x"),
+            ("a 1,000-sample Hwang sweep, fresh command", hwang, "<=", 10.0, "s"),
         ]
     )
 
@@ -243,8 +258,7 @@ def targets(rows) -> None:
     for name, value, op, bound, unit in rows:
         met = value >= bound if op == ">=" else value <= bound
         print(f"  {name:56s} {value:9.3g} {unit}  (target {op} {bound:g} {unit})  {'met' if met else 'NOT met'}")
-    for name in ("the engine's step within 3x of this machine's roofline", "1,000,000 samples: linear, < 1 GiB, <= 60 s",
-                 "a 1,000-sample Hwang sweep <= 10 s"):  # fmt: skip
+    for name in ("the engine's step within 3x of this machine's roofline", "1,000,000 samples (benchmarks/bench_million.py)"):
         print(f"  {name:56s} not measured by this script")
 
 

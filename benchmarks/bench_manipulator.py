@@ -42,10 +42,11 @@ def engine(res, B: int) -> float:
 def python_control(res) -> float:
     import control as ct
 
+    from workbench.sim.manipulator import controller_references
+
     step, init = res.step_function()
     ref = res.reference
-    n = ref.t.size
-    refs = np.concatenate([ref.phi[:, None], ref.dphi[:, None], np.zeros((n, 18)), ref.t[:, None]], axis=1)
+    refs = controller_references(res, False)  # what the engine feeds the step, period by period
     par = np.array([0.0, 0.01, 1.0, 0.0, 0.0, 0.0])
     x0 = np.r_[res.path.q[0], np.zeros(3)]
     z0 = np.asarray(init(x0, refs[0])).ravel() / 0.01
@@ -55,7 +56,7 @@ def python_control(res) -> float:
         xn, an, zn, _ = step(x[:6], x[6:27], x[27:], u, par)
         return np.r_[np.asarray(xn).ravel(), np.asarray(an).ravel(), np.asarray(zn).ravel()]
 
-    sys_ = ct.nlsys(upd, None, inputs=21, states=33, outputs=33, dt=res.spec.controller.period)
+    sys_ = ct.nlsys(upd, None, inputs=refs.shape[1], states=X0.size, outputs=X0.size, dt=res.spec.controller.period)
     t0 = time.perf_counter()
     ct.input_output_response(sys_, ref.t, refs.T, X0)
     return time.perf_counter() - t0

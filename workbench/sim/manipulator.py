@@ -122,8 +122,9 @@ def _step_parts(design, h: float, substeps: int, torque_limit):
 def compiled(fn, flags: tuple[str, ...] = ("-O1",)):
     """``fn`` as C code compiled with the system's C compiler, cached on disk.
 
-    The casadi virtual machine evaluates the step at ≈ 75 µs per member; compiled
-    (``cc -O1``) it takes ≈ 10 µs (benchmarks/bench_manipulator.py). The library is
+    The casadi virtual machine evaluates the step at ≈ 75 µs per member and period; compiled
+    (``cc -O1``: -O2, -O3 and ``-march=native`` measured within 10 % of it) ≈ 5 µs, most of it the
+    step's own arithmetic (benchmarks/bench_manipulator.py). The library is
     cached under ``$XDG_CACHE_HOME/workbench`` (default ``~/.cache/workbench``) by the
     hash of its source, so it compiles once per design. Without a compiler (or with
     ``WORKBENCH_NO_COMPILE=1``) the virtual machine runs the same function.
