@@ -73,12 +73,13 @@ def test_interrupt_says_so_and_exits_130(tmp_path, event):
 
 def test_interrupt_with_empty_caches_is_130_and_the_next_run_works(tmp_path):
     # A fresh clone: numba's cache and the compiled manipulator step are not there yet. Ctrl-C lands in
-    # numba's compilation of the engine (the first scenario starts it) and in the manipulator's first
-    # scenarios (its step compiled by cc); each is 130 with nothing written, and the caches stay usable.
+    # numba's compilation of the engine (the first scenario starts it, and the progress says so) and in
+    # the manipulator's first scenarios (its step compiled by cc); each is 130 with nothing written, and
+    # the caches stay usable.
     # (The three-mass arm: the flexible-arm engine without the QP's kernels, whose compilation would
     # only lengthen the run before the event.)
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "XDG_CACHE_HOME": str(tmp_path / "cache")}
-    for design, event in ((THREE, "progress: scenario move 0%"), (HWANG, "progress: scenarios 0%")):
+    for design, event in ((THREE, "progress: compiling the engine (numba, once per cache"), (HWANG, "progress: scenarios 0%")):
         run = start_until(["verify", design, "--out", "out", "--no-report"], tmp_path, event, env=env)
         run.proc.send_signal(signal.SIGINT)
         code, _, err = run.finish()
@@ -86,6 +87,11 @@ def test_interrupt_with_empty_caches_is_130_and_the_next_run_works(tmp_path):
         assert _files(tmp_path / "out") == []
     code, _, err = run_main(["verify", THREE, "--out", "out", "--no-report"], tmp_path, env=env)
     assert code == 0, err
+    # the cache written, the next run only loads the engine: no compile stage
+    code, _, err = run_main(
+        ["verify", THREE, "--out", "out", "--no-report"], tmp_path, env={**env, "WORKBENCH_PROGRESS": "lines"}
+    )
+    assert code == 0 and "progress: scenario move 0%" in err and "compiling the engine" not in err, err
 
 
 def test_osqp_interrupted_is_an_interrupt_not_a_failed_solve(two_mass, monkeypatch):

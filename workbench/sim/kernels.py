@@ -98,6 +98,7 @@ __all__ = [
     "run_members",
     "work_array",
     "warm",
+    "engine_ready",
 ]
 
 # ---- the arm ---------------------------------------------------------------------------
@@ -742,6 +743,18 @@ def run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out, work
             _post(b, k, phase == 0, cfg, refs, mem, s, out, Th_f, vel, work)
             phase = phase + 1 if phase + 1 < cfg.ko else 0
             pos = pos + 1 if pos + 1 < fit else 0
+
+
+def engine_ready() -> bool:
+    """Whether the closed loop's first call in this process only loads it: compiled here already, or in
+    numba's on-disk cache. False: that call compiles it (20–40 s on 2 cores, once per cache). Reads numba's
+    cache index through its internals (numba 0.59–0.68); where they differ, True (nothing is said)."""
+    if run_members.signatures:
+        return True
+    try:
+        return os.path.exists(run_members._cache._cache_file._index_path)
+    except AttributeError:
+        return True
 
 
 def warm() -> None:
