@@ -258,8 +258,9 @@ def targets(rows) -> None:
     for name, value, op, bound, unit in rows:
         met = value >= bound if op == ">=" else value <= bound
         print(f"  {name:56s} {value:9.3g} {unit}  (target {op} {bound:g} {unit})  {'met' if met else 'NOT met'}")
-    for name in ("the engine's step within 3x of this machine's roofline", "1,000,000 samples (benchmarks/bench_million.py)"):
-        print(f"  {name:56s} not measured by this script")
+    for name in ("the engine's step within 3x of the roofline (benchmarks/bench_roofline.py)",
+                 "1,000,000 samples (benchmarks/bench_million.py)"):  # fmt: skip
+        print(f"  {name:74s} measured by that script")
 
 
 if __name__ == "__main__":
