@@ -105,17 +105,13 @@ def verify_shipped(out: Path) -> None:
     """``workbench verify`` of every shipped design into ``out``."""
     import subprocess
     import sys
-    import tomllib
 
     # two processes on two cores: the design with the inner-loop optimisations alone, the others together
-    # (both commit into one folder, one after the other, and its index lists all of them). The other
-    # process verifies the manipulators first: from empty caches the first compiles the flexible arm's
-    # engine (numba, ~25 s), and a flexible arm verified after that reads it from the cache instead of
-    # compiling it a second time beside it.
+    # (both commit into one folder, one after the other, and its index lists all of them). Verifying the
+    # manipulators first in the other process, so that its flexible arms would find the engine compiled
+    # by the first, was measured slower from empty caches (94.5 s against 82.5 s): left in name order.
     slow = [p for p in SHIPPED if p.stem == "feliu-single-mass"]
-    kind = {p: tomllib.loads(p.read_text(encoding="utf-8"))["design"].get("kind", "flexible-arm") for p in SHIPPED}
-    rest = sorted((p for p in SHIPPED if p not in slow), key=lambda p: (kind[p] == "flexible-arm", p.name))
-    groups = [slow, rest]
+    groups = [slow, [p for p in SHIPPED if p not in slow]]
     procs = [
         subprocess.Popen(
             [sys.executable, "-m", "workbench", "verify", *g, "--out", out],
