@@ -275,3 +275,14 @@ def test_sweep_varies_the_load_on_a_polyline():
     res = workbench.sweep(SHORT_ELBOW, "loaded-5kg-unknown", [("load", 1.0, 5.0)], 4, grid=True, jobs=1)
     assert res.params.shape == (4, 1) and bool(np.all(res.figures["stable"]))
     assert np.all(np.diff(res.figures["max_error_mm"]) > 0)  # more unknown load, more deviation
+
+
+def test_where_the_paper_draws_a_shape_is_the_registry_s():
+    # The tables and pages ask the registry, never the shape's name: the circle is Hwang's Fig. 3, its
+    # symbol C and its frame (49); a shape the paper does not draw has none of them.
+    from workbench.paths import InThePaper, in_the_paper
+    from workbench.paths.timing import SPEED_PROFILES
+
+    assert in_the_paper("circle") == InThePaper("Fig. 3", "C", "(49)")
+    assert in_the_paper("helix") == InThePaper() == in_the_paper("no-such-shape")
+    assert {k: p.ramps for k, p in SPEED_PROFILES.items()} == {"cosine": True, "trapezoid": True, "minimum-jerk": False}
