@@ -20,7 +20,6 @@ import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from workbench.arrays import readonly
@@ -118,7 +117,7 @@ def motor_step_responses(
     out = _Out(thetas, currents, commands, sat)
     if linear:
         Phis, Gams = _fine_maps(float(J), float(V), float(K), float(h), int(substeps))
-        run = _linear_responses if compiled else _linear_responses_numpy
+        run = _linear_kernel() if compiled else _linear_responses_numpy
         run(A, B, loop, Phis, Gams, out)
     else:
         _responses(A, B, loop, _Motor(float(J), float(V), float(K), float(coulomb)), hs, out)
@@ -221,7 +220,15 @@ def _responses(A, B, loop, motor, hs, out):
             theta, omega = th[:, -1], om[:, -1]
 
 
-@numba.njit(cache=True)
+@functools.cache
+def _linear_kernel():
+    """:func:`_linear_responses` compiled (numba is imported here: a design that does not optimise, and a
+    sweep's parent, never import it for this module)."""
+    import numba
+
+    return numba.njit(cache=True)(_linear_responses)
+
+
 def _linear_responses(A, B, loop, Phis, Gams, out):  # pragma: no cover - compiled
     """The loop without friction (what the inner loop's optimisation simulates, thousands of times): Fig. 3
     (:func:`workbench.control.laws.fig3_error`, :func:`~workbench.control.laws.fig3_current`, the delay

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.sim.scenario import run_scenario
-
 __all__ = ["run_flexible_arm_chunk"]
 
 
 def run_flexible_arm_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:
-    """One batch of samples (also what a Dask worker runs)."""
+    """One batch of samples (also what a Dask worker runs). The engine is imported here, in the worker:
+    the parent of a sweep, which only names this function, does not import numba."""
+    from workbench.sim.scenario import run_scenario
+
     kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
     if not kw:
         kw = {"payload": np.full(len(part), sc.payload)}
