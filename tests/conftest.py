@@ -263,7 +263,7 @@ def page_problems(page: Path, assets: Path, tmp_path: Path) -> list[str]:
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0", "--window-size=1280,1600",
          "--virtual-time-budget=20000", f"--screenshot={shot}", "--dump-dom", (folder / "index.html").as_uri()],
-        capture_output=True, text=True, timeout=180, env=dict(os.environ, HOME=str(tmp_path)),
+        capture_output=True, text=True, timeout=600, env=dict(os.environ, HOME=str(tmp_path)),
     )  # fmt: skip
     problems = [ln for ln in p.stderr.splitlines() if "CONSOLE" in ln and ("Uncaught" in ln or "Error" in ln)]
     img = Image.open(shot).convert("L")

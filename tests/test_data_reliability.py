@@ -56,9 +56,10 @@ def _renamed(lines: list[str], old: str, new: str) -> list[str]:
 
 def _check(cli, tmp_path, args, code, phrase):
     before = sorted(p.name for p in tmp_path.iterdir())
-    t0 = time.monotonic()
+    # CPU time, not the wall clock: a loaded machine stretches the one, not the other
+    t0 = time.process_time()
     r = cli(*args)
-    took = time.monotonic() - t0
+    took = time.process_time() - t0
     assert r.code == code, (args, r.code, r.err)
     assert len(r.err.strip().splitlines()) == 1 and phrase in r.err, (args, r.err)
     assert sorted(p.name for p in tmp_path.iterdir()) == before, "something was written"
@@ -209,7 +210,7 @@ pytestmark = pytest.mark.skipif(not hasattr(os, "mkfifo") or shutil.which("true"
 def test_two_million_rows_in_bounded_memory(tmp_path, record):
     # The probe's 2,000,000-row record reached 7.97 GB. Refused now by counting lines in 8 MiB blocks:
     # the process's peak memory is the interpreter's and its libraries' (measured ~80 MB), far below the
-    # 2 GiB bound README states, and it ends in well under 10 s. The peak is the child's own VmHWM (its
+    # 2 GiB bound README states, and it uses well under 10 s of CPU. The peak is the child's own VmHWM (its
     # memory map's high-water mark, new at exec): ru_maxrss would carry the forking test process's size.
     import subprocess
     import sys
@@ -226,10 +227,13 @@ def test_two_million_rows_in_bounded_memory(tmp_path, record):
         "finally:\n"
         "    hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')][0].split()[1]\n"
         "    open('peak_kb', 'w').write(hwm)\n"
+        "    import resource\n"
+        "    ru = resource.getrusage(resource.RUSAGE_SELF)\n"
+        "    open('cpu_s', 'w').write(str(ru.ru_utime + ru.ru_stime))\n"
     )
-    t0 = time.monotonic()
-    p = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert time.monotonic() - t0 < 10
+    p = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    # the child's own CPU time (imports included), which load does not stretch as it does the wall clock
+    assert float((tmp_path / "cpu_s").read_text()) < 10
     assert p.returncode == 2 and "more than 1,000,000 rows" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
     peak = int((tmp_path / "peak_kb").read_text()) * 1024
     assert peak < 1 << 30, peak

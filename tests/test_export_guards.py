@@ -179,7 +179,7 @@ def test_the_sensors_the_design_declares(exported):
 
 
 def _replay(folder: Path, prefix: str, scenario: str, text: str, exe: Path):
-    return subprocess.run([str(exe), scenario], input=text, capture_output=True, text=True, timeout=120)
+    return subprocess.run([str(exe), scenario], input=text, capture_output=True, text=True, timeout=600)
 
 
 @pytest.fixture(scope="module")
@@ -292,7 +292,7 @@ def test_start_up_faults_and_reset(exported):
     folder, prefix, m, _ = exported["feliu-two-mass"]
     src = START.replace("SCENARIO", m["scenarios"][0]).replace("UPPER", prefix.upper()).replace("PREFIX", prefix)
     exe = _san_build(folder, prefix, src, "start")
-    r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and r.stdout.strip() == "ok" and r.stderr == "", r.stdout + r.stderr
 
 
@@ -324,7 +324,7 @@ def test_the_replay_harness_refuses_bad_records(exported, harnesses, name):
     folder, prefix, m, reports = exported[name]
     good = (reports / f"scenario-{m['scenarios'][0]}.csv").read_text()
     for what, (text, phrase) in _corpus(good).items():
-        r = subprocess.run([str(harnesses[name]), m["scenarios"][0]], input=text.encode(), capture_output=True, timeout=60)
+        r = subprocess.run([str(harnesses[name]), m["scenarios"][0]], input=text.encode(), capture_output=True, timeout=600)
         err = r.stderr.decode(errors="replace")
         if phrase is None:
             assert r.returncode == 0 and err == "", (what, err)

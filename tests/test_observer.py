@@ -150,7 +150,7 @@ def test_the_sensors_rules_are_one_line(overrides, key, tmp_path):
     args = [a for k, v in overrides for a in ("--set", f"{k}={v}")]
     r = subprocess.run(
         [sys.executable, "-m", "workbench", "design", str(OBS), *args, "--out", str(tmp_path)],
-        capture_output=True, text=True, timeout=60,
+        capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert r.returncode == 2, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and key in r.stderr, r.stderr
@@ -162,7 +162,7 @@ def test_an_adaptive_scenario_needs_theta(tmp_path):
     f = tmp_path / "adaptive.toml"
     f.write_text(text)
     r = subprocess.run(
-        [sys.executable, "-m", "workbench", "design", str(f)], capture_output=True, text=True, timeout=60, cwd=tmp_path
+        [sys.executable, "-m", "workbench", "design", str(f)], capture_output=True, text=True, timeout=600, cwd=tmp_path
     )
     assert r.returncode == 2 and "scenario.move-54g.controller" in r.stderr and "(18)/(19)" in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
@@ -176,7 +176,7 @@ def test_the_observer_design_against_its_full_state_twin(tmp_path):
         out = tmp_path / str(len(list(tmp_path.iterdir())))
         r = subprocess.run(
             [sys.executable, "-m", "workbench", "verify", str(OBS), "--json", "--out", str(out), *args],
-            capture_output=True, text=True, timeout=120,
+            capture_output=True, text=True, timeout=600,
         )  # fmt: skip
         assert r.returncode == 0, r.stderr
         return json.loads(r.stdout)

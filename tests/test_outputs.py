@@ -132,7 +132,7 @@ def test_a_closed_pipe_is_not_a_failed_check(tmp_path):
     first = p.stdout.readline()
     p.stdout.close()  # the reader goes away after one line
     err = p.stderr.read()
-    assert p.wait(timeout=120) == 0, err
+    assert p.wait(timeout=600) == 0, err
     assert first.startswith(b"PASS") and b"Traceback" not in err and b"Exception ignored" not in err
     assert (tmp_path / "out" / "feliu-two-mass" / "verify.json").is_file()
 

@@ -29,6 +29,7 @@ def _consistent(d: dict) -> None:
     assert d["ticks"] == 1333 and d["period_s"] == 0.003 and d["cpus"] >= 1 and len(d["load_before"]) == 3
     assert d["scheduling"].startswith(("SCHED_FIFO", "SCHED_OTHER"))
     assert d["missed"] == 0 or d["missed_ticks"], d
+    assert (d["stall_tick"] is None) == (d["stall_missed"] is None)
     # the amplifier's rule: no miss, the engine's run to the last bits that the plant's arithmetic carries
     assert d["equal_to_verify"] == (d["tip_deviation"] <= 1e-9)
     if d["missed"] == 0 and not d["quantised"]:
@@ -46,11 +47,12 @@ def test_the_sil_run_reports_its_jitter_and_misses(cli):
 def test_a_missed_deadline_holds_the_current_and_shows(two_mass_verified):
     # The controller busy-waits two periods at tick 100 (0.3 s, mid-move): that tick's current comes after the
     # next deadline, the plant holds the one before over that period, and the tip leaves verify's trace.
+    # A loaded machine may miss other deadlines too, before or after: only tick 100's miss is certain.
     from workbench.sil import run_sil
 
     r = run_sil(two_mass_verified, "nominal-133g", stall=100).as_dict()
     _consistent(r)
-    assert r["missed"] >= 1 and r["missed_ticks"][0] == 100
+    assert r["stall_tick"] == 100 and r["stall_missed"] and r["missed"] >= 1
     assert not r["equal_to_verify"] and np.isfinite(r["tip_deviation"]) and r["tip_deviation"] > 1e-9
 
 

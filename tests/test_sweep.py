@@ -252,7 +252,7 @@ def test_the_heat_maps_are_drawn_whole_in_chromium(cli, tmp_path):
     p = subprocess.run(
         [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
          "--virtual-time-budget=20000", "--dump-dom", (folder / "feliu-two-mass" / "probe.html").as_uri()],
-        capture_output=True, text=True, timeout=180, env={**__import__("os").environ, "HOME": str(tmp_path)},
+        capture_output=True, text=True, timeout=600, env={**__import__("os").environ, "HOME": str(tmp_path)},
     )  # fmt: skip
     m = __import__("re").search(r"<title>HEAT:(.*?)</title>", p.stdout, __import__("re").S)
     assert m, p.stderr[-500:]

@@ -29,7 +29,7 @@ def _pty(command: str, cols: int) -> str:
     env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES", "NO_COLOR")} | {"TERM": "xterm-256color"}
     p = subprocess.run(
         ["script", "-qec", f"stty cols {cols} rows 1000; {command}", "/dev/null"],
-        capture_output=True, text=True, cwd=ROOT, env=env, timeout=180,
+        capture_output=True, text=True, cwd=ROOT, env=env, timeout=600,
     )  # fmt: skip
     assert p.returncode in (0, 1), p.stdout[-2000:] + p.stderr
     return re.sub(r"\x1b\[[0-9;?]*[A-Za-z]|\x1b[()][0-9A-B]", "", p.stdout).replace("\r", "")

@@ -52,7 +52,9 @@ class SilResult:
     done: dict  # when the current was written
     step: dict  # the controller's own work (done − sensors)
     missed: int  # ticks whose current was written after the next deadline
-    missed_ticks: tuple
+    missed_ticks: tuple  # the first 20
+    stall_tick: int | None  # the tick --stall forced late, if any
+    stall_missed: bool | None  # whether that tick's current came after the next deadline
     faults: int
     tip_deviation: float  # max |tip − verify's tip|, rad
     equal_to_verify: bool  # the deviation ≤ 1e-9 rad
@@ -202,7 +204,8 @@ def _run(vr, run, spec, exe: Path, sensors, stall, progress, arm_batch) -> SilRe
     return SilResult(
         design=spec.meta.name, scenario=run.name, ticks=N, period_s=Ti, wake=_stats(rows[:, 1]), sensors=_stats(rows[:, 2]),
         done=_stats(rows[:, 3]), step=_stats(rows[:, 3] - rows[:, 2]), missed=int(late.sum()),
-        missed_ticks=tuple(int(k) for k in np.flatnonzero(late)[:20]), faults=int(np.sum(rows[:, 4] != 0)),
+        missed_ticks=tuple(int(k) for k in np.flatnonzero(late)[:20]),
+        stall_tick=stall if 0 <= stall < N else None, stall_missed=bool(late[stall]) if 0 <= stall < N else None, faults=int(np.sum(rows[:, 4] != 0)),
         tip_deviation=dev, equal_to_verify=bool(dev <= 1e-9), quantised=bool(sens.encoder_resolution > 0),
         scheduling="SCHED_FIFO 80" if head[0] else "SCHED_OTHER (SCHED_FIFO not permitted here)",
         memory_locked=bool(head[1]), load_before=tuple(load_before), load_after=tuple(load_after), cpus=os.cpu_count() or 0,

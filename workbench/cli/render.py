@@ -273,6 +273,8 @@ def sil_table(console: Console, d: dict) -> None:
             else ""
         )
     )
+    if d.get("stall_tick") is not None:
+        console.print(f"the stalled tick {d['stall_tick']} {'missed its deadline' if d['stall_missed'] else 'made its deadline'}")
     console.print(
         f"scheduling: {escape(d['scheduling'])}; memory {'locked' if d['memory_locked'] else 'not locked'}; "
         f"load {d['load_before'][0]:.2f} before, {d['load_after'][0]:.2f} after, on {d['cpus']} CPUs"
