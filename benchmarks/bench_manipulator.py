@@ -6,15 +6,17 @@ The shipped scenario ``free-simplified`` of designs/hwang-3dof.toml (9 s: one
 revolution in 8 s and 1 s at rest, 9,001 controller periods of 1 ms, two RK4
 steps of the arm per period, the law (47)):
 
-(a) the engine, its step compiled (cc -O1), at batch sizes 1, 10 and 100
-    (loads varied), without the traces (as ``sweep`` runs it);
-(b) the same engine with the step in casadi's virtual machine (``WORKBENCH_NO_COMPILE=1``),
+(a) the engine, its step in SIMD lanes (workbench/sim/lanes.py: four members a vector with AVX2),
+    at batch sizes 1, 10, 100 and 1,000 (loads varied), without the traces (as ``sweep`` runs it);
+(b) the same engine on casadi's compiled step (``WORKBENCH_NO_LANES=1``: its generated C, cc -O1, one
+    member a call), batch 1, 10, 100;
+(c) the same engine with the step in casadi's virtual machine (``WORKBENCH_NO_COMPILE=1``),
     batch 1 and 10;
-(c) python-control: a discrete ``nlsys`` at the controller period whose update is
+(d) python-control: a discrete ``nlsys`` at the controller period whose update is
     the same step for one member (casadi's virtual machine), driven by
     ``input_output_response`` (the same work per period, one member at a time).
 
-Prints per-simulation times and their ratios.
+Prints per-simulation times, per member and period, and their ratios.
 """
 
 from __future__ import annotations
@@ -70,16 +72,25 @@ def main() -> None:
     res.step_function()  # compile (cached under ~/.cache/workbench) before timing
     print(f"scenario free-simplified: {res.reference.t.size} periods of {1e3 * spec.controller.period:g} ms")
     rows = []
+    for B in (1, 10, 100, 1000):
+        how = "SIMD lanes" if type(res.step_function()[0]).__name__ == "LaneStep" else "casadi (no lanes here)"
+        rows.append((f"engine, step in {how}, batch {B}", engine(res, B)))
+    os.environ["WORKBENCH_NO_LANES"] = "1"
+    cc = workbench.design(spec)
     for B in (1, 10, 100):
-        rows.append((f"engine, compiled step, batch {B}", engine(res, B)))
+        rows.append((f"engine, casadi's compiled step, batch {B}", engine(cc, B)))
     os.environ["WORKBENCH_NO_COMPILE"] = "1"
     vm = workbench.design(spec)
     for B in (1, 10):
         rows.append((f"engine, casadi virtual machine, batch {B}", engine(vm, B)))
     pc = python_control(vm)
     rows.append(("python-control nlsys + input_output_response (same step, one member)", pc))
+    n = res.reference.t.size
     for name, t in rows:
-        print(f"{name:72s} {1e3 * t:9.2f} ms per simulation   python-control / this: {pc / t:7.1f}x")
+        print(
+            f"{name:72s} {1e3 * t:9.2f} ms per simulation ({1e9 * t / n:6.0f} ns a period)"
+            f"   python-control / this: {pc / t:7.1f}x"
+        )
 
 
 if __name__ == "__main__":

@@ -64,6 +64,22 @@ class ManipulatorBatch:
     blowup_time: np.ndarray  # first time the member diverged (NaN: never)
 
 
+def engine_step(design):
+    """The engine's step for ``design`` and its ``init``: the step in SIMD lanes
+    (:class:`workbench.sim.lanes.LaneStep`) where a compiler is, else casadi's step compiled
+    (:func:`compiled`; ``WORKBENCH_NO_LANES=1``), else casadi's virtual machine (``WORKBENCH_NO_COMPILE=1``).
+    The lanes give each member the numbers of casadi's compiled step bit for bit (tests/test_lanes.py)."""
+    from workbench.sim.lanes import NotLaned, lane_step
+
+    c = design.spec.controller
+    step, init = _step_function(design, c.period, c.substeps, c.torque_limit)
+    try:
+        lanes = lane_step(step)
+    except NotLaned:
+        lanes = None
+    return (lanes if lanes is not None else compiled(step)), init
+
+
 def _step_function(design, h: float, substeps: int, torque_limit):
     """The casadi Function of one controller period for one member, and ``init`` (the model's start)."""
     fn, init, _, _ = _step_parts(design, h, substeps, torque_limit)
@@ -129,44 +145,23 @@ def compiled(fn, flags: tuple[str, ...] = ("-O1",)):
     hash of its source, so it compiles once per design. Without a compiler (or with
     ``WORKBENCH_NO_COMPILE=1``) the virtual machine runs the same function.
     """
-    import hashlib
     import os
-    import shutil
-    import subprocess
     import tempfile
-    from pathlib import Path
 
     import casadi as ca
 
-    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
-    if os.environ.get("WORKBENCH_NO_COMPILE") or cc is None:
-        return fn
-    try:
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "workbench"
-    except (RuntimeError, KeyError):  # no home folder: no cache, the virtual machine runs it
+    if os.environ.get("WORKBENCH_NO_COMPILE"):
         return fn
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("wbstep.c", {"with_header": False})
         cg.add(fn)
-        src_path = Path(tmp) / "wbstep.c"
         cg.generate(tmp + os.sep)
-        src = src_path.read_bytes()
-        key = hashlib.sha256(src + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()[:20]
-        lib = base / f"step-{key}.so"
-        if not lib.is_file():
-            try:
-                base.mkdir(parents=True, exist_ok=True)
-                part = Path(tmp) / "wbstep.so"
-                subprocess.run(
-                    [cc, *flags, "-shared", "-fPIC", str(src_path), "-o", str(part), "-lm"],
-                    check=True,
-                    capture_output=True,
-                    timeout=300,
-                )
-                os.replace(shutil.copy(part, base / f".{key}.{os.getpid()}.so"), lib)  # atomic: concurrent runs are safe
-            except (OSError, subprocess.SubprocessError):
-                return fn
-    return ca.external(fn.name(), str(lib))
+        with open(os.path.join(tmp, "wbstep.c"), "rb") as fh:
+            src = fh.read()
+    from workbench.sim.native import compiled_library
+
+    lib = compiled_library(src, flags, "step")
+    return fn if lib is None else ca.external(fn.name(), str(lib))
 
 
 class _Chunks:
@@ -181,6 +176,16 @@ class _Chunks:
     """
 
     def __init__(self, step, nm: int, trace: bool, x, a, zm, par) -> None:
+        from workbench.sim.lanes import LaneStep
+
+        # column-major (casadi's order) of (rows, members) is C order of (members, rows)
+        self.state = [np.ascontiguousarray(np.asarray(v, dtype=float).T) for v in (x, a, zm)]
+        self.par = np.ascontiguousarray(np.asarray(par, dtype=float).T)
+        self.lanes = step if isinstance(step, LaneStep) else None
+        if self.lanes is not None:  # the members in SIMD lanes, the CHUNK periods in one compiled call
+            self.rows, self.row0 = (step.log_rows, 0) if trace else (4, 3)
+            self.log = np.empty((nm, CHUNK, self.rows))
+            return
         import casadi as ca
 
         acc = step.mapaccum("acc", CHUNK, [0, 1, 2], [0, 1, 2])
@@ -192,9 +197,6 @@ class _Chunks:
         # the reference is the same for every member: one copy, not one per member (map's reduce_in)
         fn = ca.Function("chunk", [*state, ref, p], [X[:, -1], A[:, -1], Z[:, -1], kept]).map("chunks", "serial", nm, [3], [])
         self.rows = kept.size1()
-        # column-major (casadi's order) of (rows, members) is C order of (members, rows)
-        self.state = [np.ascontiguousarray(np.asarray(v, dtype=float).T) for v in (x, a, zm)]
-        self.par = np.ascontiguousarray(np.asarray(par, dtype=float).T)
         self.log = np.empty((nm, CHUNK, self.rows))
         self.fn = fn
         self.buffer = fn.buffer() if hasattr(fn, "buffer") else None
@@ -208,6 +210,9 @@ class _Chunks:
         """Advance every member over the CHUNK periods of ``ref`` (CHUNK, reference size); returns the log
         (members, CHUNK, rows), overwritten by the next call."""
         ref = np.ascontiguousarray(ref, dtype=float)
+        if self.lanes is not None:
+            self.lanes.run(self.state, ref, self.par, self.log, self.row0)
+            return self.log
         if self.buffer is None:
             out = self.fn(*(v.T for v in self.state), ref.T, self.par.T)
             self.state = [np.ascontiguousarray(np.asarray(v).T) for v in out[:3]]

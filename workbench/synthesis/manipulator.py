@@ -78,13 +78,11 @@ class ManipulatorDesign:
         return ap_along_path(self, self.path, self.reference)
 
     def step_function(self):
-        """The engine's casadi step for this design (built once)."""
+        """The engine's step for this design and its ``init`` (built once: :func:`workbench.sim.manipulator.engine_step`)."""
         if "_step" not in self.__dict__:
-            from workbench.sim.manipulator import _step_function, compiled
+            from workbench.sim.manipulator import engine_step
 
-            c = self.spec.controller
-            step, init = _step_function(self, c.period, c.substeps, c.torque_limit)
-            self.__dict__["_step"] = (compiled(step), init)
+            self.__dict__["_step"] = engine_step(self)
         return self.__dict__["_step"]
 
     def varied(self, values: dict) -> ManipulatorDesign:
