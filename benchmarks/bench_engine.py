@@ -86,16 +86,27 @@ def split(res, sc, B: int) -> dict:
     return spent
 
 
-def python_control_loop(res, sc) -> float:
+def python_control_loop(res, sc) -> tuple[float, float]:
+    """python-control's ``nlsys`` + ``input_output_response`` running the same closed inner loop: the
+    inner controller of Fig. 3 with the compensation (4), the amplifier's limit, and the true arm's step
+    with its friction events, replaying the engine's θ_mr. Returns (seconds, max |θ_m − the engine's θ_m|).
+
+    The update is frozen here, in plain numpy and Python floats: it calls nothing of workbench's but the
+    compiled arm step (the physics, :func:`workbench.sim.kernels.step_kernel`, on flow tables built
+    before the clock starts). Before the fourteenth session it called workbench's own Python wrappers
+    (``ArmBatch.step``, ``fig3_step``, the records they build), 70 % of its time under the profiler, so
+    "python-control's time" moved whenever they were refactored (docs/explanation/performance.md).
+    """
     import control as ct
 
-    from workbench.sim.arm import ArmState, arm_batch
-    from workbench.sim.motor_loop import InnerControllerState, inner_controller_step
+    from workbench.sim.arm import arm_batch
+    from workbench.sim.kernels import step_kernel
     from workbench.sim.scenario import run_scenario
 
     spec = res.spec
     arm, motor, inner = spec.arm, spec.motor, spec.inner
-    ref = run_scenario(res, sc, trace=True).trace["motor_ref"][0]  # the outer loop's θ_mr, replayed
+    run = run_scenario(res, sc, trace=True)
+    ref, motor_trace = run.trace["motor_ref"][0], run.trace["motor"][0]  # the outer loop's θ_mr, replayed
     masses = np.array(arm.masses)[None, :].copy()
     masses[0, -1] = sc.payload
     plant = arm_batch(
@@ -110,27 +121,34 @@ def python_control_loop(res, sc) -> float:
         np.array([1.0]),
         inner.period,
     )
-    A_in, B_in = np.array(inner.A), np.array(inner.B)
-    H, h = np.asarray(arm.coupling[:-1]), float(arm.coupling[-1])
+    (a0, a1), (b0, b1) = (float(c) for c in inner.A), (float(c) for c in inner.B)
+    H, h = np.asarray(arm.coupling[:-1], dtype=float), float(arm.coupling[-1])
     d, n, nd = plant.d, arm.n, inner.delay
+    flows, coulomb = plant.flows, np.ascontiguousarray(plant.coulomb)
+    Ti, K, CF, imax = float(inner.period), float(motor.torque_constant), float(motor.coulomb), float(motor.current_limit)
+    delayed = inner.compensation_timing == "delayed"  # (4) waits the computation delay with v (Sec. 6.1.1)
 
     def update(t, x, u, params):
-        z, mode = x[:d][None, :], x[d : d + 1]
-        ctl = InnerControllerState(theta_m_prev=x[d + 1 : d + 2], e_prev=x[d + 2 : d + 3], line=x[d + 3 : d + 3 + nd][None, :])
-        th_m = z[:, 0]
-        ctl, v = inner_controller_step(ctl, np.array([u[0]]), th_m, A_in, B_in)
-        w_hat = (th_m - x[-1]) / inner.period
-        ic = (z[:, 2 : 2 + n] @ H + h * th_m + motor.coulomb * np.sign(w_hat)) / motor.torque_constant
-        i = np.clip(v + ic, -motor.current_limit, motor.current_limit)
-        st = plant.step(ArmState(z=z, mode=mode), i)
-        return np.concatenate([st.z[0], st.mode, ctl.theta_m_prev, ctl.e_prev, ctl.line[0], th_m])
+        # x = [z (d), mode, θ_m(k−1), e(k−1), the delay line (nd), θ_m(k−1) for ω̂]
+        z, mode = np.ascontiguousarray(x[None, :d]), x[d : d + 1].copy()
+        th_m = float(x[0])
+        e = float(u[0]) - (b0 * th_m + b1 * float(x[d + 1]))  # Fig. 3: e = θ_mr − B(z)θ_m
+        w_hat = (th_m - float(x[-1])) / Ti
+        ic = (float(x[2 : 2 + n] @ H) + h * th_m + CF * float(np.sign(w_hat))) / K  # (4)
+        v_new = a0 * e + a1 * float(x[d + 2]) + (ic if delayed else 0.0)  # v = A(z)e (+ i_c, waiting with it)
+        line = x[d + 3 : d + 3 + nd]
+        v, line_next = (float(line[0]), [*line[1:], v_new]) if nd else (v_new, [])
+        i = min(max(v + (0.0 if delayed else ic), -imax), imax)
+        zn, mn, _ = step_kernel(z, mode, np.array([i]), coulomb, flows)
+        return np.concatenate([zn[0], mn, [th_m, e], line_next, [th_m]])
 
     nx = d + 3 + nd + 1
     loop = ct.nlsys(update, None, inputs=1, outputs=nx, states=nx, dt=inner.period, name="arm_loop")
     T = np.arange(len(ref)) * inner.period
     t0 = time.perf_counter()
-    ct.input_output_response(loop, T, ref[None, :], np.zeros(nx))
-    return time.perf_counter() - t0
+    out = ct.input_output_response(loop, T, ref[None, :], np.zeros(nx))
+    took = time.perf_counter() - t0
+    return took, float(np.max(np.abs(np.asarray(out.outputs)[0] - motor_trace)))
 
 
 def cli_times() -> dict:
@@ -211,7 +229,8 @@ def main() -> None:
     print(f"  first simulation of the process (loads the compiled kernel): {first * 1e3:9.1f} ms")
     per = {B: engine(res, sc, B, repeats=2 if B == 10_000 else 5) for B in (1, 100, 1_000, 10_000)}
     parts = {B: split(res, sc, B) for B in (1_000, 10_000)}
-    pc = python_control_loop(res, sc)
+    pcs = [python_control_loop(res, sc) for _ in range(3)]  # best of three: the machine is shared
+    pc, pc_dev = min(t for t, _ in pcs), max(dv for _, dv in pcs)
     sweep_wall = _sweep_wall()
     for B, t in per.items():
         print(f"  workbench engine, batch {B:>6}: {t * 1e3:9.3f} ms per simulation ({t * B:7.2f} s wall)")
@@ -221,7 +240,10 @@ def main() -> None:
             f"{sp['figures'] / B * 1e3:.3f} ms, the arms' flow tables {sp['arms'] / B * 1e3:.3f} ms, "
             f"the rest {(sp['whole'] - sp['loop'] - sp['figures'] - sp['arms']) / B * 1e3:.3f} ms"
         )
-    print(f"  python-control nlsys + input_output_response: {pc * 1e3:9.3f} ms per simulation")
+    print(
+        f"  python-control nlsys + input_output_response: {pc * 1e3:9.3f} ms per simulation "
+        f"({pc / steps * 1e6:.0f} µs a step; its θ_m within {pc_dev:.1e} rad of the engine's)"
+    )
     for B, t in per.items():
         print(f"  ratio python-control / engine at batch {B:>6}: {pc / t:8.1f}x")
     for jobs, (total, samples) in sweep_wall.items():
