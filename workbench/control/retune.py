@@ -80,13 +80,11 @@ class _Poles(RetuneMethod):
             if r.size == 0:
                 return np.empty(r.shape + gain.shape)
             return np.stack([self.gains(gain, x, arm, poles) for x in r.ravel()]).reshape(r.shape + gain.shape)
-        from scipy.signal import place_poles  # python-control's place, written out (YT): no python-control import
+        from workbench.control.placement import place  # scipy's place_poles (YT) for one input, bit for bit
 
         A, B = state_matrices(arm, float(r) * arm.masses[-1])
         try:
-            return np.asarray(
-                place_poles(A, B, np.atleast_1d(np.squeeze(np.asarray(poles))), method="YT").gain_matrix, dtype=float
-            ).ravel()
+            return place(A, B, np.atleast_1d(np.squeeze(np.asarray(poles)))).ravel()
         except Exception as exc:  # noqa: BLE001 - python-control raises several types
             raise DesignError(f"cannot re-place the poles for ρ = {float(r):.4g}: {exc}", key="scenario.retune") from None
 
