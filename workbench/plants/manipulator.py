@@ -272,8 +272,53 @@ def dynamics_48(q: np.ndarray, dq: np.ndarray, p: ManipulatorParams = HWANG_TABL
 def _rJ(F, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """r(q) (M, 3) and J(q) (M, 3, 3) for M joint vectors at once."""
     m = qs.shape[0]
+    call = _buffered(F, m)
+    if call is not None:
+        return call(qs)
     r, J = (np.asarray(x) for x in F["rJ"].map(m)(qs.T))
     return r.T, J.reshape(3, m, 3).transpose(1, 0, 2)  # casadi stacks the M Jacobians side by side
+
+
+def rJ_one(F, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """r(q) (3,) and J(q) (3, 3) for one joint vector: :func:`_rJ` of one."""
+    r, J = _rJ(F, np.asarray(q, dtype=float).reshape(1, 3))
+    return r[0], J[0]
+
+
+def _buffered(F, m: int):
+    """``rJ`` of ``m`` joint vectors called through casadi's ``Function.buffer`` (casadi ≥ 3.8): numpy arrays
+    read and written in place, the same evaluation as a call with its conversions, which cost more than
+    the kinematics (a joint path's Newton steps: 0.27 of a design's 0.63 s). None where there is no buffer.
+    The buffers are kept in ``F`` per ``m``."""
+    key = ("_rJ_buffer", m)
+    if key not in F:
+        import casadi as ca
+
+        if "_rJ_dense" not in F:  # J's structural zeros written too: the buffer holds J whole
+            q = ca.SX.sym("q", 3)
+            r, J = F["rJ"](q)
+            F["_rJ_dense"] = ca.Function("rJ_dense", [q], [r, ca.densify(J)])
+        fn = F["_rJ_dense"] if m == 1 else F["_rJ_dense"].map(m)
+        if not hasattr(fn, "buffer"):
+            F[key] = None
+        else:
+            buf, run = fn.buffer()
+            q_in, r_out, J_out = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3, 3))
+            buf.set_arg(0, memoryview(q_in.reshape(-1)))  # column-major (3, m) is C order (m, 3)
+            buf.set_res(0, memoryview(r_out.reshape(-1)))
+            buf.set_res(1, memoryview(J_out.reshape(-1)))  # (3, 3m) column-major: J_out[member, j, i] = J_ij
+            F[key] = (fn, buf, run, q_in, r_out, J_out)
+    held = F[key]
+    if held is None:
+        return None
+    _, _, run, q_in, r_out, J_out = held
+
+    def call(qs):
+        q_in[...] = qs
+        run()
+        return r_out.copy(), J_out.transpose(0, 2, 1).copy()
+
+    return call
 
 
 def inverse_kinematics(F, targets: np.ndarray, q0: np.ndarray, iters: int = 60) -> tuple[np.ndarray, np.ndarray]:

@@ -93,7 +93,7 @@ class ManipulatorDesign:
             tr = tr.with_blend(values["blend"], self.spec.path)
         if "speed" in values:
             tr = tr.at_speed(values["speed"])
-        new = manipulator_design(replace(self.spec, trajectory=tr), check=False)
+        new = manipulator_design(replace(self.spec, trajectory=tr), check=False, arm=self)
         if "_step" in self.__dict__:
             new.__dict__["_step"] = self.__dict__["_step"]
         return new
@@ -105,7 +105,7 @@ class ManipulatorDesign:
         the period only: the retimed design shares it (compiled once).
         """
         spec = replace(self.spec, trajectory=self.spec.trajectory.retimed(duration))
-        new = manipulator_design(spec, check=False)
+        new = manipulator_design(spec, check=False, arm=self)
         if "_step" in self.__dict__:
             new.__dict__["_step"] = self.__dict__["_step"]
         return new
@@ -125,16 +125,19 @@ def _check_48(p: ManipulatorParams, F: dict) -> dict:
     return worst
 
 
-def manipulator_design(spec, *, progress=None, check: bool = True) -> ManipulatorDesign:
+def manipulator_design(spec, *, progress=None, check: bool = True, arm: ManipulatorDesign | None = None) -> ManipulatorDesign:
     """Compute the arm, C and its joint path, and the reference model of a manipulator design.
+
+    ``arm``: a design of the same arm (``spec.arm``) whose parameters, casadi functions, expressions and
+    Newton–Euler dynamics are taken as they are (a varied or retimed design: only the path changes).
 
     Raises
     ------
     DesignError
         C leaves the reachable workspace or passes a singular pose (where on C).
     """
-    p = arm_params(spec.arm)
-    F = manipulator_functions(p)
+    p = arm_params(spec.arm) if arm is None else arm.params
+    F = manipulator_functions(p) if arm is None else arm.functions
     if progress:
         progress("dynamics and trajectory", 0.3)
     m = spec.model
@@ -150,11 +153,11 @@ def manipulator_design(spec, *, progress=None, check: bool = True) -> Manipulato
     return ManipulatorDesign(
         spec=spec,
         params=p,
-        expressions=manipulator_expressions(p),
+        expressions=manipulator_expressions(p) if arm is None else arm.expressions,
         functions=F,
         reference_model=rm,
         reference=ref,
         path=path,
         check_48=_check_48(p, F) if check else {},
-        rnea=inverse_dynamics(p),
+        rnea=inverse_dynamics(p) if arm is None else arm.rnea,
     )

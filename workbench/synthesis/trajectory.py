@@ -22,7 +22,7 @@ import numpy as np
 from workbench.errors import DesignError
 from workbench.paths.helix import Helix
 from workbench.paths.timing import speed_profile as _profile
-from workbench.plants.manipulator import _rJ, inverse_kinematics
+from workbench.plants.manipulator import _rJ, inverse_kinematics, rJ_one
 
 __all__ = [
     "circle",
@@ -177,8 +177,8 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
     qk = np.empty((knots.size, 3))
     for i, k in enumerate(knots):
         for _ in range(2):
-            r, J = (np.asarray(x) for x in F["rJ"](q))
-            q = q + np.linalg.lstsq(J, ref.r[k] - r.ravel(), rcond=None)[0]
+            r, J = rJ_one(F, q)
+            q = q + np.linalg.lstsq(J, ref.r[k] - r, rcond=None)[0]
         qk[i] = q
     qs = np.stack([np.interp(np.arange(n), knots, qk[:, j]) for j in range(3)], axis=1)
     # corrector: Newton on every sample at once
