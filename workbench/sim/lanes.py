@@ -1,24 +1,28 @@
 """The manipulator's step for many members at once, in SIMD lanes.
 
 casadi compiles the step (:mod:`workbench.sim.manipulator`) as scalar C: one member per call, 9,426
-instructions a member and period for Hwang's arm, at about 2.3 instructions a nanosecond (the
-thirteenth session's account in docs/explanation/performance.md). This module writes the same
-instructions, read one by one from casadi's own algorithm of the SX function
-(``Function.instruction_id`` and its inputs, outputs and constants), as C on GCC's vector types:
-each variable holds one value per member, ``WB_LANES`` members (4 with AVX2, else 2) advance
-together, and a compiled loop runs every group of members over a chunk of periods.
+instructions a member and period for Hwang's arm, about 2.3 instructions a nanosecond (the thirteenth
+session's account in docs/explanation/performance.md). This module writes the same instructions, read
+one by one from casadi's own algorithm of the SX function (``Function.instruction_id`` and its inputs,
+outputs and constants), as C on GCC's vector types: each variable holds one value per member, four
+members (AVX2) or two advance together, and one compiled call runs every group of members over a chunk
+of periods.
 
-The arithmetic is the same IEEE operations in the same order as casadi's generated C (which the
-engine ran before; its virtual machine differs from its C only in fmin and fmax of +0 and −0): + − × ÷ are exact per lane, whatever the vector width; contraction to FMA is off
-(``-ffp-contract=off``; AVX2 without ``-mfma``); the library functions (sin, cos, sqrt, pow, fmin,
-…) are called lane by lane, the very calls casadi makes (a sin and a cos of one variable as one
-``sincos``, glibc's same code). So each member's numbers are those of casadi's
-compiled step bit for bit (``tests/test_lanes.py`` holds every operation, and a batch's whole run, to
-it exactly), at a quarter of its time (``benchmarks/bench_manipulator.py``: 9,426 instructions a member
-and period in four lanes; the sin and cos of the nominal model and of the arm's eight RK4 stages in
-glibc's scalar ``sincos``, about a third of the time that is left).
+The arithmetic is the same IEEE operations in the same order as casadi's generated C, which the engine
+ran before (casadi's virtual machine differs from its C only in fmin and fmax of +0 and −0):
 
-A function with an operation this module does not write (the tables of ``_ops``) is refused (:class:`NotLaned`): the caller then runs casadi's compiled step.
+- + − × ÷ are exact per lane, whatever the vector width;
+- contraction to FMA is off (``-ffp-contract=off``; AVX2 without ``-mfma``);
+- the library functions (sin, cos, sqrt, pow, fmin, …) are called lane by lane, the very calls casadi
+  makes; a sin and a cos of one variable are one ``sincos``, glibc's same code.
+
+So each member's numbers are those of casadi's compiled step bit for bit (``tests/test_lanes.py`` holds
+every operation, and a batch's whole run, to it exactly), at a quarter of its time
+(``benchmarks/bench_manipulator.py``; what is left is two thirds the arithmetic, one third glibc's
+scalar ``sincos``).
+
+A function with an operation this module does not write (the tables of ``_ops``) is refused
+(:class:`NotLaned`): the caller then runs casadi's compiled step.
 """
 
 from __future__ import annotations
