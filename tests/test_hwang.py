@@ -161,7 +161,8 @@ def test_integration_converges():
 
 
 def test_compiled_and_virtual_machine_agree(monkeypatch):
-    # The compiled step (cc -O1) and casadi's virtual machine run the same function: equal to 1e-12 m.
+    # The compiled step (in SIMD lanes where a compiler is) and casadi's virtual machine run the same function:
+    # equal to 1e-12 m (the lanes equal casadi's C bit for bit: tests/test_lanes.py).
     monkeypatch.setenv("WORKBENCH_NO_COMPILE", "1")
     vm = _short(duration=1.0)
     monkeypatch.delenv("WORKBENCH_NO_COMPILE")
@@ -173,15 +174,23 @@ def test_compiled_and_virtual_machine_agree(monkeypatch):
 
 @pytest.mark.parametrize("trace", [True, False])
 def test_the_buffered_chunks_and_the_converted_ones_agree(monkeypatch, trace):
-    # casadi's Function.buffer (no conversion; casadi >= 3.8) and the plain call with its results converted
-    # (older casadi) run the same function on the same numbers: the same bits, traced or not.
+    # On casadi's compiled step (no lanes: WORKBENCH_NO_LANES), casadi's Function.buffer (no conversion;
+    # casadi >= 3.8) and the plain call with its results converted (older casadi) run the same function on
+    # the same numbers: the same bits, traced or not.
+    import dataclasses
+
     import casadi as ca
 
+    from workbench.sim.lanes import LaneStep
+
+    monkeypatch.setenv("WORKBENCH_NO_LANES", "1")
+    d = dataclasses.replace(SHORT)  # a design of its own: its step is built anew, without the lanes
+    assert not isinstance(d.step_function()[0], LaneStep)
     kw = {"loads": [0.0, 3.0, 1.5], "units": ["cm", "mm", "m"], "laws": ["simplified", "full", "fixed"],
           "load_times": [0.0, 0.5, 0.2], "trace": trace}  # fmt: skip
-    buffered = simulate_manipulator(SHORT, **kw)
+    buffered = simulate_manipulator(d, **kw)
     monkeypatch.delattr(ca.Function, "buffer")
-    converted = simulate_manipulator(SHORT, **kw)
+    converted = simulate_manipulator(d, **kw)
     for name in ("deviation", "torque", "hand", "q", "Kp", "blowup_time"):
         np.testing.assert_array_equal(getattr(buffered, name), getattr(converted, name), err_msg=name)
 

@@ -81,17 +81,17 @@ def test_the_buffered_kinematics_are_casadis_call():
     # The joint path's Newton steps read r(q) and J(q) through casadi's Function.buffer (plants/manipulator.py):
     # the same numbers to the last bit as the call with its conversions, J's structural zero included,
     # for one joint vector and for many.
-    from workbench.plants.manipulator import HWANG_TABLE_1, _buffered, manipulator_functions, rJ_one
+    from workbench.plants.manipulator import HWANG_TABLE_1, manipulator_functions, rJ_one
 
     F = manipulator_functions(HWANG_TABLE_1, hand=np.array([0.0, 0.0, 0.1]))
-    if _buffered(F, 1) is None:
+    if not F["rJ_many"].available:
         pytest.skip("casadi without Function.buffer (< 3.8): the call runs")
     rng = np.random.default_rng(3)
-    for m in (1, 5, 200):
+    for m in (1, 5, 200, 5):
         qs = rng.uniform(-np.pi, np.pi, (m, 3))
         r, J = (np.asarray(x) for x in F["rJ"].map(m)(qs.T))
         want_r, want_J = r.T, J.reshape(3, m, 3).transpose(1, 0, 2)
-        got_r, got_J = _buffered(F, m)(qs)
+        got_r, got_J = F["rJ_many"](qs)
         assert np.array_equal(got_r, want_r) and np.array_equal(got_J, want_J)
     r, J = rJ_one(F, qs[0])
     assert np.array_equal(r, want_r[0]) and np.array_equal(J, want_J[0]) and np.any(J == 0.0)

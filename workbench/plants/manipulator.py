@@ -196,7 +196,7 @@ def manipulator_functions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray
 
     Always ``I(q)``, ``c(q, dq)``, ``g(q)``, ``energy(q, dq)``; with a hand point
     (``hand``, or ``p.hand``, in frame 3) also ``r(q)`` (2), ``J(q)`` and
-    ``Jdot_dq(q, dq)`` = (dJ/dt)·q̇ (4). With ``load``, I, c, g and energy take
+    ``Jdot_dq(q, dq)`` = (dJ/dt)·q̇ (4), ``rJ(q)`` (r and J) and ``rJ_many`` (a :class:`BufferedRJ`). With ``load``, I, c, g and energy take
     one more argument last: the mass (kg) of a point load at the hand.
     """
     import casadi as ca
@@ -223,6 +223,7 @@ def manipulator_functions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray
         out["J"] = ca.Function("J", [q], [J])
         out["Jdot_dq"] = ca.Function("Jdot_dq", [q, dq], [ca.jacobian(J @ dq, q) @ dq])
         out["rJ"] = ca.Function("rJ", [q], [e.r, J])
+        out["rJ_many"] = BufferedRJ(out["rJ"])  # the same, for M joint vectors without conversions
     return out
 
 
@@ -272,9 +273,9 @@ def dynamics_48(q: np.ndarray, dq: np.ndarray, p: ManipulatorParams = HWANG_TABL
 def _rJ(F, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """r(q) (M, 3) and J(q) (M, 3, 3) for M joint vectors at once."""
     m = qs.shape[0]
-    call = _buffered(F, m)
-    if call is not None:
-        return call(qs)
+    many = F.get("rJ_many")
+    if many is not None and many.available:
+        return many(qs)
     r, J = (np.asarray(x) for x in F["rJ"].map(m)(qs.T))
     return r.T, J.reshape(3, m, 3).transpose(1, 0, 2)  # casadi stacks the M Jacobians side by side
 
@@ -285,40 +286,39 @@ def rJ_one(F, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return r[0], J[0]
 
 
-def _buffered(F, m: int):
-    """``rJ`` of ``m`` joint vectors called through casadi's ``Function.buffer`` (casadi ≥ 3.8): numpy arrays
+class BufferedRJ:
+    """``rJ`` of M joint vectors called through casadi's ``Function.buffer`` (casadi ≥ 3.8): numpy arrays
     read and written in place, the same evaluation as a call with its conversions, which cost more than
-    the kinematics (a joint path's Newton steps: 0.27 of a design's 0.63 s). None where there is no buffer.
-    The buffers are kept in ``F`` per ``m``."""
-    key = ("_rJ_buffer", m)
-    if key not in F:
+    the kinematics (a joint path's Newton steps: 0.27 of a design's 0.63 s). J is densified, so its
+    structural zero is written too. The buffers are made on first use, one set per M.
+    ``available`` is False where casadi has no buffer (then :func:`_rJ` calls the function)."""
+
+    def __init__(self, rj) -> None:
         import casadi as ca
 
-        if "_rJ_dense" not in F:  # J's structural zeros written too: the buffer holds J whole
-            q = ca.SX.sym("q", 3)
-            r, J = F["rJ"](q)
-            F["_rJ_dense"] = ca.Function("rJ_dense", [q], [r, ca.densify(J)])
-        fn = F["_rJ_dense"] if m == 1 else F["_rJ_dense"].map(m)
-        if not hasattr(fn, "buffer"):
-            F[key] = None
-        else:
+        q = ca.SX.sym("q", 3)
+        r, J = rj(q)
+        self._dense = ca.Function("rJ_dense", [q], [r, ca.densify(J)])
+        self._by_m: dict[int, tuple] = {}
+
+    @property
+    def available(self) -> bool:
+        return hasattr(self._dense, "buffer")
+
+    def __call__(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m = qs.shape[0]
+        if m not in self._by_m:
+            fn = self._dense if m == 1 else self._dense.map(m)
             buf, run = fn.buffer()
             q_in, r_out, J_out = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3, 3))
             buf.set_arg(0, memoryview(q_in.reshape(-1)))  # column-major (3, m) is C order (m, 3)
             buf.set_res(0, memoryview(r_out.reshape(-1)))
             buf.set_res(1, memoryview(J_out.reshape(-1)))  # (3, 3m) column-major: J_out[member, j, i] = J_ij
-            F[key] = (fn, buf, run, q_in, r_out, J_out)
-    held = F[key]
-    if held is None:
-        return None
-    _, _, run, q_in, r_out, J_out = held
-
-    def call(qs):
+            self._by_m[m] = (fn, buf, run, q_in, r_out, J_out)
+        _, _, run, q_in, r_out, J_out = self._by_m[m]
         q_in[...] = qs
         run()
         return r_out.copy(), J_out.transpose(0, 2, 1).copy()
-
-    return call
 
 
 def inverse_kinematics(F, targets: np.ndarray, q0: np.ndarray, iters: int = 60) -> tuple[np.ndarray, np.ndarray]:
