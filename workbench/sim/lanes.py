@@ -106,8 +106,8 @@ def lane_source(fn, lanes: int, shared: tuple[int, ...], log_output: int) -> str
     member = [k for k in range(n_in) if k not in shared and k not in states]
     if states != list(range(len(states))) or any(fn.numel_in(k) != fn.numel_out(k) for k in states):
         raise NotLaned("the states are not the first inputs and outputs, of equal sizes")
-    if len(member) != 1:
-        raise NotLaned("one per-member parameter input is expected")
+    if tuple(shared) != (len(states),) or member != [len(states) + 1]:
+        raise NotLaned("the inputs are expected as the states, one shared row, one per-member row (LaneStep.run's order)")
     (par,) = member
     L = lanes
     names = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
@@ -231,7 +231,7 @@ class LaneStep:
     runs in place of casadi's step."""
 
     lib: object  # the ctypes library (kept alive with the function)
-    sizes_in: tuple[int, ...]
+    sizes_in: tuple[int, ...]  # the states', the shared row's and the member's row's sizes (run checks the arrays)
     log_rows: int
     lanes: int
 
@@ -243,6 +243,9 @@ class LaneStep:
         for a in arrays:
             if a.dtype != np.float64 or not a.flags.c_contiguous:
                 raise ValueError("the lanes' arrays are C-contiguous float64")
+        want = [(nm, n) for n in self.sizes_in[:-2]] + [(nsteps, self.sizes_in[-2]), (nm, self.sizes_in[-1])]
+        if [a.shape for a in arrays[:-1]] != want:
+            raise ValueError(f"the lanes' arrays have shapes {[a.shape for a in arrays[:-1]]}, not {want}")
         if row0 < 0 or row0 + nrows > self.log_rows:
             raise ValueError(f"rows {row0}..{row0 + nrows - 1} of {self.log_rows}")
         ptr = [a.ctypes.data_as(ctypes.c_void_p) for a in arrays]
