@@ -106,12 +106,20 @@ def verify_shipped(out: Path) -> None:
     import subprocess
     import sys
 
-    # two processes on two cores: the design with the inner-loop optimisations alone, the others together
-    # (both commit into one folder, one after the other, and its index lists all of them). Verifying the
-    # manipulators first in the other process, so that its flexible arms would find the engine compiled
-    # by the first, was measured slower from empty caches (94.5 s against 82.5 s): left in name order.
-    slow = [p for p in SHIPPED if p.stem == "feliu-single-mass"]
-    groups = [slow, [p for p in SHIPPED if p not in slow]]
+    # Two processes on two cores, grouped so that each compiles a different part of numba's code from an
+    # empty cache while the other needs none of it yet: the first starts with the three-mass arm (the
+    # closed loop, ~20 s) and then runs the two designs that reuse it; the second runs the manipulators
+    # (casadi's step and its lanes, no numba) and then the two-mass arm, whose QP kernels it compiles and
+    # whose closed loop it finds in the cache. Measured from empty caches, alternately: 38.0 and 39.2 s,
+    # against 53.2 and 54.4 s for the single-mass arm alone beside the other six (which compiled the
+    # closed loop in both processes at once). A design not named here joins the first group.
+    first = ("three-mass-arm", "two-mass-observer", "feliu-single-mass")
+    second = ("elbow-pick-place", "hwang-3dof", "hwang-taught-seam", "feliu-two-mass")
+    by_name = {p.stem: p for p in SHIPPED}
+    groups = [
+        [by_name[n] for n in first if n in by_name] + [p for p in SHIPPED if p.stem not in first + second],
+        [by_name[n] for n in second if n in by_name],
+    ]
     procs = [
         subprocess.Popen(
             [sys.executable, "-m", "workbench", "verify", *g, "--out", out],

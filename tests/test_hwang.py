@@ -162,14 +162,35 @@ def test_integration_converges():
 
 def test_compiled_and_virtual_machine_agree(monkeypatch):
     # The compiled step (in SIMD lanes where a compiler is) and casadi's virtual machine run the same function:
-    # equal to 1e-12 m (the lanes equal casadi's C bit for bit: tests/test_lanes.py).
+    # equal to 1e-12 m (the lanes equal casadi's C bit for bit: tests/test_lanes.py). The design builds its
+    # step and A_p1, A_p2 on first use: both are built here while WORKBENCH_NO_COMPILE holds, and asserted so.
+    from workbench.sim.lanes import LaneStep
+
     monkeypatch.setenv("WORKBENCH_NO_COMPILE", "1")
     vm = _short(duration=1.0)
+    step, _ = vm.step_function()
+    vm.ap  # noqa: B018  (built now, in the virtual machine)
     monkeypatch.delenv("WORKBENCH_NO_COMPILE")
+    assert not isinstance(step, LaneStep) and "casadi" in type(step).__module__ and not step.is_a("external")
     cc = _short(duration=1.0)
+    assert isinstance(cc.step_function()[0], LaneStep) or cc.step_function()[0].is_a("external")
     a = simulate_manipulator(vm, loads=[3.0], units=["mm"], laws=["full"])
     b = simulate_manipulator(cc, loads=[3.0], units=["mm"], laws=["full"])
     np.testing.assert_allclose(a.deviation, b.deviation, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["hwang-3dof", "elbow-pick-place"])
+def test_the_compiled_ap_is_the_virtual_machines(monkeypatch, name):
+    # A_p1, A_p2 of (17) along the path (the full law (38) reads them) come from casadi's generated C,
+    # compiled once per arm: the virtual machine's numbers bit for bit, on both shipped arms, at every sample.
+    from workbench.control.hwang import ap_along_path
+
+    d = SHORT if name == "hwang-3dof" else workbench.design(workbench.load_design(DESIGNS / f"{name}.toml"))
+    compiled = ap_along_path(d, d.path, d.reference)
+    monkeypatch.setenv("WORKBENCH_NO_COMPILE", "1")
+    vm = ap_along_path(d, d.path, d.reference)
+    assert compiled.shape == (d.path.q.shape[0], 18) and np.all(np.isfinite(compiled))
+    assert np.array_equal(compiled, vm)
 
 
 @pytest.mark.parametrize("trace", [True, False])

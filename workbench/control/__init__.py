@@ -5,7 +5,8 @@ definition used by numpy, the compiled engine and the C export) and the
 controllers as data.
 
 May import: numpy, scipy, casadi, numba, ``workbench.errors``, ``workbench.polynomials``,
-``workbench.plants`` (the nominal model the retuning re-places poles on, the arm's kinematics).
+``workbench.native`` (casadi's C compiled and cached), ``workbench.plants`` (the nominal model the
+retuning re-places poles on, the arm's kinematics).
 Nothing above it (``tests/test_layers.py``): not the simulator, which runs these controllers against
 the plant, nor the design routines, nor the report.
 """

@@ -258,7 +258,7 @@ def lane_step(fn, shared: tuple[int, ...] = (3,), log_output: int = 3, lanes: in
 
     ``lanes``: members per vector (default: this CPU's, :func:`lane_count`); another count is built for
     the baseline instruction set (GCC splits wider vectors), as the tests do to check each width."""
-    from workbench.sim.native import compiled_library
+    from workbench.native import compiled_library
 
     if os.environ.get("WORKBENCH_NO_LANES"):
         return None

@@ -145,23 +145,9 @@ def compiled(fn, flags: tuple[str, ...] = ("-O1",)):
     hash of its source, so it compiles once per design. Without a compiler (or with
     ``WORKBENCH_NO_COMPILE=1``) the virtual machine runs the same function.
     """
-    import os
-    import tempfile
+    from workbench.native import compiled_function
 
-    import casadi as ca
-
-    if os.environ.get("WORKBENCH_NO_COMPILE"):
-        return fn
-    with tempfile.TemporaryDirectory() as tmp:
-        cg = ca.CodeGenerator("wbstep.c", {"with_header": False})
-        cg.add(fn)
-        cg.generate(tmp + os.sep)
-        with open(os.path.join(tmp, "wbstep.c"), "rb") as fh:
-            src = fh.read()
-    from workbench.sim.native import compiled_library
-
-    lib = compiled_library(src, flags, "step")
-    return fn if lib is None else ca.external(fn.name(), str(lib))
+    return compiled_function(fn, "step", flags)
 
 
 class _Chunks:

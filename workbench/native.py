@@ -1,7 +1,9 @@
 """C compiled with the system's compiler into a shared library, cached on disk.
 
 Used for the manipulator's step (casadi's generated C, :func:`workbench.sim.manipulator.compiled`, and
-the step in SIMD lanes, :mod:`workbench.sim.lanes`). The cache is ``$XDG_CACHE_HOME/workbench``
+the step in SIMD lanes, :mod:`workbench.sim.lanes`) and for A_p1, A_p2 of Hwang's (17) along the path
+(:func:`workbench.control.hwang.ap_along_path`, through :func:`compiled_function`). A leaf of the
+package: it imports no other ``workbench`` module, so every layer may use it. The cache is ``$XDG_CACHE_HOME/workbench``
 (default ``~/.cache/workbench``), keyed by the hash of the source, the flags and casadi's version, so
 a design compiles once per machine. ``WORKBENCH_NO_COMPILE=1`` (or no compiler) turns it off: casadi's
 virtual machine then runs the same function.
@@ -9,7 +11,7 @@ virtual machine then runs the same function.
 
 from __future__ import annotations
 
-__all__ = ["compiled_library"]
+__all__ = ["compiled_function", "compiled_library"]
 
 
 def compiled_library(src: bytes, flags: tuple[str, ...], stem: str):
@@ -51,3 +53,29 @@ def compiled_library(src: bytes, flags: tuple[str, ...], stem: str):
         except (OSError, subprocess.SubprocessError):
             return None
     return lib
+
+
+def compiled_function(fn, stem: str, flags: tuple[str, ...] = ("-O1", "-ffp-contract=off")):
+    """The casadi Function ``fn`` as casadi's generated C, compiled with ``flags`` and cached
+    (:func:`compiled_library`), loaded back as a casadi Function of the same name, inputs and outputs;
+    ``fn`` itself (casadi's virtual machine) without a compiler or with ``WORKBENCH_NO_COMPILE=1``.
+
+    The C runs the virtual machine's instructions in its order, and ``-ffp-contract=off`` keeps the
+    compiler from fusing a multiply and an add into one rounding (where the target has fused
+    multiply-adds): its numbers are the virtual machine's (casadi's ``fmin``/``fmax`` of +0 and −0 aside,
+    tests/test_lanes.py)."""
+    import os
+    import tempfile
+
+    import casadi as ca
+
+    if os.environ.get("WORKBENCH_NO_COMPILE"):
+        return fn
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator(f"wb{stem}.c", {"with_header": False})
+        cg.add(fn)
+        cg.generate(tmp + os.sep)
+        with open(os.path.join(tmp, f"wb{stem}.c"), "rb") as fh:
+            src = fh.read()
+    lib = compiled_library(src, flags, stem)
+    return fn if lib is None else ca.external(fn.name(), str(lib))
