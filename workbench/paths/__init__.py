@@ -158,26 +158,36 @@ class FrenetPath(Path):
 
 def rmf(path: Path, s: np.ndarray) -> np.ndarray:
     """The rotation-minimising normal U(s) at the (non-decreasing) run samples ``s``, by double
-    reflection (Wang et al. 2008, Algorithm 1) from :meth:`Path.start_normal` at s = 0."""
+    reflection (Wang et al. 2008, Algorithm 1) from :meth:`Path.start_normal` at s = 0.
+
+    Each step reflects r_i in the plane normal to v1 = x_{i+1} − x_i, then in the plane normal to
+    v2 = T_{i+1} − t_i^L, where t_i^L is T_i reflected like r_i. v1, v2 and their weights 2/|v|² do not
+    depend on r and are computed for the whole grid at once; only the two reflections of r run in
+    order, on Python floats (a tenth of the time of the same steps on 3-vectors of numpy)."""
     s = np.asarray(s, dtype=float)
     if np.any(np.diff(s) < 0) or s[0] < 0:
         raise ValueError("the frame is integrated along the run: s must start ≥ 0 and not decrease")
     top = float(s[-1])
     grid = np.union1d(np.linspace(0.0, top, max(2, int(np.ceil(top / RMF_STEP)) + 1)), s)
     x, T, _, _ = path.point(grid)
+    v1 = np.diff(x, axis=0)
+    c1 = np.sum(v1 * v1, axis=1)
+    moves = c1 > 0  # a step of zero length (a repeated sample) leaves r as it is
+    w1 = np.divide(2.0, c1, out=np.zeros_like(c1), where=moves)
+    tL = T[:-1] - (w1 * np.sum(v1 * T[:-1], axis=1))[:, None] * v1
+    v2 = T[1:] - tL
+    c2 = np.sum(v2 * v2, axis=1)
+    w2 = np.divide(2.0, c2, out=np.zeros_like(c2), where=moves & (c2 > 0))
     U = np.empty_like(T)
-    r = path.start_normal()
-    U[0] = r
-    for i in range(grid.size - 1):
-        v1 = x[i + 1] - x[i]
-        c1 = v1 @ v1
-        if c1 > 0:
-            rL = r - (2.0 / c1) * (v1 @ r) * v1
-            tL = T[i] - (2.0 / c1) * (v1 @ T[i]) * v1
-            v2 = T[i + 1] - tL
-            c2 = v2 @ v2
-            r = rL - (2.0 / c2) * (v2 @ rL) * v2 if c2 > 0 else rL
-        U[i + 1] = r
+    r0, r1, r2 = (float(c) for c in path.start_normal())
+    U[0] = r0, r1, r2
+    rows = zip(v1.tolist(), w1.tolist(), v2.tolist(), w2.tolist(), strict=True)
+    for i, ((a0, a1, a2), wa, (b0, b1, b2), wb) in enumerate(rows, start=1):
+        k = wa * (a0 * r0 + a1 * r1 + a2 * r2)
+        r0, r1, r2 = r0 - k * a0, r1 - k * a1, r2 - k * a2
+        k = wb * (b0 * r0 + b1 * r1 + b2 * r2)
+        r0, r1, r2 = r0 - k * b0, r1 - k * b1, r2 - k * b2
+        U[i] = r0, r1, r2
     at = np.searchsorted(grid, s)
     U, T = U[at], T[at]
     return _unit(U - np.sum(U * T, axis=1, keepdims=True) * T)
