@@ -171,9 +171,9 @@ def test_compiled_and_virtual_machine_agree(monkeypatch):
     step, _ = vm.step_function()
     vm.ap  # noqa: B018  (built now, in the virtual machine)
     monkeypatch.delenv("WORKBENCH_NO_COMPILE")
-    assert not isinstance(step, LaneStep) and "casadi" in type(step).__module__ and not step.is_a("external")
+    assert not isinstance(step, LaneStep) and step.class_name() == "SXFunction"  # casadi's virtual machine
     cc = _short(duration=1.0)
-    assert isinstance(cc.step_function()[0], LaneStep) or cc.step_function()[0].is_a("external")
+    assert isinstance(cc.step_function()[0], LaneStep) or cc.step_function()[0].class_name() == "External"
     a = simulate_manipulator(vm, loads=[3.0], units=["mm"], laws=["full"])
     b = simulate_manipulator(cc, loads=[3.0], units=["mm"], laws=["full"])
     np.testing.assert_allclose(a.deviation, b.deviation, atol=1e-12)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -78,9 +81,10 @@ def test_hand_jacobian_against_finite_differences():
 
 
 def test_the_buffered_kinematics_are_casadis_call():
-    # The joint path's Newton steps read r(q) and J(q) through casadi's Function.buffer (plants/manipulator.py):
-    # the same numbers to the last bit as the call with its conversions, J's structural zero included,
-    # for one joint vector and for many.
+    # The joint path's Newton steps read r(q) and J(q) through casadi's Function.buffer (plants/manipulator.py),
+    # from casadi's generated C where a compiler is: the same numbers to the last bit as the virtual machine's
+    # call with its conversions, J's structural zero included, for one joint vector and for many; and
+    # (dJ/dt)·q̇ alike.
     from workbench.plants.manipulator import HWANG_TABLE_1, manipulator_functions, rJ_one
 
     F = manipulator_functions(HWANG_TABLE_1, hand=np.array([0.0, 0.0, 0.1]))
@@ -95,3 +99,9 @@ def test_the_buffered_kinematics_are_casadis_call():
         assert np.array_equal(got_r, want_r) and np.array_equal(got_J, want_J)
     r, J = rJ_one(F, qs[0])
     assert np.array_equal(r, want_r[0]) and np.array_equal(J, want_J[0]) and np.any(J == 0.0)
+    compiler = (shutil.which("cc") or shutil.which("gcc")) and not os.environ.get("WORKBENCH_NO_COMPILE")
+    if compiler:  # the C was compiled (else the virtual machine runs, and the comparisons below are trivial)
+        assert F["rJ_many"]._dense.class_name() == "External" and F["Jdot_dq_numeric"].class_name() == "External"
+    qs, dqs = rng.uniform(-np.pi, np.pi, (300, 3)), rng.normal(size=(300, 3))
+    want = np.asarray(F["Jdot_dq"].map(300)(qs.T, dqs.T))
+    assert np.array_equal(np.asarray(F["Jdot_dq_numeric"].map(300)(qs.T, dqs.T)), want)

@@ -198,8 +198,13 @@ def manipulator_functions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray
     (``hand``, or ``p.hand``, in frame 3) also ``r(q)`` (2), ``J(q)`` and
     ``Jdot_dq(q, dq)`` = (dJ/dt)·q̇ (4), ``rJ(q)`` (r and J) and ``rJ_many`` (a :class:`BufferedRJ`). With ``load``, I, c, g and energy take
     one more argument last: the mass (kg) of a point load at the hand.
+
+    ``Jdot_dq_numeric`` is ``Jdot_dq`` as casadi's generated C (:func:`workbench.native.compiled_function`:
+    the same numbers, for numbers only: it cannot enter an expression), as ``rJ_many`` evaluates ``rJ``.
     """
     import casadi as ca
+
+    from workbench.native import compiled_function
 
     e = manipulator_expressions(p, hand)
     if load and e.r is None:
@@ -224,6 +229,7 @@ def manipulator_functions(p: ManipulatorParams = HWANG_TABLE_1, hand: np.ndarray
         out["Jdot_dq"] = ca.Function("Jdot_dq", [q, dq], [ca.jacobian(J @ dq, q) @ dq])
         out["rJ"] = ca.Function("rJ", [q], [e.r, J])
         out["rJ_many"] = BufferedRJ(out["rJ"])  # the same, for M joint vectors without conversions
+        out["Jdot_dq_numeric"] = compiled_function(out["Jdot_dq"], "jdot")
     return out
 
 
@@ -296,9 +302,12 @@ class BufferedRJ:
     def __init__(self, rj) -> None:
         import casadi as ca
 
+        from workbench.native import compiled_function
+
         q = ca.SX.sym("q", 3)
         r, J = rj(q)
-        self._dense = ca.Function("rJ_dense", [q], [r, ca.densify(J)])
+        # casadi's C of the kinematics: a joint path's 9,001 samples in 1.7 ms against 10.6 in its virtual machine
+        self._dense = compiled_function(ca.Function("rJ_dense", [q], [r, ca.densify(J)]), "rj")
         self._by_m: dict[int, tuple] = {}
 
     @property

@@ -94,8 +94,7 @@ class ManipulatorDesign:
         if "speed" in values:
             tr = tr.at_speed(values["speed"])
         new = manipulator_design(replace(self.spec, trajectory=tr), check=False, arm=self)
-        if "_step" in self.__dict__:
-            new.__dict__["_step"] = self.__dict__["_step"]
+        new.__dict__["_step"] = self.step_function()  # built once, on this design (a sweep's worker: its first sample)
         return new
 
     def retimed(self, duration: float) -> ManipulatorDesign:
@@ -106,8 +105,7 @@ class ManipulatorDesign:
         """
         spec = replace(self.spec, trajectory=self.spec.trajectory.retimed(duration))
         new = manipulator_design(spec, check=False, arm=self)
-        if "_step" in self.__dict__:
-            new.__dict__["_step"] = self.__dict__["_step"]
+        new.__dict__["_step"] = self.step_function()
         return new
 
 

@@ -215,7 +215,7 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
             expected="a path clear of the arm's singular poses (hand off the base axis, elbow not stretched)",
         )
     dqs = np.linalg.solve(J, ref.dr[..., None])[..., 0]
-    jd = np.asarray(F["Jdot_dq"].map(n)(qs.T, dqs.T)).T
+    jd = np.asarray(F.get("Jdot_dq_numeric", F["Jdot_dq"]).map(n)(qs.T, dqs.T)).T
     ddqs = np.linalg.solve(J, (ref.ddr - jd)[..., None])[..., 0]
     return JointPath(q=qs, dq=dqs, ddq=ddqs, condition=cond, branch=elbow)
 
