@@ -143,9 +143,11 @@ def _branches(F, r0: np.ndarray):
     starts = np.array(np.meshgrid(*[np.linspace(-np.pi, np.pi, 5, endpoint=False)] * 3)).reshape(3, -1).T + 0.1
     qs, res = inverse_kinematics(F, np.broadcast_to(r0, starts.shape).copy(), starts)
     sols: list[np.ndarray] = []
-    for q in qs[res < 1e-10]:
-        q = (q + np.pi) % (2 * np.pi) - np.pi
-        if not any(np.allclose(q, s, atol=1e-6) for s in sols):
+    # q is new unless np.allclose(q, s, atol=1e-6) for a solution s already found: its test
+    # |q − s| ≤ atol + rtol·|s| (rtol 1e-5), against all of them at once (the q here are finite: their residual is)
+    for q in (qs[res < 1e-10] + np.pi) % (2 * np.pi) - np.pi:
+        found = np.asarray(sols).reshape(-1, 3)
+        if not np.any(np.all(np.abs(q - found) <= 1e-6 + 1e-5 * np.abs(found), axis=1)):
             sols.append(q)
     return sols, float(np.min(res))
 
