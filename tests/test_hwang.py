@@ -152,9 +152,14 @@ def test_fixed_gains_do_not_depend_on_the_length_unit():
     np.testing.assert_allclose(b.deviation[2], b.deviation[0], atol=1e-12)
 
 
-def test_integration_converges():
+def test_integration_converges(monkeypatch):
     # RK4 with 2 substeps per 1 ms period vs 8: the deviation agrees to 1e-9 m (the sampled controller is the same).
+    # The 8-substep step runs in casadi's virtual machine (the same function as its C and lanes, test below):
+    # one member of 2,000 periods there takes 0.6 s, where writing and compiling its lanes took 8–9 s.
+    monkeypatch.setenv("WORKBENCH_NO_COMPILE", "1")
     fine = _short(substeps=8)
+    fine.step_function()
+    monkeypatch.delenv("WORKBENCH_NO_COMPILE")
     a = simulate_manipulator(SHORT, loads=[3.0], units=["cm"], laws=["simplified"])
     b = simulate_manipulator(fine, loads=[3.0], units=["cm"], laws=["simplified"])
     assert np.max(np.abs(a.deviation - b.deviation)) < 1e-9
@@ -223,8 +228,10 @@ def test_full_law_with_the_exact_model_follows_the_reference_model():
     assert np.nanmax(b.deviation[0]) * 3 < np.nanmax(b.deviation[1])
 
 
-def test_a_diverging_run_is_a_failed_check_not_a_crash(cli, tmp_path):
+def test_a_diverging_run_is_a_failed_check_not_a_crash(cli, tmp_path, monkeypatch):
     # An absurd velocity-adaptation gain in mm makes the sampled loop diverge: stable = false, max_error_mm null, exit 1, report written.
+    # (Its gains make a step of their own: run in casadi's virtual machine, not compiled for this one run.)
+    monkeypatch.setenv("WORKBENCH_NO_COMPILE", "1")
     text = (DESIGNS / "hwang-3dof.toml").read_text()
     text = text.replace("gamma_v = 10.0", "gamma_v = 1e6").replace('length_unit = "cm"', 'length_unit = "mm"')
     text = (
@@ -296,10 +303,15 @@ def test_design_json_has_the_mrac_block(cli):
     assert all(p["rel_diff"] < 1e-6 for p in d["paper"])
 
 
-def test_torque_limit_clips_the_commanded_torques():
+def test_torque_limit_clips_the_commanded_torques(monkeypatch):
     # [controller] torque_limit: |T_i| never exceeds its limit (the gravity torque alone needs ~2.3 N·m at joint 3).
+    # The limit is inside the step: a new step, run in casadi's virtual machine (one member: 0.2 s, against 2 s
+    # to write and compile its lanes; the same function, test_compiled_and_virtual_machine_agree).
     lim = np.array([5.0, 5.0, 2.5])
+    monkeypatch.setenv("WORKBENCH_NO_COMPILE", "1")
     d = _short(torque_limit=lim)
+    d.step_function()
+    monkeypatch.delenv("WORKBENCH_NO_COMPILE")
     b = simulate_manipulator(d, loads=[3.0], units=["cm"], laws=["simplified"])
     peak = np.nanmax(np.abs(b.torque[0]), axis=0)
     assert np.all(peak <= lim + 1e-12) and np.any(peak >= lim - 1e-9)
