@@ -1,9 +1,11 @@
 """C compiled with the system's compiler into a shared library, cached on disk.
 
 Used for the manipulator's step (casadi's generated C, :func:`workbench.sim.manipulator.compiled`, and
-the step in SIMD lanes, :mod:`workbench.sim.lanes`) and for A_p1, A_p2 of Hwang's (17) along the path
-(:func:`workbench.control.hwang.ap_along_path`, through :func:`compiled_function`). A leaf of the
-package: it imports no other ``workbench`` module, so every layer may use it. The cache is ``$XDG_CACHE_HOME/workbench``
+the step in SIMD lanes, :mod:`workbench.sim.lanes`) and, through :func:`compiled_function`, for what a
+manipulator's design evaluates at every sample of its path: A_p1, A_p2 of Hwang's (17)
+(:func:`workbench.control.hwang.ap_along_path`), the kinematics r, J and (dJ/dt)·q̇
+(:func:`workbench.plants.manipulator.manipulator_functions`). A leaf of the package: it imports no
+other ``workbench`` module, so every layer may use it. The cache is ``$XDG_CACHE_HOME/workbench``
 (default ``~/.cache/workbench``), keyed by the hash of the source, the flags and casadi's version, so
 a design compiles once per machine. ``WORKBENCH_NO_COMPILE=1`` (or no compiler) turns it off: casadi's
 virtual machine then runs the same function.
