@@ -188,12 +188,26 @@ def test_compiled_and_virtual_machine_agree(monkeypatch):
 def test_the_compiled_ap_is_the_virtual_machines(monkeypatch, name):
     # A_p1, A_p2 of (17) along the path (the full law (38) reads them) come from casadi's generated C,
     # compiled once per arm: the virtual machine's numbers bit for bit, on both shipped arms, at every sample.
+    import shutil
+
+    import workbench.native
     from workbench.control.hwang import ap_along_path
 
+    ran = []  # the class of the Function each evaluation got: casadi's C ("External") or its virtual machine
+    real = workbench.native.compiled_function
+
+    def recorded(*a, **k):
+        f = real(*a, **k)
+        ran.append(f.class_name())
+        return f
+
+    monkeypatch.setattr(workbench.native, "compiled_function", recorded)
     d = SHORT if name == "hwang-3dof" else workbench.design(workbench.load_design(DESIGNS / f"{name}.toml"))
     compiled = ap_along_path(d, d.path, d.reference)
     monkeypatch.setenv("WORKBENCH_NO_COMPILE", "1")
     vm = ap_along_path(d, d.path, d.reference)
+    if shutil.which("cc") or shutil.which("gcc"):
+        assert ran[-2:] == ["External", "SXFunction"], ran  # the comparison is not the virtual machine with itself
     assert compiled.shape == (d.path.q.shape[0], 18) and np.all(np.isfinite(compiled))
     assert np.array_equal(compiled, vm)
 
