@@ -143,8 +143,9 @@ def _branches(F, r0: np.ndarray):
     starts = np.array(np.meshgrid(*[np.linspace(-np.pi, np.pi, 5, endpoint=False)] * 3)).reshape(3, -1).T + 0.1
     qs, res = inverse_kinematics(F, np.broadcast_to(r0, starts.shape).copy(), starts)
     sols: list[np.ndarray] = []
-    # q is new unless np.allclose(q, s, atol=1e-6) for a solution s already found: its test
-    # |q − s| ≤ atol + rtol·|s| (rtol 1e-5), against all of them at once (the q here are finite: their residual is)
+    # q is new unless np.allclose(q, s, atol=1e-6) for a solution s already found, by its own test
+    # |q − s| ≤ atol + rtol·|s| (rtol 1e-5) against all of them at once: np.isclose's checks for
+    # infinities and NaN cost 3× the whole loop, and these q are finite (their residual is)
     for q in (qs[res < 1e-10] + np.pi) % (2 * np.pi) - np.pi:
         found = np.asarray(sols).reshape(-1, 3)
         if not np.any(np.all(np.abs(q - found) <= 1e-6 + 1e-5 * np.abs(found), axis=1)):
@@ -217,7 +218,7 @@ def joint_path(F, ref: Reference, elbow: str, max_condition: float, file: str = 
             expected="a path clear of the arm's singular poses (hand off the base axis, elbow not stretched)",
         )
     dqs = np.linalg.solve(J, ref.dr[..., None])[..., 0]
-    jd = np.asarray(F.get("Jdot_dq_numeric", F["Jdot_dq"]).map(n)(qs.T, dqs.T)).T
+    jd = np.asarray(F["Jdot_dq_numeric"].map(n)(qs.T, dqs.T)).T
     ddqs = np.linalg.solve(J, (ref.ddr - jd)[..., None])[..., 0]
     return JointPath(q=qs, dq=dqs, ddq=ddqs, condition=cond, branch=elbow)
 
