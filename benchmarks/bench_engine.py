@@ -32,10 +32,14 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from workbench.cli import one_blas_thread  # noqa: E402
+
+one_blas_thread()  # as every command runs (the library calls here and their CLI twins alike)
+
+import numpy as np  # noqa: E402
 
 
 def _members(B: int) -> dict:

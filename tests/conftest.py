@@ -7,6 +7,13 @@ from pathlib import Path
 
 import pytest
 
+from workbench.cli import one_blas_thread
+
+# One BLAS thread, as every command runs (workbench/cli/__init__.py), for the test processes too: set here,
+# in the controller, before pytest-xdist starts its workers, so that they inherit it. On two cores two
+# workers with two spinning OpenBLAS threads each took 310 s against 247 s.
+one_blas_thread()
+
 ROOT = Path(__file__).resolve().parent.parent
 DESIGNS = ROOT / "designs"
 SHIPPED = sorted(DESIGNS.glob("*.toml"))

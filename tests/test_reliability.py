@@ -145,6 +145,24 @@ def test_verify_is_deterministic(cli):
     assert a.code == 0 and a.out == b.out
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task") or (os.cpu_count() or 1) < 2, reason="counts Linux threads, 2+ cores")
+def test_a_command_runs_blas_on_one_thread_unless_told(tmp_path):
+    # The workbench's BLAS (numpy's and scipy's OpenBLAS) on one thread: an idle second thread only spins,
+    # and one thread keeps a reduction's last bits independent of the core count. The user's own setting wins.
+    from workbench.cli import BLAS_THREADS
+
+    probe = "import workbench.cli, numpy, scipy.linalg, os; print(len(os.listdir('/proc/self/task')))"
+    base = {k: v for k, v in os.environ.items() if k not in BLAS_THREADS}
+
+    def threads(**env):
+        out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env={**base, **env}, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        return int(out.stdout)
+
+    assert threads() == 1
+    assert threads(OPENBLAS_NUM_THREADS="2") > 1
+
+
 def test_ill_conditioned_arm_is_warned_about(cli, tmp_path):
     f = tmp_path / "ill.toml"
     f.write_text(
