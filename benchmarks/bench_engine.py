@@ -20,6 +20,10 @@
 (d) ``workbench sweep designs/hwang-3dof.toml`` over 1,000 loads in a fresh process (the manipulator's
     engine: 9,001 periods a sample).
 
+(e) a fresh command's floor: the interpreter's start and a worker's start of the engine (numba's
+    import and its cached engine loaded), which no schedule of the command can avoid; set against
+    the library call they bound the fresh sweep's ratio from below.
+
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
 against ``python -c "import control"``. Prints per-simulation times and ratios, then issue 28's targets,
 each against its bound, met or not.
@@ -213,6 +217,24 @@ def _sweep_cli() -> tuple[float, float]:
     return best
 
 
+def _worker_floor() -> tuple[float, float]:
+    """What a fresh command cannot avoid before its first sample (best of 5): (the interpreter's start,
+    ``python -c pass``; a worker's start of the engine: numba's import and its first call loading the
+    cached engine, timed inside a process that has numpy already, as a forked worker has)."""
+    probe = (
+        "import time, numpy; t = time.perf_counter(); import numba; from workbench.sim.kernels import warm; warm(); "
+        "print(time.perf_counter() - t)"
+    )
+    start, floor = np.inf, np.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
+        start = min(start, time.perf_counter() - t0)
+        out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        floor = min(floor, float(out))
+    return start, floor
+
+
 def _hwang_sweep() -> float:
     """``workbench sweep designs/hwang-3dof.toml … --samples 1000 --json`` in a fresh process: the whole command (s)."""
     cmd = [sys.executable, "-m", "workbench", "sweep", "designs/hwang-3dof.toml", "--scenario", "loaded-3kg-unknown"]
@@ -256,6 +278,11 @@ def main() -> None:
         )
     wall, command = _sweep_cli()
     print(f"  workbench sweep --samples 10000 in a fresh process (best of 3): wall_s {wall:.2f} s, whole command {command:.2f} s")
+    start, floor = _worker_floor()
+    print(
+        f"  a fresh command's least fixed cost: the interpreter {start:.3f} s + a worker's numba start {floor:.3f} s; "
+        f"with nothing else it would be {(start + floor + sweep_wall[2][0]) / sweep_wall[2][0]:.2f}x the library call"
+    )
     hwang = _hwang_sweep()
     print(f"  workbench sweep designs/hwang-3dof.toml --samples 1000 (load 0–6 kg) in a fresh process: {hwang:.1f} s")
     print("CLI start-up and design (best of 5):")
