@@ -151,7 +151,10 @@ def test_a_command_runs_blas_on_one_thread_unless_told(tmp_path):
     # and one thread keeps a reduction's last bits independent of the core count. The user's own setting wins.
     from workbench.cli import BLAS_THREADS
 
-    probe = "import workbench.cli, numpy, scipy.linalg, os; print(len(os.listdir('/proc/self/task')))"
+    probe = (  # a product in each library, for a BLAS that starts its threads only when first used
+        "import workbench.cli, numpy, scipy.linalg.blas, os; a = numpy.ones((300, 300)); a @ a; "
+        "scipy.linalg.blas.dgemm(1.0, a, a); print(len(os.listdir('/proc/self/task')))"
+    )
     base = {k: v for k, v in os.environ.items() if k not in BLAS_THREADS}
 
     def threads(**env):
@@ -160,7 +163,7 @@ def test_a_command_runs_blas_on_one_thread_unless_told(tmp_path):
         return int(out.stdout)
 
     assert threads() == 1
-    assert threads(OPENBLAS_NUM_THREADS="2") > 1
+    assert threads(OPENBLAS_NUM_THREADS="2", MKL_NUM_THREADS="2") > 1
 
 
 def test_ill_conditioned_arm_is_warned_about(cli, tmp_path):
