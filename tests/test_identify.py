@@ -491,3 +491,39 @@ def test_a_fit_that_does_not_converge_reports_no_estimate(cli, columns, tmp_path
     r = cli("identify", csv, "--spec", _id_toml(tmp_path), "--out", tmp_path / "out")
     assert r.code == 4 and "did not converge" in r.err and "no estimate is reported" in r.err, r.err
     assert len(r.err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_the_segments_fitted_in_groups_are_the_padded_fit(two_mass_csv, monkeypatch):
+    # segment_fit fits the segments in groups of similar length, each group's arrays as long as its own
+    # longest segment, instead of padding every one to the longest of all (a 100,000-row chirp: 29.5 s and
+    # 576 MB before, 10.8 s and 294 MB after, the same JSON). Each segment's arithmetic is the same: here the
+    # two give the same bits; the bound is the least-squares fit's own rounding, 1e-9 of the residuals' scale.
+    import workbench.identification.fit as F
+    from workbench.stages.identify import identify_file
+
+    class Captured(Exception):
+        pass
+
+    got = {}
+
+    def capture(*args):
+        got["args"] = args
+        raise Captured
+
+    monkeypatch.setattr(F, "segment_fit", capture)
+    with pytest.raises(Captured):
+        identify_file(two_mass_csv)
+    monkeypatch.undo()
+    args = got["args"]
+    seg = args[4]
+    groups = F._length_groups(seg.length)
+    assert len(groups) > 2 and seg.L > 4 * np.median(seg.length)  # short segments beside long ones
+    assert [i for g in groups for i in range(g.start, g.stop)] == list(range(seg.start.size))
+    assert all(seg.length[g].max() <= 2 * seg.length[g].min() + 1 for g in groups)
+    r, fitted, mask = F.segment_fit(*args)
+    r0, fitted0, mask0 = F._segment_fit_padded(*args)
+    assert np.array_equal(mask, mask0) and np.array_equal(np.isnan(fitted), np.isnan(fitted0))
+    scale = np.abs(r0).max()
+    np.testing.assert_allclose(r, r0, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(fitted[mask], fitted0[mask], rtol=1e-9, atol=1e-9 * np.abs(fitted0[mask]).max())
+    assert not np.any(r[~mask])  # 0 outside a segment, as before

@@ -178,7 +178,39 @@ def _responses(sm: SampledModel, coulomb: float, seg: Segments, current, code, s
 
 def segment_fit(sm: SampledModel, coulomb: float, data: np.ndarray, weights: np.ndarray, seg: Segments, current, code, sigma):
     """(weighted residuals (S, L, p), predictions (S, L, p), mask (S, L)) over the segments, each
-    from its least-squares initial state; the residuals are 0 outside a segment."""
+    from its least-squares initial state; the residuals are 0 outside a segment.
+
+    The segments are fitted in groups of similar length (:func:`_length_groups`), each group's arrays
+    as long as its own longest segment: padded to the longest of all, a record's short segments
+    (a median of 20 samples against a longest of 447 in a 100,000-row chirp) made the arrays 17 times
+    the samples they hold. Each segment's arithmetic is the same either way."""
+    S, L = seg.start.size, seg.L
+    p = sm.C.shape[0]
+    r = np.zeros((S, L, p))
+    fitted = np.full((S, L, p), np.nan)
+    for g in _length_groups(seg.length):
+        part = Segments(start=seg.start[g], length=seg.length[g])
+        rg, fg, _ = _segment_fit_padded(sm, coulomb, data, weights, part, current, code, sigma)
+        r[g, : part.L] = rg
+        fitted[g, : part.L] = fg
+    return r, fitted, np.arange(L)[None, :] < seg.length[:, None]
+
+
+def _length_groups(length: np.ndarray) -> list[slice]:
+    """Slices of the segments (longest first) in which the longest is at most twice the shortest."""
+    groups, i = [], 0
+    while i < length.size:
+        j = i + int(np.searchsorted(-length[i:], -(length[i] // 2), side="left"))  # the first at most half as long
+        j = max(j, i + 1)
+        groups.append(slice(i, j))
+        i = j
+    return groups
+
+
+def _segment_fit_padded(
+    sm: SampledModel, coulomb: float, data: np.ndarray, weights: np.ndarray, seg: Segments, current, code, sigma
+):
+    """:func:`segment_fit` of segments padded to the longest of them."""
     Y = _responses(sm, coulomb, seg, current, code, sigma)
     S, L, p, d1 = Y.shape
     d = d1 - 1
