@@ -234,3 +234,23 @@ def test_a_held_out_arm_runs_three_moves_commanded_at_run_time(cli, tmp_path):
     assert float(overshoot(tip[None, k0:], np.array([0.1]), np.array([-0.1]))[0]) == pytest.approx(fig["tip_overshoot"], abs=1e-9)
     ts = float(settling_time(t - t[0], tip[None, k0:], np.array([0.1]), y0=np.array([-0.1]), band=0.01)[0])
     assert (fig["tip_settling_time"] is None and not np.isfinite(ts)) or ts == pytest.approx(fig["tip_settling_time"], rel=1e-6)
+
+
+def test_moves_at_run_time_run_on_the_one_compiled_loop(tmp_path):
+    # numba compiles the closed loop once per layout of its arguments. The references of moves commanded at
+    # run time are columns of one array; passed strided, they made a second compile of the whole loop
+    # (~12 s from an empty cache: a cold verify of the three-mass arm and the observer design took 31.3 s,
+    # now 16.6 s). A fresh process runs a scenario of each kind (run-time moves, a planned move, the
+    # four-phase experiment, a Kalman filter) and ends with one compiled signature.
+    import sys
+
+    probe = (
+        "import workbench\n"
+        "from workbench.sim.kernels import run_members\n"
+        "for name in ('three-mass-arm', 'two-mass-observer'):\n"
+        f"    workbench.verify(workbench.load_design({str(DESIGNS)!r} + '/' + name + '.toml'))\n"
+        "print(len(run_members.signatures))\n"
+    )
+    p = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split()[-1] == "1", p.stdout

@@ -269,7 +269,7 @@ def _references(result, sc, prof, tg: np.ndarray, D: float, ko: int) -> _Referen
     L = len(tg)
     zeros_L = np.zeros(L)
     if minphase:
-        return _References(LoopRefs(zeros_L, zeros_L, np.zeros((L, n)), np.zeros((L, n)), zeros_L, pdr[0], pdr[2]), ref_tip,
+        return _References(_loop_refs(zeros_L, zeros_L, np.zeros((L, n)), np.zeros((L, n)), zeros_L, pdr[0], pdr[2]), ref_tip,
                            online=online)  # fmt: skip
     qp_nom = None
     if FEEDFORWARDS[sc.feedforward].qp:
@@ -282,7 +282,14 @@ def _references(result, sc, prof, tg: np.ndarray, D: float, ko: int) -> _Referen
         cmd1 = _per_outer_step(qp_nom.u[None, :], L, ko, D)[0]  # the QP's commands per outer step, held after its horizon
     else:
         cmd1 = ref_p + float(spec.arm.masses[-1]) * ref_s
-    return _References(LoopRefs(ref_p, ref_s, ref_Th_p, ref_Th_s, cmd1, zeros_L, zeros_L), ref_tip, qp_nom, online)
+    return _References(_loop_refs(ref_p, ref_s, ref_Th_p, ref_Th_s, cmd1, zeros_L, zeros_L), ref_tip, qp_nom, online)
+
+
+def _loop_refs(*arrays) -> LoopRefs:
+    """The references as the compiled loop takes them: every array C-contiguous. numba compiles the loop
+    once per layout of its arguments, and the moves commanded at run time come as columns of one array
+    (strided): passed as they were, they cost a second compile of the whole loop (~12 s from an empty cache)."""
+    return LoopRefs(*(np.ascontiguousarray(a, dtype=float) for a in arrays))
 
 
 def _draws(sc, ctrl: ArmController, sens, noise: np.ndarray, N: int, n: int, first_member: int):
