@@ -115,14 +115,14 @@ def verify_shipped(out: Path) -> None:
 
     # Two processes on two cores, grouped so that each compiles a different part of numba's code from an
     # empty cache while the other needs none of it yet: the first compiles the closed loop (the three-mass
-    # arm, ~16 s) and then its variant with a Kalman filter (the observer design, another ~12 s); the second
-    # runs the manipulators (casadi's step and its lanes, no numba), then the two-mass arm, whose QP kernels
-    # it compiles and whose closed loop it finds in the cache, then the single-mass arm (its inner-loop
-    # optimisation). Measured from empty caches, alternately, one BLAS thread: 33.0–35.6 s, against
-    # 41.3–44.9 s with the single-mass arm in the first group (which then ran 15–19 s after the second
-    # had finished). A design not named here joins the first group.
-    first = ("three-mass-arm", "two-mass-observer")
-    second = ("elbow-pick-place", "hwang-3dof", "hwang-taught-seam", "feliu-two-mass", "feliu-single-mass")
+    # arm, ~16 s) and then runs the two designs that reuse it; the second runs the manipulators (casadi's
+    # step and its lanes, no numba) and then the two-mass arm, whose QP kernels it compiles and whose closed
+    # loop it finds in the cache. Measured from empty caches, alternately, one BLAS thread: 28.9 and 29.4 s,
+    # against 32.7 s with the single-mass arm moved to the second group (which was the better grouping,
+    # 33.0–35.6 s against 41.3–44.9 s, while the observer design compiled the loop a second time). A design
+    # not named here joins the first group.
+    first = ("three-mass-arm", "two-mass-observer", "feliu-single-mass")
+    second = ("elbow-pick-place", "hwang-3dof", "hwang-taught-seam", "feliu-two-mass")
     by_name = {p.stem: p for p in SHIPPED}
     groups = [
         [by_name[n] for n in first if n in by_name] + [p for p in SHIPPED if p.stem not in first + second],
