@@ -119,9 +119,8 @@ def verify_shipped(out: Path) -> None:
     # step and its lanes, no numba) and then the two-mass arm, whose QP kernels it compiles and whose closed
     # loop it finds in the cache. Measured from empty caches, alternately, one BLAS thread: 28.9 and 29.4 s,
     # against 32.7 s with the single-mass arm moved to the second group (which was the better grouping,
-    # 33.0–35.6 s against 41.3–44.9 s, while the three-mass arm's moves commanded at run time compiled the loop
-    # a second time). A design
-    # not named here joins the first group.
+    # 33.0–35.6 s against 41.3–44.9 s, while the three-mass arm's moves commanded at run time compiled the
+    # loop a second time). A design not named here joins the first group.
     first = ("three-mass-arm", "two-mass-observer", "feliu-single-mass")
     second = ("elbow-pick-place", "hwang-3dof", "hwang-taught-seam", "feliu-two-mass")
     by_name = {p.stem: p for p in SHIPPED}
