@@ -519,7 +519,7 @@ def test_the_segments_fitted_in_groups_are_the_padded_fit(two_mass_csv, monkeypa
     groups = F._length_groups(seg.length)
     assert len(groups) > 2 and seg.L > 4 * np.median(seg.length)  # short segments beside long ones
     assert [i for g in groups for i in range(g.start, g.stop)] == list(range(seg.start.size))
-    assert all(seg.length[g].max() <= 2 * seg.length[g].min() + 1 for g in groups)
+    assert all(seg.length[g].max() < 2 * seg.length[g].min() for g in groups)  # each longer than half the longest
     r, fitted, mask = F.segment_fit(*args)
     r0, fitted0, mask0 = F._segment_fit_padded(*args)
     assert np.array_equal(mask, mask0) and np.array_equal(np.isnan(fitted), np.isnan(fitted0))

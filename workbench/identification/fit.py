@@ -197,7 +197,8 @@ def segment_fit(sm: SampledModel, coulomb: float, data: np.ndarray, weights: np.
 
 
 def _length_groups(length: np.ndarray) -> list[slice]:
-    """Slices of the segments (longest first) in which the longest is at most twice the shortest."""
+    """Slices of the segments (longest first), each of those longer than half its first (its longest is less
+    than twice its shortest)."""
     groups, i = [], 0
     while i < length.size:
         j = i + int(np.searchsorted(-length[i:], -(length[i] // 2), side="left"))  # the first at most half as long
