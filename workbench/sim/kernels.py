@@ -111,7 +111,13 @@ __all__ = [
 #: (the same results, several times slower). Fused multiply-adds allowed, nothing else.
 _NO_REFCOUNT = {"_nrt": False} if hasattr(numba.core.cpu.CPUTargetOptions, "_nrt") else {}
 hot = numba.njit(cache=_CACHE, fastmath={"contract"}, **_NO_REFCOUNT)
-#: The same, inlined into the caller by numba (the per-step functions).
+#: The same, inlined into the caller by numba: the per-step functions, and the small ones of the
+#: friction events. A call of a compiled function passes each array as its ten-odd fields, most of them
+#: on the stack, and a record of arrays (:class:`~workbench.sim.closed_loop.ArmFlows`) as all of theirs:
+#: the event path's calls cost more than the 8 × 8 products they made (seventeenth session,
+#: docs/explanation/performance.md). The three largest (:func:`_events`, :func:`_event_time`,
+#: :func:`_flow_t`) stay calls, and are passed the arrays they use: inlined too, the loop's first
+#: compile takes three times as long.
 hot_inline = numba.njit(cache=_CACHE, inline="always", fastmath={"contract"}, **_NO_REFCOUNT)
 
 #: Rows of the scratch array ``work`` (WORK_ROWS, d+2) of :func:`arm_member_step`.
@@ -119,7 +125,7 @@ Z1, Z0, ZU, ZE, EV_V, EV_MV, EV_MMV, FL_V, FL_W, FL_MV, FL_OUT = range(11)
 WORK_ROWS = 11
 
 
-@hot
+@hot_inline
 def _mv(A, b, v, out, rows):
     """out[:rows] = A[b, :rows, :]·v."""
     for r in range(rows):
@@ -129,7 +135,7 @@ def _mv(A, b, v, out, rows):
         out[r] = acc
 
 
-@hot
+@hot_inline
 def _mv4(P, b, k, v, out, rows):
     """out[:rows] = P[b, k, :rows, :]·v."""
     for r in range(rows):
@@ -139,7 +145,7 @@ def _mv4(P, b, k, v, out, rows):
         out[r] = acc
 
 
-@hot
+@hot_inline
 def _sgn(x):
     return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
@@ -225,7 +231,10 @@ def _events(z, b, md, i, cf, fl, work):
         breakaway = md == 0.0 and abs(net1) > cf
         if not (crossed or breakaway):
             break
-        tau = _event_time(z0, z1, md, i, cf, fl, b, rem, work)
+        stuck = md == 0.0
+        tau = _event_time(
+            z0, z1, md, i, cf, fl.Ps if stuck else fl.Pm, fl.Ms if stuck else fl.Mm, fl.row, fl.K, fl.h, b, rem, work
+        )
         if md != 0.0:
             ze[1] = 0.0
         net_e = K * i
@@ -238,7 +247,7 @@ def _events(z, b, md, i, cf, fl, work):
         rem = rem - tau
         for j in range(d):
             z0[j] = ze[j]
-        _flow_t(ze, new, i, cf, rem, fl, b, work, z1)
+        _flow_t(ze, new, i, cf, rem, fl.Ps if new == 0.0 else fl.Pm, fl.Ms if new == 0.0 else fl.Mm, fl.h, b, work, z1)
         md = new
     if md != 0.0 and md * z1[1] < 0.0:  # a chattering point, |net| ≈ CF: a stop
         z1[1] = 0.0
@@ -246,20 +255,16 @@ def _events(z, b, md, i, cf, fl, work):
     return md
 
 
-@hot
-def _taylor_terms(fl, stuck, b, v, Mv, MMv):
-    """Mv = M·v and MMv = M²·v (the first d rows) for the generator of the mode: the terms of
+@hot_inline
+def _taylor_terms(M, b, v, Mv, MMv):
+    """Mv = M·v and MMv = M²·v (the first d rows) for the generator M of the mode: the terms of
     the flow's second-order Taylor expansion at v (the generator's input rows are zero)."""
     D = v.shape[0]
-    if stuck:
-        _mv(fl.Ms, b, v, Mv, D)
-        _mv(fl.Ms, b, Mv, MMv, D - 2)
-    else:
-        _mv(fl.Mm, b, v, Mv, D)
-        _mv(fl.Mm, b, Mv, MMv, D - 2)
+    _mv(M, b, v, Mv, D)
+    _mv(M, b, Mv, MMv, D - 2)
 
 
-@hot
+@hot_inline
 def _taylor_at(v, Mv, MMv, dl, out):
     """out = v + δ·Mv + δ²/2·M²v, the state δ after v (first ``out.size`` components)."""
     for r in range(out.shape[0]):
@@ -267,66 +272,60 @@ def _taylor_at(v, Mv, MMv, dl, out):
 
 
 @hot
-def _flow_t(z, md, i, cf, tau, fl, b, work, out):
-    """Flow over τ ∈ [0, h] (h: ``fl.h``, the step) from the binary powers expm(M·h/2^k), into ``out`` (d).
+def _flow_t(z, md, i, cf, tau, P, M, h, b, work, out):
+    """Flow over τ ∈ [0, h] (h the step) from the binary powers ``P[b, k]`` = expm(M·h/2^k) of the mode
+    whose generator is ``M``, into ``out`` (d).
 
     τ = h·(Σ_k b_k 2^-k) + δ with δ < h/2^LEVELS: the product of the powers with
     b_k = 1, times I + Mδ + (Mδ)²/2 (error ~(‖M‖δ)³/6, below 1e-9 here).
     """
     d = z.shape[0]
     D = d + 2
-    h = fl.h
-    levels = fl.Pm.shape[1] - 1
+    levels = P.shape[1] - 1
     v, w, Mv = work[FL_V], work[FL_W], work[FL_MV]
     for j in range(d):
         v[j] = z[j]
     v[d] = i
     v[d + 1] = md * cf
     rest = min(max(tau / h, 0.0), 1.0)
-    stuck = md == 0.0
     wk = 1.0
     for k in range(levels + 1):
         if rest >= wk:
-            if stuck:
-                _mv4(fl.Ps, b, k, v, w, D)
-            else:
-                _mv4(fl.Pm, b, k, v, w, D)
+            _mv4(P, b, k, v, w, D)
             for r in range(D):
                 v[r] = w[r]
             rest -= wk
         wk *= 0.5
-    _taylor_terms(fl, stuck, b, v, Mv, w)
+    _taylor_terms(M, b, v, Mv, w)
     _taylor_at(v, Mv, w, rest * h, out)
 
 
-@hot
+@hot_inline
 def _switch(z, md, i, cf, K, row, M, b):
     """Switching function and its time derivative: ω (moving) or |net| − CF (stuck);
     ``M`` the generator of the mode ``md``."""
     d = z.shape[0]
+    if md != 0.0:  # moving: ω and its derivative, row 1 of M·(z, i, md·CF) (no other row is needed)
+        w1 = M[b, 1, d] * i + M[b, 1, d + 1] * md * cf
+        for c in range(d):
+            w1 += M[b, 1, c] * z[c]
+        return z[1], w1
     net = K * i
     dnet = 0.0
-    w1 = 0.0
     for r in range(d):
         acc = M[b, r, d] * i + M[b, r, d + 1] * md * cf
         for c in range(d):
             acc += M[b, r, c] * z[c]
         net -= row[b, r] * z[r]
         dnet -= row[b, r] * acc
-        if r == 1:
-            w1 = acc
-    if md != 0.0:
-        return z[1], w1
     return abs(net) - cf, _sgn(net) * dnet
 
 
 @hot
-def _event_time(z0, z1, md, i, cf, fl, b, hh, work):
+def _event_time(z0, z1, md, i, cf, P, M, row, K, h, b, hh, work):
     """Root τ of the switching function inside (0, hh), returned, and the state there, written
-    to ``work[ZE]``: a cubic Hermite guess refined by bisection, then Newton on the flow."""
-    stuck = md == 0.0
-    row, K = fl.row, fl.K
-    M = fl.Ms if stuck else fl.Mm
+    to ``work[ZE]``: a cubic Hermite guess refined by bisection, then Newton on the flow. ``P``, ``M``:
+    the binary powers and the generator of the mode ``md``; ``row``, ``K``, ``h``: the arm's."""
     g0, d0 = _switch(z0, md, i, cf, K, row, M, b)
     g1, d1 = _switch(z1, md, i, cf, K, row, M, b)
     lo = 0.0
@@ -347,10 +346,10 @@ def _event_time(z0, z1, md, i, cf, fl, b, hh, work):
     # ~(‖M‖δ)³/6 far below rounding. Should Newton move farther, the exact flow is taken.
     d = z0.shape[0]
     v, Mv, MMv, ze = work[EV_V], work[EV_MV], work[EV_MMV], work[ZE, :d]
-    _flow_t(z0, md, i, cf, tau0, fl, b, work, v)
+    _flow_t(z0, md, i, cf, tau0, P, M, h, b, work, v)
     v[d] = i
     v[d + 1] = md * cf
-    _taylor_terms(fl, stuck, b, v, Mv, MMv)
+    _taylor_terms(M, b, v, Mv, MMv)
     dl = 0.0
     for _ in range(2):
         _taylor_at(v, Mv, MMv, dl, ze)
@@ -359,7 +358,7 @@ def _event_time(z0, z1, md, i, cf, fl, b, hh, work):
         dl = min(max(tau0 + dl - step, 0.0), hh) - tau0
     tau = tau0 + dl
     if abs(dl) > hh * 2.0**-10:
-        _flow_t(z0, md, i, cf, tau, fl, b, work, ze)
+        _flow_t(z0, md, i, cf, tau, P, M, h, b, work, ze)
         return tau
     _taylor_at(v, Mv, MMv, dl, ze)
     return tau
