@@ -117,7 +117,7 @@ def main() -> None:
     print(f"The compiled loop, two-mass adaptive scenario, {args.members} members x {steps // args.members:,} steps (callgrind):")
     print(f"  instructions per member and step       {total / steps:8.0f}")
     print(f"    the loop's own code                  {own / steps:8.0f}")
-    print(f"    the functions it calls (the events)  {(total - own) / steps:8.0f}")
+    print(f"    the functions it calls               {(total - own) / steps:8.0f}")
 
 
 if __name__ == "__main__":
