@@ -20,8 +20,8 @@
 (d) ``workbench sweep designs/hwang-3dof.toml`` over 1,000 loads in a fresh process (the manipulator's
     engine: 9,001 periods a sample).
 
-(e) a fresh command's floor: the interpreter's start and a worker's start of the engine (numba's
-    import and its cached engine loaded), which no schedule of the command can avoid; set against
+(e) a fresh command's floor: the interpreter's start and a worker's start of the engine (the closed
+    loop's modules imported, numba among them, and its cached library loaded), which no schedule of the command can avoid; set against
     the library call they bound the fresh sweep's ratio from below.
 
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
@@ -71,7 +71,7 @@ def split(res, sc, B: int) -> dict:
     import workbench.sim.scenario as S
 
     spent = dict.fromkeys(("loop", "figures", "arms"), 0.0)
-    originals = {name: getattr(S, name) for name in ("run_members", "_figures", "arm_batch")}
+    originals = {name: getattr(S, name) for name in ("advance", "_figures", "arm_batch")}
 
     def timed(key, fn):
         def run(*a, **k):
@@ -82,8 +82,8 @@ def split(res, sc, B: int) -> dict:
 
         return run
 
-    S.run_members, S._figures, S.arm_batch = (timed(k, originals[n]) for k, n in
-                                               (("loop", "run_members"), ("figures", "_figures"), ("arms", "arm_batch")))  # fmt: skip
+    S.advance, S._figures, S.arm_batch = (timed(k, originals[n]) for k, n in
+                                           (("loop", "advance"), ("figures", "_figures"), ("arms", "arm_batch")))  # fmt: skip
     try:
         t0 = time.perf_counter()
         S.run_scenario(res, sc, trace=False, **_members(B))
@@ -219,10 +219,10 @@ def _sweep_cli() -> tuple[float, float]:
 
 def _worker_floor() -> tuple[float, float]:
     """What a fresh command cannot avoid before its first sample (best of 5): (the interpreter's start,
-    ``python -c pass``; a worker's start of the engine: numba's import and its first call loading the
-    cached engine, timed inside a process that has numpy already, as a forked worker has)."""
+    ``python -c pass``; a worker's start of the engine: the closed loop's import (numba's with it) and the
+    cached engine loaded, timed inside a process that has numpy already, as a forked worker has)."""
     probe = (
-        "import time, numpy; t = time.perf_counter(); import numba; from workbench.sim.kernels import warm; warm(); "
+        "import time, numpy; t = time.perf_counter(); from workbench.sim.closed_loop import warm; warm(); "
         "print(time.perf_counter() - t)"
     )
     start, floor = np.inf, np.inf
@@ -251,7 +251,7 @@ def main() -> None:
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
     steps = int(round(sc.duration / res.spec.inner.period))
     print(f"two-mass adaptive scenario (four-phase, {sc.duration:g} s, {steps} inner steps)")
-    first = engine(res, sc, 1)  # loads the compiled arm kernel (numba's on-disk cache; compiles it the first time)
+    first = engine(res, sc, 1)  # loads the compiled loop (its on-disk cache; compiles it the first time)
     print(f"  first simulation of the process (loads the compiled kernel): {first * 1e3:9.1f} ms")
     per = {B: engine(res, sc, B, repeats=2 if B == 10_000 else 5) for B in (1, 100, 1_000, 10_000)}
     parts = {B: split(res, sc, B) for B in (1_000, 10_000)}
@@ -280,7 +280,7 @@ def main() -> None:
     print(f"  workbench sweep --samples 10000 in a fresh process (best of 3): wall_s {wall:.2f} s, whole command {command:.2f} s")
     start, floor = _worker_floor()
     print(
-        f"  a fresh command's least fixed cost: the interpreter {start:.3f} s + a worker's numba start {floor:.3f} s; "
+        f"  a fresh command's least fixed cost: the interpreter {start:.3f} s + a worker's engine start {floor:.3f} s; "
         f"with nothing else it would be {(start + floor + sweep_wall[2][0]) / sweep_wall[2][0]:.2f}x the library call"
     )
     hwang = _hwang_sweep()

@@ -75,48 +75,56 @@ def bandwidth() -> float:
     return 3 * 8 * n / best
 
 
-def engine_step() -> float:
-    """Seconds per member and inner step of the compiled loop alone (batch 1,000)."""
+def engine_step(engine: str) -> float:
+    """Seconds per member and inner step of the compiled loop alone (batch 1,000): ``engine`` "lanes" (the
+    loop in SIMD lanes, C) or "numba" (``run_members``)."""
     import workbench
     import workbench.sim.scenario as S
+    from workbench.sim.closed_loop import advance
+    from workbench.sim.kernels import run_members
+
+    orig = advance if engine == "lanes" else (lambda *a: run_members(*a))
 
     res = workbench.design(workbench.load_design(ROOT / "designs/feliu-two-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")
     rng = np.random.default_rng(0)
     kw = {"payload": rng.uniform(0.07, 0.35, 1000), "coulomb": rng.uniform(0.1, 0.4, 1000)}
-    S.run_scenario(res, sc, trace=False, **kw)
     spent = [0.0]
-    orig = S.run_members
 
     def timed(*a):
         t0 = time.perf_counter()
         orig(*a)
         spent[0] += time.perf_counter() - t0
 
-    S.run_members = timed
+    S.advance = timed
     try:
+        S.run_scenario(res, sc, trace=False, **kw)  # loads (or compiles) the engine
         best = np.inf
-        for _ in range(3):
+        for _ in range(5):
             spent[0] = 0.0
             S.run_scenario(res, sc, trace=False, **kw)
             best = min(best, spent[0])
     finally:
-        S.run_members = orig
+        S.advance = advance
     steps = int(round(sc.duration / res.spec.inner.period))
     return best / (1000 * steps)
 
 
 def main() -> None:
-    peak, bw, step = peak_flops(), bandwidth(), engine_step()
+    from workbench.sim.closed_loop import engine_name
+
+    peak, bw = peak_flops(), bandwidth()
     bound = max(FLOPS_PER_STEP / peak, 8 / bw)
     print("This machine, one core:")
     print(f"  peak arithmetic (fused multiply-adds, L1)         {peak / 1e9:8.1f} GFLOP/s")
     print(f"  memory bandwidth (STREAM triad, 480 MB)           {bw / 1e9:8.1f} GB/s")
-    print("The engine's step (two-mass adaptive, batch 1,000, the compiled loop alone):")
-    print(f"  measured                                          {step * 1e9:8.1f} ns per member and step")
-    print(f"  its arithmetic, ~{FLOPS_PER_STEP} flops and 8 bytes: the roofline's bound {bound * 1e9:8.1f} ns")
-    print(f"  measured / bound                                  {step / bound:8.1f} x  (issue 28's target: <= 3 x)")
-    print(f"  achieved                                          {FLOPS_PER_STEP / step / 1e9:8.2f} GFLOP/s")
+    print(f"  the common step's ~{FLOPS_PER_STEP} flops and 8 bytes: the roofline's bound {bound * 1e9:8.1f} ns")
+    print("The engine's step (two-mass adaptive, batch 1,000, the compiled loop alone, best of 5):")
+    for engine in ("lanes", "numba") if engine_name() == "lanes" else ("numba",):
+        step = engine_step(engine)
+        print(f"  {engine:5s} measured                                    {step * 1e9:8.1f} ns per member and step")
+        print(f"  {engine:5s} measured / bound                            {step / bound:8.1f} x  (issue 28's target: <= 3 x)")
+        print(f"  {engine:5s} achieved                                    {FLOPS_PER_STEP / step / 1e9:8.2f} GFLOP/s")
 
 
 if __name__ == "__main__":

@@ -322,7 +322,10 @@ def test_a_change_of_1e8_is_seen(path, command):
     assert differences(then, then) == []
 
 
-#: A scenario's own keys that are not simulated figures (kept for a quantized encoder's runs too).
+#: A scenario's own keys that are not simulated figures (kept for a quantized encoder's runs too). Not
+#: ``stable``: on a loop that hunts by the encoder's counts it compares two quarters' peaks of the limit
+#: cycle with 1.05, and the two-mass observer design's move-54g sits on that line (measured: a ratio of
+#: 1.010 with numba's fused multiply-adds, 1.090 in SIMD lanes or numba's generic CPU, which do not fuse).
 SCENARIO_KEYS = {
     "name",
     "payload",
@@ -333,7 +336,6 @@ SCENARIO_KEYS = {
     "residual_window",
     "phases",
     "loop",
-    "stable",
 }
 
 

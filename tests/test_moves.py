@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 import subprocess
 
@@ -251,6 +252,8 @@ def test_moves_at_run_time_run_on_the_one_compiled_loop(tmp_path):
         f"    workbench.verify(workbench.load_design({str(DESIGNS)!r} + '/' + name + '.toml'))\n"
         "print(len(run_members.signatures))\n"
     )
-    p = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    # (the numba loop: where this machine compiles C, the loop in lanes runs them, and numba compiles nothing)
+    env = {**os.environ, "WORKBENCH_ENGINE": "numba"}
+    p = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split()[-1] == "1", p.stdout

@@ -72,14 +72,15 @@ def test_interrupt_says_so_and_exits_130(tmp_path, event):
 
 
 def test_interrupt_with_empty_caches_is_130_and_the_next_run_works(tmp_path):
-    # A fresh clone: numba's cache and the compiled manipulator step are not there yet. Ctrl-C lands in
-    # numba's compilation of the engine (the first scenario starts it, and the progress says so) and in
+    # A fresh clone: the compiled closed loop and the compiled manipulator step are not there yet. Ctrl-C
+    # lands in the engine's compilation (cc builds the loop in lanes; the first scenario starts it, and the
+    # progress says so: it takes a second or more, and the scenarios after it longer still) and in
     # the manipulator's first scenarios (its step compiled by cc); each is 130 with nothing written, and
     # the caches stay usable.
     # (The three-mass arm: the flexible-arm engine without the QP's kernels, whose compilation would
     # only lengthen the run before the event.)
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "XDG_CACHE_HOME": str(tmp_path / "cache")}
-    for design, event in ((THREE, "progress: compiling the engine (numba, once per cache"), (HWANG, "progress: scenarios 0%")):
+    for design, event in ((THREE, "progress: compiling the engine ("), (HWANG, "progress: scenarios 0%")):
         run = start_until(["verify", design, "--out", "out", "--no-report"], tmp_path, event, env=env)
         run.proc.send_signal(signal.SIGINT)
         code, _, err = run.finish()

@@ -13,21 +13,17 @@ virtual machine then runs the same function.
 
 from __future__ import annotations
 
-__all__ = ["compiled_function", "compiled_library"]
+__all__ = ["compiled_function", "compiled_library", "library_path"]
 
 
-def compiled_library(src: bytes, flags: tuple[str, ...], stem: str):
-    """The shared library of the C ``src`` compiled with ``flags``, cached on disk by the hash of both
-    (and casadi's version): its path, or None without a compiler or a home folder (``WORKBENCH_NO_COMPILE``
-    set), or when the build fails. Concurrent runs are safe (an atomic rename)."""
+def library_path(src: bytes, flags: tuple[str, ...], stem: str, version: str | None = None):
+    """Where :func:`compiled_library` keeps the library of ``src`` (built or not yet), with the compiler
+    that builds it: ``(path, cc)``, or None without a compiler or a home folder, or with
+    ``WORKBENCH_NO_COMPILE`` set."""
     import hashlib
     import os
     import shutil
-    import subprocess
-    import tempfile
     from pathlib import Path
-
-    import casadi as ca
 
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if os.environ.get("WORKBENCH_NO_COMPILE") or cc is None:
@@ -36,8 +32,30 @@ def compiled_library(src: bytes, flags: tuple[str, ...], stem: str):
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "workbench"
     except (RuntimeError, KeyError):  # no home folder: no cache, the virtual machine runs it
         return None
-    key = hashlib.sha256(src + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()[:20]
-    lib = base / f"{stem}-{key}.so"
+    if version is None:
+        import casadi as ca
+
+        version = ca.__version__
+    key = hashlib.sha256(src + " ".join(flags).encode() + version.encode()).hexdigest()[:20]
+    return base / f"{stem}-{key}.so", cc
+
+
+def compiled_library(src: bytes, flags: tuple[str, ...], stem: str, version: str | None = None):
+    """The shared library of the C ``src`` compiled with ``flags``, cached on disk by the hash of both
+    and ``version`` (default: casadi's, for casadi's generated C): its path, or None without a compiler or
+    a home folder (``WORKBENCH_NO_COMPILE`` set), or when the build fails. Concurrent runs are safe (an
+    atomic rename)."""
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    where = library_path(src, flags, stem, version)
+    if where is None:
+        return None
+    lib, cc = where
+    base, key = lib.parent, lib.stem.rsplit("-", 1)[1]
     if lib.is_file():
         return lib
     with tempfile.TemporaryDirectory() as tmp:

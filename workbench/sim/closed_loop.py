@@ -27,9 +27,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from workbench.sim.kernels import FOUR_PHASE, MOVE, run_members, warm, work_array
+from workbench.sim import kernels
+from workbench.sim.kernels import FOUR_PHASE, MOVE, run_members, work_array
 
 __all__ = [
+    "advance",
     "LoopConfig",
     "LoopRefs",
     "LoopMembers",
@@ -38,6 +40,8 @@ __all__ = [
     "run_members",
     "work_array",
     "warm",
+    "engine_ready",
+    "engine_name",
     "MOVE",
     "FOUR_PHASE",
 ]
@@ -164,3 +168,39 @@ class LoopOut(NamedTuple):
     masses: np.ndarray  # (B, N, n)
     estimated: np.ndarray  # (B, N, n) Θ the controller used (measured, or the filter's estimate)
     sensed: np.ndarray  # (B, N, p) what the filter's sensors read (B, 0, 0 without a filter)
+
+
+def advance(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out, work) -> None:
+    """Advance members b0..b1−1 over steps k0..k1−1: :func:`~workbench.sim.loop_lanes.run_lanes` (members in
+    SIMD lanes, C) where this machine compiles it, else :func:`run_members` (numba); the same arguments,
+    the same loop (``work``: :func:`work_array`, the numba loop's scratch)."""
+    from workbench.sim.loop_lanes import lane_loop, run_lanes
+
+    if lane_loop() is not None:
+        run_lanes(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out)
+    else:
+        run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out, work)
+
+
+def engine_name() -> str:
+    """The loop :func:`advance` runs here: ``"lanes"`` (C, members in SIMD lanes) or ``"numba"``."""
+    from workbench.sim.loop_lanes import lanes_state
+
+    return "numba" if lanes_state() == "off" else "lanes"
+
+
+def engine_ready() -> bool:
+    """Whether the closed loop's first run in this process only loads it (False: that run compiles it,
+    about 2 s in C, 20–40 s with numba, once per cache)."""
+    from workbench.sim.loop_lanes import lanes_state
+
+    state = lanes_state()
+    return kernels.engine_ready() if state == "off" else state == "ready"
+
+
+def warm() -> None:
+    """Load the closed loop into this process (a sweep's worker does so while the parent designs)."""
+    from workbench.sim.loop_lanes import lane_loop
+
+    if lane_loop() is None:
+        kernels.warm()

@@ -52,7 +52,7 @@ from workbench.sim.closed_loop import (
     LoopOut,
     LoopRefs,
     LoopState,
-    run_members,
+    advance,
     work_array,
 )
 
@@ -327,7 +327,7 @@ def _run(result, ctrl, plant, cfg, refs: _References, N: int, members, state, ou
             tuned = (seg.gain, seg.use_m)
         for b0 in range(0, B, BLOCK):
             b1 = min(B, b0 + BLOCK)
-            run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs.loop, seg, state, out, work)
+            advance(b0, b1, k0, k1, pre_first, pre_end, cfg, refs.loop, seg, state, out, work)
             done += (b1 - b0) * (k1 - k0)
             if progress:
                 progress(done / total)

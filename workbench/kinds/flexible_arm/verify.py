@@ -11,7 +11,7 @@ from workbench.control.registries import CONTROLLERS
 from workbench.control.retune import RETUNE_METHODS, pole_map
 from workbench.figures import ARM_RUN_FIGURES
 from workbench.quantities import clean
-from workbench.sim.kernels import engine_ready
+from workbench.sim.closed_loop import engine_name, engine_ready
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
 from workbench.stages.design import design
@@ -134,8 +134,11 @@ def retune_warnings(spec: DesignSpec, res) -> list[str]:
     ]
 
 
-#: The progress stage while the first scenario compiles the engine (an empty numba cache: a fresh install).
-COMPILING = "compiling the engine (numba, once per cache: 20-40 s)"
+#: The progress stage while the first scenario compiles the engine (an empty cache: a fresh install), by engine.
+COMPILING = {
+    "lanes": "compiling the engine (C, once per cache: about 2 s)",
+    "numba": "compiling the engine (numba, once per cache: 20-40 s)",
+}
 
 
 def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | None = None) -> VerifyResult:
@@ -167,8 +170,9 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
     runs = []
     scen = []
     compiling = bool(spec.scenarios) and progress is not None and not engine_ready()
+    stage = COMPILING[engine_name()]
     if compiling:  # said before the first scenario sits at 0 % for the compile
-        progress(COMPILING, 0.0)
+        progress(stage, 0.0)
     for i, sc in enumerate(spec.scenarios):
 
         def prog(frac, i=i, name=sc.name):
@@ -178,7 +182,7 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
         prog(0.0)  # before the engine starts (its first run in a process loads or compiles it)
         run = run_scenario(res, sc, progress=prog)
         if compiling and i == 0:
-            progress(COMPILING, 1.0)
+            progress(stage, 1.0)
         if progress:
             progress(f"scenario {sc.name}", 1.0)
         runs.append(run)

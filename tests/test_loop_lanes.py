@@ -1,0 +1,123 @@
+"""The closed loop in SIMD lanes (``workbench/sim/loop_lanes.c``) against the numba loop it ports
+(``workbench/sim/kernels.py``'s ``run_members``), on every scenario of the shipped flexible-arm designs.
+
+The lanes do not fuse a multiply and an add (``-ffp-contract=off``); numba's loop does where its CPU has
+FMA. Where numba compiles for a CPU without FMA (``NUMBA_CPU_NAME=generic``, as ``.ci/run``'s second pass
+runs this file), the two are the same IEEE operations in the same order: every trace, figure and blow-up
+time is held equal, bit for bit. With FMA, they are held to the golden rule for simulated figures
+(tests/test_golden.py: 1e-7 of the run's scale); a design whose encoder counts (a discontinuous loop)
+only until the first reading across a count, and its Kalman-filter loop amplifies a last-bit difference
+about 1.09× a step (measured: 1e-16 at step 16, 3e-4 A at step 192), so only its first 64 steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numba
+import numpy as np
+import pytest
+from conftest import DESIGNS
+
+import workbench
+import workbench.sim.scenario as S
+from workbench.sim import closed_loop
+from workbench.sim.kernels import run_members
+from workbench.sim.loop_lanes import lanes_and_flags, lanes_state
+
+pytestmark = pytest.mark.skipif(lanes_state() == "off", reason="no C compiler: the numba loop is the only one")
+
+FLEXIBLE = ["feliu-single-mass", "feliu-two-mass", "three-mass-arm", "two-mass-observer"]
+TRACES = ("tip", "motor", "motor_ref", "current", "estimate", "masses", "measured")
+
+
+def _numba_fuses() -> bool:
+    """Whether numba's loop here fuses multiply-adds: it compiles for this CPU (not ``generic``) and the
+    CPU has FMA."""
+    if (numba.config.CPU_NAME or "host") == "generic":
+        return False
+    with open("/proc/cpuinfo") as fh:
+        return "fma" in next((ln for ln in fh if ln.startswith("flags")), "").split()
+
+
+def _numba(*args):
+    run_members(*args)
+
+
+@pytest.fixture(scope="module")
+def designs():
+    return {name: (spec, workbench.design(spec, optimise=False)) for name in FLEXIBLE
+            for spec in [workbench.load_design(DESIGNS / f"{name}.toml")]}  # fmt: skip
+
+
+def _both(monkeypatch, res, sc, **kw):
+    runs = []
+    for engine in (_numba, closed_loop.advance):
+        monkeypatch.setattr(S, "advance", engine)
+        runs.append(S.run_scenario(res, sc, trace=True, **kw))
+    return runs
+
+
+def _members(B: int) -> dict:
+    """B members (not a multiple of the lanes: the last group has idle lanes), payload and friction varied."""
+    rng = np.random.default_rng(7)
+    return {"payload": rng.uniform(0.05, 0.4, B), "coulomb": rng.uniform(0.0, 0.4, B)}
+
+
+def _compare(a, b, quantised: bool, fused: bool):
+    for key in TRACES:
+        x, y = np.asarray(a.trace[key]), np.asarray(b.trace[key])
+        if not fused:
+            assert np.array_equal(x, y, equal_nan=True), key
+            continue
+        if quantised:
+            x, y = x[:, :64], y[:, :64]
+        assert np.array_equal(np.isnan(x), np.isnan(y)), key
+        scale = float(np.nanmax(np.abs(x))) if np.isfinite(x).any() else 0.0
+        np.testing.assert_allclose(y, x, rtol=0, atol=1e-7 * scale + 1e-10, equal_nan=True, err_msg=key)
+    if not fused or not quantised:
+        for k, v in a.figures.items():
+            va, vb = np.asarray(v, dtype=float), np.asarray(b.figures[k], dtype=float)
+            if fused:
+                np.testing.assert_allclose(vb, va, rtol=1e-7, atol=1e-10, equal_nan=True, err_msg=k)
+            else:
+                assert np.array_equal(va, vb, equal_nan=True), k
+
+
+@pytest.mark.parametrize("name", FLEXIBLE)
+def test_lanes_run_every_scenario_as_the_numba_loop(designs, monkeypatch, name):
+    spec, res = designs[name]
+    quantised = spec.sensors.encoder_resolution > 0
+    W = lanes_and_flags()[0]
+    for sc in spec.scenarios:
+        a, b = _both(monkeypatch, res, sc, **_members(W + 3))
+        _compare(a, b, quantised, _numba_fuses())
+
+
+def test_members_that_blow_up_stop_where_the_numba_loop_stops_them(monkeypatch):
+    # The single-mass arm's nominal loop at 15 g (Fig. 14: unstable below 15.73 g) with a 100 A amplifier:
+    # members of one group of lanes blow up at different steps (measured: 0.07-0.57 s), others do not.
+    spec = workbench.load_design(DESIGNS / "feliu-single-mass.toml")
+    spec = dc.replace(spec, motor=dc.replace(spec.motor, current_limit=100.0))
+    res = workbench.design(spec, optimise=False)
+    sc = next(s for s in spec.scenarios if s.name == "nominal-15g")
+    payload = np.resize([0.005, 0.010, 0.015, 0.02, 0.03, 0.05, 0.1], 2 * lanes_and_flags()[0] + 1)
+    a, b = _both(monkeypatch, res, sc, payload=payload)
+    blown = np.isfinite(np.asarray(a.figures["blowup_time"], dtype=float))
+    assert blown.any() and not blown.all()  # the case this test is for: both kinds in one group of lanes
+    ta, tb = (np.asarray(r.figures["blowup_time"], dtype=float) for r in (a, b))
+    if _numba_fuses():  # a growing loop amplifies the last bits (7 % of its samples differ by 1e-6): the
+        # same members blow up, within two steps of each other (the growth's time is logarithmic in them)
+        assert np.array_equal(np.isnan(ta), np.isnan(tb))
+        np.testing.assert_allclose(tb, ta, rtol=0, atol=2 * spec.inner.period + 1e-12)
+    else:
+        _compare(a, b, False, False)
+
+
+def test_a_noisy_scenario_reads_each_members_own_draws(designs, monkeypatch):
+    spec, res = designs["feliu-two-mass"]
+    sc = spec.scenarios[0]
+    B = lanes_and_flags()[0] + 1
+    a, b = _both(monkeypatch, res, sc, noise=np.linspace(0.0, 2e-3, B), **_members(B))
+    assert not np.array_equal(a.trace["measured"][1], a.trace["masses"][1])  # the noise is on
+    _compare(a, b, False, _numba_fuses())
