@@ -81,9 +81,9 @@ def engine_step(engine: str) -> float:
     import workbench
     import workbench.sim.scenario as S
     from workbench.sim.closed_loop import advance
-    from workbench.sim.kernels import run_members
+    from workbench.sim.kernels import run_members, work_array
 
-    orig = advance if engine == "lanes" else (lambda *a: run_members(*a))
+    orig = advance if engine == "lanes" else (lambda *a: run_members(*a, work_array(a[9].z.shape[1])))
 
     res = workbench.design(workbench.load_design(ROOT / "designs/feliu-two-mass.toml"), optimise=False)
     sc = next(s for s in res.spec.scenarios if s.name == "adaptive-54g")

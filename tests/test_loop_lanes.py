@@ -22,7 +22,7 @@ from conftest import DESIGNS
 import workbench
 import workbench.sim.scenario as S
 from workbench.sim import closed_loop
-from workbench.sim.kernels import run_members
+from workbench.sim.kernels import run_members, work_array
 from workbench.sim.loop_lanes import lanes_and_flags, lanes_state
 
 pytestmark = pytest.mark.skipif(lanes_state() == "off", reason="no C compiler: the numba loop is the only one")
@@ -41,7 +41,7 @@ def _numba_fuses() -> bool:
 
 
 def _numba(*args):
-    run_members(*args)
+    run_members(*args, work_array(args[9].z.shape[1]))  # closed_loop.advance's arguments, and numba's scratch
 
 
 @pytest.fixture(scope="module")

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.plants.arm import arm_generator
-from workbench.sim.kernels import step_kernel
 
 __all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS"]
 
@@ -97,6 +96,8 @@ class ArmBatch:
         mode decision, the exact flow, up to :data:`MAX_EVENTS` friction events
         located inside the step, and the chattering guard.
         """
+        from workbench.sim.kernels import step_kernel  # numba, imported where it runs
+
         i = np.ascontiguousarray(np.broadcast_to(np.asarray(current, dtype=float), self.coulomb.shape))
         z, mode, size = step_kernel(
             np.ascontiguousarray(st.z), np.ascontiguousarray(st.mode, dtype=float), i, self.coulomb, self.flows

@@ -27,8 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from workbench.sim import kernels
-from workbench.sim.kernels import FOUR_PHASE, MOVE, run_members, work_array
+from workbench.control.experiment import FOUR_PHASE, MOVE
 
 __all__ = [
     "advance",
@@ -37,8 +36,6 @@ __all__ = [
     "LoopMembers",
     "LoopState",
     "LoopOut",
-    "run_members",
-    "work_array",
     "warm",
     "engine_ready",
     "engine_name",
@@ -170,16 +167,18 @@ class LoopOut(NamedTuple):
     sensed: np.ndarray  # (B, N, p) what the filter's sensors read (B, 0, 0 without a filter)
 
 
-def advance(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out, work) -> None:
+def advance(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out) -> None:
     """Advance members b0..b1−1 over steps k0..k1−1: :func:`~workbench.sim.loop_lanes.run_lanes` (members in
-    SIMD lanes, C) where this machine compiles it, else :func:`run_members` (numba); the same arguments,
-    the same loop (``work``: :func:`work_array`, the numba loop's scratch)."""
+    SIMD lanes, C) where this machine compiles it, else :func:`~workbench.sim.kernels.run_members` (numba,
+    imported only then); the same arguments, the same loop."""
     from workbench.sim.loop_lanes import lane_loop, run_lanes
 
     if lane_loop() is not None:
         run_lanes(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out)
     else:
-        run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out, work)
+        from workbench.sim.kernels import run_members, work_array
+
+        run_members(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out, work_array(s.z.shape[1]))
 
 
 def engine_name() -> str:
@@ -195,7 +194,11 @@ def engine_ready() -> bool:
     from workbench.sim.loop_lanes import lanes_state
 
     state = lanes_state()
-    return kernels.engine_ready() if state == "off" else state == "ready"
+    if state == "off":
+        from workbench.sim import kernels
+
+        return kernels.engine_ready()
+    return state == "ready"
 
 
 def warm() -> None:
@@ -203,4 +206,6 @@ def warm() -> None:
     from workbench.sim.loop_lanes import lane_loop
 
     if lane_loop() is None:
+        from workbench.sim import kernels
+
         kernels.warm()

@@ -125,7 +125,7 @@ def run_excitation(result, sc, *, progress=None) -> ExcitationRun:
     from workbench.control.arm_controller import ArmController, inner_loop, outer_controller
     from workbench.control.estimator import PayloadEstimator
     from workbench.control.experiment import identification_schedule
-    from workbench.sim.closed_loop import LoopMembers, LoopRefs, advance, work_array
+    from workbench.sim.closed_loop import LoopMembers, LoopRefs, advance
     from workbench.sim.scenario import loop_config, loop_out, loop_state
 
     spec = result.spec
@@ -157,10 +157,10 @@ def run_excitation(result, sc, *, progress=None) -> ExcitationRun:
         np.array([float(arm.masses[-1])]), np.zeros((1, 2 * n)), np.zeros((1, 0)), np.array([sc.noise]), draws, np.zeros((1, 0, 2)),
         plant.coulomb, plant.flows,
     )  # fmt: skip
-    state, out, work = loop_state(plant, ctrl, spec.sensors.fit), loop_out(1, N, n, True), work_array(plant.d)
+    state, out = loop_state(plant, ctrl, spec.sensors.fit), loop_out(1, N, n, True)
     chunk = 2500
     for k0 in range(0, N, chunk):
-        advance(0, 1, k0, min(N, k0 + chunk), True, False, cfg, refs, mem, state, out, work)
+        advance(0, 1, k0, min(N, k0 + chunk), True, False, cfg, refs, mem, state, out)
         if progress:
             progress(min(N, k0 + chunk) / N)
     motor_t, Th = out.motor[0], out.masses[0]

@@ -131,15 +131,15 @@ static double event_time(const Arm1 *a, const double *z0, const double *z1, doub
     double g0, d0, g1, d1;
     sw(a, z0, md, &g0, &d0);
     sw(a, z1, md, &g1, &d1);
-    double lo = 0.0, hi = 1.0, s0 = sgn(g0);
-    for (int it = 0; it < 16; it++) {
+    double lo = 0.0, hi = 1.0;
+    const int s0 = (g0 > 0) - (g0 < 0);
+    for (int it = 0; it < 16; it++) { /* without a branch: which half is a coin toss the predictor loses */
         double u = 0.5 * (lo + hi), u2 = u * u, u3 = u2 * u;
         double hv = (2 * u3 - 3 * u2 + 1) * g0 + (u3 - 2 * u2 + u) * hh * d0 + (-2 * u3 + 3 * u2) * g1 +
                     (u3 - u2) * hh * d1;
-        if (sgn(hv) == s0)
-            lo = u;
-        else
-            hi = u;
+        const int same = ((hv > 0) - (hv < 0)) == s0;
+        lo = same ? u : lo;
+        hi = same ? hi : u;
     }
     double tau0 = 0.5 * (lo + hi) * hh;
     double v[D], Mv[D], MMv[D];

@@ -82,7 +82,7 @@ def _build() -> tuple | None:
     if os.environ.get("WORKBENCH_ENGINE", "").lower() == "numba":
         return None
     W, flags = lanes_and_flags()
-    return _SOURCE.read_bytes(), ("-O2", "-ffp-contract=off", f"-DW={W}", *flags), "loop", "loop-lanes-1"
+    return _SOURCE.read_bytes(), ("-O3", "-ffp-contract=off", f"-DW={W}", *flags), "loop", "loop-lanes-1"
 
 
 def lanes_state() -> str:
@@ -169,4 +169,5 @@ def run_lanes(b0, b1, k0, k1, pre_first, pre_end, cfg, refs, mem, s, out) -> Non
     c.s_blown = _inout(s.blown, np.bool_)
     for f in _OUT:
         setattr(c, f"o_{f}", _inout(getattr(out, f)))
-    fn(ctypes.byref(c), b0, b1, k0, k1, int(bool(pre_first)), int(bool(pre_end)))
+    if fn(ctypes.byref(c), b0, b1, k0, k1, int(bool(pre_first)), int(bool(pre_end))):
+        raise MemoryError("the lanes loop could not allocate its members' tables")

@@ -53,7 +53,6 @@ from workbench.sim.closed_loop import (
     LoopRefs,
     LoopState,
     advance,
-    work_array,
 )
 
 __all__ = ["ScenarioRun", "run_scenario", "BLOWUP", "loop_state", "loop_out", "loop_config"]
@@ -319,7 +318,6 @@ def _run(result, ctrl, plant, cfg, refs: _References, N: int, members, state, ou
     tuned = (nominal.gain, nominal.use_m)
     segments = [(0, k_est, True, True), (k_est, N, False, False)] if k_est < N else [(0, N, True, False)]
     done, total = 0, B * N
-    work = work_array(plant.d)
     for j, (k0, k1, pre_first, pre_end) in enumerate(segments):
         seg = nominal
         if j == 1:
@@ -327,7 +325,7 @@ def _run(result, ctrl, plant, cfg, refs: _References, N: int, members, state, ou
             tuned = (seg.gain, seg.use_m)
         for b0 in range(0, B, BLOCK):
             b1 = min(B, b0 + BLOCK)
-            advance(b0, b1, k0, k1, pre_first, pre_end, cfg, refs.loop, seg, state, out, work)
+            advance(b0, b1, k0, k1, pre_first, pre_end, cfg, refs.loop, seg, state, out)
             done += (b1 - b0) * (k1 - k0)
             if progress:
                 progress(done / total)
