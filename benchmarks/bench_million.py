@@ -83,7 +83,7 @@ def main() -> None:
     print(f"  linear time: {ratio:.3f} x the short sweep's per sample (bound 1.1: {'met' if ratio <= 1.1 else 'not met'})")
     print(f"  memory: {gib:.2f} GiB for the whole tree (bound 1 GiB: {'met' if gib < 1 else 'not met'})")
     print(
-        f"  wall: {long['wall_s']:.1f} s (issue 28's 60 s bound is for an engine 2.6x faster than today's: "
+        f"  wall: {long['wall_s']:.1f} s (issue 28's 60 s bound, asked of an engine within 3x of the roofline: "
         f"{'met' if long['wall_s'] <= 60 else 'not met'})"
     )
 
