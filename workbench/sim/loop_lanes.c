@@ -14,6 +14,7 @@
  */
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #ifndef W
@@ -50,40 +51,50 @@ static inline double pmin(double a, double b) { return b < a ? b : a; }
 typedef struct {
     int d, D, levels;
     double K, h, cf, i;
-    const double *row, *Pm, *Ps, *Mm, *Ms; /* this member's */
+    const double *row, *Mm, *Ms;         /* this member's: the coupling row, the generators (rows) */
+    const double *PmT, *PsT, *MmT, *MsT; /* its binary powers and generators by columns (transposed) */
 } Arm1;
 
-/* out[:rows] = A[:rows, :cols]·v, each row summed over c = 0, 1, … as kernels.py's _mv sums it. Four rows
- * at a time: their four chains of additions are independent, so they overlap in the pipeline (one row's
- * chain alone waits on each addition); each row's sum is the same, in the same order. */
-static void mv(const double *restrict A, const double *restrict v, double *restrict out, int rows, int cols) {
-    int r = 0;
-    for (; r + 4 <= rows; r += 4) {
-        const double *a0 = A + r * cols, *a1 = a0 + cols, *a2 = a1 + cols, *a3 = a2 + cols;
-        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-        for (int c = 0; c < cols; c++) {
-            s0 += a0[c] * v[c];
-            s1 += a1[c] * v[c];
-            s2 += a2[c] * v[c];
-            s3 += a3[c] * v[c];
+typedef double v8 __attribute__((vector_size(64))); /* eight doubles: a 2-mass arm's flow input */
+
+/* out[:rows] = A[:rows, :cols]·v from A by columns (AT[c·cols + r] = A[r, c]): each row summed over
+ * c = 0, 1, … as kernels.py's _mv sums it (the same bits), all the rows at once: a column is one vector
+ * operation, the rows' chains of additions independent. */
+static inline void mvt(const double *restrict AT, const double *restrict v, double *restrict out, int rows, int cols) {
+    if (cols == 8) { /* the 2-mass arm: the eight rows in one vector */
+        v8 acc = {0};
+        for (int c = 0; c < 8; c++) {
+            v8 col;
+            memcpy(&col, AT + c * 8, sizeof col);
+            acc += col * v[c];
         }
-        out[r] = s0;
-        out[r + 1] = s1;
-        out[r + 2] = s2;
-        out[r + 3] = s3;
+        double o[8];
+        memcpy(o, &acc, sizeof o);
+        for (int r = 0; r < rows; r++) out[r] = o[r];
+        return;
     }
-    for (; r < rows; r++) {
-        double acc = 0.0;
-        for (int c = 0; c < cols; c++) acc += A[r * cols + c] * v[c];
-        out[r] = acc;
+    double acc[cols];
+    for (int r = 0; r < cols; r++) acc[r] = 0.0;
+    for (int c = 0; c < cols; c++) {
+        const double vc = v[c];
+        const double *col = AT + (size_t)c * cols;
+        for (int r = 0; r < cols; r++) acc[r] += col[r] * vc;
     }
+    for (int r = 0; r < rows; r++) out[r] = acc[r];
+}
+
+/* The square D × D matrices ``A`` (``count`` of them, one after the other) by columns into ``AT``. */
+static void transpose(const double *A, double *AT, int count, int D) {
+    for (int m = 0; m < count; m++)
+        for (int r = 0; r < D; r++)
+            for (int q = 0; q < D; q++) AT[((size_t)m * D + q) * D + r] = A[((size_t)m * D + r) * D + q];
 }
 
 /* Flow over tau in [0, h] from z in mode md, into out (d): the binary powers, then a second-order
  * Taylor step (kernels.py's _flow_t). */
 static void flow_t(const Arm1 *a, const double *z, double md, double tau, double *out) {
     int d = a->d, D = a->D;
-    const double *P = md == 0.0 ? a->Ps : a->Pm, *M = md == 0.0 ? a->Ms : a->Mm;
+    const double *P = md == 0.0 ? a->PsT : a->PmT, *M = md == 0.0 ? a->MsT : a->MmT;
     double v[D], w[D], Mv[D];
     for (int j = 0; j < d; j++) v[j] = z[j];
     v[d] = a->i;
@@ -92,14 +103,14 @@ static void flow_t(const Arm1 *a, const double *z, double md, double tau, double
     double wk = 1.0;
     for (int k = 0; k < a->levels + 1; k++) {
         if (rest >= wk) {
-            mv(P + (size_t)k * D * D, v, w, D, D);
+            mvt(P + (size_t)k * D * D, v, w, D, D);
             for (int r = 0; r < D; r++) v[r] = w[r];
             rest -= wk;
         }
         wk *= 0.5;
     }
-    mv(M, v, Mv, D, D);
-    mv(M, Mv, w, D - 2, D);
+    mvt(M, v, Mv, D, D);
+    mvt(M, Mv, w, D - 2, D);
     double dl = rest * a->h;
     for (int r = 0; r < d; r++) out[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * w[r];
 }
@@ -127,7 +138,7 @@ static void sw(const Arm1 *a, const double *z, double md, double *g, double *dg)
 
 static double event_time(const Arm1 *a, const double *z0, const double *z1, double md, double hh, double *ze) {
     int d = a->d, D = a->D;
-    const double *M = md == 0.0 ? a->Ms : a->Mm;
+    const double *MT = md == 0.0 ? a->MsT : a->MmT;
     double g0, d0, g1, d1;
     sw(a, z0, md, &g0, &d0);
     sw(a, z1, md, &g1, &d1);
@@ -146,8 +157,8 @@ static double event_time(const Arm1 *a, const double *z0, const double *z1, doub
     flow_t(a, z0, md, tau0, v);
     v[d] = a->i;
     v[d + 1] = md * a->cf;
-    mv(M, v, Mv, D, D);
-    mv(M, Mv, MMv, D - 2, D);
+    mvt(MT, v, Mv, D, D);
+    mvt(MT, Mv, MMv, D - 2, D);
     double dl = 0.0;
     for (int it = 0; it < 2; it++) {
         for (int r = 0; r < d; r++) ze[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * MMv[r];
@@ -245,6 +256,11 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
     double Th_f[n][W], vel[n][W], zc[d][W], z1[d][W], zu[D][W], zo[d][W];
     int64_t bl[W];
     int alive[W];
+    /* each lane's binary powers and generators of both modes by columns, for its events */
+    const int lev = (int)c->levels;
+    const size_t per_lane = (size_t)(2 * (lev + 1) + 2) * D * D;
+    double *tables = malloc(sizeof(double) * W * per_lane);
+    if (tables == NULL) return -1;
     for (int64_t g = b0; g < b1; g += W) {
         const int nl = (int)(b1 - g < W ? b1 - g : W);
         int any = 0;
@@ -268,6 +284,12 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
             use_m[l] = c->use_m[b];
             noise[l] = c->noise[b];
             for (int j = 0; j < 2 * n; j++) gain[j][l] = c->gain[b * 2 * n + j];
+            double *T = tables + (size_t)l * per_lane;
+            const size_t pw = (size_t)(lev + 1) * D * D;
+            transpose(c->Pm + b * pw, T, lev + 1, D);
+            transpose(c->Ps + b * pw, T + pw, lev + 1, D);
+            transpose(c->Mm + (size_t)b * D * D, T + 2 * pw, 1, D);
+            transpose(c->Ms + (size_t)b * D * D, T + 2 * pw + (size_t)D * D, 1, D);
         }
         if (!any) continue;
         /* the lanes' state rows, named as the batch's fields */
@@ -605,10 +627,11 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
             if (any_event)
                 LANES if (event[l] && alive[l]) {
                         const int64_t b = bl[l];
-                        const int lev = (int)c->levels;
+                        const double *T = tables + (size_t)l * per_lane;
                         Arm1 a = {d, D, lev, c->K, c->h, CF[l], current[l], c->row + b * d,
-                                  c->Pm + (size_t)b * (lev + 1) * D * D, c->Ps + (size_t)b * (lev + 1) * D * D,
-                                  c->Mm + (size_t)b * D * D, c->Ms + (size_t)b * D * D};
+                                  c->Mm + (size_t)b * D * D, c->Ms + (size_t)b * D * D,
+                                  T, T + (size_t)(lev + 1) * D * D, T + (size_t)2 * (lev + 1) * D * D,
+                                  T + (size_t)(2 * lev + 3) * D * D};
                         double zs[d], ze[d];
                         for (int j = 0; j < d; j++) {
                             zs[j] = z[j][l];
@@ -644,5 +667,6 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
         }
         LANES if (alive[l]) move_lane(c, dm, lanes, l, bl[l], 0);
     }
+    free(tables);
     return 0;
 }
