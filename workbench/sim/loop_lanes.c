@@ -242,6 +242,9 @@ static size_t state_rows(const Dims dm) {
 
 int wb_lanes(void) { return W; }
 
+/* The size of the record the caller fills (loop_lanes.py checks it against its own before the first run). */
+int64_t wb_loop_size(void) { return (int64_t)sizeof(Loop); }
+
 /* Advance members b0..b1-1 over steps k0..k1-1 (kernels.py's run_members: pre_first, pre_end the same). */
 int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pre_first, int pre_end) {
     const int n = (int)c->n, d = 2 + 2 * n, D = d + 2, fit = (int)c->fit, p = (int)c->p;
@@ -255,7 +258,7 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
     double Mrs[D][W], Mrm[D][W]; /* the tip acceleration's row of each mode's generator (the filter's sensor) */
     double Th_f[n][W], vel[n][W], zc[d][W], z1[d][W], zu[D][W], zo[d][W];
     int64_t bl[W];
-    int alive[W];
+    int alive[W], transposed[W];
     /* each lane's binary powers and generators of both modes by columns, for its events */
     const int lev = (int)c->levels;
     const size_t per_lane = (size_t)(2 * (lev + 1) + 2) * D * D;
@@ -284,12 +287,7 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
             use_m[l] = c->use_m[b];
             noise[l] = c->noise[b];
             for (int j = 0; j < 2 * n; j++) gain[j][l] = c->gain[b * 2 * n + j];
-            double *T = tables + (size_t)l * per_lane;
-            const size_t pw = (size_t)(lev + 1) * D * D;
-            transpose(c->Pm + b * pw, T, lev + 1, D);
-            transpose(c->Ps + b * pw, T + pw, lev + 1, D);
-            transpose(c->Mm + (size_t)b * D * D, T + 2 * pw, 1, D);
-            transpose(c->Ms + (size_t)b * D * D, T + 2 * pw + (size_t)D * D, 1, D);
+            transposed[l] = 0; /* at the lane's first event (a member without friction has none) */
         }
         if (!any) continue;
         /* the lanes' state rows, named as the batch's fields */
@@ -627,7 +625,15 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
             if (any_event)
                 LANES if (event[l] && alive[l]) {
                         const int64_t b = bl[l];
-                        const double *T = tables + (size_t)l * per_lane;
+                        double *T = tables + (size_t)l * per_lane;
+                        if (!transposed[l]) {
+                            const size_t pw = (size_t)(lev + 1) * D * D;
+                            transpose(c->Pm + b * pw, T, lev + 1, D);
+                            transpose(c->Ps + b * pw, T + pw, lev + 1, D);
+                            transpose(c->Mm + (size_t)b * D * D, T + 2 * pw, 1, D);
+                            transpose(c->Ms + (size_t)b * D * D, T + 2 * pw + (size_t)D * D, 1, D);
+                            transposed[l] = 1;
+                        }
                         Arm1 a = {d, D, lev, c->K, c->h, CF[l], current[l], c->row + b * d,
                                   c->Mm + (size_t)b * D * D, c->Ms + (size_t)b * D * D,
                                   T, T + (size_t)(lev + 1) * D * D, T + (size_t)2 * (lev + 1) * D * D,

@@ -110,6 +110,9 @@ def lane_loop():
     if lib is None:
         return None
     dll = ctypes.CDLL(str(lib))
+    dll.wb_loop_size.restype = ctypes.c_int64
+    if dll.wb_loop_size() != ctypes.sizeof(_Loop):  # the C record and this one were edited apart
+        raise RuntimeError(f"loop_lanes.c's record is {dll.wb_loop_size()} bytes, loop_lanes.py's {ctypes.sizeof(_Loop)}")
     fn = dll.wb_run
     fn.argtypes = [ctypes.POINTER(_Loop), *(ctypes.c_int64,) * 4, ctypes.c_int, ctypes.c_int]
     fn.restype = ctypes.c_int
