@@ -91,11 +91,13 @@ def lanes_state() -> str:
     the numba loop runs)."""
     from workbench.native import library_path
 
+    if lane_loop.cache_info().currsize:  # tried in this process already (None: the build failed, numba runs)
+        return "ready" if lane_loop() is not None else "off"
     build = _build()
     where = None if build is None else library_path(*build)
     if where is None:
         return "off"
-    return "ready" if lane_loop.cache_info().currsize or where[0].is_file() else "to build"
+    return "ready" if where[0].is_file() else "to build"
 
 
 @cache
@@ -109,7 +111,10 @@ def lane_loop():
     lib = None if build is None else compiled_library(*build)
     if lib is None:
         return None
-    dll = ctypes.CDLL(str(lib))
+    try:
+        dll = ctypes.CDLL(str(lib))
+    except OSError:  # a library the loader refuses (a cache on a noexec mount): the numba loop runs
+        return None
     dll.wb_loop_size.restype = ctypes.c_int64
     if dll.wb_loop_size() != ctypes.sizeof(_Loop):  # the C record and this one were edited apart
         raise RuntimeError(f"loop_lanes.c's record is {dll.wb_loop_size()} bytes, loop_lanes.py's {ctypes.sizeof(_Loop)}")
