@@ -285,9 +285,10 @@ def _references(result, sc, prof, tg: np.ndarray, D: float, ko: int) -> _Referen
 
 
 def _loop_refs(*arrays) -> LoopRefs:
-    """The references as the compiled loop takes them: every array C-contiguous. numba compiles the loop
-    once per layout of its arguments, and the moves commanded at run time come as columns of one array
-    (strided): passed as they were, they cost a second compile of the whole loop (~12 s from an empty cache)."""
+    """The references as the compiled loop takes them: every array C-contiguous (the loop in lanes reads
+    them so; numba compiles its loop once per layout of its arguments, and the moves commanded at run time
+    come as columns of one array, strided: passed as they were, they cost numba a second compile of the
+    whole loop, ~12 s from an empty cache)."""
     return LoopRefs(*(np.ascontiguousarray(a, dtype=float) for a in arrays))
 
 

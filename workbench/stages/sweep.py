@@ -8,7 +8,7 @@ manipulator: the same engine as ``verify``). The scenario's checks (those naming
 at once where they are bounds or expected values.
 
 Local workers (``jobs`` > 1, one per core by default) are forked processes. For a
-flexible arm they start before the design, so that they start numba while it runs,
+flexible arm they start before the design, so that they load the compiled engine while it runs,
 and each chunk is sent to them (a few kB); a manipulator's workers are forked after
 the design and inherit it (its compiled casadi step cannot be pickled).
 """
@@ -415,8 +415,9 @@ def _ignore_sigint() -> None:
 
 
 def _warm_worker() -> None:
-    """A worker started before the design: ignore Ctrl-C, and load the compiled engine (numba's
-    first call in a process, ~0.5 s) while the parent designs, at a lower priority than it."""
+    """A worker started before the design: ignore Ctrl-C, and load the compiled engine (the loop in SIMD
+    lanes from its cache, milliseconds, built the first time on a machine; numba's first call where there is
+    no compiler, ~0.5 s) while the parent designs, at a lower priority than it."""
     import os
 
     _ignore_sigint()
