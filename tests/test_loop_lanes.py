@@ -21,6 +21,7 @@ from conftest import DESIGNS
 
 import workbench
 import workbench.sim.scenario as S
+from workbench.native import cpu_flags
 from workbench.sim import closed_loop
 from workbench.sim.kernels import run_members, work_array
 from workbench.sim.loop_lanes import lanes_and_flags, lanes_state
@@ -34,10 +35,7 @@ TRACES = ("tip", "motor", "motor_ref", "current", "estimate", "masses", "measure
 def _numba_fuses() -> bool:
     """Whether numba's loop here fuses multiply-adds: it compiles for this CPU (not ``generic``) and the
     CPU has FMA."""
-    if (numba.config.CPU_NAME or "host") == "generic":
-        return False
-    with open("/proc/cpuinfo") as fh:
-        return "fma" in next((ln for ln in fh if ln.startswith("flags")), "").split()
+    return (numba.config.CPU_NAME or "host") != "generic" and "fma" in cpu_flags()
 
 
 def _numba(*args):

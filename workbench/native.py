@@ -13,7 +13,17 @@ virtual machine then runs the same function.
 
 from __future__ import annotations
 
-__all__ = ["compiled_function", "compiled_library", "library_path"]
+__all__ = ["compiled_function", "compiled_library", "cpu_flags", "library_path"]
+
+
+def cpu_flags() -> frozenset[str]:
+    """This CPU's feature flags as Linux lists them (``/proc/cpuinfo``: ``avx2``, ``avx512f``, …); empty
+    where there is no such file."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            return frozenset(next((ln.split(":", 1)[1].split() for ln in fh if ln.startswith("flags")), []))
+    except OSError:
+        return frozenset()
 
 
 def library_path(src: bytes, flags: tuple[str, ...], stem: str, version: str | None = None):

@@ -74,12 +74,9 @@ def _ops() -> tuple[dict, dict, dict]:
 def lane_count() -> tuple[int, tuple[str, ...]]:
     """Members per vector and the compiler flags for this CPU: 4 with AVX2 (``-mavx2``, no FMA), else 2
     (SSE2 on x86-64, NEON on arm64: GCC's vector types on the baseline)."""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            flags = next((ln.split(":", 1)[1].split() for ln in fh if ln.startswith("flags")), [])
-    except OSError:
-        flags = []
-    return (4, ("-mavx2",)) if "avx2" in flags else (2, ())
+    from workbench.native import cpu_flags
+
+    return (4, ("-mavx2",)) if "avx2" in cpu_flags() else (2, ())
 
 
 def lane_source(fn, lanes: int, shared: tuple[int, ...], log_output: int) -> str:

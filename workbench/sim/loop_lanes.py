@@ -64,11 +64,9 @@ def lanes_and_flags() -> tuple[int, tuple[str, ...]]:
     """Members per vector and the compiler flags for this CPU: 8 with AVX-512 (``-mavx512f``), 4 with AVX2
     (``-mavx2``), else 2 (SSE2 on x86-64, NEON on arm64). None of them lets the compiler fuse a multiply and
     an add (``-ffp-contract=off``)."""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            flags = next((ln.split(":", 1)[1].split() for ln in fh if ln.startswith("flags")), [])
-    except OSError:
-        flags = []
+    from workbench.native import cpu_flags
+
+    flags = cpu_flags()
     if "avx512f" in flags:
         return 8, ("-mavx512f",)
     if "avx2" in flags:
