@@ -11,7 +11,7 @@ from workbench.control.registries import CONTROLLERS
 from workbench.control.retune import RETUNE_METHODS, pole_map
 from workbench.figures import ARM_RUN_FIGURES
 from workbench.quantities import clean
-from workbench.sim.closed_loop import engine_name, engine_ready
+from workbench.sim.closed_loop import engine_name, engine_ready, warm
 from workbench.sim.scenario import ScenarioRun, run_scenario
 from workbench.spec.schema import DesignSpec
 from workbench.stages.design import design
@@ -173,6 +173,12 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
     stage = COMPILING[engine_name()]
     if compiling:  # said before the first scenario sits at 0 % for the compile
         progress(stage, 0.0)
+        if engine_name() == "lanes":  # built now, so that a build that fails is said: numba's loop runs instead
+            warm()
+            if engine_name() != "lanes":
+                progress(stage, 1.0)
+                stage = COMPILING["numba"]
+                progress(stage, 0.0)
     for i, sc in enumerate(spec.scenarios):
 
         def prog(frac, i=i, name=sc.name):
