@@ -13,6 +13,7 @@ about 1.09× a step (measured: 1e-16 at step 16, 3e-4 A at step 192), so only it
 from __future__ import annotations
 
 import dataclasses as dc
+import platform
 
 import numba
 import numpy as np
@@ -33,8 +34,10 @@ TRACES = ("tip", "motor", "motor_ref", "current", "estimate", "masses", "measure
 
 
 def _numba_fuses() -> bool:
-    """Whether numba's loop here fuses multiply-adds: it compiles for this CPU (not ``generic``) and the
-    CPU has FMA."""
+    """Whether numba's loop here may fuse multiply-adds: off x86-64 always (arm64's baseline has FMA), on
+    x86-64 where it compiles for this CPU (not ``generic``) and the CPU has FMA."""
+    if platform.machine() not in ("x86_64", "AMD64"):
+        return True
     return (numba.config.CPU_NAME or "host") != "generic" and "fma" in cpu_flags()
 
 
@@ -119,3 +122,26 @@ def test_a_noisy_scenario_reads_each_members_own_draws(designs, monkeypatch):
     a, b = _both(monkeypatch, res, sc, noise=np.linspace(0.0, 2e-3, B), **_members(B))
     assert not np.array_equal(a.trace["measured"][1], a.trace["masses"][1])  # the noise is on
     _compare(a, b, False, _numba_fuses())
+
+
+def test_every_vector_width_gives_the_same_bits(designs, monkeypatch):
+    # A lane's IEEE operations do not depend on its neighbours: the loop built for two lanes (the baseline
+    # SSE2 of x86-64, no flags) gives this CPU's lanes' numbers bit for bit.
+    import workbench.sim.loop_lanes as LL
+
+    spec, res = designs["feliu-two-mass"]
+    sc = spec.scenarios[0]
+    kw = _members(11)
+    monkeypatch.setattr(S, "advance", closed_loop.advance)
+    here = S.run_scenario(res, sc, trace=True, **kw)
+    build = LL._build()
+    monkeypatch.setattr(LL, "_build", lambda: (build[0], (*build[1][:2], "-DW=2"), "loop-w2", build[3]))
+    LL.lane_loop.cache_clear()
+    try:
+        assert LL.lane_loop() is not None
+        two = S.run_scenario(res, sc, trace=True, **kw)
+    finally:
+        monkeypatch.undo()
+        LL.lane_loop.cache_clear()
+    for key in TRACES:
+        assert np.array_equal(here.trace[key], two.trace[key], equal_nan=True), key
