@@ -145,3 +145,20 @@ def test_every_vector_width_gives_the_same_bits(designs, monkeypatch):
         LL.lane_loop.cache_clear()
     for key in TRACES:
         assert np.array_equal(here.trace[key], two.trace[key], equal_nan=True), key
+
+
+def test_the_c_loop_numbers_the_experiments_and_sums_as_python_does():
+    # loop_lanes.c writes the experiment codes and the estimator sums' columns as literals
+    import re
+
+    from workbench.control import experiment
+    from workbench.sim import kernels
+    from workbench.sim.loop_lanes import _SOURCE
+
+    src = _SOURCE.read_text()
+    codes = dict(re.findall(r"(MOVE|FOUR_PHASE|IDENTIFICATION) = (\d+)", src))
+    assert {k: int(v) for k, v in codes.items()} == {
+        "MOVE": experiment.MOVE, "FOUR_PHASE": experiment.FOUR_PHASE, "IDENTIFICATION": experiment.IDENTIFICATION,
+    }  # fmt: skip
+    assert "enum { F1, F2, F_PREV, NUM, DEN };" in src
+    assert (kernels.F1, kernels.F2, kernels.F_PREV, kernels.NUM, kernels.DEN) == (0, 1, 2, 3, 4)
