@@ -162,3 +162,13 @@ def test_the_c_loop_numbers_the_experiments_and_sums_as_python_does():
     }  # fmt: skip
     assert "enum { F1, F2, F_PREV, NUM, DEN };" in src
     assert (kernels.F1, kernels.F2, kernels.F_PREV, kernels.NUM, kernels.DEN) == (0, 1, 2, 3, 4)
+
+
+@pytest.mark.parametrize("law", ["sign", "deadband", "smooth", "error"])
+def test_every_friction_law_of_the_compensation(monkeypatch, law):
+    # the shipped designs do not use every law of (4) (workbench.control.laws.FRICTION_LAWS)
+    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    spec = dc.replace(spec, inner=dc.replace(spec.inner, compensation=law))
+    res = workbench.design(spec, optimise=False)
+    a, b = _both(monkeypatch, res, spec.scenarios[0], **_members(lanes_and_flags()[0] + 1))
+    _compare(a, b, False, _numba_fuses())
