@@ -172,3 +172,24 @@ def test_every_friction_law_of_the_compensation(monkeypatch, law):
     res = workbench.design(spec, optimise=False)
     a, b = _both(monkeypatch, res, spec.scenarios[0], **_members(lanes_and_flags()[0] + 1))
     _compare(a, b, False, _numba_fuses())
+
+
+@pytest.mark.parametrize(
+    "variant",
+    ["velocity-estimator", "immediate-compensation", "no-inner-delay", "two-inner-delays", "outer-delay"],
+)
+def test_the_loops_options_the_shipped_designs_leave_alone(monkeypatch, variant):
+    # the estimator of Θ̇ (Sec. 5.1), (4) added after the computation delay, the delay lines' lengths
+    spec = workbench.load_design(DESIGNS / "feliu-two-mass.toml")
+    sc = spec.scenarios[0]
+    if variant == "velocity-estimator":
+        sc = dc.replace(sc, estimator="velocity")
+    elif variant == "immediate-compensation":
+        spec = dc.replace(spec, inner=dc.replace(spec.inner, compensation_timing="immediate"))
+    elif variant == "outer-delay":
+        spec = dc.replace(spec, outer=dc.replace(spec.outer, delay=1))
+    else:
+        spec = dc.replace(spec, inner=dc.replace(spec.inner, delay=0 if variant == "no-inner-delay" else 2))
+    res = workbench.design(spec, optimise=False)
+    a, b = _both(monkeypatch, res, sc, **_members(lanes_and_flags()[0] + 1))
+    _compare(a, b, False, _numba_fuses())
