@@ -256,7 +256,7 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
     double lanes[rows * W];
     double Em[d][D][W], Es[d][D][W], row[d][W], CF[W], use_m[W], gain[2 * n + 1][W], noise[W];
     double Mrs[D][W], Mrm[D][W]; /* the tip acceleration's row of each mode's generator (the filter's sensor) */
-    double Th_f[n][W], vel[n][W], zc[d][W], z1[d][W], zu[D][W], zo[d][W];
+    double Th_f[n][W], vel[n][W], zc[d][W], z1[d][W], zu[D][W];
     int64_t bl[W];
     int alive[W], transposed[W];
     /* each lane's binary powers and generators of both modes by columns, for its events */
@@ -646,20 +646,12 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
                         md[l] = events(&a, zs, ze, md[l], (int)c->max_events);
                         for (int j = 0; j < d; j++) z1[j][l] = ze[j];
                     }
-            double big[W];
-            int bad[W];
+            /* kernels.py's test: max_j |z_j| (NaN if one is) not <= blowup, that is some |z_j| not <= blowup */
+            int inside[W];
+            LANES inside[l] = 1;
+            for (int j = 0; j < d; j++) LANES inside[l] &= fabs(z1[j][l]) <= c->blowup;
             LANES {
-                big[l] = 0.0;
-                bad[l] = 0;
-            }
-            for (int j = 0; j < d; j++) LANES {
-                    double a = fabs(z1[j][l]);
-                    bad[l] |= a != a;
-                    big[l] = a > big[l] ? a : big[l];
-                }
-            LANES zo[0][l] = bad[l] ? NAN : big[l];
-            LANES {
-                if (alive[l] && !(zo[0][l] <= c->blowup)) { /* blown: frozen at this step, z not advanced */
+                if (alive[l] && !inside[l]) { /* blown: frozen at this step, z not advanced */
                     blow_t[0][l] = (k + 1) * c->Ti;
                     c->blown[bl[l]] = 1;
                     move_lane(c, dm, lanes, l, bl[l], 0);
