@@ -1,10 +1,10 @@
-"""The closed loop of Sec. 6, compiled: its data, and one inner period after another, member by member.
+"""The closed loop of Sec. 6, compiled: its data, and one inner period after another.
 
-:func:`~workbench.sim.kernels.run_members` (compiled in :mod:`workbench.sim.kernels`
-with the rest of the engine; its inputs are the named tuples here) advances members
-``b0..b1`` of a batch over inner steps ``k0..k1``: each member's whole run stays in the cache (its arm's
-flow tables, its estimator's rings), and no per-step array operation is
-dispatched from Python. Per inner step k, in this order (the order of
+:func:`advance` (its inputs are the named tuples here) advances members ``b0..b1`` of a batch over inner
+steps ``k0..k1``, by one of two compiled loops that are the same operations in the same order:
+:mod:`workbench.sim.loop_lanes` (C, W members in lockstep in SIMD lanes, where a C compiler is) or
+:func:`~workbench.sim.kernels.run_members` (numba, member by member: each member's whole run stays in the
+cache). No per-step array operation is dispatched from Python. Per inner step k, in this order (the order of
 :mod:`workbench.sim.scenario`, which sets everything up):
 
 *pre* — sensors and the payload estimator (Sec. 5.1) on the low-passed signals;

@@ -178,7 +178,9 @@ def verify_flexible_arm(spec: DesignSpec, *, progress=None, optimise: bool | Non
             if engine_name() != "lanes":
                 progress(stage, 1.0)
                 stage = COMPILING["numba"]
-                progress(stage, 0.0)
+                compiling = not engine_ready()
+                if compiling:
+                    progress(stage, 0.0)
     for i, sc in enumerate(spec.scenarios):
 
         def prog(frac, i=i, name=sc.name):
