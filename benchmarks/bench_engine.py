@@ -21,7 +21,7 @@
     engine: 9,001 periods a sample).
 
 (e) a fresh command's floor: the interpreter's start and a worker's start of the engine (the closed
-    loop's modules imported, numba among them, and its cached library loaded), which no schedule of the command can avoid; set against
+    loop's modules imported and its cached library loaded; numba only where the numba loop runs), which no schedule of the command can avoid; set against
     the library call they bound the fresh sweep's ratio from below.
 
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
@@ -219,8 +219,8 @@ def _sweep_cli() -> tuple[float, float]:
 
 def _worker_floor() -> tuple[float, float]:
     """What a fresh command cannot avoid before its first sample (best of 5): (the interpreter's start,
-    ``python -c pass``; a worker's start of the engine: the closed loop's import (numba's with it) and the
-    cached engine loaded, timed inside a process that has numpy already, as a forked worker has)."""
+    ``python -c pass``; a worker's start of the engine: the closed loop's import (numba's only where its loop
+    runs) and the cached engine loaded, timed inside a process that has numpy already, as a forked worker has)."""
     probe = (
         "import time, numpy; t = time.perf_counter(); from workbench.sim.closed_loop import warm; warm(); "
         "print(time.perf_counter() - t)"

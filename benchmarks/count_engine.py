@@ -96,35 +96,24 @@ def child(members: int, toggle_lib: str, engine: str) -> None:
         for a in calls:
             b0, b1, k0 = a[:3]
             counted(b0, b1, k0, k0, False, False, *a[6:])
-        print("CALLS", len(calls), flush=True)
     if engine == "numba":
         cres = run_members.overloads[run_members.signatures[0]]
         print("LOOP", cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name), flush=True)
     print("STEPS", members * int(round(sc.duration / res.spec.inner.period)), flush=True)
 
 
-def per_function(path: str, objects: dict | None = None) -> Counter:
-    """Self instructions per function (callgrind's ``fn=`` blocks; a ``calls=`` line's next line is inclusive);
-    ``objects``, if given, is filled with each function's object file (``ob=``)."""
+def per_function(path: str) -> Counter:
+    """Self instructions per function (callgrind's ``fn=`` blocks; a ``calls=`` line's next line is inclusive)."""
     cost: Counter = Counter()
     names: dict[str, str] = {}
-    obs: dict[str, str] = {}
-    fn, ob, skip = None, None, False
-    where: dict[str, str] = {}
+    fn, skip = None, False
     for line in open(path):
-        if line.startswith(("ob=", "cob=")):
-            key, _, name = line.split("=", 1)[1].strip().partition(" ")
-            if name:
-                obs[key] = name
-            if line.startswith("ob="):
-                ob = key
-        elif line.startswith(("fn=", "cfn=")):  # "(id) name" the first time an id is used, "(id)" after
+        if line.startswith(("fn=", "cfn=")):  # "(id) name" the first time an id is used, "(id)" after
             key, _, name = line.split("=", 1)[1].strip().partition(" ")
             if name:
                 names[key] = name
             if line.startswith("fn="):
                 fn = key
-                where[key] = ob
         elif line.startswith("calls="):
             skip = True
         elif line[:1] in "0123456789+-*" and fn is not None:
@@ -132,8 +121,6 @@ def per_function(path: str, objects: dict | None = None) -> Counter:
                 skip = False
                 continue
             cost[fn] += int(line.split()[-1])
-    if objects is not None:
-        objects.update({names.get(k, k): obs.get(where.get(k), "") for k in cost})
     return Counter({names.get(k, k): v for k, v in cost.items()})
 
 

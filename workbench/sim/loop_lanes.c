@@ -213,7 +213,7 @@ static inline double encoder(double x, double q) { return q > 0.0 ? q * floor(x 
 #define MOVE1(dst, src) (to_lanes ? ((dst) = (src)) : ((src) = (dst)))
 
 typedef struct {
-    int n, d, D, fit, nd_o, nd_i, dx, p;
+    int n, d, fit, nd_o, nd_i, dx; /* the widths of a member's state (STATE_ROWS) */
 } Dims;
 
 /* The group's state, lanes innermost: one W-wide row per scalar of a member's state. */
@@ -240,8 +240,6 @@ static size_t state_rows(const Dims dm) {
     return r;
 }
 
-int wb_lanes(void) { return W; }
-
 /* The size of the record the caller fills (loop_lanes.py checks it against its own before the first run). */
 int64_t wb_loop_size(void) { return (int64_t)sizeof(Loop); }
 
@@ -249,7 +247,7 @@ int64_t wb_loop_size(void) { return (int64_t)sizeof(Loop); }
 int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pre_first, int pre_end) {
     const int n = (int)c->n, d = 2 + 2 * n, D = d + 2, fit = (int)c->fit, p = (int)c->p;
     const int nd_o = (int)c->nd_outer, nd_i = (int)c->nd_inner, observer = p > 0;
-    const Dims dm = {n, d, D, fit, nd_o, nd_i, observer ? d : 0, p};
+    const Dims dm = {n, d, fit, nd_o, nd_i, observer ? d : 0};
     const double *cp = c->comp;
     const double lim = c->current_limit;
     const size_t rows = state_rows(dm);
