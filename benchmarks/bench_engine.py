@@ -14,8 +14,8 @@
 
 (c) ``workbench sweep``'s wall time for 10,000 samples of that scenario: the library
     call in this (warm) process with one and two worker processes, and the command in a
-    fresh process (its ``wall_s`` from ``--json``, which includes python-control's first
-    import inside the design, and the whole command).
+    fresh process (its ``wall_s`` from ``--json`` and the whole command), its base design read
+    from the disk cache as a second sweep of the file reads it, and designed (a file's first sweep).
 
 (d) ``workbench sweep designs/hwang-3dof.toml`` over 1,000 loads in a fresh process (the manipulator's
     engine: 9,001 periods a sample).
@@ -202,18 +202,25 @@ def _sweep_wall() -> dict:
     return out
 
 
-def _sweep_cli() -> tuple[float, float]:
-    """``workbench sweep … --samples 10000 --json`` in a fresh process: (its wall_s, the whole command)."""
+def _sweep_cli(cached: bool = True) -> tuple[float, float]:
+    """``workbench sweep … --samples 10000 --json`` in a fresh process (best of 3): (its wall_s, the whole
+    command). ``cached``: its base design read from the disk cache, as a second sweep of the file reads it
+    (the library calls above stored it); else designed (``WORKBENCH_NO_CACHE=1``, a file's first sweep)."""
     import json
+    import os
 
     cmd = [sys.executable, "-m", "workbench", "sweep", "designs/feliu-two-mass.toml", "--scenario", "adaptive-54g"]
     cmd += ["--vary", "payload=0.07:0.35", "--vary", "coulomb=0.1:0.4", "--samples", "10000", "--json", "--out", "/tmp/wb-bench"]
+    env = {k: v for k, v in os.environ.items() if k != "WORKBENCH_NO_CACHE"}
+    if not cached:
+        env["WORKBENCH_NO_CACHE"] = "1"
     best = (np.inf, np.inf)
     for _ in range(3):
         t0 = time.perf_counter()
-        out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        out = json.loads(subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True, env=env).stdout)
         total = time.perf_counter() - t0
-        best = min(best, (json.loads(out)["wall_s"], total))
+        assert out["design_cached"] is cached, out["design_cached"]
+        best = min(best, (out["wall_s"], total))
     return best
 
 
@@ -277,7 +284,14 @@ def main() -> None:
             f"  10,000-sample sweep, --jobs {jobs}: {total:6.2f} s (samples {samples:.2f} s, design and checks {total - samples:.2f} s)"
         )
     wall, command = _sweep_cli()
-    print(f"  workbench sweep --samples 10000 in a fresh process (best of 3): wall_s {wall:.2f} s, whole command {command:.2f} s")
+    print(
+        f"  workbench sweep --samples 10000 in a fresh process (best of 3), its base design cached: wall_s {wall:.2f} s, "
+        f"whole command {command:.2f} s"
+    )
+    wall0, command0 = _sweep_cli(cached=False)
+    print(
+        f"  the same, designed (a file's first sweep; WORKBENCH_NO_CACHE=1): wall_s {wall0:.2f} s, whole command {command0:.2f} s"
+    )
     start, floor = _worker_floor()
     print(
         f"  a fresh command's least fixed cost: the interpreter {start:.3f} s + a worker's engine start {floor:.3f} s; "
@@ -297,6 +311,7 @@ def main() -> None:
             ("engine per simulation, batch 10,000 / batch 1,000", per[10_000] / per[1_000], "<=", 1.1, "x"),
             ("fresh sweep command / library call (2 workers)", command / lib2, "<=", 1.3, "x"),
             ("fresh sweep command - (import control + library call)", command - (control + lib2), "<=", 0.0, "s"),
+            ("the same, designed: - (import control + library call)", command0 - (control + lib2), "<=", 0.0, "s"),
             ("workbench --help", cli["workbench --help"], "<=", 0.3, "s"),
             ("workbench design / import control", cli["workbench design feliu-two-mass"] / control, "<=", 1.5, "x"),
             ("a 1,000-sample Hwang sweep, fresh command", hwang, "<=", 10.0, "s"),

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent / "workbench"
 
 #: Bottom to top. A package may import the packages of its own layer and of every layer below.
 LAYERS: list[set[str]] = [
-    {"errors", "arrays", "polynomials", "metrics", "figures", "paths", "native"},
+    {"errors", "arrays", "polynomials", "metrics", "figures", "paths", "native", "cache"},
     {"plants"},
     {"control"},
     {"spec"},

@@ -21,6 +21,7 @@ def test_sweep_json_reproducible_and_csv(cli, tmp_path):
     da, db = json.loads(a.out), json.loads(b.out)
     for d in (da, db):
         d.pop("wall_s")
+    assert db.pop("design_cached") is True and da.pop("design_cached") in (True, False)  # the second reads the first's
     assert da == db  # same seed, same results
     assert set(da) >= {"samples", "passed", "stable", "worst", "checks"}
     assert da["samples"] == 12
@@ -144,7 +145,7 @@ def test_worker_processes_give_the_same_results(cli):
     args = [*ARGS, "--samples", "2600", "--random", "--seed", "5", "--json"]
     a = json.loads(cli(*args, "--jobs", "1").out)
     b = json.loads(cli(*args, "--jobs", "2").out)
-    a.pop("wall_s"), b.pop("wall_s")
+    a.pop("wall_s"), b.pop("wall_s"), a.pop("design_cached"), b.pop("design_cached")
     assert a == b and a["samples"] == 2600
 
 
@@ -279,6 +280,86 @@ def test_a_design_and_a_sweep_do_not_import_python_control():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True).stdout
     assert out.strip() == "[]", out
+
+
+def test_a_second_sweep_reads_its_base_design_from_the_cache(monkeypatch, tmp_path):
+    # Issue 28, item 3: a sweep stores its base design and the scenario's references, keyed by the design as
+    # read and the code; a second sweep of the same file reads them (no design) and gives the same figures
+    # to the bit; another design (an override), another scenario or WORKBENCH_NO_CACHE design anew, and a
+    # torn cache file is recomputed, not trusted.
+    import workbench.synthesis.pipeline as pipeline
+    from workbench.stages.sweep import sweep
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("WORKBENCH_NO_CACHE", raising=False)
+    calls = []
+    real = pipeline.design_flexible_arm
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(pipeline, "design_flexible_arm", counted)
+    v = [("payload", 0.07, 0.35), ("coulomb", 0.1, 0.4)]
+    a = sweep(workbench.load_design(TWO), "adaptive-54g", v, 6, jobs=1)
+    b = sweep(workbench.load_design(TWO), "adaptive-54g", v, 6, jobs=1)
+    assert len(calls) == 1 and not a.design_cached and b.design_cached
+    assert b.summary()["design_cached"] is True and a.summary()["design_cached"] is False
+    assert a.figures.keys() == b.figures.keys()
+    for k in a.figures:
+        np.testing.assert_array_equal(a.figures[k], b.figures[k], err_msg=k)
+    np.testing.assert_array_equal(a.passed, b.passed)
+    stored = list((tmp_path / "workbench" / "designs").glob("sweep-*.pickle"))
+    assert len(stored) == 1
+    c = sweep(workbench.load_design(TWO, {"outer.R2": 2.0}), "adaptive-54g", v, 6, jobs=1)  # another design
+    assert len(calls) == 2 and not c.design_cached
+    assert not np.array_equal(c.figures["max_tip_error"], a.figures["max_tip_error"])
+    d = sweep(workbench.load_design(TWO), "nominal-133g", v, 6, jobs=1)  # another scenario: its own references
+    assert len(calls) == 3 and not d.design_cached
+    stored[0].write_bytes(stored[0].read_bytes()[:100])  # torn
+    e = sweep(workbench.load_design(TWO), "adaptive-54g", v, 6, jobs=1)
+    assert len(calls) == 4 and not e.design_cached
+    np.testing.assert_array_equal(e.figures["max_tip_error"], a.figures["max_tip_error"])
+    monkeypatch.setenv("WORKBENCH_NO_CACHE", "1")
+    f = sweep(workbench.load_design(TWO), "adaptive-54g", v, 6, jobs=1)
+    assert len(calls) == 5 and not f.design_cached
+
+
+def test_a_cached_sweep_imports_no_scipy_in_the_command_or_its_workers(tmp_path):
+    # Issue 28, item 3: the fixed cost of a fresh sweep. With its base design cached, neither the command nor its
+    # worker processes import scipy (0.3 s each, on the samples' critical path) — its modules import it only
+    # in the functions that compute with it — nor python-control, nor numba (the loop in lanes).
+    import os
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys, workbench\n"
+        "import workbench.stages.sweep as S\n"
+        "seen = []\n"
+        "real = S._work_sent\n"
+        "def probe(task):\n"
+        "    j, part = real(task)\n"
+        "    part = dict(part, heavy=[m for m in ('scipy', 'control', 'numba') if m in sys.modules])\n"
+        "    return j, part\n"
+        "S._work_sent = probe\n"
+        "def sink(c):\n"
+        "    seen.append(c.figures.pop('heavy'))\n"
+        f"spec = workbench.load_design({str(TWO)!r})\n"
+        "r = S.sweep(spec, 'adaptive-54g', [('payload', 0.07, 0.35)], 40, jobs=2, chunk=20, sink=sink)\n"
+        "print(r.design_cached, seen, [m for m in ('scipy', 'control', 'numba') if m in sys.modules])\n"
+    )
+    env = dict(os.environ)
+    env.pop("WORKBENCH_NO_CACHE", None)
+    env.pop("WORKBENCH_ENGINE", None)
+    run = lambda: subprocess.run(  # noqa: E731
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, check=True, env=env
+    ).stdout.strip()
+    run()  # the first stores the design (in the suite's cache folder: the compiled loop is there too)
+    from workbench.sim.loop_lanes import lanes_state
+
+    heavy = "['numba']" if lanes_state() == "off" else "[]"  # no compiler: the workers run numba's loop
+    assert run() == f"True [{heavy}, {heavy}] []"
 
 
 def test_the_csv_is_the_row_by_row_one():

@@ -5,7 +5,7 @@ the step in SIMD lanes, :mod:`workbench.sim.lanes`) and, through :func:`compiled
 manipulator's design evaluates at every sample of its path: A_p1, A_p2 of Hwang's (17)
 (:func:`workbench.control.hwang.ap_along_path`), the kinematics r, J and (dJ/dt)·q̇
 (:func:`workbench.plants.manipulator.manipulator_functions`). A leaf of the package: it imports no
-other ``workbench`` module, so every layer may use it. The cache is ``$XDG_CACHE_HOME/workbench``
+``workbench`` module but the leaf :mod:`workbench.cache`, so every layer may use it. The cache is ``$XDG_CACHE_HOME/workbench``
 (default ``~/.cache/workbench``), keyed by the hash of the source, the flags and casadi's version, so
 a design compiles once per machine. ``WORKBENCH_NO_COMPILE=1`` (or no compiler) turns it off: casadi's
 virtual machine then runs the same function.
@@ -33,14 +33,14 @@ def library_path(src: bytes, flags: tuple[str, ...], stem: str, version: str | N
     import hashlib
     import os
     import shutil
-    from pathlib import Path
+
+    from workbench.cache import folder
 
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if os.environ.get("WORKBENCH_NO_COMPILE") or cc is None:
         return None
-    try:
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "workbench"
-    except (RuntimeError, KeyError):  # no home folder: no cache, the virtual machine runs it
+    base = folder()
+    if base is None:  # no home folder: no cache, the virtual machine runs it
         return None
     if version is None:
         import casadi as ca

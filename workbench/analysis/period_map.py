@@ -35,7 +35,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
 from workbench.control.inner import InnerLoop
 from workbench.control.observer import Observer
@@ -54,6 +53,8 @@ def sampled_arm(spec, tip_mass: float | None = None, stiffness_scale: float = 1.
 
     ``tip_mass``: the true tip mass (default: the file's); ``stiffness_scale``: the factor on EI.
     """
+    from scipy import linalg
+
     arm, motor = spec.arm, spec.motor
     masses = np.asarray(arm.masses, dtype=float).copy()
     if tip_mass is not None:

@@ -160,6 +160,7 @@ def sweep_summary(console: Console, s: dict, kind) -> None:
     console.print(
         f"[bold]{s['design']} / {s['scenario']}[/bold]: {s['samples']} samples in {s['wall_s']:.2f} s — "
         f"{s['stable']} stable, {s['passed']} pass every check"
+        + (" (the base design read from the cache: an earlier sweep's of this file and code)" if s.get("design_cached") else "")
     )
     t = Table(title="Checks over the samples", title_justify="left", header_style="bold")
     t.add_column("check")

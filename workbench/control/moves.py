@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
 from workbench.control.profiles import PROFILE_ORDER, make_profile
 from workbench.plants.motor import zoh
@@ -192,6 +191,8 @@ def reference_filter(num, den, order: int, Ti: float) -> ReferenceFilter:
 
     Raises ``ValueError`` when G needs more than r derivatives of the profile.
     """
+    from scipy import linalg
+
     num = np.trim_zeros(np.asarray(num, dtype=float), "f")
     den = np.trim_zeros(np.asarray(den, dtype=float), "f")
     if num.size == 0:

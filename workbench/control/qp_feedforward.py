@@ -29,7 +29,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import sparse
 
 from workbench.control.profiles import Profile, filter_profile
 from workbench.control.qp_solver import SUBSTEPS
@@ -248,6 +247,7 @@ def qp_feedforward(
     """Solve the QP of the module doc for ``profile`` (see there): OSQP, then the exact optimum
     from OSQP's active set (:mod:`workbench.control.qp_solver`)."""
     import osqp
+    from scipy import sparse
 
     spec = result.spec
     arm = spec.arm

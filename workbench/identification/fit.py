@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from workbench.identification.model import Physical, Structure
 
@@ -83,6 +82,8 @@ def output_rows(ph: Physical, kinds: tuple[str, ...]) -> np.ndarray:
 
 
 def sampled(ph: Physical, Ti: float, kinds: tuple[str, ...]) -> SampledModel:
+    from scipy.linalg import expm
+
     M = ph.generator()
     d = M.shape[0] - 2
     E = expm(M * Ti)

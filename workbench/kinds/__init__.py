@@ -12,8 +12,8 @@ Owns: the registry. May import: ``workbench.errors``; the kinds' own modules imp
 (so ``--help`` stays fast), what their hooks call: ``workbench.plants``, ``workbench.control``,
 ``workbench.spec``, ``workbench.paths``, ``workbench.figures``, ``workbench.metrics``,
 ``workbench.analysis``, ``workbench.sim``, ``workbench.synthesis``, ``workbench.export``,
-``workbench.checks``, ``workbench.quantities``, ``workbench.report`` and the shared stage helpers
-in ``workbench.stages`` (one layer with the stages).
+``workbench.checks``, ``workbench.quantities``, ``workbench.report``, ``workbench.cache`` (a sweep's
+base design kept on disk) and the shared stage helpers in ``workbench.stages`` (one layer with the stages).
 """
 
 from __future__ import annotations

@@ -21,11 +21,14 @@ class SweepPlan:
         ``runner(design, scenario, varies, samples, start, *extra) -> {figure: array}``.
     extra
         Further positional arguments of ``runner``.
+    cached
+        The design was read from the disk cache (:mod:`workbench.cache`), not computed by this run.
     """
 
     design: Any
     runner: Callable[..., dict]
     extra: tuple = ()
+    cached: bool = False
 
 
 class DesignKind:

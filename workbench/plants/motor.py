@@ -16,13 +16,14 @@ the direction of τ. No ODE step size, no missed stiction.
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
 
 __all__ = ["zoh", "motor_matrices", "coulomb_friction_step"]
 
 
 def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation: x⁺ = Φ·x + Γ·u over a step h."""
+    from scipy import linalg
+
     n, m = A.shape[0], B.shape[1]
     M = np.zeros((n + m, n + m))
     M[:n, :n] = A

@@ -69,8 +69,12 @@ def figure(
 
 
 def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return [None if not np.isfinite(v) else float(v) for v in x.ravel()]
+    if isinstance(x, np.ndarray):  # floats, a value that is not finite null: whole-array passes, not one per element
+        a = x.astype(float).ravel()
+        out = a.tolist()
+        for i in np.flatnonzero(~np.isfinite(a)).tolist():
+            out[i] = None
+        return out
     if isinstance(x, np.floating | np.integer):
         return float(x)
     raise TypeError(type(x))

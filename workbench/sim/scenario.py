@@ -55,7 +55,7 @@ from workbench.sim.closed_loop import (
     advance,
 )
 
-__all__ = ["ScenarioRun", "run_scenario", "BLOWUP", "loop_state", "loop_out", "loop_config"]
+__all__ = ["ScenarioRun", "run_scenario", "scenario_references", "BLOWUP", "loop_state", "loop_out", "loop_config"]
 
 BLOWUP = 1e3  # rad: a state beyond this has diverged
 #: Members per call of the compiled loop (a progress report after each).
@@ -433,9 +433,32 @@ def _block_figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state, payload: np.
     return figures
 
 
+def _grid(result, sc) -> tuple:
+    """The scenario's profile, the references' time grid (long enough for the shifted phase-3 copy and the
+    lead), the distance held at the end, the outer period in inner steps, the run's inner steps."""
+    spec = result.spec
+    Ti = spec.inner.period
+    ko = int(round(spec.outer.period / Ti))
+    N = int(round(sc.duration / Ti))
+    D = sc.moves[-1][1] if sc.moves else sc.distance  # run-time moves: the last goal, where the arm is held
+    prof = make_profile(sc.profile, D, sc.move_time, ko * Ti, sc.transition)
+    tg = np.arange(N + 2 * ko * (spec.outer.delay + 1)) * Ti
+    return prof, tg, float(D), ko, N
+
+
+def scenario_references(result, sc) -> _References:
+    """What scenario ``sc`` of a designed arm follows, the same for every member of a batch: the feedforward
+    filters' responses (11)/(12) to its profile, the QP's commands, the run-time moves' references, or the
+    minimum-phase scheme's profile (7). A sweep computes it once for all its chunks
+    (:func:`run_scenario`'s ``references``): the members vary the arm, never the references."""
+    prof, tg, D, ko, _ = _grid(result, sc)
+    return _references(result, sc, prof, tg, D, ko)
+
+
 def run_scenario(
-    result, sc, *, payload=None, coulomb=None, stiffness_scale=None, noise=None, trace=True, progress=None, first_member: int = 0
-) -> ScenarioRun:
+    result, sc, *, payload=None, coulomb=None, stiffness_scale=None, noise=None, trace=True, progress=None,
+    first_member: int = 0, references: _References | None = None,
+) -> ScenarioRun:  # fmt: skip
     """Simulate scenario ``sc`` of a designed arm for a batch of true parameters.
 
     Parameters
@@ -451,6 +474,9 @@ def run_scenario(
     first_member
         Global index of the first member: member b draws its noise from the stream
         (seed, first_member + b), so results do not depend on how a sweep is chunked.
+    references
+        :func:`scenario_references` of ``result`` and ``sc``, computed before (a sweep's chunks share
+        them); default: computed here.
 
     The file's rules between the scenario and the design (the four-phase experiment on the general
     scheme, the QP only there) are the spec's: ``DesignSpec`` refuses them at load.
@@ -459,13 +485,8 @@ def run_scenario(
     n, Ti = spec.arm.n, spec.inner.period
     plant, payload, noise = _batch(result, sc, payload, coulomb, stiffness_scale, noise)
     B = payload.shape[0]
-    ko = int(round(spec.outer.period / Ti))
-    N = int(round(sc.duration / Ti))
-    D = sc.moves[-1][1] if sc.moves else sc.distance  # run-time moves: the last goal, where the arm is held
-    prof = make_profile(sc.profile, D, sc.move_time, ko * Ti, sc.transition)
-    # time grid of the references: long enough for the shifted phase-3 copy and the lead
-    tg = np.arange(N + 2 * ko * (spec.outer.delay + 1)) * Ti
-    refs = _references(result, sc, prof, tg, float(D), ko)
+    prof, tg, D, ko, N = _grid(result, sc)
+    refs = _references(result, sc, prof, tg, D, ko) if references is None else references
     ctrl = arm_controller(result, sc, prof.duration)
     sched = ctrl.schedule
     if N <= sched.k_eval + 4:

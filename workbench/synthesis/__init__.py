@@ -3,7 +3,8 @@
 Hwang's reference model and trajectory, and the curves a page draws.
 
 Owns: the design records (``DesignResult``, ``ManipulatorDesign``). May import:
-``workbench.errors``, ``workbench.arrays``, ``workbench.polynomials``, ``workbench.metrics``,
+``workbench.errors``, ``workbench.arrays``, ``workbench.polynomials``, ``workbench.metrics``, ``workbench.cache``
+(the inner loop's optimum kept on disk),
 ``workbench.paths``, ``workbench.plants``, ``workbench.control``, ``workbench.spec``,
 ``workbench.analysis`` (the whole sampled loop the sampled design and the tuning work on), and
 ``workbench.sim`` for the inner loop's and the curves' simulations; nothing above it (the stages,

@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
 from workbench.arrays import readonly
 from workbench.errors import DesignError
@@ -104,6 +103,8 @@ class Feedforward:
 
 def h2_norm_squared(num: np.ndarray, den: np.ndarray) -> float:
     """∫₀^∞ e(t)² dt for E(s) = num/den strictly proper and stable (a Lyapunov solve)."""
+    from scipy import linalg
+
     num = trim(np.asarray(num, float))
     den = trim(np.asarray(den, float))
     if not np.any(num):

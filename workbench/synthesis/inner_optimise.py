@@ -368,47 +368,23 @@ def _cache_key(ins, mot) -> str:
 
 
 def _cache_file(ins, mot):
-    import os
-    from pathlib import Path
+    from workbench.cache import folder, results_cached
 
-    try:
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "workbench" / "inner"
-    except (RuntimeError, KeyError):  # no home folder: no cache
-        return None
-    return base / f"optimum-{_cache_key(ins, mot)}.pickle"
+    base = folder("inner") if results_cached() else None
+    return None if base is None else base / f"optimum-{_cache_key(ins, mot)}.pickle"
 
 
 def _cached(ins, mot):
     """The optimisation's results (floor, optimum, solver facts, the paper's ratio) of these inputs, if a
     run on this machine stored them; None otherwise (or if the file cannot be read: then it is recomputed)."""
-    import pickle
+    from workbench.cache import load
 
-    f = _cache_file(ins, mot)
-    if f is None or not f.is_file():
-        return None
-    try:
-        with open(f, "rb") as fh:
-            hit = pickle.load(fh)  # our own cache folder, written by _store
-    except Exception:  # noqa: BLE001 - a torn or foreign file: recompute
-        return None
-    return hit if isinstance(hit, tuple) and len(hit) == 4 else None
+    hit = load(_cache_file(ins, mot), tuple)
+    return hit if hit is not None and len(hit) == 4 else None
 
 
 def _store(ins, mot, results) -> None:
-    """Store the results atomically (a temporary file renamed: concurrent runs are safe); a cache that
-    cannot be written is no cache."""
-    import os
-    import pickle
-    import tempfile
+    """Store the results atomically (:func:`workbench.cache.store`); a cache that cannot be written is no cache."""
+    from workbench.cache import store
 
-    f = _cache_file(ins, mot)
-    if f is None:
-        return
-    try:
-        f.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=f.parent, prefix=".optimum.", suffix=".tmp")
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump(results, fh)
-        os.replace(tmp, f)
-    except OSError:
-        pass
+    store(_cache_file(ins, mot), results)

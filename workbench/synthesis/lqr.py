@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
 from workbench.arrays import readonly
 from workbench.errors import DesignError
@@ -89,6 +88,8 @@ def check_stabilisable(A: np.ndarray, B: np.ndarray, Q: np.ndarray, file: str | 
     so arms whose masses span decades are judged correctly; a rank test with a
     tolerance relative to ‖A‖ is not).
     """
+    from scipy import linalg
+
     eig, W, V = linalg.eig(A, left=True, right=True)
     scale = max(1.0, float(np.max(np.abs(eig))))
     w, U = np.linalg.eigh(Q)

@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
 __all__ = ["ReferenceModel", "reference_model"]
 
@@ -39,6 +38,8 @@ class ReferenceModel:
 
 def reference_model(lam1, lam2, gam1, gam2) -> ReferenceModel:
     """Build (39)-(45) from the diagonals of A_1, A_2, Γ_1, Γ_2."""
+    from scipy import linalg
+
     l1, l2, g1, g2 = (np.asarray(x, dtype=float) for x in (lam1, lam2, gam1, gam2))
     k = l1.size
     A1, A2, G1, G2 = np.diag(l1), np.diag(l2), np.diag(g1), np.diag(g2)

@@ -23,7 +23,6 @@ estimate (the "current estimator": the sample of step k corrects the estimate st
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
 
 from workbench.control.observer import Observer
 from workbench.errors import DesignError
@@ -73,6 +72,8 @@ def arm_observer(spec) -> Observer | None:
         When the sensors cannot see the arm (the Riccati equation has no stabilising solution:
         an unobservable mode on or outside the unit circle).
     """
+    from scipy import linalg
+
     sens = spec.sensors
     if not sens.observer:
         return None

@@ -34,7 +34,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, optimize
 
 from workbench.arrays import readonly
 from workbench.errors import SolverError
@@ -94,6 +93,8 @@ class SampledLQRResult(LQRResult):
 
 def _lyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """X = A·X·Aᵀ + Q."""
+    from scipy import linalg
+
     X = linalg.solve_discrete_lyapunov(A, Q)
     return 0.5 * (X + X.T)
 
@@ -162,6 +163,8 @@ def sampled_lqr(model, continuous: LQRResult, plant, file: str | None = None) ->
     SolverError
         No Λ of this structure near the continuous one stabilises the loop, or BFGS does not converge.
     """
+    from scipy import optimize
+
     R1, R2 = np.asarray(continuous.R1, dtype=float), float(continuous.R2)
     L0 = np.asarray(continuous.gain, dtype=float)
     rho_c = _radius(model, L0)

@@ -32,7 +32,6 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from workbench.control.registries import OUTER_METHODS
 from workbench.errors import DesignError, SolverError
@@ -206,6 +205,8 @@ def tune(spec, progress=None) -> tuple[object, TuneResult]:
     SolverError
         When no point reaches every goal: the binding goal and the best value reached (exit 4).
     """
+    from scipy import optimize
+
     ts = spec.tune
     tunables = tuple(ts.tunables)
     goals = _goals(spec)

@@ -110,12 +110,13 @@ class FlexibleArm(DesignKind):
     def sweep_plan(self, spec, scenario) -> SweepPlan:
         from dataclasses import replace
 
-        from workbench.kinds.flexible_arm.sweep import run_flexible_arm_chunk
+        from workbench.kinds.flexible_arm.sweep import run_flexible_arm_chunk, sweep_base
 
         if not FEEDFORWARDS[scenario.feedforward].qp and FEEDFORWARD_METHODS[spec.feedforward.method].qp:
             # the design-time QP comparison is not needed unless the scenario runs the QP
             spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
-        return SweepPlan(design=self.design(spec, optimise=False), runner=run_flexible_arm_chunk)
+        design, refs, cached = sweep_base(spec, scenario, lambda: self.design(spec, optimise=False))
+        return SweepPlan(design=design, runner=run_flexible_arm_chunk, extra=(refs,), cached=cached)
 
     def base_period(self, spec) -> float:
         """The period the exported ``step`` is called at (s)."""

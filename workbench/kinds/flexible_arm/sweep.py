@@ -1,18 +1,59 @@
-"""A chunk of a flexible arm's sweep (also what a Dask worker runs)."""
+"""A flexible arm's sweep: its base design, cached on disk, and a chunk of samples (also what a Dask
+worker runs)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["run_flexible_arm_chunk"]
+__all__ = ["run_flexible_arm_chunk", "sweep_base"]
+
+#: The libraries a design's numbers come from: a new version of any is a new key.
+_LIBRARIES = ("numpy", "scipy", "control", "casadi", "osqp")
 
 
-def run_flexible_arm_chunk(res, sc, varies, part: np.ndarray, start: int) -> dict:
-    """One batch of samples (also what a Dask worker runs). The engine is imported here, in the worker:
-    the parent of a sweep, which only names this function, does not import numba."""
+def sweep_base(spec, sc, design) -> tuple:
+    """``(design result, scenario references, cached)`` of a sweep of scenario ``sc``: computed
+    (``design()``, then :func:`~workbench.sim.scenario.scenario_references`), or read from what an earlier
+    sweep stored, keyed by the whole design spec (the file with its ``--set`` overrides, as parsed), the
+    scenario's name, the package's code, the libraries' installations, Python's version and
+    ``OPENBLAS_CORETYPE`` (another BLAS kernel, other last bits).
+
+    A sweep's samples vary the engine's inputs (payload, friction, stiffness, noise), never the design nor
+    the references, so a second sweep of the same file runs on the same objects, read in milliseconds,
+    and neither it nor its workers import scipy for them (issue 28, item 3). ``WORKBENCH_NO_CACHE=1``
+    computes them every time."""
+    import hashlib
+    import os
+    import pickle
+    import platform
+
+    from workbench.cache import code_digest, folder, libraries_digest, load, results_cached, store
+    from workbench.sim.scenario import scenario_references
+
+    base = folder("designs") if results_cached() else None
+    path = None
+    if base is not None:
+        h = hashlib.sha256(pickle.dumps((spec, sc.name), protocol=5))
+        h.update(code_digest().encode())
+        h.update(libraries_digest(_LIBRARIES).encode())
+        h.update(f"python {platform.python_version()}; OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '')}".encode())
+        path = base / f"sweep-{h.hexdigest()[:32]}.pickle"
+        hit = load(path, tuple)
+        if hit is not None and len(hit) == 2:
+            return (*hit, True)
+    result = design()
+    refs = scenario_references(result, sc)
+    store(path, (result, refs))
+    return result, refs, False
+
+
+def run_flexible_arm_chunk(res, sc, varies, part: np.ndarray, start: int, refs=None) -> dict:
+    """One batch of samples (also what a Dask worker runs), on the scenario's references ``refs`` computed
+    once for the sweep (None: computed here). The engine is imported here, in the worker: the parent of a
+    sweep, which only names this function, does not import numba."""
     from workbench.sim.scenario import run_scenario
 
     kw = {var: part[:, j] for j, (var, _, _) in enumerate(varies)}
     if not kw:
         kw = {"payload": np.full(len(part), sc.payload)}
-    return run_scenario(res, sc, trace=False, first_member=start, **kw).figures
+    return run_scenario(res, sc, trace=False, first_member=start, references=refs, **kw).figures
