@@ -157,10 +157,11 @@ def arm_batch(
         for k in range(1, 10):
             term = term @ X / k
             small = small + term
-        out = [small]
-        for _ in range(LEVELS):
-            out.append(out[-1] @ out[-1])
-        return np.stack(out[::-1], axis=1)  # [:, k]: h/2^k
+        out = np.empty((G.shape[0], LEVELS + 1, *G.shape[1:]))  # [:, k]: h/2^k, squared in place (no stack)
+        out[:, LEVELS] = small
+        for k in range(LEVELS, 0, -1):
+            np.matmul(out[:, k], out[:, k], out=out[:, k - 1])
+        return out
 
     pm, ps = powers(M), powers(Ms)
     row = np.zeros((Bn, d))
