@@ -325,6 +325,30 @@ def test_a_second_sweep_reads_its_base_design_from_the_cache(monkeypatch, tmp_pa
     assert len(calls) == 5 and not f.design_cached
 
 
+def test_the_cache_keeps_its_newest_files_and_refuses_what_it_cannot_read(tmp_path):
+    # workbench/cache.py: atomic pickles; a folder keeps only its `keep` newest files (every code change is a
+    # new key); a torn or foreign file, or one of another type, reads as nothing (recomputed), and a folder
+    # that cannot be written is no cache (no error).
+    import os
+
+    from workbench.cache import load, store
+
+    where = tmp_path / "designs"
+    for i in range(5):
+        store(where / f"sweep-{i}.pickle", (i, "x"), keep=3)
+        os.utime(where / f"sweep-{i}.pickle", ns=(i * 10**9, i * 10**9))
+    assert sorted(p.name for p in where.glob("*.pickle")) == ["sweep-2.pickle", "sweep-3.pickle", "sweep-4.pickle"]
+    assert load(where / "sweep-4.pickle", tuple) == (4, "x") and load(where / "sweep-0.pickle") is None
+    assert load(where / "sweep-4.pickle", dict) is None  # another type: not trusted
+    (where / "sweep-4.pickle").write_bytes(b"\x80\x05junk")
+    assert load(where / "sweep-4.pickle") is None
+    assert not list(where.glob(".*.tmp"))  # no temporary file left behind
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    store(blocked / "sub" / "x.pickle", 1)  # its folder cannot be made: nothing stored, nothing raised
+    assert load(blocked / "sub" / "x.pickle") is None
+
+
 def test_a_cached_sweep_imports_no_scipy_in_the_command_or_its_workers(tmp_path):
     # Issue 28, item 3: the fixed cost of a fresh sweep. With its base design cached, neither the command nor its
     # worker processes import scipy (0.3 s each, on the samples' critical path) — its modules import it only

@@ -84,9 +84,10 @@ def load(path: Path | None, kind: type | tuple[type, ...] = object):
     return hit if isinstance(hit, kind) else None
 
 
-def store(path: Path | None, obj) -> None:
+def store(path: Path | None, obj, keep: int | None = None) -> None:
     """Pickle ``obj`` to ``path`` atomically (a temporary file renamed: concurrent runs are safe); a cache
-    that cannot be written is no cache."""
+    that cannot be written is no cache. ``keep``: then only the ``keep`` newest files of the folder with
+    ``path``'s suffix are kept (every change to the code is a new key: the old ones are never read again)."""
     import os
     import pickle
     import tempfile
@@ -103,5 +104,26 @@ def store(path: Path | None, obj) -> None:
         except BaseException:
             os.unlink(tmp)
             raise
+        if keep is not None:
+            _prune(path, keep)
     except (OSError, pickle.PicklingError, TypeError, AttributeError):
         pass
+
+
+def _prune(path: Path, keep: int) -> None:
+    """Remove all but ``path`` and the ``keep`` − 1 most recently written other files of its folder with its
+    suffix (one that another run removes first is skipped)."""
+    import os
+
+    dated = []
+    for p in path.parent.glob(f"*{path.suffix}"):
+        try:
+            if p != path:
+                dated.append((p.stat().st_mtime_ns, p))
+        except OSError:
+            continue
+    for _, p in sorted(dated, reverse=True)[max(keep - 1, 0) :]:
+        try:
+            os.unlink(p)
+        except OSError:
+            pass

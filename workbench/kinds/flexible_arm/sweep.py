@@ -10,6 +10,9 @@ __all__ = ["run_flexible_arm_chunk", "sweep_base"]
 #: The libraries a design's numbers come from: a new version of any is a new key.
 _LIBRARIES = ("numpy", "scipy", "control", "casadi", "osqp")
 
+#: How many base designs the cache keeps (the newest; ~150 kB each).
+KEPT = 64
+
 
 def sweep_base(spec, sc, design) -> tuple:
     """``(design result, scenario references, cached)`` of a sweep of scenario ``sc``: computed
@@ -43,7 +46,7 @@ def sweep_base(spec, sc, design) -> tuple:
             return (*hit, True)
     result = design()
     refs = scenario_references(result, sc)
-    store(path, (result, refs))
+    store(path, (result, refs), keep=KEPT)
     return result, refs, False
 
 
