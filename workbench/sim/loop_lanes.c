@@ -100,14 +100,22 @@ static void flow_t(const Arm1 *a, const double *z, double md, double tau, double
     v[d] = a->i;
     v[d + 1] = md * a->cf;
     double rest = pmin(pmax(tau / a->h, 0.0), 1.0);
-    double wk = 1.0;
-    for (int k = 0; k < a->levels + 1; k++) {
-        if (rest >= wk) {
-            mvt(P + (size_t)k * D * D, v, w, D, D);
-            for (int r = 0; r < D; r++) v[r] = w[r];
-            rest -= wk;
-        }
-        wk *= 0.5;
+    /* kernels.py takes level k (2^-k of the step) where rest >= 2^-k and then subtracts it, k = 0, 1, …:
+     * every subtraction is exact (Sterbenz: 2^-k <= rest < 2^(1-k) there), so the levels taken are the
+     * binary digits of rest, and what is left is rest's fraction below 2^-levels, both exact. They are
+     * read here from the integer part of rest·2^levels, the set bits from the top down: the same products
+     * in the same order (the same bits), without the branch on each digit, a coin toss the predictor
+     * loses. A NaN takes no level, as there. */
+    const int L = a->levels;
+    const double scale = (double)(1ull << L);
+    const double scaled = rest * scale; /* exact: a power of two */
+    uint64_t digits = scaled >= 1.0 ? (uint64_t)scaled : 0;
+    rest = (scaled - (double)digits) / scale; /* exact: the fraction of a double, then a power of two */
+    while (digits) {
+        const int top = 63 - __builtin_clzll(digits); /* bit L - k: level k */
+        mvt(P + (size_t)(L - top) * D * D, v, w, D, D);
+        for (int r = 0; r < D; r++) v[r] = w[r];
+        digits &= ~(1ull << top);
     }
     mvt(M, v, Mv, D, D);
     mvt(M, Mv, w, D - 2, D);
