@@ -149,7 +149,7 @@ def csv_rows(params: np.ndarray, figures: dict, checks: dict, passed: np.ndarray
     the same double), a value that is not finite an empty field, flags ``true``/``false``. Column by column
     (a column's cells formatted in one pass over its Python floats), then the rows joined: no cell needs
     quoting (digits, ``.``, ``e``, ``-``, ``true``, ``false`` or nothing), so the text is the ``csv``
-    module's, 5× faster."""
+    module's writer's, which took 80 % of the time (``repr`` takes most of what is left)."""
     from math import isfinite
 
     flags = lambda a: ["true" if x else "false" for x in np.asarray(a, dtype=bool).tolist()]  # noqa: E731
