@@ -156,6 +156,77 @@ def test_batched_expm_matches_scipy():
             assert np.max(np.abs(got[k] - ref)) <= 1e-13 * np.max(np.abs(ref))
 
 
+def _generators(n_members=40):
+    from workbench.plants.arm import arm_generator
+
+    rng = np.random.default_rng(3)
+    m = np.tile(M2, (n_members, 1))
+    m[:, -1] = rng.uniform(0.02, 1.0, n_members)
+    M = arm_generator(m, EA, EB, H, J, V, K, rng.uniform(0.3, 3.0, n_members))
+    Ms = M.copy()
+    Ms[:, 0:2, :] = 0.0
+    return M, Ms
+
+
+@pytest.mark.skipif(
+    __import__("workbench.sim.arm", fromlist=["_compiled_tables"])._compiled_tables() is None,
+    reason="no C compiler: numpy computes the tables",
+)
+def test_the_compiled_flow_tables_are_numpys_to_the_rounding_squarings_amplify():
+    # arm_tables.c runs arm.py's algorithm member by member. Its products sum in another order than
+    # OpenBLAS's, so the two differ by rounding, which the squarings amplify: 2^LEVELS of them for the
+    # binary powers, 2^s for expm(M·h) (s ≤ 7 here). The tolerances are those factors times 1e-15 of the
+    # table's scale; measured 1e-13 and 7e-15. expm(M·h) is also scipy's to 1e-13 (the numpy test above).
+    from scipy import linalg
+
+    from workbench.sim.arm import LEVELS, _expm_batch, _powers, _squarings, _tables
+
+    h = 0.003
+    M, Ms = _generators()
+    pm, ps, em, es = _tables(M, Ms, h)
+    s = _squarings(np.abs(M * h).sum(axis=-1).max(axis=-1))
+    assert s.max() <= 7
+    for got, ref, factor in ((pm, _powers(M, h), 2.0**LEVELS), (ps, _powers(Ms, h), 2.0**LEVELS),
+                             (em, _expm_batch(M * h), 2.0 ** s.max()), (es, _expm_batch(Ms * h), 2.0 ** s.max())):  # fmt: skip
+        assert np.max(np.abs(got - ref)) <= factor * 1e-15 * np.max(np.abs(ref))
+    for k in range(len(M)):
+        ref = linalg.expm(M[k] * h)
+        assert np.max(np.abs(em[k] - ref)) <= 1e-13 * np.max(np.abs(ref))
+
+
+@pytest.mark.skipif(
+    __import__("workbench.sim.arm", fromlist=["_compiled_tables"])._compiled_tables() is None,
+    reason="no C compiler: numpy computes the tables",
+)
+def test_a_members_tables_do_not_depend_on_its_batch_nor_on_the_vector_width():
+    # A member's tables are its own: the same bits alone as in any batch (each member's expm is scaled by
+    # its own norm: a sweep's figures do not depend on its chunks), in the compiled tables and in numpy's.
+    # And the compiled tables are the same bits built for this CPU's vectors as for the baseline x86-64 or
+    # arm64 (no fused multiply-add either way): they do not depend on the machine.
+    import ctypes
+    from pathlib import Path
+
+    import workbench.sim.arm as arm_mod
+    from workbench.native import compiled_library
+
+    h = 0.003
+    M, Ms = _generators()
+    whole = arm_mod._tables(M, Ms, h)
+    for k in (0, 17, 39):
+        alone = arm_mod._tables(M[k : k + 1], Ms[k : k + 1], h)
+        assert all(np.array_equal(a[0], b[k]) for a, b in zip(alone, whole, strict=True))
+        assert np.array_equal(arm_mod._expm_batch(M[k : k + 1] * h)[0], arm_mod._expm_batch(M * h)[k])
+    src = Path(arm_mod.__file__).with_name("arm_tables.c").read_bytes()
+    lib = compiled_library(src, ("-O3", "-ffp-contract=off"), "armtables", "arm-tables-1")
+    fn = ctypes.CDLL(str(lib)).wb_arm_tables
+    fn.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double, *(ctypes.c_void_p,) * 6]
+    B, m = M.shape[0], M.shape[1]
+    out = [np.empty((B, arm_mod.LEVELS + 1, m, m)), np.empty((B, arm_mod.LEVELS + 1, m, m)), np.empty((B, m, m)),
+           np.empty((B, m, m))]  # fmt: skip
+    fn(B, m, arm_mod.LEVELS, h, M.ctypes.data, Ms.ctypes.data, *(a.ctypes.data for a in out))
+    assert all(np.array_equal(a, b) for a, b in zip(out, whole, strict=True))
+
+
 def _traced_two_mass(timing="delayed", **changes):
     import workbench
     from workbench.sim.scenario import run_scenario

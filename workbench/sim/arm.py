@@ -15,7 +15,8 @@ fit of the switching function on the step, refined by bisection and Newton steps
 on the exact flow's Taylor expansion there; the rest of the step runs in the new
 mode. Up to MAX_EVENTS events are handled inside one step, one after the other;
 a further one is taken at the next step's start. This module builds the matrices
-and flow tables; the step itself is compiled in :mod:`workbench.sim.kernels`
+and flow tables (compiled in ``arm_tables.c`` where a C compiler is, numpy's otherwise: the same
+algorithm); the step itself is compiled in :mod:`workbench.sim.kernels`
 (:func:`~workbench.sim.kernels.arm_member_step`), shared by :meth:`ArmBatch.step`
 and the closed loop.
 """
@@ -23,12 +24,13 @@ and the closed loop.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
 from workbench.plants.arm import arm_generator
 
-__all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS"]
+__all__ = ["ArmBatch", "arm_batch", "ArmState", "MAX_EVENTS", "tables_state"]
 
 #: Friction events handled inside one step; a further one is taken at the next step.
 MAX_EVENTS = 4
@@ -105,21 +107,110 @@ class ArmBatch:
         return ArmState(z=z, mode=mode, size=size)
 
 
+def _squarings(norm: np.ndarray) -> np.ndarray:
+    """The least s ≥ 0 with norm/2^s ≤ 1/4, per member, read off the exponent (``frexp``: exact, as
+    ``arm_tables.c``'s ``wb_squarings``); 0 for a norm that is not a number above 1/4."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        m, e = np.frexp(norm / 0.25)
+    s = np.where(m == 0.5, e - 1, e)
+    return np.where((norm > 0.25) & np.isfinite(norm), s, 0).astype(np.int64)
+
+
 def _expm_batch(X: np.ndarray) -> np.ndarray:
-    """expm of a batch of matrices (B, m, m): scaling by 2^-s to norm ≤ 1/4, Taylor to degree 18,
-    squaring back; batched products (scipy's expm loops over a batch in Python). Agrees with
-    scipy's expm to ~1e-15 relative on the engine's matrices (tests/test_engine.py)."""
-    norm = float(np.max(np.abs(X).sum(axis=-1), initial=0.0))
-    s = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
-    Y = X / 2.0**s
+    """expm of a batch of matrices (B, m, m): each scaled by 2^-s to a norm ≤ 1/4 (s of its own norm, so a
+    member's matrix does not depend on the batch it is in), Taylor to degree 18, squared back s times;
+    batched products (scipy's expm loops over a batch in Python). Agrees with scipy's expm to ~1e-15
+    relative on the engine's matrices (tests/test_engine.py)."""
+    s = _squarings(np.abs(X).sum(axis=-1).max(axis=-1, initial=0.0))
+    Y = X / (2.0**s)[:, None, None]
     out = np.broadcast_to(np.eye(X.shape[-1]), X.shape).copy()
     term = out.copy()
     for k in range(1, 19):
         term = term @ Y / k
         out = out + term
-    for _ in range(s):
-        out = out @ out
+    for i in range(int(s.max(initial=0))):
+        out = np.where((s > i)[:, None, None], out @ out, out)
     return out
+
+
+def _powers(G: np.ndarray, h: float) -> np.ndarray:
+    """(B, LEVELS+1, m, m): expm(G·h/2^k), k = 0..LEVELS. expm(G·h/2^LEVELS) by its Taylor series
+    (‖G‖·h/2^LEVELS ≲ 1e-3 here: 9 terms are exact to rounding), then squared up to expm(G·h): batched
+    products, no per-member loop, squared in place into the table."""
+    X = G * (h / 2.0**LEVELS)
+    small = np.broadcast_to(np.eye(G.shape[1]), G.shape).copy()
+    term = small.copy()
+    for k in range(1, 10):
+        term = term @ X / k
+        small = small + term
+    out = np.empty((G.shape[0], LEVELS + 1, *G.shape[1:]))  # [:, k]: h/2^k
+    out[:, LEVELS] = small
+    for k in range(LEVELS, 0, -1):
+        np.matmul(out[:, k], out[:, k], out=out[:, k - 1])
+    return out
+
+
+def _tables_build() -> tuple:
+    """What :func:`workbench.native.compiled_library` builds ``arm_tables.c`` from: (source, flags, stem,
+    version); the vector width of this CPU (no fused multiply-add: the same bits on every CPU)."""
+    from pathlib import Path
+
+    from workbench.sim.loop_lanes import lanes_and_flags
+
+    src = Path(__file__).with_name("arm_tables.c").read_bytes()
+    return src, ("-O3", "-ffp-contract=off", *lanes_and_flags()[1]), "armtables", "arm-tables-1"
+
+
+def tables_state() -> str:
+    """``"ready"`` (built, in this process or in the cache), ``"to build"`` (the first run compiles it,
+    about 2 s) or ``"off"`` (no compiler, ``WORKBENCH_NO_COMPILE``: numpy computes the tables)."""
+    from workbench.native import library_path
+
+    if _compiled_tables.cache_info().currsize:
+        return "ready" if _compiled_tables() is not None else "off"
+    where = library_path(*_tables_build())
+    if where is None:
+        return "off"
+    return "ready" if where[0].is_file() else "to build"
+
+
+@cache
+def _compiled_tables():
+    """``arm_tables.c``'s ``wb_arm_tables`` (built once per machine and cached,
+    :func:`workbench.native.compiled_library`), or None: no compiler, or ``WORKBENCH_NO_COMPILE=1`` (then
+    numpy computes the same tables, to the last bits its BLAS gives). Whichever closed loop runs
+    (``WORKBENCH_ENGINE``), the tables are these: the two loops start from the same bits."""
+    import ctypes
+
+    from workbench.native import compiled_library
+
+    lib = compiled_library(*_tables_build())
+    if lib is None:
+        return None
+    try:
+        dll = ctypes.CDLL(str(lib))
+    except OSError:  # a library the loader refuses (a cache on a noexec mount): numpy computes them
+        return None
+    fn = dll.wb_arm_tables
+    p = ctypes.c_void_p
+    fn.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double, p, p, p, p, p, p]
+    fn.restype = ctypes.c_int
+    fn._keep = dll
+    return fn
+
+
+def _tables(M: np.ndarray, Ms: np.ndarray, h: float) -> tuple:
+    """(pow_move, pow_stuck, E_move, E_stuck) of the generators (B, m, m): compiled where a C compiler is
+    (about 1 µs a member), else numpy's (about 15 µs a member, its per-matrix BLAS calls)."""
+    fn = _compiled_tables()
+    if fn is None:
+        return _powers(M, h), _powers(Ms, h), _expm_batch(M * h), _expm_batch(Ms * h)
+    B, m = M.shape[0], M.shape[1]
+    M, Ms = np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(Ms, dtype=float)
+    pm, ps = np.empty((B, LEVELS + 1, m, m)), np.empty((B, LEVELS + 1, m, m))
+    em, es = np.empty((B, m, m)), np.empty((B, m, m))
+    fn(B, m, LEVELS, float(h), *(a.ctypes.data for a in (M, Ms, pm, ps, em, es)))
+    return pm, ps, em, es
 
 
 def arm_batch(
@@ -148,22 +239,7 @@ def arm_batch(
     Ms = M.copy()
     Ms[:, 0:2, :] = 0.0
 
-    def powers(G):
-        # expm(G·h/2^LEVELS) by its Taylor series (‖G‖·h/2^LEVELS ≲ 1e-3 here: 9 terms are
-        # exact to rounding), then squared up to expm(G·h): batched products, no per-member loop
-        X = G * (h / 2.0**LEVELS)
-        small = np.broadcast_to(np.eye(G.shape[1]), G.shape).copy()
-        term = small.copy()
-        for k in range(1, 10):
-            term = term @ X / k
-            small = small + term
-        out = np.empty((G.shape[0], LEVELS + 1, *G.shape[1:]))  # [:, k]: h/2^k, squared in place (no stack)
-        out[:, LEVELS] = small
-        for k in range(LEVELS, 0, -1):
-            np.matmul(out[:, k], out[:, k], out=out[:, k - 1])
-        return out
-
-    pm, ps = powers(M), powers(Ms)
+    pm, ps, em, es = _tables(M, Ms, h)
     row = np.zeros((Bn, d))
     row[:, 0] = s * hm
     row[:, 2 : 2 + n] = s[:, None] * H[None, :]
@@ -175,8 +251,8 @@ def arm_batch(
         coulomb=np.broadcast_to(np.asarray(coulomb, dtype=float), (Bn,)).copy(),
         M_move=M,
         M_stuck=Ms,
-        E_move=_expm_batch(M * h),
-        E_stuck=_expm_batch(Ms * h),
+        E_move=em,
+        E_stuck=es,
         h=h,
         coupling_row=row,
         pow_move=pm,
