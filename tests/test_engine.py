@@ -9,7 +9,7 @@ import pytest
 from conftest import DESIGNS
 from scipy.integrate import solve_ivp
 
-from workbench.sim.arm import arm_batch
+from workbench.sim.arm import arm_batch, tables_state
 
 J, V, K = 0.005529, 0.01216, 2.184  # Sec. 6.1
 EA = np.array([[-176.6032, 110.377], [27.59425, -22.0754]])  # (29)
@@ -168,10 +168,7 @@ def _generators(n_members=40):
     return M, Ms
 
 
-@pytest.mark.skipif(
-    __import__("workbench.sim.arm", fromlist=["_compiled_tables"])._compiled_tables() is None,
-    reason="no C compiler: numpy computes the tables",
-)
+@pytest.mark.skipif(tables_state() == "off", reason="no C compiler: numpy computes the tables")
 def test_the_compiled_flow_tables_are_numpys_to_the_rounding_squarings_amplify():
     # arm_tables.c runs arm.py's algorithm member by member. Its products sum in another order than
     # OpenBLAS's, so the two differ by rounding, which the squarings amplify: 2^LEVELS of them for the
@@ -194,10 +191,7 @@ def test_the_compiled_flow_tables_are_numpys_to_the_rounding_squarings_amplify()
         assert np.max(np.abs(em[k] - ref)) <= 1e-13 * np.max(np.abs(ref))
 
 
-@pytest.mark.skipif(
-    __import__("workbench.sim.arm", fromlist=["_compiled_tables"])._compiled_tables() is None,
-    reason="no C compiler: numpy computes the tables",
-)
+@pytest.mark.skipif(tables_state() == "off", reason="no C compiler: numpy computes the tables")
 def test_a_members_tables_do_not_depend_on_its_batch_nor_on_the_vector_width():
     # A member's tables are its own: the same bits alone as in any batch (each member's expm is scaled by
     # its own norm: a sweep's figures do not depend on its chunks), in the compiled tables and in numpy's.
