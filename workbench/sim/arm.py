@@ -201,7 +201,7 @@ def _compiled_tables():
 
 def _tables(M: np.ndarray, Ms: np.ndarray, h: float) -> tuple:
     """(pow_move, pow_stuck, E_move, E_stuck) of the generators (B, m, m): compiled where a C compiler is
-    (about 1 µs a member), else numpy's (about 15 µs a member, its per-matrix BLAS calls)."""
+    (about 3 µs a member), else numpy's (about 15 µs a member, its per-matrix BLAS calls)."""
     fn = _compiled_tables()
     if fn is None:
         return _powers(M, h), _powers(Ms, h), _expm_batch(M * h), _expm_batch(Ms * h)
