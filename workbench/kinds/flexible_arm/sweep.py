@@ -10,6 +10,9 @@ __all__ = ["run_flexible_arm_chunk", "sweep_base"]
 #: The libraries a design's numbers come from: a new version of any is a new key.
 _LIBRARIES = ("numpy", "scipy", "control", "casadi", "osqp")
 
+#: What picks the kernels a design's last bits come from (OpenBLAS's, and numba's for a design's own kernels).
+_KERNELS = ("OPENBLAS_CORETYPE", "NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")
+
 #: How many base designs the cache keeps (the newest; ~150 kB each).
 KEPT = 64
 
@@ -18,8 +21,8 @@ def sweep_base(spec, sc, design) -> tuple:
     """``(design result, scenario references, cached)`` of a sweep of scenario ``sc``: computed
     (``design()``, then :func:`~workbench.sim.scenario.scenario_references`), or read from what an earlier
     sweep stored, keyed by the whole design spec (the file with its ``--set`` overrides, as parsed), the
-    scenario's name, the package's code, the libraries' installations, Python's version and
-    ``OPENBLAS_CORETYPE`` (another BLAS kernel, other last bits).
+    scenario's name, the package's code, the libraries' installations, Python's version and the kernels'
+    choice (``OPENBLAS_CORETYPE``, ``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``: other kernels, other last bits).
 
     A sweep's samples vary the engine's inputs (payload, friction, stiffness, noise), never the design nor
     the references, so a second sweep of the same file runs on the same objects, read in milliseconds,
@@ -39,7 +42,9 @@ def sweep_base(spec, sc, design) -> tuple:
         h = hashlib.sha256(pickle.dumps((spec, sc.name), protocol=5))
         h.update(code_digest().encode())
         h.update(libraries_digest(_LIBRARIES).encode())
-        h.update(f"python {platform.python_version()}; OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '')}".encode())
+        h.update(f"python {platform.python_version()}".encode())
+        for var in _KERNELS:
+            h.update(f"; {var}={os.environ.get(var, '')}".encode())
         path = base / f"sweep-{h.hexdigest()[:32]}.pickle"
         hit = load(path, tuple)
         if hit is not None and len(hit) == 2:
