@@ -82,9 +82,11 @@ def main() -> None:
           f"peak tree RSS {long['peak_tree_rss'] / 2**20:.0f} MiB, CSV {size / 2**20:.0f} MiB")  # fmt: skip
     print(f"  linear time: {ratio:.3f} x the short sweep's per sample (bound 1.1: {'met' if ratio <= 1.1 else 'not met'})")
     print(f"  memory: {gib:.2f} GiB for the whole tree (bound 1 GiB: {'met' if gib < 1 else 'not met'})")
+    bound = 60.0 * args.samples / 1_000_000  # issue 28's 60 s is for a million: another count, its share
     print(
-        f"  wall: {long['wall_s']:.1f} s (issue 28's 60 s bound, asked of an engine within 3x of the roofline: "
-        f"{'met' if long['wall_s'] <= 60 else 'not met'})"
+        f"  wall: {long['wall_s']:.1f} s (issue 28's 60 s for 1,000,000 samples"
+        + ("" if args.samples == 1_000_000 else f", {bound:.1f} s for {args.samples:,}")
+        + f", asked of an engine within 3x of the roofline: {'met' if long['wall_s'] <= bound else 'not met'})"
     )
 
 

@@ -408,6 +408,7 @@ def _inherit(runner, work) -> None:
     start method a pool's ``initargs`` are not pickled: the worker has the parent's objects."""
     global _INHERITED
     _ignore_sigint()
+    _keep_freed_memory()
     _INHERITED = (runner, work)
 
 
@@ -417,6 +418,27 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
 
 
+def _keep_freed_memory() -> None:
+    """A worker keeps the memory its chunks free for the next chunk (glibc's ``mallopt``; elsewhere nothing).
+
+    A chunk's arrays are tens of MB each. By default glibc serves those by ``mmap`` and gives them back
+    when freed, so every chunk faults its pages in anew and zeroes them: about 1 s of kernel time in a
+    100,000-sample sweep's two workers. With the thresholds raised they stay in the heap, and the next
+    chunk reuses them. The peak is the same, since a chunk needed it anyway (measured:
+    docs/explanation/performance.md, "The nineteenth session")."""
+    import ctypes
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None)
+        libc.mallopt(-3, 1 << 30)  # M_MMAP_THRESHOLD: arrays up to 1 GiB from the heap
+        libc.mallopt(-1, (1 << 31) - 1)  # M_TRIM_THRESHOLD: the heap's free top kept
+    except (OSError, AttributeError):  # no glibc (musl): its allocator's own way
+        pass
+
+
 def _warm_worker() -> None:
     """A worker started before the design: ignore Ctrl-C, and load the compiled engine (the loop in SIMD
     lanes from its cache, milliseconds, built the first time on a machine; numba's first call where there is
@@ -424,6 +446,7 @@ def _warm_worker() -> None:
     import os
 
     _ignore_sigint()
+    _keep_freed_memory()
     os.nice(5)  # the parent's design goes first; the workers run alone afterwards
     from workbench.sim.closed_loop import warm
 
