@@ -352,23 +352,28 @@ def test_the_cache_keeps_its_newest_files_and_refuses_what_it_cannot_read(tmp_pa
 def test_a_cached_sweep_imports_no_scipy_in_the_command_or_its_workers(tmp_path):
     # Issue 28, item 3: the fixed cost of a fresh sweep. With its base design cached, neither the command nor its
     # worker processes import scipy (0.3 s each, on the samples' critical path) — its modules import it only
-    # in the functions that compute with it — nor python-control, nor numba (the loop in lanes).
+    # in the functions that compute with it — nor python-control, nor numba (the loop in lanes); and the
+    # workers, forked after the design was read, inherit it rather than unpickle it (and import its modules)
+    # with every chunk.
     import os
     import subprocess
     import sys
 
     probe = (
-        "import sys, workbench\n"
+        "import sys, numpy as np, workbench\n"
         "import workbench.stages.sweep as S\n"
         "seen = []\n"
-        "real = S._work_sent\n"
-        "def probe(task):\n"
-        "    j, part = real(task)\n"
-        "    part = dict(part, heavy=[m for m in ('scipy', 'control', 'numba') if m in sys.modules])\n"
-        "    return j, part\n"
-        "S._work_sent = probe\n"
+        "sent, inherited = S._work_sent, S._work_chunk\n"
+        "def heavy(how, j, part):  # one figure more: a string per chunk, the worker's way and its heavy modules\n"
+        "    mods = [m for m in ('scipy', 'control', 'numba') if m in sys.modules]\n"
+        "    return j, dict(part, heavy=np.array([f'{how} {mods}']))\n"
+        "def probe_sent(task):\n"
+        "    return heavy('sent', *sent(task))\n"
+        "def probe_inherited(j):\n"
+        "    return heavy('inherited', *inherited(j))\n"
+        "S._work_sent, S._work_chunk = probe_sent, probe_inherited\n"
         "def sink(c):\n"
-        "    seen.append(c.figures.pop('heavy'))\n"
+        "    seen.append(str(c.figures.pop('heavy')[0]))\n"
         f"spec = workbench.load_design({str(TWO)!r})\n"
         "r = S.sweep(spec, 'adaptive-54g', [('payload', 0.07, 0.35)], 40, jobs=2, chunk=20, sink=sink)\n"
         "print(r.design_cached, seen, [m for m in ('scipy', 'control', 'numba') if m in sys.modules])\n"
@@ -379,11 +384,14 @@ def test_a_cached_sweep_imports_no_scipy_in_the_command_or_its_workers(tmp_path)
     run = lambda: subprocess.run(  # noqa: E731
         [sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, check=True, env=env
     ).stdout.strip()
-    run()  # the first stores the design (in the suite's cache folder: the compiled loop is there too)
+    first = run()  # the first stores the design (in the suite's cache folder: the compiled loop is there too)
     from workbench.sim.loop_lanes import lanes_state
 
     heavy = "['numba']" if lanes_state() == "off" else "[]"  # no compiler: the workers run numba's loop
-    assert run() == f"True [{heavy}, {heavy}] []"
+    # read from the cache, the design is there before the workers: they are forked after it and inherit it
+    # (a design computed here goes to workers started before it, with each chunk)
+    assert run() == f"True ['inherited {heavy}', 'inherited {heavy}'] []"
+    assert first.startswith("False ['sent") or first.startswith("True ['inherited")
 
 
 def test_the_csv_is_the_row_by_row_one():

@@ -133,6 +133,11 @@ class DesignKind:
         """Design for a sweep of ``scenario`` and name its chunk runner."""
         raise self._refuse("sweep", "--scenario")
 
+    def cached_sweep_plan(self, spec, scenario) -> SweepPlan | None:
+        """:meth:`sweep_plan` if an earlier sweep stored its design (read in milliseconds: the workers can
+        then be forked after it and inherit it), else None (the default: a kind that stores nothing)."""
+        return None
+
     def base_period(self, spec) -> float:
         """The period (s) an exported controller's ``step`` is called at: what its measured cost is set against."""
         raise self._refuse("export", "export")

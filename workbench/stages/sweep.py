@@ -323,8 +323,11 @@ def sweep(
             chunk = max(1, min(chunk, -(-N // (4 * _jobs(jobs, N)))))
     starts = list(range(0, N, chunk))
     workers = None
-    if scheduler is None and kind.sweep_prestart_workers:  # they load the compiled engine while this process designs
-        workers = _start_workers(jobs, len(starts))
+    # an earlier sweep's design, read from the cache, is there at once: the workers forked after it inherit it
+    # (and its modules) instead of each unpickling it with every chunk
+    plan = kind.cached_sweep_plan(spec, sc) if scheduler is None else None
+    if plan is None and scheduler is None and kind.sweep_prestart_workers:
+        workers = _start_workers(jobs, len(starts))  # they load the compiled engine while this process designs
     done: list[SweepChunk] = []
     waiting: dict[int, dict] = {}
     skipped: list[str] = []
@@ -345,7 +348,8 @@ def sweep(
                 progress(min(1.0, (starts[k] + len(ok)) / N))
 
     try:
-        plan = kind.sweep_plan(spec, sc)
+        if plan is None:
+            plan = kind.sweep_plan(spec, sc)
         work = (plan.design, sc, varies, P, starts, chunk, plan.extra)
         if scheduler is None:
             _run_local(plan.runner, work, jobs, workers, deliver)

@@ -108,15 +108,28 @@ class FlexibleArm(DesignKind):
         return 8 * steps * (1 + spec.arm.n) + 25_000
 
     def sweep_plan(self, spec, scenario) -> SweepPlan:
-        from dataclasses import replace
-
         from workbench.kinds.flexible_arm.sweep import run_flexible_arm_chunk, sweep_base
 
-        if not FEEDFORWARDS[scenario.feedforward].qp and FEEDFORWARD_METHODS[spec.feedforward.method].qp:
-            # the design-time QP comparison is not needed unless the scenario runs the QP
-            spec = replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
+        spec = self._sweep_spec(spec, scenario)
         design, refs, cached = sweep_base(spec, scenario, lambda: self.design(spec, optimise=False))
         return SweepPlan(design=design, runner=run_flexible_arm_chunk, extra=(refs,), cached=cached)
+
+    def cached_sweep_plan(self, spec, scenario) -> SweepPlan | None:
+        from workbench.kinds.flexible_arm.sweep import cached_sweep_base, run_flexible_arm_chunk
+
+        hit = cached_sweep_base(self._sweep_spec(spec, scenario), scenario)
+        if hit is None:
+            return None
+        return SweepPlan(design=hit[0], runner=run_flexible_arm_chunk, extra=(hit[1],), cached=True)
+
+    @staticmethod
+    def _sweep_spec(spec, scenario):
+        """The spec a sweep designs: the design-time QP comparison left out unless the scenario runs the QP."""
+        from dataclasses import replace
+
+        if not FEEDFORWARDS[scenario.feedforward].qp and FEEDFORWARD_METHODS[spec.feedforward.method].qp:
+            return replace(spec, feedforward=replace(spec.feedforward, method="analytic"))
+        return spec
 
     def base_period(self, spec) -> float:
         """The period the exported ``step`` is called at (s)."""

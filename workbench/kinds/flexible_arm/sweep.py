@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["run_flexible_arm_chunk", "sweep_base"]
+__all__ = ["cached_sweep_base", "run_flexible_arm_chunk", "sweep_base"]
 
 #: The libraries a design's numbers come from: a new version of any is a new key.
 _LIBRARIES = ("numpy", "scipy", "control", "casadi", "osqp")
@@ -15,6 +15,35 @@ _KERNELS = ("OPENBLAS_CORETYPE", "NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")
 
 #: How many base designs the cache keeps (the newest; ~150 kB each).
 KEPT = 64
+
+
+def _stored(spec, sc):
+    """Where the cache keeps the base of a sweep of ``sc`` (see :func:`sweep_base`), or None without a cache."""
+    import hashlib
+    import os
+    import pickle
+    import platform
+
+    from workbench.cache import code_digest, folder, libraries_digest, results_cached
+
+    base = folder("designs") if results_cached() else None
+    if base is None:
+        return None
+    h = hashlib.sha256(pickle.dumps((spec, sc.name), protocol=5))
+    h.update(code_digest().encode())
+    h.update(libraries_digest(_LIBRARIES).encode())
+    h.update(f"python {platform.python_version()}".encode())
+    for var in _KERNELS:
+        h.update(f"; {var}={os.environ.get(var, '')}".encode())
+    return base / f"sweep-{h.hexdigest()[:32]}.pickle"
+
+
+def cached_sweep_base(spec, sc) -> tuple | None:
+    """``(design result, scenario references)`` as an earlier sweep stored them (:func:`sweep_base`), or None."""
+    from workbench.cache import load
+
+    hit = load(_stored(spec, sc), tuple)
+    return hit if hit is not None and len(hit) == 2 else None
 
 
 def sweep_base(spec, sc, design) -> tuple:
@@ -28,30 +57,15 @@ def sweep_base(spec, sc, design) -> tuple:
     the references, so a second sweep of the same file runs on the same objects, read in milliseconds,
     and neither it nor its workers import scipy for them (issue 28, item 3). ``WORKBENCH_NO_CACHE=1``
     computes them every time."""
-    import hashlib
-    import os
-    import pickle
-    import platform
-
-    from workbench.cache import code_digest, folder, libraries_digest, load, results_cached, store
+    from workbench.cache import store
     from workbench.sim.scenario import scenario_references
 
-    base = folder("designs") if results_cached() else None
-    path = None
-    if base is not None:
-        h = hashlib.sha256(pickle.dumps((spec, sc.name), protocol=5))
-        h.update(code_digest().encode())
-        h.update(libraries_digest(_LIBRARIES).encode())
-        h.update(f"python {platform.python_version()}".encode())
-        for var in _KERNELS:
-            h.update(f"; {var}={os.environ.get(var, '')}".encode())
-        path = base / f"sweep-{h.hexdigest()[:32]}.pickle"
-        hit = load(path, tuple)
-        if hit is not None and len(hit) == 2:
-            return (*hit, True)
+    hit = cached_sweep_base(spec, sc)
+    if hit is not None:
+        return (*hit, True)
     result = design()
     refs = scenario_references(result, sc)
-    store(path, (result, refs), keep=KEPT)
+    store(_stored(spec, sc), (result, refs), keep=KEPT)
     return result, refs, False
 
 
