@@ -38,12 +38,16 @@ def _stored(spec, sc):
     return base / f"sweep-{h.hexdigest()[:32]}.pickle"
 
 
-def cached_sweep_base(spec, sc) -> tuple | None:
-    """``(design result, scenario references)`` as an earlier sweep stored them (:func:`sweep_base`), or None."""
+def _read(path) -> tuple | None:
     from workbench.cache import load
 
-    hit = load(_stored(spec, sc), tuple)
+    hit = load(path, tuple)
     return hit if hit is not None and len(hit) == 2 else None
+
+
+def cached_sweep_base(spec, sc) -> tuple | None:
+    """``(design result, scenario references)`` as an earlier sweep stored them (:func:`sweep_base`), or None."""
+    return _read(_stored(spec, sc))
 
 
 def sweep_base(spec, sc, design) -> tuple:
@@ -60,12 +64,13 @@ def sweep_base(spec, sc, design) -> tuple:
     from workbench.cache import store
     from workbench.sim.scenario import scenario_references
 
-    hit = cached_sweep_base(spec, sc)
+    path = _stored(spec, sc)  # the key once: the spec pickled and the code hashed
+    hit = _read(path)
     if hit is not None:
         return (*hit, True)
     result = design()
     refs = scenario_references(result, sc)
-    store(_stored(spec, sc), (result, refs), keep=KEPT)
+    store(path, (result, refs), keep=KEPT)
     return result, refs, False
 
 
