@@ -214,6 +214,9 @@ def _sweep_cli(cached: bool = True) -> tuple[float, float]:
     env = {k: v for k, v in os.environ.items() if k != "WORKBENCH_NO_CACHE"}
     if not cached:
         env["WORKBENCH_NO_CACHE"] = "1"
+    if cached:  # a second sweep of the file: the first stores its base (the library calls above loaded the
+        # file by another path, which is part of the key: a design's errors name the file they came from)
+        subprocess.run(cmd, cwd=ROOT, capture_output=True, check=True, env=env)
     best = (np.inf, np.inf)
     for _ in range(3):
         t0 = time.perf_counter()
