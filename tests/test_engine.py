@@ -351,3 +351,42 @@ def test_the_engines_cache_key_covers_every_source(tmp_path):
         assert not type(locate(__file__)).__name__.startswith("Engine")  # not an engine file: numba's own key
     finally:
         impl._locator_classes[:] = saved
+
+
+def _hostile_tips(rng, B: int, N: int, D: float, y0: float) -> np.ndarray:
+    """Tip traces of every kind the figures meet: steps that settle, ring, overshoot, never rise, end
+    outside the band, sit exactly on the target; a blown-up member's NaN row; NaN, inf and -inf samples."""
+    t = np.linspace(0.0, 1.0, N)
+    rise = 1.0 - np.exp(-rng.uniform(2.0, 20.0, (B, 1)) * t) * np.cos(rng.uniform(0.0, 30.0, (B, 1)) * t)
+    tip = y0 + (D - y0) * rise + rng.normal(0.0, 1e-3, (B, N)) * rng.uniform(0.0, 1.0, (B, 1))
+    tip[0] = np.nan  # blown up
+    tip[1] = D  # on the target throughout
+    tip[2] = y0  # never rises
+    tip[3, -5:] = D + 10.0 * abs(D - y0) + 1.0  # ends outside the band
+    tip[4, rng.integers(0, N, 7)] = np.nan
+    tip[5, rng.integers(0, N, 3)] = np.inf
+    tip[6, rng.integers(0, N, 3)] = -np.inf
+    tip[7, : N // 2] = np.nan  # NaN before the step's start, numbers after
+    tip[8] = np.where(rng.random(N) < 0.5, D, y0)  # a chatter at the levels' crossings
+    return tip
+
+
+@pytest.mark.skipif(tables_state() == "off", reason="no C compiler: numpy computes the figures")
+@pytest.mark.parametrize("D, y0", [(0.5, 0.0), (-0.3, 0.2), (0.4, 0.4)])
+@pytest.mark.parametrize("W", [0, 17, 100])
+def test_the_compiled_figures_are_numpys_bit_for_bit(D, y0, W):
+    # figures.c computes scenario.py's figures with numpy's operations in numpy's order and numpy's NaN rules
+    # (nanmax skips NaN, ptp and clip propagate it, metrics.py reads a non-finite sample as outside the band,
+    # +inf, never above a level). So the figures are the same bits, NaN for NaN, including the degenerate step
+    # D = y0 (inf and NaN fractions) and an empty residual window (W = 0).
+    from workbench.sim.scenario import TIP_FIGURES, _tip_figures
+
+    rng = np.random.default_rng(7)
+    N = 200
+    tip, ref = _hostile_tips(rng, 24, N, D, y0), D + rng.normal(0.0, 1e-3, N)
+    for k_eval, k_step in ((0, 0), (30, 30), (30, 75), (N - 5, N - 1)):
+        kw = dict(Ti=0.003, D=D, y0=y0, W=W, k_eval=k_eval, k_step=k_step)
+        got, ref_ = _tip_figures(tip, ref, **kw), _tip_figures(tip, ref, compiled=False, **kw)
+        assert set(got) == set(ref_) == set(TIP_FIGURES)
+        for k in TIP_FIGURES:
+            np.testing.assert_array_equal(got[k], ref_[k], err_msg=f"{k} at k_eval={k_eval}, k_step={k_step}")

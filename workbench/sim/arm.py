@@ -24,7 +24,6 @@ and the closed loop.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 
@@ -150,66 +149,27 @@ def _powers(G: np.ndarray, h: float) -> np.ndarray:
     return out
 
 
-def _tables_build() -> tuple:
-    """What :func:`workbench.native.compiled_library` builds ``arm_tables.c`` from: (source, flags, stem,
-    version); the vector width of this CPU (no fused multiply-add: the same bits on every CPU)."""
-    from pathlib import Path
-
-    from workbench.sim.loop_lanes import lanes_and_flags
-
-    src = Path(__file__).with_name("arm_tables.c").read_bytes()
-    return src, ("-O3", "-ffp-contract=off", *lanes_and_flags()[1]), "armtables", "arm-tables-1"
-
-
 def tables_state() -> str:
-    """``"ready"`` (built, in this process or in the cache), ``"to build"`` (the first run compiles it,
-    about 2 s) or ``"off"`` (no compiler, ``WORKBENCH_NO_COMPILE``: numpy computes the tables)."""
-    from workbench.native import library_path
+    """Whether the compiled tables are ``"ready"``, ``"to build"`` or ``"off"`` (numpy computes them):
+    :func:`workbench.sim.compiled.helpers_state`, the library that holds them."""
+    from workbench.sim.compiled import helpers_state
 
-    if _compiled_tables.cache_info().currsize:
-        return "ready" if _compiled_tables() is not None else "off"
-    where = library_path(*_tables_build())
-    if where is None:
-        return "off"
-    return "ready" if where[0].is_file() else "to build"
-
-
-@cache
-def _compiled_tables():
-    """``arm_tables.c``'s ``wb_arm_tables`` (built once per machine and cached,
-    :func:`workbench.native.compiled_library`), or None: no compiler, or ``WORKBENCH_NO_COMPILE=1`` (then
-    numpy computes the same tables, to the last bits its BLAS gives). Whichever closed loop runs
-    (``WORKBENCH_ENGINE``), the tables are these: the two loops start from the same bits."""
-    import ctypes
-
-    from workbench.native import compiled_library
-
-    lib = compiled_library(*_tables_build())
-    if lib is None:
-        return None
-    try:
-        dll = ctypes.CDLL(str(lib))
-    except OSError:  # a library the loader refuses (a cache on a noexec mount): numpy computes them
-        return None
-    fn = dll.wb_arm_tables
-    p = ctypes.c_void_p
-    fn.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double, p, p, p, p, p, p]
-    fn.restype = ctypes.c_int
-    fn._keep = dll
-    return fn
+    return helpers_state()
 
 
 def _tables(M: np.ndarray, Ms: np.ndarray, h: float) -> tuple:
     """(pow_move, pow_stuck, E_move, E_stuck) of the generators (B, m, m): compiled where a C compiler is
     (about 3 µs a member), else numpy's (about 15 µs a member, its per-matrix BLAS calls)."""
-    fn = _compiled_tables()
-    if fn is None:
+    from workbench.sim.compiled import helpers
+
+    lib = helpers()  # arm_tables.c's wb_arm_tables, the same algorithm (whichever loop runs: the same bits)
+    if lib is None:
         return _powers(M, h), _powers(Ms, h), _expm_batch(M * h), _expm_batch(Ms * h)
     B, m = M.shape[0], M.shape[1]
     M, Ms = np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(Ms, dtype=float)
     pm, ps = np.empty((B, LEVELS + 1, m, m)), np.empty((B, LEVELS + 1, m, m))
     em, es = np.empty((B, m, m)), np.empty((B, m, m))
-    fn(B, m, LEVELS, float(h), *(a.ctypes.data for a in (M, Ms, pm, ps, em, es)))
+    lib.tables(B, m, LEVELS, float(h), *(a.ctypes.data for a in (M, Ms, pm, ps, em, es)))
     return pm, ps, em, es
 
 

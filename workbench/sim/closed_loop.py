@@ -189,9 +189,10 @@ def engine_name() -> str:
 
 
 def engine_ready() -> bool:
-    """Whether the closed loop's first run in this process only loads it and the arm's flow tables
-    (False: that run compiles them, about 5 s in C, 20–40 s with numba, once per cache)."""
-    from workbench.sim.arm import tables_state
+    """Whether the closed loop's first run in this process only loads it and its helpers (the flow tables,
+    the figures: :mod:`workbench.sim.compiled`); False: that run compiles them, about 6 s in C, 20–40 s
+    with numba, once per cache."""
+    from workbench.sim.compiled import helpers_state as tables_state
     from workbench.sim.loop_lanes import lanes_state
 
     if tables_state() == "to build":
@@ -205,12 +206,12 @@ def engine_ready() -> bool:
 
 
 def warm() -> None:
-    """Load the closed loop and the arm's flow tables into this process (a sweep's worker does so while the
+    """Load the closed loop and its helpers into this process (a sweep's worker does so while the
     parent designs), building them the first time."""
-    from workbench.sim.arm import _compiled_tables
+    from workbench.sim.compiled import helpers
     from workbench.sim.loop_lanes import lane_loop
 
-    _compiled_tables()
+    helpers()
 
     if lane_loop() is None:
         from workbench.sim import kernels

@@ -32,6 +32,7 @@ over the quarter before (and 1 % of the move), or exceeds a quarter of the move.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -353,76 +354,108 @@ def _tuned_members(result, ctrl, est: np.ndarray, gain: np.ndarray, qp_nom, nomi
     return members(m_hat, np.ascontiguousarray(gain_t), qp3)
 
 
-#: Members whose figures are computed at once: their (members, steps) temporaries stay in the cache (all
-#: 10,000 of a batch at once made 100 MB temporaries, and the figures cost 0.74 s against 0.02 s for 1,000:
-#: benchmarks/bench_batch.py).
+#: Members whose figures numpy computes at once (without the compiled figures): their (members, steps)
+#: temporaries stay in the cache (all 10,000 of a batch at once made 100 MB temporaries, and the figures
+#: cost 0.74 s against 0.02 s for 1,000: benchmarks/bench_batch.py).
 FIGURE_BLOCK = 256
 
+#: The figures each member's tip trace gives (figures.c's columns, in its order).
+TIP_FIGURES = ("last", "prev", "max_err", "final_err", "ts", "os", "tr", "tip_pp", "tip_win_err", "tip_pp_prev")
 
-def _figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state: LoopState, payload: np.ndarray, **kw) -> dict:
-    """Each member's figures (:func:`_block_figures`), computed a block of members at a time."""
-    B = tip.shape[0]
+
+def _step_of(sc, D: float, Ti: float, k_eval: int) -> tuple:
+    """The step the figures describe: the move (or the evaluated one), or the last of the run-time moves,
+    from its command: (its first inner step, where it starts from, the largest step of the moves)."""
+    if not sc.moves:
+        return k_eval, 0.0, abs(D)
+    goals = [0.0] + [g for _, g, _ in sc.moves]
+    return int(round(sc.moves[-1][0] / Ti)), goals[-2], max(abs(b - a) for a, b in zip(goals, goals[1:], strict=False))
+
+
+def _tip_figures(tip: np.ndarray, tip_ref: np.ndarray, *, Ti: float, D: float, y0: float, W: int, k_eval: int,
+                 k_step: int, compiled: bool = True) -> dict:  # fmt: skip
+    """Each member's :data:`TIP_FIGURES` from its tip (B, N) (a blown-up member's NaN) against ``tip_ref``:
+    the errors' largest over the last two quarters, the evaluated move and the residual windows, the final
+    error, the settling time (1 %), overshoot and 10–90 % rise time of the step from ``k_step``
+    (:mod:`workbench.metrics`), the tip's peak-to-peak over the last window and the one before.
+
+    ``figures.c`` reads each trace once, where a compiler is (``compiled``); numpy's path, a block of
+    members at a time, computes the same bits (tests/test_engine.py)."""
+    from workbench.sim.compiled import helpers
+
+    B, N = tip.shape
+    lib = helpers() if compiled else None
+    if lib is not None:
+        tip, ref = np.ascontiguousarray(tip, dtype=float), np.ascontiguousarray(tip_ref, dtype=float)
+        out = np.empty((B, len(TIP_FIGURES)))
+        if lib.figures(B, N, tip.ctypes.data, ref.ctypes.data, k_eval, k_step, Ti, D, y0, W, out.ctypes.data) == 0:
+            return {k: out[:, j].copy() for j, k in enumerate(TIP_FIGURES)}
     parts = []
     for b0 in range(0, B, FIGURE_BLOCK):
         rows = slice(b0, min(B, b0 + FIGURE_BLOCK))
-        parts.append(_block_figures(sc, tip[rows], tip_ref, LoopState(*(f[rows] for f in state)), payload[rows], **kw))
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        parts.append(_block_tip_figures(tip[rows], tip_ref, Ti=Ti, D=D, y0=y0, W=W, k_eval=k_eval, k_step=k_step))
+    return {k: np.concatenate([p[k] for p in parts]) for k in TIP_FIGURES}
 
 
-def _block_figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state, payload: np.ndarray, *, D: float, Ti: float,
-                   W: int, k_eval: int, adaptive: bool, observer: bool) -> dict:  # fmt: skip
-    """Each member's figures from its tip (a blown-up member's NaN) and the loop's final state: a blown-up
-    member's figures are null. ``W``: the residual's window (steps); ``k_eval``: the evaluated move's start."""
+def _block_tip_figures(tip: np.ndarray, tip_ref: np.ndarray, *, Ti, D, y0, W, k_eval, k_step) -> dict:
+    """:func:`_tip_figures` of a block of members, numpy's way."""
     B, N = tip.shape
-    blown = state.blown
     t_axis = np.arange(N) * Ti
     err = tip - tip_ref[None, :]
-    ev = slice(k_eval, N)
-    # the step the figures describe: the move (or the evaluated one), or the last of the moves, from its command
-    k_step, y0, scale = k_eval, 0.0, abs(D)
-    if sc.moves:
-        goals = [0.0] + [g for _, g, _ in sc.moves]
-        k_step, y0 = int(round(sc.moves[-1][0] / Ti)), goals[-2]
-        scale = max(abs(b - a) for a, b in zip(goals, goals[1:], strict=False))
-    step = slice(k_step, N)
+    ev, step = slice(k_eval, N), slice(k_step, N)
     q = N // 4
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a blown-up member's all-NaN rows: NaN
         last = np.nanmax(np.abs(tip[:, N - q :] - tip_ref[None, N - q :]), axis=1)
         prev = np.nanmax(np.abs(tip[:, N - 2 * q : N - q] - tip_ref[None, N - 2 * q : N - q]), axis=1)
-        growing = (last > 1.05 * prev) & (last > 0.01 * scale)
-        stable = ~blown & ~growing & (last <= 0.25 * scale)
         max_err = np.nanmax(np.abs(err[:, ev]), axis=1)
         final_err = np.abs(tip[:, -1] - tip_ref[-1])
         t0 = t_axis[k_step]
         ts = settling_time(t_axis[step] - t0, tip[:, step], np.full(B, D), y0=np.full(B, y0), band=0.01)
         os_ = overshoot(tip[:, step], np.full(B, D), np.full(B, y0))
         tr_ = rise_time(t_axis[step] - t0, tip[:, step], np.full(B, D), y0=np.full(B, y0))
-    est_used = state.est_at if adaptive else np.full(B, np.nan)
-    # residual oscillation: peak-to-peak over the last window W and the one before it
-    res = state.residual
-    with np.errstate(invalid="ignore"):
         tip_pp = np.ptp(tip[:, N - W :], axis=1) if W else np.zeros(B)
         tip_win_err = np.nanmax(np.abs(err[:, N - W :]), axis=1) if W else final_err
         tip_pp_prev = np.ptp(tip[:, N - 2 * W : N - W], axis=1) if W else np.zeros(B)
+    return dict(zip(TIP_FIGURES, (last, prev, max_err, final_err, ts, os_, tr_, tip_pp, tip_win_err, tip_pp_prev),
+                    strict=True))  # fmt: skip
+
+
+def _figures(sc, tip: np.ndarray, tip_ref: np.ndarray, state: LoopState, payload: np.ndarray, *, D: float, Ti: float,
+             W: int, k_eval: int, adaptive: bool, observer: bool) -> dict:  # fmt: skip
+    """Each member's figures from its tip (a blown-up member's NaN) and the loop's final state: a blown-up
+    member's figures are null. ``W``: the residual's window (steps); ``k_eval``: the evaluated move's start."""
+    B = tip.shape[0]
+    blown = state.blown
+    k_step, y0, scale = _step_of(sc, D, Ti, k_eval)
+    f = _tip_figures(tip, tip_ref, Ti=Ti, D=D, y0=y0, W=W, k_eval=k_eval, k_step=k_step)
+    last, prev, tip_pp, tip_pp_prev = f["last"], f["prev"], f["tip_pp"], f["tip_pp_prev"]
+    with np.errstate(invalid="ignore"):
+        growing = (last > 1.05 * prev) & (last > 0.01 * scale)
+        stable = ~blown & ~growing & (last <= 0.25 * scale)
+    est_used = state.est_at if adaptive else np.full(B, np.nan)
+    # residual oscillation: peak-to-peak over the last window W and the one before it
+    res = state.residual
     motor_pp, motor_pp_prev = res[:, 5] - res[:, 4], res[:, 1] - res[:, 0]
     current_pp = res[:, 7] - res[:, 6]
     # sustained: the last window swings at least 80 % of the one before, and visibly (> 1e-5 rad)
     sustained = lambda last, prev: (last > 1e-5) & (last >= 0.8 * prev)  # noqa: E731
-    limit_cycle = ~blown & (sustained(motor_pp, motor_pp_prev) | sustained(tip_pp, tip_pp_prev))
+    with np.errstate(invalid="ignore"):
+        limit_cycle = ~blown & (sustained(motor_pp, motor_pp_prev) | sustained(tip_pp, tip_pp_prev))
     null = lambda x: np.where(blown, np.nan, x)  # noqa: E731
     figures = {
         "stable": stable,
-        "max_tip_error": null(max_err),
-        "final_tip_error": null(final_err),
+        "max_tip_error": null(f["max_err"]),
+        "final_tip_error": null(f["final_err"]),
         "estimated_payload": est_used,
         "payload_error": np.abs(est_used - payload) / payload,
-        "tip_settling_time": null(ts),
-        "tip_overshoot": null(os_),
-        "tip_rise_time": null(tr_),
+        "tip_settling_time": null(f["ts"]),
+        "tip_overshoot": null(f["os"]),
+        "tip_rise_time": null(f["tr"]),
         "peak_current": state.peak_cmd,
         "saturation_time": state.saturated * Ti,
         "residual_tip_pp": null(tip_pp),
-        "residual_tip_error": null(tip_win_err),
+        "residual_tip_error": null(f["tip_win_err"]),
         "residual_motor_pp": null(motor_pp),
         "residual_current_pp": null(current_pp),
         "limit_cycle": limit_cycle,

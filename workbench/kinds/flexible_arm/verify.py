@@ -136,7 +136,7 @@ def retune_warnings(spec: DesignSpec, res) -> list[str]:
 
 #: The progress stage while the first scenario compiles the engine (an empty cache: a fresh install), by engine.
 COMPILING = {
-    "lanes": "compiling the engine (C, once per cache: about 5 s)",
+    "lanes": "compiling the engine (C, once per cache: about 6 s)",
     "numba": "compiling the engine (numba, once per cache: 20-40 s)",
 }
 
