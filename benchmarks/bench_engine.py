@@ -25,7 +25,9 @@
     the library call they bound the fresh sweep's ratio from below.
 
 Also: ``workbench --help`` and ``workbench design designs/feliu-two-mass.toml``
-against ``python -c "import control"``. Prints per-simulation times and ratios, then issue 28's targets,
+against ``python -c "import control"``. Every fresh process runs on the package's bytecode, compiled first
+(``compileall``) as an installed package has it; what compiling the package from source would add to each
+(this machine sets ``PYTHONDONTWRITEBYTECODE=1``) is printed beside them. Prints per-simulation times and ratios, then issue 28's targets,
 each against its bound, met or not.
 """
 
@@ -202,6 +204,38 @@ def _sweep_wall() -> dict:
     return out
 
 
+#: What a sweep command imports of the package before its first sample (its bytecode's cost is measured).
+_COMMAND_MODULES = (
+    "workbench.cli, workbench.stages.sweep, workbench.stages.load, workbench.stages.publish, "
+    "workbench.sim.scenario, workbench.synthesis.pipeline, workbench.analysis.loop"
+)
+
+
+def _bytecode() -> float:
+    """Compile the package's bytecode (``compileall``, into its ``__pycache__`` folders) as an installed
+    package has it, and return what a fresh command pays without it (best of 5): the package's modules
+    imported from source against from bytecode, after numpy, typer and rich (their own bytecode either way).
+    This machine sets ``PYTHONDONTWRITEBYTECODE=1``, so without this step every command of the benchmark
+    compiled the package's modules anew, a cost a user's install does not have."""
+    import compileall
+    import os
+    import tempfile
+
+    compileall.compile_dir(str(ROOT / "workbench"), quiet=1)
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    best = {}
+    with tempfile.TemporaryDirectory() as empty:
+        for mode, prefix in (("source", f"sys.pycache_prefix = {empty!r}"), ("bytecode", "pass")):
+            probe = (
+                "import sys, time, numpy, typer, rich.console, rich.table, multiprocessing.pool; "
+                f"{prefix}; t = time.perf_counter(); import {_COMMAND_MODULES}; print(time.perf_counter() - t)"
+            )
+            runs = [float(subprocess.run([sys.executable, "-c", probe], cwd=ROOT, env=env, capture_output=True, text=True,
+                                         check=True).stdout) for _ in range(5)]  # fmt: skip
+            best[mode] = min(runs)
+    return best["source"] - best["bytecode"]
+
+
 def _sweep_cli(cached: bool = True) -> tuple[float, float]:
     """``workbench sweep … --samples 10000 --json`` in a fresh process (best of 3): (its wall_s, the whole
     command). ``cached``: its base design read from the disk cache, as a second sweep of the file reads it
@@ -286,6 +320,11 @@ def main() -> None:
         print(
             f"  10,000-sample sweep, --jobs {jobs}: {total:6.2f} s (samples {samples:.2f} s, design and checks {total - samples:.2f} s)"
         )
+    compile_cost = _bytecode()
+    print(
+        f"  (fresh processes below run on the package's bytecode, as installed; from source, as this machine's "
+        f"PYTHONDONTWRITEBYTECODE=1 left it, each would take {compile_cost:.3f} s more)"
+    )
     wall, command = _sweep_cli()
     print(
         f"  workbench sweep --samples 10000 in a fresh process (best of 3), its base design cached: wall_s {wall:.2f} s, "
