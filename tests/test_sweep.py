@@ -405,6 +405,7 @@ def test_the_csv_is_the_row_by_row_one():
     rng = np.random.default_rng(1)
     figs = {"max_tip_error": rng.random(50), "stable": rng.random(50) > 0.5}
     figs["max_tip_error"][::7] = np.nan
+    figs["max_tip_error"][3], figs["max_tip_error"][4] = np.inf, -np.inf
     checks = {'tip, "quoted"': rng.random(50) > 0.3}
     sw = SweepResult("d", "s", ["payload", "coulomb"], rng.random((50, 2)), figs, checks, rng.random(50) > 0.2, 1.0)
     buf = io.StringIO()

@@ -150,17 +150,24 @@ def csv_rows(params: np.ndarray, figures: dict, checks: dict, passed: np.ndarray
     (a column's cells formatted in one pass over its Python floats), then the rows joined: no cell needs
     quoting (digits, ``.``, ``e``, ``-``, ``true``, ``false`` or nothing), so the text is the ``csv``
     module's writer's, which took 80 % of the time (``repr`` takes most of what is left)."""
-    from math import isfinite
+    flags = lambda a: np.where(np.asarray(a, dtype=bool), "true", "false").tolist()  # noqa: E731
 
-    flags = lambda a: ["true" if x else "false" for x in np.asarray(a, dtype=bool).tolist()]  # noqa: E731
-    cols = [[repr(x) for x in np.asarray(params[:, j], dtype=float).tolist()] for j in range(params.shape[1])]
+    def numbers(a, blank: bool = True) -> list[str]:
+        a = np.asarray(a, dtype=float)
+        cells = list(map(repr, a.tolist()))  # map: a quarter faster than a comprehension
+        for i in np.flatnonzero(~np.isfinite(a)).tolist() if blank else ():
+            cells[i] = ""
+        return cells
+
+    cols = [numbers(params[:, j], blank=False) for j in range(params.shape[1])]
     for f in figures:
         a = np.asarray(figures[f])
-        cols.append(flags(a) if a.dtype == bool else [repr(x) if isfinite(x) else "" for x in a.astype(float).tolist()])
+        cols.append(flags(a) if a.dtype == bool else numbers(a))
     cols += [flags(checks[c]) for c in checks]
     cols.append(flags(passed))
-    rows = zip(*cols, strict=True)
-    return "".join(",".join(r) + "\n" for r in rows)
+    if not cols or not cols[0]:
+        return ""
+    return "\n".join(map(",".join, zip(*cols, strict=True))) + "\n"
 
 
 def _py(v):
