@@ -56,6 +56,7 @@ typedef struct {
 } Arm1;
 
 typedef double v8 __attribute__((vector_size(64))); /* eight doubles: a 2-mass arm's flow input */
+typedef int64_t i8 __attribute__((vector_size(64))); /* eight comparisons of v8s */
 
 /* out[:rows] = A[:rows, :cols]·v from A by columns (AT[c·cols + r] = A[r, c]): each row summed over
  * c = 0, 1, … as kernels.py's _mv sums it (the same bits), all the rows at once: a column is one vector
@@ -150,20 +151,40 @@ static double event_time(const Arm1 *a, const double *z0, const double *z1, doub
     double g0, d0, g1, d1;
     sw(a, z0, md, &g0, &d0);
     sw(a, z1, md, &g1, &d1);
-    double lo = 0.0, hi = 1.0;
     const int s0 = (g0 > 0) - (g0 < 0);
-    /* GCC compiles the two selects below to a jump, mispredicted half the time (which half holds the
-     * root is a coin toss); selecting by the bits instead, without a jump, was measured no faster (62.5
-     * against 64.3 ns a member-step): the halvings are one chain of dependent operations either way. */
-    for (int it = 0; it < 16; it++) {
-        double u = 0.5 * (lo + hi), u2 = u * u, u3 = u2 * u;
-        double hv = (2 * u3 - 3 * u2 + 1) * g0 + (u3 - 2 * u2 + u) * hh * d0 + (-2 * u3 + 3 * u2) * g1 +
-                    (u3 - u2) * hh * d1;
-        const int same = ((hv > 0) - (hv < 0)) == s0;
-        lo = same ? u : lo;
-        hi = same ? hi : u;
+    /* kernels.py's _event_time halves [lo, hi] = [0, 1] sixteen times at the cubic Hermite fit's sign:
+     * u = (lo + hi)/2, then lo = u where the fit's sign is the start's, else hi = u. After k halvings
+     * lo = m 2^-k and hi = (m + 1) 2^-k, so every midpoint is a dyadic number, exact, and the halvings are
+     * the bits of m. Here four levels go at once: the fifteen midpoints of the next four, (16m + j)
+     * 2^-(k+4) for j = 1..15, are fitted in two vectors (each lane the same operations as the scalar fit,
+     * no fused multiply-add), and the path through them is read off their signs. The midpoints the
+     * halvings visit and the signs they see are the same, so m, tau0 and every bit after are the same
+     * (tests/test_loop_lanes.py). The sixteen dependent fits were a chain of about 40 cycles each, now
+     * four (measured: 57.4-61.3 → 53.8-56.3 ns a member-step; three levels at once gave 54.8 → 51.6 in
+     * another hour, a quarter less). A select per halving, by a jump or by the bits, was no faster than
+     * the chain it sits in. */
+    int64_t m = 0;
+    double scale = 0.0625; /* 2^-(k+4) */
+    const v8 JA = {1, 2, 3, 4, 5, 6, 7, 8}, JB = {9, 10, 11, 12, 13, 14, 15, 0};
+    for (int round = 0; round < 4; round++) {
+        int64_t same[16]; /* lane j - 1: -1 where the fit at midpoint j has the start's sign */
+        const v8 ua = ((double)(16 * m) + JA) * scale, ua2 = ua * ua, ua3 = ua2 * ua;
+        const v8 ub = ((double)(16 * m) + JB) * scale, ub2 = ub * ub, ub3 = ub2 * ub;
+        const v8 ha = (2 * ua3 - 3 * ua2 + 1) * g0 + (ua3 - 2 * ua2 + ua) * hh * d0 + (-2 * ua3 + 3 * ua2) * g1 +
+                      (ua3 - ua2) * hh * d1;
+        const v8 hb = (2 * ub3 - 3 * ub2 + 1) * g0 + (ub3 - 2 * ub2 + ub) * hh * d0 + (-2 * ub3 + 3 * ub2) * g1 +
+                      (ub3 - ub2) * hh * d1;
+        const i8 sa = ((ha < 0) - (ha > 0)) == s0, sb = ((hb < 0) - (hb > 0)) == s0; /* -1 where true */
+        memcpy(same, &sa, sizeof sa);
+        memcpy(same + 8, &sb, sizeof sb);
+        const int64_t b1 = -same[7];                           /* j = 8: the next level's midpoint */
+        const int64_t b2 = -same[8 * b1 + 3];                  /* j = 4 or 12 */
+        const int64_t b3 = -same[8 * b1 + 4 * b2 + 1];         /* j = 2, 6, 10 or 14 */
+        const int64_t b4 = -same[8 * b1 + 4 * b2 + 2 * b3];    /* j odd */
+        m = 16 * m + 8 * b1 + 4 * b2 + 2 * b3 + b4;
+        scale *= 0.0625;
     }
-    double tau0 = 0.5 * (lo + hi) * hh;
+    double tau0 = (double)(2 * m + 1) * (8.0 * scale) * hh; /* (lo + hi)/2 after sixteen: (2m + 1) 2^-17 */ /* (lo + hi)/2 after sixteen: (2m + 1) 2^-17 */
     double v[D], Mv[D], MMv[D];
     flow_t(a, z0, md, tau0, v);
     v[d] = a->i;
