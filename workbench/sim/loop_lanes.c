@@ -62,19 +62,7 @@ typedef int64_t i8 __attribute__((vector_size(64))); /* eight comparisons of v8s
  * c = 0, 1, … as kernels.py's _mv sums it (the same bits), all the rows at once: a column is one vector
  * operation, the rows' chains of additions independent. */
 static inline void mvt(const double *restrict AT, const double *restrict v, double *restrict out, int rows, int cols) {
-    if (cols == 8) { /* the 2-mass arm: the eight rows in one vector */
-        v8 acc = {0};
-        for (int c = 0; c < 8; c++) {
-            v8 col;
-            memcpy(&col, AT + c * 8, sizeof col);
-            acc += col * v[c];
-        }
-        double o[8];
-        memcpy(o, &acc, sizeof o);
-        for (int r = 0; r < rows; r++) out[r] = o[r];
-        return;
-    }
-    double acc[cols];
+    double acc[cols]; /* the 2-mass arm's (cols = 8) is mv8's, in registers */
     for (int r = 0; r < cols; r++) acc[r] = 0.0;
     for (int c = 0; c < cols; c++) {
         const double vc = v[c];
@@ -84,6 +72,21 @@ static inline void mvt(const double *restrict AT, const double *restrict v, doub
     for (int r = 0; r < rows; r++) out[r] = acc[r];
 }
 
+/* mvt's product for the 2-mass arm, the vector v and the result in registers: each element of v broadcast
+ * by a permute, none stored and loaded back between the products of a chain (flow_t's digits, then its
+ * Taylor step: measured 55.5 → 51.5–52.3 ns a member-step with flow_t's chain so, about the same again
+ * with event_time's products too). The same products, summed in the same order: the same bits. */
+static inline v8 mv8(const double *restrict AT, v8 v) {
+    v8 acc = {0};
+    for (int c = 0; c < 8; c++) {
+        v8 col;
+        memcpy(&col, AT + c * 8, sizeof col);
+        const i8 idx = {c, c, c, c, c, c, c, c};
+        acc += col * __builtin_shuffle(v, idx);
+    }
+    return acc;
+}
+
 /* The square D × D matrices ``A`` (``count`` of them, one after the other) by columns into ``AT``. */
 static void transpose(const double *A, double *AT, int count, int D) {
     for (int m = 0; m < count; m++)
@@ -91,15 +94,9 @@ static void transpose(const double *A, double *AT, int count, int D) {
             for (int q = 0; q < D; q++) AT[((size_t)m * D + q) * D + r] = A[((size_t)m * D + r) * D + q];
 }
 
-/* Flow over tau in [0, h] from z in mode md, into out (d): the binary powers, then a second-order
- * Taylor step (kernels.py's _flow_t). */
-static void flow_t(const Arm1 *a, const double *z, double md, double tau, double *out) {
-    int d = a->d, D = a->D;
-    const double *P = md == 0.0 ? a->PsT : a->PmT, *M = md == 0.0 ? a->MsT : a->MmT;
-    double v[D], w[D], Mv[D];
-    for (int j = 0; j < d; j++) v[j] = z[j];
-    v[d] = a->i;
-    v[d + 1] = md * a->cf;
+/* The levels of a flow over tau in [0, h] and what is left below them: the digits of tau/h (clipped to
+ * [0, 1]) as bits L - k of the result, the rest (a fraction of the step) in *rest. */
+static inline uint64_t fraction_digits(const Arm1 *a, double tau, double *rest_out) {
     double rest = pmin(pmax(tau / a->h, 0.0), 1.0);
     /* kernels.py takes level k (2^-k of the step) where rest >= 2^-k and then subtracts it, k = 0, 1, …:
      * every subtraction is exact (Sterbenz: 2^-k <= rest < 2^(1-k) there), so the levels taken are the
@@ -111,7 +108,47 @@ static void flow_t(const Arm1 *a, const double *z, double md, double tau, double
     const double scale = (double)(1ull << L);
     const double scaled = rest * scale; /* exact: a power of two */
     uint64_t digits = scaled >= 1.0 ? (uint64_t)scaled : 0;
-    rest = (scaled - (double)digits) / scale; /* exact: the fraction of a double, then a power of two */
+    *rest_out = (scaled - (double)digits) / scale; /* exact: the fraction of a double, then a power of two */
+    return digits;
+}
+
+/* flow_t's arithmetic for the 2-mass arm (D = 8) in registers: from v (the state and the two inputs), the
+ * binary powers P of the fraction's digits from the top, then the second-order Taylor step over dl with the
+ * generator M (both by columns); the state in lanes 0..5. Each lane v[r] + dl·Mv[r] + (0.5·dl·dl)·w[r], as
+ * flow_t sums it. */
+static inline v8 flow8(const double *P, const double *M, int L, v8 v, uint64_t digits, double dl) {
+    while (digits) {
+        const int top = 63 - __builtin_clzll(digits); /* bit L - k: level k */
+        v = mv8(P + (size_t)(L - top) * 64, v);
+        digits &= ~(1ull << top);
+    }
+    const v8 m1 = mv8(M, v), m2 = mv8(M, m1);
+    return v + dl * m1 + 0.5 * dl * dl * m2;
+}
+
+/* Flow over tau in [0, h] from z in mode md, into out (d): the binary powers, then a second-order
+ * Taylor step (kernels.py's _flow_t). */
+static void flow_t(const Arm1 *a, const double *z, double md, double tau, double *out) {
+    int d = a->d, D = a->D;
+    const double *P = md == 0.0 ? a->PsT : a->PmT, *M = md == 0.0 ? a->MsT : a->MmT;
+    double rest;
+    uint64_t digits = fraction_digits(a, tau, &rest);
+    const int L = a->levels;
+    if (D == 8) { /* the 2-mass arm in registers (flow8): the same operations */
+        v8 vv;
+        double o[8];
+        for (int j = 0; j < 6; j++) vv[j] = z[j];
+        vv[6] = a->i;
+        vv[7] = md * a->cf;
+        const v8 f = flow8(P, M, L, vv, digits, rest * a->h);
+        memcpy(o, &f, sizeof o);
+        for (int r = 0; r < 6; r++) out[r] = o[r];
+        return;
+    }
+    double v[D], w[D], Mv[D];
+    for (int j = 0; j < d; j++) v[j] = z[j];
+    v[d] = a->i;
+    v[d + 1] = md * a->cf;
     while (digits) {
         const int top = 63 - __builtin_clzll(digits); /* bit L - k: level k */
         mvt(P + (size_t)(L - top) * D * D, v, w, D, D);
@@ -184,13 +221,29 @@ static double event_time(const Arm1 *a, const double *z0, const double *z1, doub
         m = 16 * m + 8 * b1 + 4 * b2 + 2 * b3 + b4;
         scale *= 0.0625;
     }
-    double tau0 = (double)(2 * m + 1) * (8.0 * scale) * hh; /* (lo + hi)/2 after sixteen: (2m + 1) 2^-17 */ /* (lo + hi)/2 after sixteen: (2m + 1) 2^-17 */
+    double tau0 = (double)(2 * m + 1) * (8.0 * scale) * hh; /* (lo + hi)/2 after sixteen: (2m + 1) 2^-17 */
     double v[D], Mv[D], MMv[D];
-    flow_t(a, z0, md, tau0, v);
-    v[d] = a->i;
-    v[d + 1] = md * a->cf;
-    mvt(MT, v, Mv, D, D);
-    mvt(MT, Mv, MMv, D - 2, D);
+    if (D == 8) { /* flow_t's flow and the two products below in registers (flow8): the same operations */
+        v8 vv;
+        for (int j = 0; j < d; j++) vv[j] = z0[j];
+        vv[6] = a->i;
+        vv[7] = md * a->cf;
+        double rest;
+        const uint64_t digits = fraction_digits(a, tau0, &rest);
+        vv = flow8(md == 0.0 ? a->PsT : a->PmT, MT, a->levels, vv, digits, rest * a->h);
+        vv[6] = a->i;
+        vv[7] = md * a->cf;
+        const v8 m1 = mv8(MT, vv), m2 = mv8(MT, m1);
+        memcpy(v, &vv, sizeof vv);
+        memcpy(Mv, &m1, sizeof m1);
+        memcpy(MMv, &m2, sizeof m2);
+    } else {
+        flow_t(a, z0, md, tau0, v);
+        v[d] = a->i;
+        v[d + 1] = md * a->cf;
+        mvt(MT, v, Mv, D, D);
+        mvt(MT, Mv, MMv, D - 2, D);
+    }
     double dl = 0.0;
     for (int it = 0; it < 2; it++) {
         for (int r = 0; r < d; r++) ze[r] = v[r] + dl * Mv[r] + 0.5 * dl * dl * MMv[r];
