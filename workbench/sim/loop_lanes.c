@@ -57,6 +57,9 @@ typedef struct {
 
 typedef double v8 __attribute__((vector_size(64))); /* eight doubles: a 2-mass arm's flow input */
 typedef int64_t i8 __attribute__((vector_size(64))); /* eight comparisons of v8s */
+/* v8 is passed between static functions only, always inlined or within this library: no ABI is crossed
+ * (GCC notes the AVX-512 vector's calling convention on narrower builds). */
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 /* out[:rows] = A[:rows, :cols]·v from A by columns (AT[c·cols + r] = A[r, c]): each row summed over
  * c = 0, 1, … as kernels.py's _mv sums it (the same bits), all the rows at once: a column is one vector
@@ -73,16 +76,15 @@ static inline void mvt(const double *restrict AT, const double *restrict v, doub
 }
 
 /* mvt's product for the 2-mass arm, the vector v and the result in registers: each element of v broadcast
- * by a permute, none stored and loaded back between the products of a chain (flow_t's digits, then its
+ * from its register, none stored and loaded back between the products of a chain (flow_t's digits, then its
  * Taylor step: measured 55.5 → 51.5–52.3 ns a member-step with flow_t's chain so, about the same again
  * with event_time's products too). The same products, summed in the same order: the same bits. */
-static inline v8 mv8(const double *restrict AT, v8 v) {
+static inline __attribute__((always_inline)) v8 mv8(const double *restrict AT, v8 v) {
     v8 acc = {0};
     for (int c = 0; c < 8; c++) {
         v8 col;
         memcpy(&col, AT + c * 8, sizeof col);
-        const i8 idx = {c, c, c, c, c, c, c, c};
-        acc += col * __builtin_shuffle(v, idx);
+        acc += col * v[c]; /* v[c] from its register: GCC broadcasts it without a store */
     }
     return acc;
 }
@@ -116,7 +118,7 @@ static inline uint64_t fraction_digits(const Arm1 *a, double tau, double *rest_o
  * binary powers P of the fraction's digits from the top, then the second-order Taylor step over dl with the
  * generator M (both by columns); the state in lanes 0..5. Each lane v[r] + dl·Mv[r] + (0.5·dl·dl)·w[r], as
  * flow_t sums it. */
-static inline v8 flow8(const double *P, const double *M, int L, v8 v, uint64_t digits, double dl) {
+static inline __attribute__((always_inline)) v8 flow8(const double *P, const double *M, int L, v8 v, uint64_t digits, double dl) {
     while (digits) {
         const int top = 63 - __builtin_clzll(digits); /* bit L - k: level k */
         v = mv8(P + (size_t)(L - top) * 64, v);
