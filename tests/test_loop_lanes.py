@@ -124,12 +124,14 @@ def test_a_noisy_scenario_reads_each_members_own_draws(designs, monkeypatch):
     _compare(a, b, False, _numba_fuses())
 
 
-def test_every_vector_width_gives_the_same_bits(designs, monkeypatch):
+@pytest.mark.parametrize("name", ["feliu-single-mass", "feliu-two-mass", "three-mass-arm"])
+def test_every_vector_width_gives_the_same_bits(designs, monkeypatch, name):
     # A lane's IEEE operations do not depend on its neighbours: the loop built for two lanes (the baseline
-    # SSE2 of x86-64, no flags) gives this CPU's lanes' numbers bit for bit.
+    # SSE2 of x86-64, no flags) gives this CPU's lanes' numbers bit for bit. The events' products run in
+    # registers of eight doubles for one and two masses (D = 6, 8) and of sixteen for three (D = 10).
     import workbench.sim.loop_lanes as LL
 
-    spec, res = designs["feliu-two-mass"]
+    spec, res = designs[name]
     sc = spec.scenarios[0]
     kw = _members(11)
     monkeypatch.setattr(S, "advance", closed_loop.advance)
@@ -193,3 +195,46 @@ def test_the_loops_options_the_shipped_designs_leave_alone(monkeypatch, variant)
     res = workbench.design(spec, optimise=False)
     a, b = _both(monkeypatch, res, sc, **_members(lanes_and_flags()[0] + 1))
     _compare(a, b, False, _numba_fuses())
+
+
+def test_the_loop_stays_inside_its_buffers_under_address_sanitizer(designs, tmp_path):
+    # The events' products read a column of a lane's tables as a whole vector of 8 or 16 doubles, past the
+    # column's end (the lanes past D are never used); the tables' buffer is padded for the last column of
+    # the last lane. Built with -fsanitize=address and run on one to three masses, in batches that leave
+    # lanes idle, the loop must read and write nothing outside what it allocated or was given. (The designs
+    # go to the sanitized process pickled: designing under the sanitizer's allocator takes a minute.)
+    import os
+    import pickle
+    import shutil
+    import subprocess
+    import sys
+
+    gcc = shutil.which("gcc")
+    libasan = subprocess.run([gcc, "-print-file-name=libasan.so"], capture_output=True, text=True).stdout.strip() if gcc else ""
+    if not libasan or not os.path.isabs(libasan):
+        pytest.skip("no gcc with AddressSanitizer")
+    cases = tmp_path / "cases.pickle"
+    cases.write_bytes(
+        pickle.dumps(
+            [(designs[n][1], designs[n][0].scenarios[0]) for n in ("feliu-single-mass", "feliu-two-mass", "three-mass-arm")]
+        )
+    )
+    script = tmp_path / "asan_loop.py"
+    script.write_text(
+        "import pickle, sys\n"
+        "import numpy as np\n"
+        "import workbench.sim.loop_lanes as LL\n"
+        "from workbench.sim.scenario import run_scenario\n"
+        "src, flags, stem, ver = LL._build()\n"
+        "LL._build = lambda: (src, (*flags, '-fsanitize=address', '-fno-omit-frame-pointer'), 'loop-asan', ver + '-asan')\n"
+        "assert LL.lane_loop() is not None\n"
+        "for res, sc in pickle.loads(open(sys.argv[1], 'rb').read()):\n"
+        "    rng = np.random.default_rng(0)\n"
+        "    for B in (1, 11):\n"
+        "        run_scenario(res, sc, payload=rng.uniform(0.5, 2.0, B) * float(res.spec.arm.masses[-1]),\n"
+        "                     coulomb=rng.uniform(0.1, 0.4, B), trace=False)\n"
+        "print('clean')\n"
+    )
+    env = {**os.environ, "LD_PRELOAD": libasan, "ASAN_OPTIONS": "detect_leaks=0"}
+    p = subprocess.run([sys.executable, str(script), str(cases)], capture_output=True, text=True, env=env, timeout=600)
+    assert p.returncode == 0 and p.stdout.strip().endswith("clean"), (p.stdout + p.stderr)[-3000:]

@@ -57,6 +57,7 @@ typedef struct {
 
 typedef double v8 __attribute__((vector_size(64))); /* eight doubles: a 2-mass arm's flow input */
 typedef int64_t i8 __attribute__((vector_size(64))); /* eight comparisons of v8s */
+typedef double v16 __attribute__((vector_size(128))); /* the flow of an arm of three to six masses */
 /* v8 is passed between static functions only, always inlined or within this library: no ABI is crossed
  * (GCC notes the AVX-512 vector's calling convention on narrower builds). */
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -65,7 +66,7 @@ typedef int64_t i8 __attribute__((vector_size(64))); /* eight comparisons of v8s
  * c = 0, 1, … as kernels.py's _mv sums it (the same bits), all the rows at once: a column is one vector
  * operation, the rows' chains of additions independent. */
 static inline void mvt(const double *restrict AT, const double *restrict v, double *restrict out, int rows, int cols) {
-    double acc[cols]; /* the 2-mass arm's (cols = 8) is mv8's, in registers */
+    double acc[cols]; /* up to six masses (cols <= 16) the products run in registers: mv8, mv16 */
     for (int r = 0; r < cols; r++) acc[r] = 0.0;
     for (int c = 0; c < cols; c++) {
         const double vc = v[c];
@@ -75,19 +76,26 @@ static inline void mvt(const double *restrict AT, const double *restrict v, doub
     for (int r = 0; r < rows; r++) out[r] = acc[r];
 }
 
-/* mvt's product for the 2-mass arm, the vector v and the result in registers: each element of v broadcast
- * from its register, none stored and loaded back between the products of a chain (flow_t's digits, then its
- * Taylor step: measured 55.5 → 51.5–52.3 ns a member-step with flow_t's chain so, about the same again
- * with event_time's products too). The same products, summed in the same order: the same bits. */
-static inline __attribute__((always_inline)) v8 mv8(const double *restrict AT, v8 v) {
-    v8 acc = {0};
-    for (int c = 0; c < 8; c++) {
-        v8 col;
-        memcpy(&col, AT + c * 8, sizeof col);
-        acc += col * v[c]; /* v[c] from its register: GCC broadcasts it without a store */
+/* mvt's product with the vector v and the result in registers (D <= 8 in a v8, D <= 16 in a v16): each
+ * element of v broadcast from its register, none stored and loaded back between the products of a chain
+ * (flow_t's digits, then its Taylor step; event_time's two products). The same products, summed in the
+ * same order: the same bits. A column is read as a whole vector, so the lanes past D hold the next
+ * column's numbers (the tables' buffer is padded at its end): they never reach lanes below D. Measured on
+ * the 2-mass arm: 55.5 → 51.5–52.3 ns a member-step for flow_t's chain, about the same again with
+ * event_time's products. */
+#define MV_IN_REGISTERS(V, S)                                                                             \
+    static inline __attribute__((always_inline)) V mv##S(const double *restrict AT, V v, int D) {        \
+        V acc = {0};                                                                                      \
+        for (int c = 0; c < D; c++) {                                                                     \
+            V col;                                                                                        \
+            memcpy(&col, AT + (size_t)c * D, sizeof col);                                                 \
+            acc += col * v[c]; /* v[c] from its register: GCC broadcasts it without a store */            \
+        }                                                                                                 \
+        return acc;                                                                                       \
     }
-    return acc;
-}
+MV_IN_REGISTERS(v8, 8)
+MV_IN_REGISTERS(v16, 16)
+#undef MV_IN_REGISTERS
 
 /* The square D × D matrices ``A`` (``count`` of them, one after the other) by columns into ``AT``. */
 static void transpose(const double *A, double *AT, int count, int D) {
@@ -114,18 +122,67 @@ static inline uint64_t fraction_digits(const Arm1 *a, double tau, double *rest_o
     return digits;
 }
 
-/* flow_t's arithmetic for the 2-mass arm (D = 8) in registers: from v (the state and the two inputs), the
- * binary powers P of the fraction's digits from the top, then the second-order Taylor step over dl with the
- * generator M (both by columns); the state in lanes 0..5. Each lane v[r] + dl·Mv[r] + (0.5·dl·dl)·w[r], as
- * flow_t sums it. */
-static inline __attribute__((always_inline)) v8 flow8(const double *P, const double *M, int L, v8 v, uint64_t digits, double dl) {
-    while (digits) {
-        const int top = 63 - __builtin_clzll(digits); /* bit L - k: level k */
-        v = mv8(P + (size_t)(L - top) * 64, v);
-        digits &= ~(1ull << top);
+/* flow_t's arithmetic in registers: from v (the state and the two inputs), the binary powers P of the
+ * fraction's digits from the top, then the second-order Taylor step over dl with the generator M (both by
+ * columns); the state in lanes 0..d-1. Each lane v[r] + dl·Mv[r] + (0.5·dl·dl)·w[r], as flow_t sums it. */
+#define FLOW_IN_REGISTERS(V, S)                                                                           \
+    static inline __attribute__((always_inline)) V flow##S(const double *P, const double *M, int L, V v,   \
+                                                           uint64_t digits, double dl, int D) {           \
+        while (digits) {                                                                                  \
+            const int top = 63 - __builtin_clzll(digits); /* bit L - k: level k */                        \
+            v = mv##S(P + (size_t)(L - top) * D * D, v, D);                                               \
+            digits &= ~(1ull << top);                                                                     \
+        }                                                                                                 \
+        const V m1 = mv##S(M, v, D), m2 = mv##S(M, m1, D);                                                \
+        return v + dl * m1 + 0.5 * dl * dl * m2;                                                          \
+    }                                                                                                     \
+    /* The flow from z (into out[0..d-1]); with MMv, also event_time's products of the flow's end:        \
+     * v = (the flow, i, md·cf), Mv = M·v, MMv = M·Mv, each into 16 doubles. */                           \
+    static inline __attribute__((always_inline)) void flows##S(const Arm1 *a, const double *z, double md, \
+                                                               double tau, double *out, double *Mv,       \
+                                                               double *MMv, int D) {                     \
+        const int d = D - 2;                                                                              \
+        const double *P = md == 0.0 ? a->PsT : a->PmT, *M = md == 0.0 ? a->MsT : a->MmT;                  \
+        double rest;                                                                                      \
+        const uint64_t digits = fraction_digits(a, tau, &rest);                                           \
+        V v = {0};                                                                                        \
+        for (int j = 0; j < d; j++) v[j] = z[j];                                                          \
+        v[d] = a->i;                                                                                      \
+        v[d + 1] = md * a->cf;                                                                            \
+        v = flow##S(P, M, a->levels, v, digits, rest * a->h, D);                                          \
+        if (MMv == NULL) {                                                                                \
+            double o[S];                                                                                  \
+            memcpy(o, &v, sizeof o);                                                                      \
+            for (int r = 0; r < d; r++) out[r] = o[r];                                                    \
+            return;                                                                                       \
+        }                                                                                                 \
+        v[d] = a->i;                                                                                      \
+        v[d + 1] = md * a->cf;                                                                            \
+        const V m1 = mv##S(M, v, D), m2 = mv##S(M, m1, D);                                                \
+        memcpy(out, &v, sizeof v);                                                                        \
+        memcpy(Mv, &m1, sizeof m1);                                                                       \
+        memcpy(MMv, &m2, sizeof m2);                                                                      \
     }
-    const v8 m1 = mv8(M, v), m2 = mv8(M, m1);
-    return v + dl * m1 + 0.5 * dl * dl * m2;
+FLOW_IN_REGISTERS(v8, 8)
+FLOW_IN_REGISTERS(v16, 16)
+#undef FLOW_IN_REGISTERS
+
+/* The flow from z over tau (into out[0..d-1]) and, with MMv, event_time's products (module comment above),
+ * in registers for every arm of up to six masses (D <= 16); the 2-mass arm's D a constant. False where
+ * the caller computes them with mvt. */
+static inline __attribute__((always_inline)) int flows_in_registers(const Arm1 *a, const double *z, double md,
+                                                                    double tau, double *out, double *Mv,
+                                                                    double *MMv) {
+    const int D = a->D;
+    if (D == 8)
+        flows8(a, z, md, tau, out, Mv, MMv, 8);
+    else if (D < 8)
+        flows8(a, z, md, tau, out, Mv, MMv, D);
+    else if (D <= 16)
+        flows16(a, z, md, tau, out, Mv, MMv, D);
+    else
+        return 0;
+    return 1;
 }
 
 /* Flow over tau in [0, h] from z in mode md, into out (d): the binary powers, then a second-order
@@ -136,17 +193,7 @@ static void flow_t(const Arm1 *a, const double *z, double md, double tau, double
     double rest;
     uint64_t digits = fraction_digits(a, tau, &rest);
     const int L = a->levels;
-    if (D == 8) { /* the 2-mass arm in registers (flow8): the same operations */
-        v8 vv;
-        double o[8];
-        for (int j = 0; j < 6; j++) vv[j] = z[j];
-        vv[6] = a->i;
-        vv[7] = md * a->cf;
-        const v8 f = flow8(P, M, L, vv, digits, rest * a->h);
-        memcpy(o, &f, sizeof o);
-        for (int r = 0; r < 6; r++) out[r] = o[r];
-        return;
-    }
+    if (flows_in_registers(a, z, md, tau, out, NULL, NULL)) return;
     double v[D], w[D], Mv[D];
     for (int j = 0; j < d; j++) v[j] = z[j];
     v[d] = a->i;
@@ -224,22 +271,8 @@ static double event_time(const Arm1 *a, const double *z0, const double *z1, doub
         scale *= 0.0625;
     }
     double tau0 = (double)(2 * m + 1) * (8.0 * scale) * hh; /* (lo + hi)/2 after sixteen: (2m + 1) 2^-17 */
-    double v[D], Mv[D], MMv[D];
-    if (D == 8) { /* flow_t's flow and the two products below in registers (flow8): the same operations */
-        v8 vv;
-        for (int j = 0; j < d; j++) vv[j] = z0[j];
-        vv[6] = a->i;
-        vv[7] = md * a->cf;
-        double rest;
-        const uint64_t digits = fraction_digits(a, tau0, &rest);
-        vv = flow8(md == 0.0 ? a->PsT : a->PmT, MT, a->levels, vv, digits, rest * a->h);
-        vv[6] = a->i;
-        vv[7] = md * a->cf;
-        const v8 m1 = mv8(MT, vv), m2 = mv8(MT, m1);
-        memcpy(v, &vv, sizeof vv);
-        memcpy(Mv, &m1, sizeof m1);
-        memcpy(MMv, &m2, sizeof m2);
-    } else {
+    double v[D > 16 ? D : 16], Mv[D > 16 ? D : 16], MMv[D > 16 ? D : 16];
+    if (!flows_in_registers(a, z0, md, tau0, v, Mv, MMv)) {
         flow_t(a, z0, md, tau0, v);
         v[d] = a->i;
         v[d + 1] = md * a->cf;
@@ -347,7 +380,8 @@ int wb_run(const Loop *c, int64_t b0, int64_t b1, int64_t k0, int64_t k1, int pr
     /* each lane's binary powers and generators of both modes by columns, for its events */
     const int lev = (int)c->levels;
     const size_t per_lane = (size_t)(2 * (lev + 1) + 2) * D * D;
-    double *tables = malloc(sizeof(double) * W * per_lane);
+    /* padded by 16 zeros: mv8 and mv16 read a column of a lane's last matrix as a whole vector */
+    double *tables = calloc(W * per_lane + 16, sizeof(double));
     if (tables == NULL) return -1;
     for (int64_t g = b0; g < b1; g += W) {
         const int nl = (int)(b1 - g < W ? b1 - g : W);
