@@ -13,7 +13,7 @@ virtual machine then runs the same function.
 
 from __future__ import annotations
 
-__all__ = ["compiled_function", "compiled_library", "cpu_flags", "library_path"]
+__all__ = ["compiled_function", "compiled_library", "cpu_flags", "library_path", "loaded_library"]
 
 
 def cpu_flags() -> frozenset[str]:
@@ -83,6 +83,21 @@ def compiled_library(src: bytes, flags: tuple[str, ...], stem: str, version: str
         except (OSError, subprocess.SubprocessError):
             return None
     return lib
+
+
+def loaded_library(src: bytes, flags: tuple[str, ...], stem: str, version: str | None = None):
+    """:func:`compiled_library` loaded (``ctypes.CDLL``), or None: no compiler, ``WORKBENCH_NO_COMPILE``, a
+    failed build, or a library the loader refuses (a cache on a noexec mount). The caller then runs its
+    portable path."""
+    import ctypes
+
+    lib = compiled_library(src, flags, stem, version)
+    if lib is None:
+        return None
+    try:
+        return ctypes.CDLL(str(lib))
+    except OSError:
+        return None
 
 
 def compiled_function(fn, stem: str, flags: tuple[str, ...] = ("-O1", "-ffp-contract=off")):

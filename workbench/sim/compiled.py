@@ -52,14 +52,10 @@ def helpers():
     import ctypes
     from types import SimpleNamespace
 
-    from workbench.native import compiled_library
+    from workbench.native import loaded_library
 
-    lib = compiled_library(*_build())
-    if lib is None:
-        return None
-    try:
-        dll = ctypes.CDLL(str(lib))
-    except OSError:
+    dll = loaded_library(*_build())
+    if dll is None:
         return None
     p, i64, f64 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
     tables, figures = dll.wb_arm_tables, dll.wb_figures

@@ -255,7 +255,7 @@ def lane_step(fn, shared: tuple[int, ...] = (3,), log_output: int = 3, lanes: in
 
     ``lanes``: members per vector (default: this CPU's, :func:`lane_count`); another count is built for
     the baseline instruction set (GCC splits wider vectors), as the tests do to check each width."""
-    from workbench.native import compiled_library
+    from workbench.native import loaded_library
 
     if os.environ.get("WORKBENCH_NO_LANES"):
         return None
@@ -265,12 +265,8 @@ def lane_step(fn, shared: tuple[int, ...] = (3,), log_output: int = 3, lanes: in
     else:
         flags = ()
     src = lane_source(fn, lanes, shared, log_output).encode()
-    lib = compiled_library(src, ("-O1", "-ffp-contract=off", *flags), "lanes")  # -O2, -O3: no faster (measured)
-    if lib is None:
-        return None
-    try:
-        cdll = ctypes.CDLL(str(lib))
-    except OSError:
+    cdll = loaded_library(src, ("-O1", "-ffp-contract=off", *flags), "lanes")  # -O2, -O3: no faster (measured)
+    if cdll is None:
         return None
     cdll.wb_run.restype = None
     if cdll.wb_lanes() != lanes:

@@ -103,15 +103,11 @@ def lane_loop():
     """The compiled ``wb_run`` of ``loop_lanes.c`` (built once per machine and cached,
     :func:`workbench.native.compiled_library`), or None: no compiler, ``WORKBENCH_NO_COMPILE=1``, or
     ``WORKBENCH_ENGINE=numba`` (the numba loop for everything)."""
-    from workbench.native import compiled_library
+    from workbench.native import loaded_library
 
     build = _build()
-    lib = None if build is None else compiled_library(*build)
-    if lib is None:
-        return None
-    try:
-        dll = ctypes.CDLL(str(lib))
-    except OSError:  # a library the loader refuses (a cache on a noexec mount): the numba loop runs
+    dll = None if build is None else loaded_library(*build)  # None: the numba loop runs
+    if dll is None:
         return None
     dll.wb_loop_size.restype = ctypes.c_int64
     if dll.wb_loop_size() != ctypes.sizeof(_Loop):  # the C record and this one were edited apart
