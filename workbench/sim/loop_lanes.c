@@ -13,6 +13,9 @@
  * order written, whatever the vector width, so they are the same bits on every x86-64 and arm64 CPU.
  */
 #include <math.h>
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -231,6 +234,17 @@ static void sw(const Arm1 *a, const double *z, double md, double *g, double *dg)
     *dg = sgn(net) * dnet;
 }
 
+#ifdef __AVX512F__
+/* Bit l set where sign(h[l]) is s0 (the generic path's ((h < 0) - (h > 0)) == s0): h > 0, h < 0, or h zero
+ * or NaN (ordered comparisons are false for NaN, as there). */
+static inline __attribute__((always_inline)) uint32_t start_sign_mask(v8 h, int s0) {
+    const __m512d x = (__m512d)h, zero = _mm512_setzero_pd();
+    if (s0 > 0) return _mm512_cmp_pd_mask(x, zero, _CMP_GT_OQ);
+    if (s0 < 0) return _mm512_cmp_pd_mask(x, zero, _CMP_LT_OQ);
+    return _mm512_cmp_pd_mask(x, zero, _CMP_EQ_UQ);
+}
+#endif
+
 static double event_time(const Arm1 *a, const double *z0, const double *z1, double md, double hh, double *ze) {
     int d = a->d, D = a->D;
     const double *MT = md == 0.0 ? a->MsT : a->MmT;
@@ -253,13 +267,20 @@ static double event_time(const Arm1 *a, const double *z0, const double *z1, doub
     double scale = 0.0625; /* 2^-(k+4) */
     const v8 JA = {1, 2, 3, 4, 5, 6, 7, 8}, JB = {9, 10, 11, 12, 13, 14, 15, 0};
     for (int round = 0; round < 4; round++) {
-        int64_t same[16]; /* lane j - 1: -1 where the fit at midpoint j has the start's sign */
         const v8 ua = ((double)(16 * m) + JA) * scale, ua2 = ua * ua, ua3 = ua2 * ua;
         const v8 ub = ((double)(16 * m) + JB) * scale, ub2 = ub * ub, ub3 = ub2 * ub;
         const v8 ha = (2 * ua3 - 3 * ua2 + 1) * g0 + (ua3 - 2 * ua2 + ua) * hh * d0 + (-2 * ua3 + 3 * ua2) * g1 +
                       (ua3 - ua2) * hh * d1;
         const v8 hb = (2 * ub3 - 3 * ub2 + 1) * g0 + (ub3 - 2 * ub2 + ub) * hh * d0 + (-2 * ub3 + 3 * ub2) * g1 +
                       (ub3 - ub2) * hh * d1;
+#ifdef __AVX512F__ /* the comparisons as a mask of bits, the path read off it by shifts (3.5 % of the loop) */
+        const uint32_t bits = start_sign_mask(ha, s0) | start_sign_mask(hb, s0) << 8; /* bit j - 1: midpoint j */
+        const int64_t b1 = (bits >> 7) & 1;                           /* j = 8: the next level's midpoint */
+        const int64_t b2 = (bits >> (8 * b1 + 3)) & 1;                /* j = 4 or 12 */
+        const int64_t b3 = (bits >> (8 * b1 + 4 * b2 + 1)) & 1;       /* j = 2, 6, 10 or 14 */
+        const int64_t b4 = (bits >> (8 * b1 + 4 * b2 + 2 * b3)) & 1;  /* j odd */
+#else
+        int64_t same[16]; /* lane j - 1: -1 where the fit at midpoint j has the start's sign */
         const i8 sa = ((ha < 0) - (ha > 0)) == s0, sb = ((hb < 0) - (hb > 0)) == s0; /* -1 where true */
         memcpy(same, &sa, sizeof sa);
         memcpy(same + 8, &sb, sizeof sb);
@@ -267,6 +288,7 @@ static double event_time(const Arm1 *a, const double *z0, const double *z1, doub
         const int64_t b2 = -same[8 * b1 + 3];                  /* j = 4 or 12 */
         const int64_t b3 = -same[8 * b1 + 4 * b2 + 1];         /* j = 2, 6, 10 or 14 */
         const int64_t b4 = -same[8 * b1 + 4 * b2 + 2 * b3];    /* j odd */
+#endif
         m = 16 * m + 8 * b1 + 4 * b2 + 2 * b3 + b4;
         scale *= 0.0625;
     }
